@@ -1,0 +1,122 @@
+//! The per-axis constant-acceleration model, the nominal trajectory and measurement Jacobians.
+
+use super::structure::{Measurement, MeasurementKind};
+use crate::model::Scenario;
+
+/// Two UAVs closer than this (m) skip their relative measurements at that epoch.
+pub const MIN_SEPARATION: f64 = 1e-9;
+
+/// F for one axis, [p, v, a].
+pub fn transition(dt: f64) -> [[f64; 3]; 3] {
+    [[1.0, dt, dt * dt / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]]
+}
+
+/// Q = q g g^T for one axis, g = [dt^2/2, dt, 1].
+pub fn process_noise(dt: f64, q: f64) -> [[f64; 3]; 3] {
+    let g = [dt * dt / 2.0, dt, 1.0];
+    let mut out = [[0.0; 3]; 3];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, x) in row.iter_mut().enumerate() {
+            *x = q * g[r] * g[c];
+        }
+    }
+    out
+}
+
+/// Nominal positions: `positions[k][i]` = (px, py) of UAV i at epoch k, k = 0..=horizon.
+pub fn nominal_positions(scenario: &Scenario) -> Vec<Vec<[f64; 2]>> {
+    let f = transition(scenario.dynamics.dt);
+    let mut states: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
+    let mut out = Vec::with_capacity(scenario.dynamics.horizon_steps + 1);
+    out.push(states.iter().map(|s| [s[0], s[3]]).collect());
+    for _ in 0..scenario.dynamics.horizon_steps {
+        for s in &mut states {
+            for axis in 0..2 {
+                let x = [s[3 * axis], s[3 * axis + 1], s[3 * axis + 2]];
+                for (r, row) in f.iter().enumerate() {
+                    s[3 * axis + r] = row[0] * x[0] + row[1] * x[1] + row[2] * x[2];
+                }
+            }
+        }
+        out.push(states.iter().map(|s| [s[0], s[3]]).collect());
+    }
+    out
+}
+
+/// One nonzero of a Jacobian row: (UAV, state index 0..6, value).
+pub type Entry = (usize, usize, f64);
+
+/// The Jacobian rows of `m` at the positions `p`, each with its noise variance, or `None` when
+/// the two UAVs are closer than [`MIN_SEPARATION`]. Rows have at most four nonzeros.
+pub fn jacobian(m: &Measurement, p: &[[f64; 2]]) -> Option<Vec<(Vec<Entry>, f64)>> {
+    match m.kind {
+        MeasurementKind::Gnss { uav } => Some(vec![
+            (vec![(uav, 0, 1.0)], m.variance),
+            (vec![(uav, 3, 1.0)], m.variance),
+        ]),
+        MeasurementKind::Range { a, b } => {
+            let dx = p[a][0] - p[b][0];
+            let dy = p[a][1] - p[b][1];
+            let r = dx.hypot(dy);
+            if r < MIN_SEPARATION {
+                return None;
+            }
+            let (ux, uy) = (dx / r, dy / r);
+            Some(vec![(
+                vec![(a, 0, ux), (a, 3, uy), (b, 0, -ux), (b, 3, -uy)],
+                m.variance,
+            )])
+        }
+        MeasurementKind::Bearing { observer, target } => {
+            let dx = p[target][0] - p[observer][0];
+            let dy = p[target][1] - p[observer][1];
+            let r = dx.hypot(dy);
+            if r < MIN_SEPARATION {
+                return None;
+            }
+            let r2 = r * r;
+            let (gx, gy) = (-dy / r2, dx / r2);
+            Some(vec![(
+                vec![
+                    (target, 0, gx),
+                    (target, 3, gy),
+                    (observer, 0, -gx),
+                    (observer, 3, -gy),
+                ],
+                m.variance,
+            )])
+        }
+    }
+}
+
+/// Whether the relative geometry of UAVs `a` and `b` is constant on the nominal trajectory
+/// (same velocity and acceleration on both axes, exactly), so their relative measurements have
+/// the same Jacobian at every epoch.
+pub fn rigid_pair(scenario: &Scenario, a: usize, b: usize) -> bool {
+    let (sa, sb) = (&scenario.agents[a].state, &scenario.agents[b].state);
+    [1, 2, 4, 5].iter().all(|&d| sa[d] == sb[d])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nominal_trajectory_is_constant_acceleration() {
+        let s = Scenario::paper();
+        let p = nominal_positions(&s);
+        let t = 200.0 * 0.1;
+        // UAV1: px0 = 1, vx = 0, ax = 1; py0 = 1.5, vy = 1, ay = 1.
+        assert!((p[200][0][0] - (1.0 + 0.5 * t * t)).abs() < 1e-9);
+        assert!((p[200][0][1] - (1.5 + t + 0.5 * t * t)).abs() < 1e-9);
+        assert!(rigid_pair(&s, 0, 2));
+    }
+
+    #[test]
+    fn process_noise_is_rank_one() {
+        let q = process_noise(0.1, 0.01);
+        assert!((q[0][0] - 0.01 * 0.005 * 0.005).abs() < 1e-18);
+        assert!((q[1][2] - 0.01 * 0.1).abs() < 1e-15);
+        assert!((q[2][2] - 0.01).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,465 @@
+//! The evaluator the optimizer and the UI call: the same analysis as [`super::reference`],
+//! made fast by
+//! - structured propagation (F acts per 3-state axis block, no dense 6n x 6n products),
+//! - sequential scalar updates for the local measurements (their noises are independent),
+//! - stopping a filter's local recursion at its fixed point when its measurements have constant
+//!   Jacobians (GNSS, or pairs flying with equal velocity and acceleration): later epochs repeat,
+//! - caching each filter's local recursion (it depends only on its members and local
+//!   measurements) and each baseline's result, both bounded.
+//!
+//! Tests compare it with the reference on random designs and scenarios.
+
+use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
+use super::structure::{BaselineStructure, MeasurementKind, baseline_structure, bit};
+use super::{BaselineEvaluation, Evaluation, ratio};
+use crate::model::{Design, Scenario, Topology};
+use nalgebra::{DMatrix, Matrix6};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Relative change below which a time-invariant recursion counts as at its fixed point.
+const FIXED_POINT_TOLERANCE: f64 = 1e-13;
+/// Cache bounds: stored f64 of local recursions, and baseline results.
+const LOCAL_CACHE_DOUBLES: usize = 8 << 20;
+const BASELINE_CACHE_ENTRIES: usize = 1 << 18;
+
+/// One filter's local posteriors over the settle window.
+#[derive(Debug)]
+struct LocalRun {
+    dim: usize,
+    /// Posteriors (row-major, dim x dim) for epochs settle..=last; after `last` they repeat.
+    mats: Vec<Vec<f64>>,
+    /// Whether epochs after `last` repeat `mats.last()` (false only when last = horizon).
+    settled: bool,
+}
+
+impl LocalRun {
+    fn at(&self, offset: usize) -> &[f64] {
+        let k = offset.min(self.mats.len() - 1);
+        &self.mats[k]
+    }
+}
+
+/// Counters of the evaluator's work.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EvaluatorStats {
+    pub evaluations: u64,
+    pub baseline_hits: u64,
+    pub baseline_misses: u64,
+    pub local_hits: u64,
+    pub local_misses: u64,
+}
+
+/// A reusable evaluator bound to one scenario. Not thread-safe; make one per thread.
+#[derive(Debug)]
+pub struct Evaluator {
+    scenario: Scenario,
+    weights: Vec<f64>,
+    positions: Vec<Vec<[f64; 2]>>,
+    f3: [[f64; 3]; 3],
+    q3: [[f64; 3]; 3],
+    rigid: Vec<bool>,
+    local_cache: HashMap<Vec<u64>, Arc<LocalRun>>,
+    local_doubles: usize,
+    baseline_cache: HashMap<Vec<u64>, BaselineEvaluation>,
+    stats: EvaluatorStats,
+}
+
+impl Evaluator {
+    /// An evaluator for `scenario`.
+    pub fn new(scenario: &Scenario) -> Self {
+        let n = scenario.n();
+        let mut rigid = vec![false; n * n];
+        for a in 0..n {
+            for b in 0..n {
+                rigid[a * n + b] = rigid_pair(scenario, a, b);
+            }
+        }
+        Self {
+            weights: scenario.normalized_weights(),
+            positions: nominal_positions(scenario),
+            f3: transition(scenario.dynamics.dt),
+            q3: process_noise(scenario.dynamics.dt, scenario.dynamics.accel_noise),
+            rigid,
+            scenario: scenario.clone(),
+            local_cache: HashMap::new(),
+            local_doubles: 0,
+            baseline_cache: HashMap::new(),
+            stats: EvaluatorStats::default(),
+        }
+    }
+
+    /// The scenario this evaluator is bound to.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Work counters so far.
+    pub fn stats(&self) -> EvaluatorStats {
+        self.stats
+    }
+
+    /// Evaluates a design (MODEL.md §4 and §5).
+    pub fn evaluate(&mut self, design: &Design) -> Evaluation {
+        self.stats.evaluations += 1;
+        let baselines = design
+            .topologies
+            .iter()
+            .enumerate()
+            .map(|(b, t)| self.evaluate_baseline(b, design, t))
+            .collect();
+        Evaluation::from_baselines(design.sc.cost(&self.scenario), baselines, &self.weights)
+    }
+
+    fn evaluate_baseline(&mut self, b: usize, design: &Design, t: &Topology) -> BaselineEvaluation {
+        let st = baseline_structure(&self.scenario, &design.sc, t);
+        let mut key = Vec::with_capacity(2 + t.n() + 3 * st.measurements.len());
+        key.push(b as u64);
+        key.extend(t.host.iter().map(|&h| h as u64));
+        for m in &st.measurements {
+            key.extend([kind_code(m.kind), m.used_for, u64::from(m.level)]);
+        }
+        if let Some(hit) = self.baseline_cache.get(&key) {
+            self.stats.baseline_hits += 1;
+            return hit.clone();
+        }
+        self.stats.baseline_misses += 1;
+        let result = self.analyse(b, &st);
+        if self.baseline_cache.len() >= BASELINE_CACHE_ENTRIES {
+            self.baseline_cache.clear();
+        }
+        self.baseline_cache.insert(key, result.clone());
+        result
+    }
+
+    fn analyse(&mut self, b: usize, st: &BaselineStructure) -> BaselineEvaluation {
+        let n = self.scenario.n();
+        let dyn_ = &self.scenario.dynamics;
+        let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
+        let runs: Vec<Arc<LocalRun>> = (0..st.filters.len())
+            .map(|fi| self.local_run(st, fi))
+            .collect();
+        let orders: Vec<Vec<usize>> = st.filters.iter().map(|f| f.members()).collect();
+
+        // Epochs after `last` repeat exactly when every local run has settled and every
+        // interaction measurement has a constant Jacobian.
+        let interaction_invariant = st.filters.iter().all(|f| {
+            f.interaction
+                .iter()
+                .all(|&k| self.time_invariant(st.measurements[k].kind))
+        });
+        let last = if interaction_invariant && runs.iter().all(|r| r.settled) {
+            settle + runs.iter().map(|r| r.mats.len() - 1).max().unwrap_or(0)
+        } else {
+            horizon
+        };
+
+        let baseline = &self.scenario.baselines[b];
+        let mut uav_ratio = vec![f64::NEG_INFINITY; n];
+        let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
+        for k in settle..=last {
+            let offset = k - settle;
+            for (fi, filter) in st.filters.iter().enumerate() {
+                let run = &runs[fi];
+                let pl = run.at(offset);
+                let post;
+                let p: &[f64] = if filter.interaction.is_empty() {
+                    pl
+                } else {
+                    post = self.interaction_update(st, fi, &orders, &runs, offset, k);
+                    &post
+                };
+                for (s, &i) in orders[fi].iter().enumerate() {
+                    let blk = Matrix6::from_fn(|r, c| p[(6 * s + r) * run.dim + 6 * s + c]);
+                    uav_ratio[i] =
+                        uav_ratio[i].max(ratio(&blk, &baseline.requirement, baseline.criterion));
+                    for d in 0..6 {
+                        worst_variance[i][d] = worst_variance[i][d].max(blk[(d, d)]);
+                    }
+                }
+            }
+        }
+        BaselineEvaluation {
+            architecture: st.architecture,
+            communication_cost: st.communication_cost,
+            computation_complexity: st.computation_complexity,
+            worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            uav_ratio,
+            worst_variance,
+        }
+    }
+
+    fn time_invariant(&self, kind: MeasurementKind) -> bool {
+        let n = self.scenario.n();
+        match kind {
+            MeasurementKind::Gnss { .. } => true,
+            MeasurementKind::Range { a, b } => self.rigid[a * n + b],
+            MeasurementKind::Bearing { observer, target } => self.rigid[observer * n + target],
+        }
+    }
+
+    /// The local recursion of filter `fi`, from the cache when it was run before.
+    fn local_run(&mut self, st: &BaselineStructure, fi: usize) -> Arc<LocalRun> {
+        let f = &st.filters[fi];
+        let mut key = Vec::with_capacity(1 + 2 * f.local.len());
+        key.push(f.mask);
+        for &k in &f.local {
+            let m = &st.measurements[k];
+            key.extend([kind_code(m.kind), u64::from(m.level)]);
+        }
+        if let Some(hit) = self.local_cache.get(&key) {
+            self.stats.local_hits += 1;
+            return Arc::clone(hit);
+        }
+        self.stats.local_misses += 1;
+        let run = Arc::new(self.run_local(st, fi));
+        let size = run.mats.len() * run.dim * run.dim;
+        if self.local_doubles + size > LOCAL_CACHE_DOUBLES {
+            self.local_cache.clear();
+            self.local_doubles = 0;
+        }
+        self.local_doubles += size;
+        self.local_cache.insert(key, Arc::clone(&run));
+        run
+    }
+
+    fn run_local(&self, st: &BaselineStructure, fi: usize) -> LocalRun {
+        let f = &st.filters[fi];
+        let order = f.members();
+        let dim = 6 * order.len();
+        let dyn_ = &self.scenario.dynamics;
+        let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
+        let invariant = f
+            .local
+            .iter()
+            .all(|&k| self.time_invariant(st.measurements[k].kind));
+        let slot_of = |uav: usize| order.iter().position(|&m| m == uav);
+
+        let mut p = vec![0.0; dim * dim];
+        for (s, &i) in order.iter().enumerate() {
+            for d in 0..6 {
+                p[(6 * s + d) * dim + 6 * s + d] = self.scenario.agents[i].initial_variance;
+            }
+        }
+        let mut previous = p.clone();
+        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+        let mut ph = vec![0.0; dim];
+        let mut mats = Vec::new();
+        for k in 1..=horizon {
+            propagate(&mut p, dim, &self.f3, &self.q3);
+            if k == 1 || !invariant {
+                rows.clear();
+                for &mi in &f.local {
+                    if let Some(r) = jacobian(&st.measurements[mi], &self.positions[k]) {
+                        rows.extend(
+                            r.into_iter()
+                                .map(|(entries, var)| (local_entries(&entries, &slot_of), var)),
+                        );
+                    }
+                }
+            }
+            for (h, var) in &rows {
+                scalar_update(&mut p, dim, h, *var, &mut ph);
+            }
+            let converged = invariant && k > 1 && at_fixed_point(&p, &previous);
+            if k >= settle || (converged && mats.is_empty()) {
+                // A recursion settled before the window repeats this posterior over all of it.
+                mats.push(p.clone());
+            }
+            if converged {
+                return LocalRun {
+                    dim,
+                    mats,
+                    settled: true,
+                };
+            }
+            previous.copy_from_slice(&p);
+        }
+        LocalRun {
+            dim,
+            mats,
+            settled: false,
+        }
+    }
+
+    /// P_f^+(k) of filter `fi` from its local posterior and the foreign filters' ones.
+    fn interaction_update(
+        &self,
+        st: &BaselineStructure,
+        fi: usize,
+        orders: &[Vec<usize>],
+        runs: &[Arc<LocalRun>],
+        offset: usize,
+        k: usize,
+    ) -> Vec<f64> {
+        let f = &st.filters[fi];
+        let own = &orders[fi];
+        let dim = 6 * own.len();
+        let foreign: Vec<usize> = (0..self.scenario.n())
+            .filter(|&u| f.foreign & bit(u) != 0)
+            .collect();
+        let mut rows: Vec<(Vec<Entry>, f64)> = Vec::new();
+        for &mi in &f.interaction {
+            if let Some(r) = jacobian(&st.measurements[mi], &self.positions[k]) {
+                rows.extend(r);
+            }
+        }
+        let pl = runs[fi].at(offset);
+        if rows.is_empty() {
+            return pl.to_vec();
+        }
+        let m = rows.len();
+        let fdim = 6 * foreign.len();
+        let mut h_own = DMatrix::<f64>::zeros(m, dim);
+        let mut h_for = DMatrix::<f64>::zeros(m, fdim);
+        for (r, (entries, _)) in rows.iter().enumerate() {
+            for &(uav, d, v) in entries {
+                if let Some(s) = own.iter().position(|&x| x == uav) {
+                    h_own[(r, 6 * s + d)] += v;
+                } else if let Some(s) = foreign.iter().position(|&x| x == uav) {
+                    h_for[(r, 6 * s + d)] += v;
+                }
+            }
+        }
+        let p_loc = DMatrix::from_row_slice(dim, dim, pl);
+        let mut p_for = DMatrix::<f64>::zeros(fdim, fdim);
+        for (a, &u) in foreign.iter().enumerate() {
+            for (b, &v) in foreign.iter().enumerate() {
+                let (gu, gv) = (st.host_filter[u], st.host_filter[v]);
+                if gu != gv {
+                    continue;
+                }
+                let g = &runs[gu];
+                let src = g.at(offset);
+                let su = orders[gu].iter().position(|&x| x == u).unwrap_or(0);
+                let sv = orders[gu].iter().position(|&x| x == v).unwrap_or(0);
+                for r in 0..6 {
+                    for c in 0..6 {
+                        p_for[(6 * a + r, 6 * b + c)] = src[(6 * su + r) * g.dim + 6 * sv + c];
+                    }
+                }
+            }
+        }
+        let pht = &p_loc * h_own.transpose();
+        let mut noise = &h_for * &p_for * h_for.transpose();
+        for (r, (_, var)) in rows.iter().enumerate() {
+            noise[(r, r)] += var;
+        }
+        let s = &h_own * &pht + &noise;
+        let post = joseph_update(&p_loc, &h_own, &pht, &s, &noise).unwrap_or(p_loc);
+        let mut out = vec![0.0; dim * dim];
+        for r in 0..dim {
+            for c in 0..dim {
+                out[r * dim + c] = 0.5 * (post[(r, c)] + post[(c, r)]);
+            }
+        }
+        out
+    }
+}
+
+/// P+ = (I - K H) P (I - K H)^T + K N K^T with K = P H^T S^-1 and N the effective noise
+/// (foreign states and sensor). Equal to P - P H^T S^-1 H P, but first-order insensitive to
+/// errors in K: S is ill-conditioned when two bearings share a line of sight to a poorly known
+/// UAV, and the short form then loses about seven digits. `None` when S is singular.
+pub(crate) fn joseph_update(
+    p: &DMatrix<f64>,
+    h: &DMatrix<f64>,
+    pht: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    noise: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let gain_t = match s.clone().cholesky() {
+        Some(c) => c.solve(&pht.transpose()),
+        None => s.clone().try_inverse()? * pht.transpose(),
+    };
+    let gain = gain_t.transpose();
+    let dim = p.nrows();
+    let ikh = DMatrix::<f64>::identity(dim, dim) - &gain * h;
+    Some(&ikh * p * ikh.transpose() + &gain * noise * gain_t)
+}
+
+fn kind_code(kind: MeasurementKind) -> u64 {
+    match kind {
+        MeasurementKind::Gnss { uav } => uav as u64,
+        MeasurementKind::Range { a, b } => (1 << 32) | ((a as u64) << 16) | b as u64,
+        MeasurementKind::Bearing { observer, target } => {
+            (2 << 32) | ((observer as u64) << 16) | target as u64
+        }
+    }
+}
+
+/// Maps (UAV, state, value) entries to (filter state index, value).
+fn local_entries(
+    entries: &[Entry],
+    slot_of: &impl Fn(usize) -> Option<usize>,
+) -> Vec<(usize, f64)> {
+    entries
+        .iter()
+        .filter_map(|&(uav, d, v)| slot_of(uav).map(|s| (6 * s + d, v)))
+        .collect()
+}
+
+/// P <- F P F^T + Q with F and Q acting on each 3-state axis block.
+fn propagate(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) {
+    let (a, b, c) = (f[0][1], f[0][2], f[1][2]);
+    // Rows: P <- F P.
+    for blk in (0..dim).step_by(3) {
+        for col in 0..dim {
+            let x0 = p[blk * dim + col];
+            let x1 = p[(blk + 1) * dim + col];
+            let x2 = p[(blk + 2) * dim + col];
+            p[blk * dim + col] = x0 + a * x1 + b * x2;
+            p[(blk + 1) * dim + col] = x1 + c * x2;
+        }
+    }
+    // Columns: P <- P F^T.
+    for row in 0..dim {
+        let r = &mut p[row * dim..(row + 1) * dim];
+        for blk in (0..dim).step_by(3) {
+            let (x0, x1, x2) = (r[blk], r[blk + 1], r[blk + 2]);
+            r[blk] = x0 + a * x1 + b * x2;
+            r[blk + 1] = x1 + c * x2;
+        }
+    }
+    for blk in (0..dim).step_by(3) {
+        for (i, qrow) in q.iter().enumerate() {
+            for (j, qv) in qrow.iter().enumerate() {
+                p[(blk + i) * dim + blk + j] += qv;
+            }
+        }
+    }
+}
+
+/// Fuses one scalar measurement row h (sparse) with noise `var`: P <- P - P h h^T P / s.
+fn scalar_update(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, ph: &mut [f64]) {
+    if h.is_empty() {
+        return;
+    }
+    for (r, out) in ph.iter_mut().enumerate() {
+        let row = &p[r * dim..(r + 1) * dim];
+        *out = h.iter().map(|&(c, v)| row[c] * v).sum();
+    }
+    let s: f64 = h.iter().map(|&(c, v)| ph[c] * v).sum::<f64>() + var;
+    if s <= 0.0 || !s.is_finite() {
+        return;
+    }
+    for r in 0..dim {
+        let pr = ph[r] / s;
+        if pr == 0.0 {
+            continue;
+        }
+        let row = &mut p[r * dim..(r + 1) * dim];
+        for (x, &pc) in row.iter_mut().zip(ph.iter()) {
+            *x -= pr * pc;
+        }
+    }
+}
+
+fn at_fixed_point(p: &[f64], previous: &[f64]) -> bool {
+    let scale = p.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let change = p
+        .iter()
+        .zip(previous)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    change <= FIXED_POINT_TOLERANCE * scale
+}

@@ -1,0 +1,193 @@
+//! Archive files (MODEL.md §7): one `[[solution]]` per design with its objective values, and
+//! design-or-archive loading for `coopnav evaluate`.
+
+use super::design::{Design, RawDesign, toml_string};
+use super::location::{ErrorSite, FileError};
+use super::scenario::Scenario;
+use serde::Deserialize;
+use std::fmt::Write as _;
+use toml::Spanned;
+
+/// A design with the objective values written next to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArchivedSolution {
+    pub design: Design,
+    pub sensor_cost: f64,
+    pub communication_cost: f64,
+    pub computation_complexity: f64,
+}
+
+/// Facts about the run that produced an archive (the `[run]` table).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunInfo {
+    pub seed: u64,
+    pub evaluations: u64,
+    pub elapsed_s: f64,
+    pub hypervolume: f64,
+    pub reference_point: [f64; 3],
+    /// The neighbourhood operator's name.
+    pub neighbourhood: String,
+}
+
+/// The contents of an archive file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ArchiveFile {
+    pub scenario: String,
+    pub solutions: Vec<ArchivedSolution>,
+    pub run: Option<RunInfo>,
+}
+
+impl ArchiveFile {
+    /// The archive as TOML text.
+    pub fn to_toml(&self, scenario: &Scenario) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "# coopnav archive: {} Pareto-optimal designs",
+            self.solutions.len()
+        );
+        let _ = writeln!(out, "scenario = {}", toml_string(&self.scenario));
+        if let Some(run) = &self.run {
+            let _ = writeln!(out, "\n[run]");
+            let _ = writeln!(out, "seed = {}", run.seed);
+            let _ = writeln!(out, "evaluations = {}", run.evaluations);
+            let _ = writeln!(out, "elapsed_s = {}", fmt_f64(run.elapsed_s));
+            let _ = writeln!(out, "hypervolume = {}", fmt_f64(run.hypervolume));
+            let rp: Vec<String> = run.reference_point.iter().map(|x| fmt_f64(*x)).collect();
+            let _ = writeln!(
+                out,
+                "reference_point = [{}]  # sensor cost, communication, computation",
+                rp.join(", ")
+            );
+            let _ = writeln!(out, "neighbourhood = {}", toml_string(&run.neighbourhood));
+        }
+        for (k, s) in self.solutions.iter().enumerate() {
+            let _ = writeln!(out, "\n[[solution]]  # {}", k + 1);
+            let _ = writeln!(out, "sensor_cost = {}", fmt_f64(s.sensor_cost));
+            let _ = writeln!(
+                out,
+                "communication_cost = {}",
+                fmt_f64(s.communication_cost)
+            );
+            let _ = writeln!(
+                out,
+                "computation_complexity = {}",
+                fmt_f64(s.computation_complexity)
+            );
+            s.design
+                .write_body(&mut out, scenario, "solution.baseline", "");
+        }
+        out
+    }
+}
+
+/// A float as TOML (always with a decimal point or exponent, round-trip exact).
+pub fn fmt_f64(x: f64) -> String {
+    toml::Value::Float(x).to_string()
+}
+
+#[derive(Deserialize)]
+struct RawArchive {
+    #[serde(default)]
+    scenario: Option<Spanned<toml::Value>>,
+    solution: Vec<Spanned<RawSolution>>,
+}
+
+#[derive(Deserialize)]
+struct RawSolution {
+    sc: Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>,
+    #[serde(default)]
+    baseline: Vec<Spanned<super::design::RawTopology>>,
+    sensor_cost: Spanned<f64>,
+    communication_cost: Spanned<f64>,
+    computation_complexity: Spanned<f64>,
+}
+
+/// Reads and validates an archive file's text.
+pub fn archive_from_toml_str(
+    text: &str,
+    path: &str,
+    scenario: &Scenario,
+) -> Result<ArchiveFile, FileError> {
+    let site = ErrorSite::new(path, text);
+    let raw: RawArchive = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
+    let mut solutions = Vec::with_capacity(raw.solution.len());
+    for (k, s) in raw.solution.into_iter().enumerate() {
+        let prefix = format!("solution[{}].", k + 1);
+        let s = s.into_inner();
+        let raw_design = RawDesign {
+            scenario: None,
+            sc: s.sc,
+            baseline: s.baseline,
+        };
+        let design = raw_design.validate(&site, scenario, &prefix)?;
+        let num = |v: &Spanned<f64>, name: &str| {
+            let x = *v.get_ref();
+            if x.is_finite() && x >= 0.0 {
+                Ok(x)
+            } else {
+                Err(site.at(
+                    format!("{prefix}{name}"),
+                    v.span(),
+                    format!("must be a finite number >= 0, got {x}"),
+                ))
+            }
+        };
+        solutions.push(ArchivedSolution {
+            design,
+            sensor_cost: num(&s.sensor_cost, "sensor_cost")?,
+            communication_cost: num(&s.communication_cost, "communication_cost")?,
+            computation_complexity: num(&s.computation_complexity, "computation_complexity")?,
+        });
+    }
+    let name = match raw.scenario.as_ref().map(|s| s.get_ref()) {
+        Some(toml::Value::String(s)) => s.clone(),
+        _ => scenario.name.clone(),
+    };
+    Ok(ArchiveFile {
+        scenario: name,
+        solutions,
+        run: None,
+    })
+}
+
+/// Reads a design file, or picks solution `index` (1-based) of an archive file.
+pub fn design_or_solution_from_toml_str(
+    text: &str,
+    path: &str,
+    scenario: &Scenario,
+    index: Option<usize>,
+) -> Result<Design, FileError> {
+    let site = ErrorSite::new(path, text);
+    let table: toml::Table = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
+    if table.contains_key("solution") {
+        let archive = archive_from_toml_str(text, path, scenario)?;
+        let count = archive.solutions.len();
+        let k = match index {
+            Some(k) => k,
+            None if count == 1 => 1,
+            None => {
+                return Err(site.nowhere(
+                    "solution",
+                    format!("this is an archive of {count} solutions: pick one with --index K (1 to {count})"),
+                ));
+            }
+        };
+        if k == 0 || k > count {
+            return Err(site.nowhere(
+                "solution",
+                format!(
+                    "--index {k} is out of range: the archive has {count} solutions (1 to {count})"
+                ),
+            ));
+        }
+        return Ok(archive.solutions[k - 1].design.clone());
+    }
+    if let Some(k) = index {
+        return Err(site.nowhere(
+            "",
+            format!("--index {k} was given but this is a design file, not an archive"),
+        ));
+    }
+    Design::from_toml_str(text, path, scenario)
+}

@@ -1,0 +1,128 @@
+//! Errors that point into a file: the file, the key and, where known, the line and column.
+
+use std::fmt;
+
+/// A problem found while reading a scenario, design or archive file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FileError {
+    /// The file as the user named it.
+    pub path: String,
+    /// The key or entry at fault, in dotted form (`baseline[2].mt[1][3][2]`); empty when the
+    /// whole file is at fault.
+    pub key: String,
+    /// 1-based line and column, where the file gives them.
+    pub position: Option<(usize, usize)>,
+    /// What is wrong, in words.
+    pub message: String,
+}
+
+impl fmt::Display for FileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path)?;
+        if let Some((line, col)) = self.position {
+            write!(f, ":{line}:{col}")?;
+        }
+        if !self.key.is_empty() {
+            write!(f, ": key `{}`", self.key)?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for FileError {}
+
+/// Turns byte offsets of a source text into 1-based line and column numbers.
+#[derive(Debug, Clone)]
+pub struct SourceMap<'a> {
+    text: &'a str,
+}
+
+impl<'a> SourceMap<'a> {
+    /// A map over `text`.
+    pub fn new(text: &'a str) -> Self {
+        Self { text }
+    }
+
+    /// Line and column (1-based, columns in characters) of byte `offset`.
+    pub fn position(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let before = self.text.get(..offset).unwrap_or(self.text);
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |p| p + 1);
+        let col = before.get(line_start..).map_or(0, |s| s.chars().count()) + 1;
+        (line, col)
+    }
+}
+
+/// Collects the context needed to build [`FileError`]s for one file.
+#[derive(Debug, Clone)]
+pub struct ErrorSite<'a> {
+    path: &'a str,
+    map: SourceMap<'a>,
+}
+
+impl<'a> ErrorSite<'a> {
+    /// Errors about `path`, whose text is `text`.
+    pub fn new(path: &'a str, text: &'a str) -> Self {
+        Self {
+            path,
+            map: SourceMap::new(text),
+        }
+    }
+
+    /// An error at byte range `span` of the file, about `key`.
+    pub fn at(
+        &self,
+        key: impl Into<String>,
+        span: std::ops::Range<usize>,
+        message: impl Into<String>,
+    ) -> FileError {
+        FileError {
+            path: self.path.to_string(),
+            key: key.into(),
+            position: Some(self.map.position(span.start)),
+            message: message.into(),
+        }
+    }
+
+    /// An error about `key` with no position.
+    pub fn nowhere(&self, key: impl Into<String>, message: impl Into<String>) -> FileError {
+        FileError {
+            path: self.path.to_string(),
+            key: key.into(),
+            position: None,
+            message: message.into(),
+        }
+    }
+
+    /// Wraps a TOML syntax or type error, keeping its position.
+    pub fn from_toml(&self, err: &toml::de::Error) -> FileError {
+        let position = err.span().map(|s| self.map.position(s.start));
+        let mut message = err.message().trim().to_string();
+        if message.is_empty() {
+            message = "invalid TOML".to_string();
+        }
+        FileError {
+            path: self.path.to_string(),
+            key: String::new(),
+            position,
+            message,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positions_are_one_based_lines_and_columns() {
+        let m = SourceMap::new("ab\ncdé\nf");
+        assert_eq!(m.position(0), (1, 1));
+        assert_eq!(m.position(1), (1, 2));
+        assert_eq!(m.position(3), (2, 1));
+        assert_eq!(m.position(7), (2, 4));
+        assert_eq!(m.position(8), (3, 1));
+        assert_eq!(m.position(100), (3, 2));
+    }
+}

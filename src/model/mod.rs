@@ -1,0 +1,32 @@
+//! The problem as data: scenarios, designs and archives, their file forms and validation.
+//! No maths and no terminal here; the only I/O is reading a named file's text.
+
+pub mod archive_file;
+pub mod design;
+pub mod location;
+pub mod scenario;
+
+pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo};
+pub use design::{Design, SensorConfig, Topology};
+pub use location::FileError;
+pub use scenario::{Baseline, Criterion, Neighbourhood, Scenario, SensorKind};
+
+/// Reads a file's text, turning I/O and encoding failures into a [`FileError`].
+pub fn read_text(path: &std::path::Path) -> Result<String, FileError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| FileError {
+        path: shown.clone(),
+        key: String::new(),
+        position: None,
+        message: format!("cannot read the file: {e}"),
+    })?;
+    String::from_utf8(bytes).map_err(|e| FileError {
+        path: shown,
+        key: String::new(),
+        position: None,
+        message: format!(
+            "the file is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}

@@ -1,0 +1,792 @@
+//! The problem as data: dynamics, agents, the sensor catalogue, baselines and optimizer options
+//! (MODEL.md §1), with the reading and validation of scenario files.
+
+use super::location::{ErrorSite, FileError};
+use serde::Deserialize;
+use toml::Spanned;
+
+/// The largest number of UAVs a scenario may have (UAV sets are 64-bit masks).
+pub const MAX_AGENTS: usize = 64;
+
+/// The scenario embedded in the binary: the paper's Table 4 setting.
+pub const PAPER_SCENARIO: &str = include_str!("../../scenarios/paper-3uav.toml");
+
+/// A complete problem: what flies, what can be fitted, and what accuracy is required when.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub dynamics: Dynamics,
+    pub agents: Vec<Agent>,
+    pub sensors: SensorCatalogue,
+    pub baselines: Vec<Baseline>,
+    pub optimizer: OptimizerSettings,
+}
+
+/// The discrete Wiener-process acceleration model and the analysis window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dynamics {
+    /// Sampling interval in seconds.
+    pub dt: f64,
+    /// q: variance of the acceleration increment per step, both axes.
+    pub accel_noise: f64,
+    /// Epochs 1..=horizon_steps are analysed.
+    pub horizon_steps: usize,
+    /// The requirement is checked on epochs settle_steps..=horizon_steps.
+    pub settle_steps: usize,
+}
+
+/// One UAV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Agent {
+    pub name: String,
+    /// True initial state [px, vx, ax, py, vy, ay].
+    pub state: [f64; 6],
+    /// Initial estimate (Monte Carlo simulation only).
+    pub estimate: [f64; 6],
+    /// P0 block = initial_variance * I6.
+    pub initial_variance: f64,
+    /// Heading in rad, known exactly.
+    pub heading: f64,
+}
+
+/// Which sensor a catalogue entry describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SensorKind {
+    Gnss,
+    Uwb,
+    Vision,
+}
+
+impl SensorKind {
+    /// All kinds, in SC row order.
+    pub const ALL: [SensorKind; 3] = [SensorKind::Gnss, SensorKind::Uwb, SensorKind::Vision];
+
+    /// The key used in files.
+    pub fn key(self) -> &'static str {
+        match self {
+            SensorKind::Gnss => "gnss",
+            SensorKind::Uwb => "uwb",
+            SensorKind::Vision => "vision",
+        }
+    }
+}
+
+/// Cost per level and the level-1 variance of one sensor type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorType {
+    /// Cost of levels 0..=Lmax.
+    pub cost: Vec<f64>,
+    /// Level-1 variance; level L has reference_variance / L.
+    pub reference_variance: f64,
+}
+
+impl SensorType {
+    /// The highest level.
+    pub fn max_level(&self) -> u8 {
+        // Validation keeps the list between 2 and 256 entries.
+        (self.cost.len().saturating_sub(1)).min(u8::MAX as usize) as u8
+    }
+
+    /// Noise variance of level `level` (>= 1).
+    pub fn variance(&self, level: u8) -> f64 {
+        self.reference_variance / f64::from(level.max(1))
+    }
+
+    /// Cost of level `level`.
+    pub fn cost_of(&self, level: u8) -> f64 {
+        self.cost.get(usize::from(level)).copied().unwrap_or(0.0)
+    }
+}
+
+/// The sensor catalogue.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorCatalogue {
+    pub gnss: SensorType,
+    pub uwb: SensorType,
+    pub vision: SensorType,
+}
+
+impl SensorCatalogue {
+    /// The entry of `kind`.
+    pub fn get(&self, kind: SensorKind) -> &SensorType {
+        match kind {
+            SensorKind::Gnss => &self.gnss,
+            SensorKind::Uwb => &self.uwb,
+            SensorKind::Vision => &self.vision,
+        }
+    }
+
+    /// The highest level, common to all three types.
+    pub fn max_level(&self) -> u8 {
+        self.gnss.max_level()
+    }
+}
+
+/// How a UAV's covariance is compared with its requirement (MODEL.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Criterion {
+    /// P <= Req in the Loewner order: lambda_max(W P W) <= 1.
+    #[default]
+    Loewner,
+    /// Every variance below its bound: max_d P[d,d] / req[d] <= 1.
+    Diagonal,
+}
+
+impl Criterion {
+    /// The name used in files.
+    pub fn key(self) -> &'static str {
+        match self {
+            Criterion::Loewner => "loewner",
+            Criterion::Diagonal => "diagonal",
+        }
+    }
+}
+
+/// One flight phase with its own requirement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baseline {
+    pub name: String,
+    /// The weight as written (positive); see [`Scenario::normalized_weights`].
+    pub weight: f64,
+    /// Diagonal of Req, in state order [px, vx, ax, py, vy, ay].
+    pub requirement: [f64; 6],
+    pub criterion: Criterion,
+}
+
+/// Which neighbourhood operator the annealer uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Neighbourhood {
+    /// The paper's operator: every gene changes with probability p_nbhd.
+    Paper,
+    /// coopnav's default: a few genes change, adapted to the encoding length (docs/model.md).
+    #[default]
+    Adaptive,
+}
+
+impl Neighbourhood {
+    /// The name used in files and on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            Neighbourhood::Paper => "paper",
+            Neighbourhood::Adaptive => "adaptive",
+        }
+    }
+
+    /// Parses a name used in files and on the command line.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "paper" => Some(Neighbourhood::Paper),
+            "adaptive" => Some(Neighbourhood::Adaptive),
+            _ => None,
+        }
+    }
+}
+
+/// The `[optimizer]` table (MODEL.md §1 and §6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizerSettings {
+    pub p_nbhd: f64,
+    pub initial_temperature: f64,
+    pub min_temperature: f64,
+    pub cooling: f64,
+    pub inner_iterations: usize,
+    pub normalization_samples: usize,
+    pub seed: u64,
+    /// coopnav's own key: the neighbourhood operator.
+    pub neighbourhood: Neighbourhood,
+}
+
+impl Default for OptimizerSettings {
+    fn default() -> Self {
+        Self {
+            p_nbhd: 0.35,
+            initial_temperature: 1000.0,
+            min_temperature: 0.5,
+            cooling: 0.95,
+            inner_iterations: 100,
+            normalization_samples: 20,
+            seed: 1,
+            neighbourhood: Neighbourhood::default(),
+        }
+    }
+}
+
+impl Scenario {
+    /// Number of UAVs.
+    pub fn n(&self) -> usize {
+        self.agents.len()
+    }
+
+    /// Baseline weights normalised to sum to 1.
+    pub fn normalized_weights(&self) -> Vec<f64> {
+        let total: f64 = self.baselines.iter().map(|b| b.weight).sum();
+        self.baselines.iter().map(|b| b.weight / total).collect()
+    }
+
+    /// The paper's scenario, embedded in the binary.
+    pub fn paper() -> Scenario {
+        match Scenario::from_toml_str(PAPER_SCENARIO, "<embedded paper-3uav.toml>") {
+            Ok(s) => s,
+            // The embedded file is checked by a unit test; this branch cannot be reached.
+            Err(e) => unreachable!("embedded scenario is invalid: {e}"),
+        }
+    }
+
+    /// Reads and validates a scenario from TOML text; `path` names the file in messages.
+    pub fn from_toml_str(text: &str, path: &str) -> Result<Scenario, FileError> {
+        let site = ErrorSite::new(path, text);
+        let raw: RawScenario = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
+        raw.validate(&site)
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn load(path: &std::path::Path) -> Result<Scenario, FileError> {
+        let shown = path.display().to_string();
+        let text = super::read_text(path)?;
+        Scenario::from_toml_str(&text, &shown)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// File form
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: Spanned<String>,
+    #[serde(default)]
+    description: Option<String>,
+    dynamics: RawDynamics,
+    #[serde(default)]
+    agent: Vec<Spanned<RawAgent>>,
+    sensors: RawSensors,
+    #[serde(default)]
+    baseline: Vec<Spanned<RawBaseline>>,
+    #[serde(default)]
+    optimizer: Option<RawOptimizer>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDynamics {
+    dt: Spanned<f64>,
+    accel_noise: Spanned<f64>,
+    horizon_steps: Spanned<i64>,
+    settle_steps: Spanned<i64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAgent {
+    name: Spanned<String>,
+    state: Spanned<Vec<Spanned<f64>>>,
+    #[serde(default)]
+    estimate: Option<Spanned<Vec<Spanned<f64>>>>,
+    initial_variance: Spanned<f64>,
+    #[serde(default)]
+    heading: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSensors {
+    gnss: Spanned<RawSensorType>,
+    uwb: Spanned<RawSensorType>,
+    vision: Spanned<RawSensorType>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSensorType {
+    cost: Spanned<Vec<Spanned<f64>>>,
+    reference_variance: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBaseline {
+    name: Spanned<String>,
+    weight: Spanned<f64>,
+    requirement: Spanned<toml::Value>,
+    #[serde(default)]
+    criterion: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOptimizer {
+    p_nbhd: Option<Spanned<f64>>,
+    initial_temperature: Option<Spanned<f64>>,
+    min_temperature: Option<Spanned<f64>>,
+    cooling: Option<Spanned<f64>>,
+    inner_iterations: Option<Spanned<i64>>,
+    normalization_samples: Option<Spanned<i64>>,
+    seed: Option<Spanned<i64>>,
+    neighbourhood: Option<Spanned<String>>,
+}
+
+/// A finite number > 0.
+fn positive(site: &ErrorSite, key: &str, v: &Spanned<f64>) -> Result<f64, FileError> {
+    let x = *v.get_ref();
+    if !x.is_finite() || x <= 0.0 {
+        return Err(site.at(
+            key,
+            v.span(),
+            format!("must be a finite number > 0, got {x}"),
+        ));
+    }
+    Ok(x)
+}
+
+/// A finite number.
+fn finite(site: &ErrorSite, key: &str, v: &Spanned<f64>) -> Result<f64, FileError> {
+    let x = *v.get_ref();
+    if !x.is_finite() {
+        return Err(site.at(key, v.span(), format!("must be a finite number, got {x}")));
+    }
+    Ok(x)
+}
+
+fn state6(
+    site: &ErrorSite,
+    key: &str,
+    v: &Spanned<Vec<Spanned<f64>>>,
+) -> Result<[f64; 6], FileError> {
+    let items = v.get_ref();
+    if items.len() != 6 {
+        return Err(site.at(
+            key,
+            v.span(),
+            format!(
+                "must have 6 entries [px, vx, ax, py, vy, ay], got {}",
+                items.len()
+            ),
+        ));
+    }
+    let mut out = [0.0; 6];
+    for (d, item) in items.iter().enumerate() {
+        out[d] = finite(site, &format!("{key}[{}]", d + 1), item)?;
+    }
+    Ok(out)
+}
+
+impl RawScenario {
+    fn validate(self, site: &ErrorSite) -> Result<Scenario, FileError> {
+        let name = self.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return Err(site.at("name", self.name.span(), "must not be empty"));
+        }
+        let dynamics = self.dynamics.validate(site)?;
+        if self.agent.is_empty() {
+            return Err(site.nowhere("agent", "at least one [[agent]] is required"));
+        }
+        if self.agent.len() > MAX_AGENTS {
+            return Err(site.at(
+                "agent",
+                self.agent[MAX_AGENTS].span(),
+                format!("at most {MAX_AGENTS} agents are supported"),
+            ));
+        }
+        let agents = self
+            .agent
+            .iter()
+            .enumerate()
+            .map(|(i, a)| a.get_ref().validate(site, i + 1))
+            .collect::<Result<Vec<_>, _>>()?;
+        let sensors = self.sensors.validate(site)?;
+        if self.baseline.is_empty() {
+            return Err(site.nowhere("baseline", "at least one [[baseline]] is required"));
+        }
+        let baselines = self
+            .baseline
+            .iter()
+            .enumerate()
+            .map(|(i, b)| b.get_ref().validate(site, i + 1))
+            .collect::<Result<Vec<_>, _>>()?;
+        let optimizer = match self.optimizer {
+            Some(o) => o.validate(site)?,
+            None => OptimizerSettings::default(),
+        };
+        Ok(Scenario {
+            name,
+            description: self.description.unwrap_or_default(),
+            dynamics,
+            agents,
+            sensors,
+            baselines,
+            optimizer,
+        })
+    }
+}
+
+impl RawDynamics {
+    fn validate(&self, site: &ErrorSite) -> Result<Dynamics, FileError> {
+        let dt = positive(site, "dynamics.dt", &self.dt)?;
+        let accel_noise = positive(site, "dynamics.accel_noise", &self.accel_noise)?;
+        let horizon = *self.horizon_steps.get_ref();
+        if !(1..=1_000_000).contains(&horizon) {
+            return Err(site.at(
+                "dynamics.horizon_steps",
+                self.horizon_steps.span(),
+                format!("must be a whole number from 1 to 1000000, got {horizon}"),
+            ));
+        }
+        let settle = *self.settle_steps.get_ref();
+        if settle < 1 {
+            return Err(site.at(
+                "dynamics.settle_steps",
+                self.settle_steps.span(),
+                format!("must be a whole number >= 1 (epochs are numbered from 1), got {settle}"),
+            ));
+        }
+        if settle > horizon {
+            return Err(site.at(
+                "dynamics.settle_steps",
+                self.settle_steps.span(),
+                format!("must not exceed dynamics.horizon_steps ({horizon}), got {settle}"),
+            ));
+        }
+        Ok(Dynamics {
+            dt,
+            accel_noise,
+            horizon_steps: horizon as usize,
+            settle_steps: settle as usize,
+        })
+    }
+}
+
+impl RawAgent {
+    fn validate(&self, site: &ErrorSite, index: usize) -> Result<Agent, FileError> {
+        let key = format!("agent[{index}]");
+        let name = self.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return Err(site.at(format!("{key}.name"), self.name.span(), "must not be empty"));
+        }
+        let state = state6(site, &format!("{key}.state"), &self.state)?;
+        let estimate = match &self.estimate {
+            Some(e) => state6(site, &format!("{key}.estimate"), e)?,
+            None => state,
+        };
+        let initial_variance = positive(
+            site,
+            &format!("{key}.initial_variance"),
+            &self.initial_variance,
+        )?;
+        let heading = match &self.heading {
+            Some(h) => finite(site, &format!("{key}.heading"), h)?,
+            None => 0.0,
+        };
+        Ok(Agent {
+            name,
+            state,
+            estimate,
+            initial_variance,
+            heading,
+        })
+    }
+}
+
+impl RawSensors {
+    fn validate(&self, site: &ErrorSite) -> Result<SensorCatalogue, FileError> {
+        let gnss = self.gnss.get_ref().validate(site, "sensors.gnss")?;
+        let uwb = self.uwb.get_ref().validate(site, "sensors.uwb")?;
+        let vision = self.vision.get_ref().validate(site, "sensors.vision")?;
+        for (key, s, raw) in [
+            ("sensors.uwb", &uwb, &self.uwb),
+            ("sensors.vision", &vision, &self.vision),
+        ] {
+            if s.cost.len() != gnss.cost.len() {
+                return Err(site.at(
+                    format!("{key}.cost"),
+                    raw.get_ref().cost.span(),
+                    format!(
+                        "every level list must have the same length: sensors.gnss.cost has {}, this has {}",
+                        gnss.cost.len(),
+                        s.cost.len()
+                    ),
+                ));
+            }
+        }
+        Ok(SensorCatalogue { gnss, uwb, vision })
+    }
+}
+
+impl RawSensorType {
+    fn validate(&self, site: &ErrorSite, key: &str) -> Result<SensorType, FileError> {
+        let items = self.cost.get_ref();
+        if items.len() < 2 || items.len() > 256 {
+            return Err(site.at(
+                format!("{key}.cost"),
+                self.cost.span(),
+                format!(
+                    "must list the cost of levels 0..Lmax (2 to 256 entries), got {}",
+                    items.len()
+                ),
+            ));
+        }
+        let mut cost = Vec::with_capacity(items.len());
+        for (l, c) in items.iter().enumerate() {
+            let k = format!("{key}.cost[{}]", l + 1);
+            let x = finite(site, &k, c)?;
+            if x < 0.0 {
+                return Err(site.at(k, c.span(), format!("a cost must not be negative, got {x}")));
+            }
+            cost.push(x);
+        }
+        let reference_variance = positive(
+            site,
+            &format!("{key}.reference_variance"),
+            &self.reference_variance,
+        )?;
+        Ok(SensorType {
+            cost,
+            reference_variance,
+        })
+    }
+}
+
+impl RawBaseline {
+    fn validate(&self, site: &ErrorSite, index: usize) -> Result<Baseline, FileError> {
+        let key = format!("baseline[{index}]");
+        let name = self.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return Err(site.at(format!("{key}.name"), self.name.span(), "must not be empty"));
+        }
+        let weight = positive(site, &format!("{key}.weight"), &self.weight)?;
+        let requirement = requirement(site, &format!("{key}.requirement"), &self.requirement)?;
+        let criterion = match &self.criterion {
+            None => Criterion::Loewner,
+            Some(c) => match c.get_ref().as_str() {
+                "loewner" => Criterion::Loewner,
+                "diagonal" => Criterion::Diagonal,
+                other => {
+                    return Err(site.at(
+                        format!("{key}.criterion"),
+                        c.span(),
+                        format!("must be \"loewner\" or \"diagonal\", got \"{other}\""),
+                    ));
+                }
+            },
+        };
+        Ok(Baseline {
+            name,
+            weight,
+            requirement,
+            criterion,
+        })
+    }
+}
+
+/// A requirement: one positive number r (Req = r I6) or six positive diagonal entries.
+fn requirement(
+    site: &ErrorSite,
+    key: &str,
+    v: &Spanned<toml::Value>,
+) -> Result<[f64; 6], FileError> {
+    let bad = |msg: String| site.at(key, v.span(), msg);
+    let number = |x: &toml::Value| match x {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(f) => Some(*f),
+        _ => None,
+    };
+    let check = |x: f64, what: &str| {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(bad(format!("{what} must be a finite number > 0, got {x}")))
+        }
+    };
+    match v.get_ref() {
+        toml::Value::Array(items) => {
+            if items.len() != 6 {
+                return Err(bad(format!(
+                    "must be one number or a list of six (px, vx, ax, py, vy, ay), got a list of {}",
+                    items.len()
+                )));
+            }
+            let mut out = [0.0; 6];
+            for (d, item) in items.iter().enumerate() {
+                let x = number(item).ok_or_else(|| {
+                    bad(format!(
+                        "entry {} must be a number, got {}",
+                        d + 1,
+                        item.type_str()
+                    ))
+                })?;
+                out[d] = check(x, &format!("entry {}", d + 1))?;
+            }
+            Ok(out)
+        }
+        other => match number(other) {
+            Some(x) => Ok([check(x, "the requirement")?; 6]),
+            None => Err(bad(format!(
+                "must be one number or a list of six numbers, got {}",
+                other.type_str()
+            ))),
+        },
+    }
+}
+
+impl RawOptimizer {
+    fn validate(&self, site: &ErrorSite) -> Result<OptimizerSettings, FileError> {
+        let mut o = OptimizerSettings::default();
+        if let Some(p) = &self.p_nbhd {
+            let x = positive(site, "optimizer.p_nbhd", p)?;
+            if x > 1.0 {
+                return Err(site.at(
+                    "optimizer.p_nbhd",
+                    p.span(),
+                    format!("must be in (0, 1], got {x}"),
+                ));
+            }
+            o.p_nbhd = x;
+        }
+        if let Some(t) = &self.initial_temperature {
+            o.initial_temperature = positive(site, "optimizer.initial_temperature", t)?;
+        }
+        if let Some(t) = &self.min_temperature {
+            o.min_temperature = positive(site, "optimizer.min_temperature", t)?;
+        }
+        if o.min_temperature > o.initial_temperature {
+            let span = self
+                .min_temperature
+                .as_ref()
+                .or(self.initial_temperature.as_ref())
+                .map(|s| s.span());
+            let msg = format!(
+                "optimizer.min_temperature ({}) must not exceed optimizer.initial_temperature ({})",
+                o.min_temperature, o.initial_temperature
+            );
+            return Err(match span {
+                Some(s) => site.at("optimizer.min_temperature", s, msg),
+                None => site.nowhere("optimizer.min_temperature", msg),
+            });
+        }
+        if let Some(c) = &self.cooling {
+            let x = positive(site, "optimizer.cooling", c)?;
+            if x >= 1.0 {
+                return Err(site.at(
+                    "optimizer.cooling",
+                    c.span(),
+                    format!("must be in (0, 1), got {x}"),
+                ));
+            }
+            o.cooling = x;
+        }
+        if let Some(n) = &self.inner_iterations {
+            o.inner_iterations = count(site, "optimizer.inner_iterations", n, 1)?;
+        }
+        if let Some(n) = &self.normalization_samples {
+            o.normalization_samples = count(site, "optimizer.normalization_samples", n, 2)?;
+        }
+        if let Some(s) = &self.seed {
+            let x = *s.get_ref();
+            if x < 0 {
+                return Err(site.at(
+                    "optimizer.seed",
+                    s.span(),
+                    format!("must be a whole number >= 0, got {x}"),
+                ));
+            }
+            o.seed = x as u64;
+        }
+        if let Some(n) = &self.neighbourhood {
+            o.neighbourhood = Neighbourhood::parse(n.get_ref()).ok_or_else(|| {
+                site.at(
+                    "optimizer.neighbourhood",
+                    n.span(),
+                    format!("must be \"adaptive\" or \"paper\", got \"{}\"", n.get_ref()),
+                )
+            })?;
+        }
+        Ok(o)
+    }
+}
+
+fn count(site: &ErrorSite, key: &str, v: &Spanned<i64>, min: i64) -> Result<usize, FileError> {
+    let x = *v.get_ref();
+    if x < min || x > 100_000_000 {
+        return Err(site.at(
+            key,
+            v.span(),
+            format!("must be a whole number from {min} to 100000000, got {x}"),
+        ));
+    }
+    Ok(x as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_paper_scenario_is_table_4() {
+        let s = Scenario::from_toml_str(PAPER_SCENARIO, "paper").unwrap();
+        assert_eq!(s.n(), 3);
+        assert_eq!(s.agents[1].state, [2.0, 0.0, 1.0, 0.0, 1.0, 1.0]);
+        assert_eq!(s.agents[2].estimate, [5.0, 2.0, 3.0, 4.0, 3.0, 3.0]);
+        assert_eq!(s.sensors.gnss.cost, vec![0.0, 250.0, 350.0, 450.0]);
+        assert_eq!(s.baselines[0].requirement, [0.23; 6]);
+        assert_eq!(s.baselines[1].weight, 0.3);
+        assert_eq!(s.optimizer.p_nbhd, 0.35);
+        assert_eq!(s.optimizer.neighbourhood, Neighbourhood::Adaptive);
+    }
+
+    fn err(text: &str) -> FileError {
+        Scenario::from_toml_str(text, "s.toml").unwrap_err()
+    }
+
+    fn with(replace: &str, by: &str) -> String {
+        assert!(PAPER_SCENARIO.contains(replace), "{replace}");
+        PAPER_SCENARIO.replacen(replace, by, 1)
+    }
+
+    #[test]
+    fn bad_values_name_key_and_line() {
+        let e = err(&with(
+            "reference_variance = 1.0",
+            "reference_variance = -1.0",
+        ));
+        assert_eq!(e.key, "sensors.gnss.reference_variance");
+        assert!(e.position.is_some());
+        let e = err(&with("weight = 0.7", "weight = 0"));
+        assert_eq!(e.key, "baseline[1].weight");
+        let e = err(&with("settle_steps = 100", "settle_steps = 300"));
+        assert_eq!(e.key, "dynamics.settle_steps");
+        let e = err(&with("requirement = 0.17", "requirement = [1, 2]"));
+        assert_eq!(e.key, "baseline[2].requirement");
+        let line = e.position.unwrap().0;
+        let expected = PAPER_SCENARIO
+            .lines()
+            .position(|l| l.contains("requirement = 0.17"))
+            .unwrap()
+            + 1;
+        assert_eq!(line, expected);
+    }
+
+    #[test]
+    fn unknown_and_missing_keys_are_refused() {
+        let e = err(&with("accel_noise", "acel_noise"));
+        assert!(e.message.contains("acel_noise"), "{e}");
+        assert!(e.position.is_some());
+        let e = err(&with("horizon_steps = 200", "horizon_steps = 200.5"));
+        assert!(e.position.is_some(), "{e}");
+    }
+
+    #[test]
+    fn level_lists_must_agree() {
+        let e = err(&with("cost = [0, 100, 150, 200]", "cost = [0, 100, 150]"));
+        assert_eq!(e.key, "sensors.uwb.cost");
+    }
+
+    #[test]
+    fn requirement_forms() {
+        let s = Scenario::from_toml_str(
+            &with("requirement = 0.17", "requirement = [1, 2, 3, 4, 5, 6.5]"),
+            "s",
+        )
+        .unwrap();
+        assert_eq!(s.baselines[1].requirement, [1.0, 2.0, 3.0, 4.0, 5.0, 6.5]);
+    }
+}
