@@ -1,5 +1,14 @@
 //! coopnav: offline design of the sensor configuration and integration architecture of a
-//! multi-UAV cooperative navigation system (see `docs/model.md` and MODEL.md).
+//! multi-UAV cooperative navigation system (MODEL.md; choices in `docs/model.md`).
+//!
+//! Layers, each depending only on those above it: [`model`] (the problem as data, file forms),
+//! [`eval`] (covariance analysis and objectives), [`optimize`] (MOSA), [`worker`] (the optimizer
+//! on a thread), [`simulate`] (Monte Carlo validation), then the shells [`cli`] and [`tui`].
 
+pub mod cli;
 pub mod eval;
 pub mod model;
+pub mod optimize;
+pub mod simulate;
+pub mod tui;
+pub mod worker;

@@ -1,1 +1,5 @@
-fn main() {}
+//! The `coopnav` binary: a thin shell over the library (see `coopnav --help`).
+
+fn main() {
+    std::process::exit(coopnav::cli::main());
+}

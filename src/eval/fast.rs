@@ -94,6 +94,13 @@ impl Evaluator {
         &self.scenario
     }
 
+    /// Forgets every cached filter recursion and baseline result.
+    pub fn clear_caches(&mut self) {
+        self.local_cache.clear();
+        self.local_doubles = 0;
+        self.baseline_cache.clear();
+    }
+
     /// Work counters so far.
     pub fn stats(&self) -> EvaluatorStats {
         self.stats

@@ -1,0 +1,141 @@
+//! `coopnav evaluate`: one design against a scenario, as the MODEL.md §7 JSON or a report.
+
+use super::{CliResult, EvaluateArgs};
+use crate::eval::{Evaluation, Evaluator, baseline_structure};
+use crate::model::archive_file::design_or_solution_from_toml_str;
+use crate::model::{Design, Scenario, read_text};
+use serde_json::json;
+use std::fmt::Write as _;
+
+/// Runs the command.
+pub fn run(args: EvaluateArgs) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    let design = load_design(&args.design, &scenario, args.index)?;
+    let evaluation = Evaluator::new(&scenario).evaluate(&design);
+    if args.json {
+        println!("{}", to_json(&scenario, &evaluation));
+    } else {
+        print!("{}", report(&scenario, &design, &evaluation));
+    }
+    Ok(())
+}
+
+/// Loads a design file, or solution `index` of an archive file.
+pub fn load_design(
+    path: &std::path::Path,
+    scenario: &Scenario,
+    index: Option<usize>,
+) -> Result<Design, super::CliError> {
+    let text = read_text(path)?;
+    Ok(design_or_solution_from_toml_str(
+        &text,
+        &path.display().to_string(),
+        scenario,
+        index,
+    )?)
+}
+
+/// The MODEL.md §7 JSON object.
+pub fn to_json(scenario: &Scenario, e: &Evaluation) -> serde_json::Value {
+    let weights = scenario.normalized_weights();
+    let baselines: Vec<serde_json::Value> = e
+        .baselines
+        .iter()
+        .enumerate()
+        .map(|(b, be)| {
+            json!({
+                "name": scenario.baselines[b].name,
+                "weight": weights[b],
+                "feasible": be.feasible(),
+                "architecture": be.architecture.name(),
+                "communication_cost": be.communication_cost,
+                "computation_complexity": be.computation_complexity,
+                "worst_ratio": be.worst_ratio,
+                "worst_variance": be.worst_variance,
+            })
+        })
+        .collect();
+    json!({
+        "feasible": e.feasible(),
+        "sensor_cost": e.sensor_cost,
+        "communication_cost": e.communication_cost,
+        "computation_complexity": e.computation_complexity,
+        "baselines": baselines,
+    })
+}
+
+/// The readable report.
+pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
+    let mut out = String::new();
+    let weights = scenario.normalized_weights();
+    let verdict = if e.feasible() {
+        "FEASIBLE"
+    } else {
+        "INFEASIBLE"
+    };
+    let _ = writeln!(out, "Design on scenario `{}`: {verdict}", scenario.name);
+    let _ = writeln!(out, "  sensor cost             {}", e.sensor_cost);
+    let _ = writeln!(
+        out,
+        "  communication cost      {:.4} items/epoch (weighted)",
+        e.communication_cost
+    );
+    let _ = writeln!(
+        out,
+        "  computation complexity  {:.4} (weighted)",
+        e.computation_complexity
+    );
+    for (b, (be, t)) in e.baselines.iter().zip(&design.topologies).enumerate() {
+        let base = &scenario.baselines[b];
+        let st = baseline_structure(scenario, &design.sc, t);
+        let _ = writeln!(
+            out,
+            "\nBaseline {} `{}` (weight {:.4}, {} criterion): {}",
+            b + 1,
+            base.name,
+            weights[b],
+            base.criterion.key(),
+            if be.feasible() { "met" } else { "NOT met" }
+        );
+        let _ = writeln!(out, "  architecture            {}", be.architecture.name());
+        let _ = writeln!(out, "  communication cost      {}", be.communication_cost);
+        let _ = writeln!(
+            out,
+            "  computation complexity  {}",
+            be.computation_complexity
+        );
+        for f in &st.filters {
+            let uavs: Vec<String> = f.members().iter().map(|i| (i + 1).to_string()).collect();
+            let names = |idx: &[usize]| {
+                if idx.is_empty() {
+                    "none".to_string()
+                } else {
+                    idx.iter()
+                        .map(|&k| st.measurements[k].label())
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                }
+            };
+            let _ = writeln!(
+                out,
+                "  filter on UAV {} estimates UAV {}",
+                f.host + 1,
+                uavs.join(", ")
+            );
+            let _ = writeln!(out, "    local:       {}", names(&f.local));
+            let _ = writeln!(out, "    interaction: {}", names(&f.interaction));
+        }
+        let _ = writeln!(out, "  worst ratio (<= 1 meets the requirement):");
+        for (i, r) in be.uav_ratio.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "    UAV {} {:<12} {:>12.6}  {}",
+                i + 1,
+                scenario.agents[i].name,
+                r,
+                if *r <= 1.0 { "pass" } else { "FAIL" }
+            );
+        }
+    }
+    out
+}

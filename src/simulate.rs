@@ -1,0 +1,1 @@
+//! Monte Carlo validation of a design (issue 5).

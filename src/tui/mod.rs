@@ -1,0 +1,1 @@
+//! The terminal explorer: app state + update (plain Rust), views, event loop.
