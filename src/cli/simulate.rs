@@ -1,10 +1,107 @@
-//! `coopnav simulate` (not built yet).
+//! `coopnav simulate`: Monte Carlo validation of one design, as a table or JSON.
 
-use super::CliResult;
+use super::evaluate::load_design;
+use super::{CliError, CliResult, SimulateArgs};
+use crate::model::Scenario;
+use crate::simulate::{SimulationReport, simulate};
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write as _};
 
 /// Runs the command.
-pub fn run(_args: super::SimulateArgs) -> CliResult {
-    Err(super::CliError::failure(
-        "`coopnav simulate` is not built yet",
-    ))
+pub fn run(args: SimulateArgs) -> CliResult {
+    let scenario = Scenario::load(&args.scenario)?;
+    let design = load_design(&args.design, &scenario, args.index)?;
+    if args.runs == 0 {
+        return Err(CliError::input("--runs must be at least 1"));
+    }
+    let show_progress = std::io::stderr().is_terminal();
+    let progress = |done: usize, total: usize| {
+        if show_progress {
+            let mut err = std::io::stderr().lock();
+            let _ = write!(err, "\rsimulating: {done}/{total} runs");
+            let _ = err.flush();
+        }
+    };
+    let report = simulate(&scenario, &design, args.runs, args.seed, &progress);
+    if show_progress {
+        eprint!("\r\x1b[2K");
+    }
+    if args.json {
+        let text = serde_json::to_string(&report)
+            .map_err(|e| CliError::failure(format!("cannot write JSON: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", table(&scenario, &report));
+    }
+    Ok(())
+}
+
+/// The readable report.
+pub fn table(scenario: &Scenario, r: &SimulationReport) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Monte Carlo validation on scenario `{}`: {} runs per baseline, seed {}, window epochs {}..={}",
+        scenario.name, r.runs, r.seed, r.first_epoch, r.last_epoch
+    );
+    let _ = writeln!(
+        out,
+        "NEES: 6 states, averaged over the runs at each epoch; 95% bounds [{:.3}, {:.3}]",
+        r.nees_lower, r.nees_upper
+    );
+    let yes = |b: bool| if b { "yes" } else { "NO" };
+    for (b, bv) in r.baselines.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "\nBaseline {} `{}` ({}): filters consistent: {}; requirement met in simulation: {} (covariance analysis: {})",
+            b + 1,
+            bv.name,
+            bv.architecture.name(),
+            yes(bv.consistent),
+            yes(bv.requirement_met),
+            yes(bv.predicted_requirement_met)
+        );
+        let _ = writeln!(
+            out,
+            "  UAV  rms pos  pred pos  rms vel  pred vel   excess  NEES mean  NEES max  inside  above  ratio sim  ratio pred"
+        );
+        for (i, u) in bv.uavs.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "  {:>3}  {:>7.4}  {:>8.4}  {:>7.4}  {:>8.4}  {:>7.3}  {:>9.3}  {:>8.3}  {:>6.2}  {:>5.2}  {:>9.4}  {:>10.4}",
+                i + 1,
+                u.rms_position,
+                u.predicted_position_std,
+                u.rms_velocity,
+                u.predicted_velocity_std,
+                u.excess,
+                u.nees_mean,
+                u.nees_max,
+                u.nees_inside,
+                u.nees_above,
+                u.sample_ratio,
+                u.predicted_ratio
+            );
+        }
+        for f in &bv.filters {
+            let uavs: Vec<String> = f.members.iter().map(|i| (i + 1).to_string()).collect();
+            let _ = writeln!(
+                out,
+                "  filter on UAV {} (UAV {}{}): {}",
+                f.host + 1,
+                uavs.join(", "),
+                if f.interaction {
+                    ", with interaction"
+                } else {
+                    ""
+                },
+                if f.consistent {
+                    "consistent"
+                } else {
+                    "INCONSISTENT"
+                }
+            );
+        }
+    }
+    out
 }

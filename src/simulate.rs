@@ -1,1 +1,0 @@
-//! Monte Carlo validation of a design (issue 5).

@@ -1,0 +1,323 @@
+//! Monte Carlo validation of a design (issue 5): fly the scenario many times with process and
+//! sensor noise, run each baseline's real filters, and compare what they achieve with what the
+//! covariance analysis (MODEL.md §4) predicts.
+//!
+//! Per run and baseline, the true state of every UAV starts at its `state` and follows
+//! x_k = F x_{k-1} + g w per axis, w ~ N(0, q). Every physical measurement the baseline switches
+//! on is read once per epoch from the true positions with its own noise (GNSS: x and y each with
+//! variance reference/L; UWB range; bearing atan2(dy, dx) - heading of the observer), and that
+//! one reading goes to every filter that fuses it. Every filter is an EKF started at its UAVs'
+//! `estimate` with covariance `initial_variance * I` and linearised at its own estimates. Each
+//! epoch it propagates its local estimate, fuses its local measurements (stacked), then its
+//! interaction measurements with the other filters' local posterior estimates and covariances
+//! (joint blocks within a foreign filter, zero between filters); that last result is what it
+//! reports, and it is not propagated. Relative measurements between UAVs closer than
+//! [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION) (true or estimated positions) are
+//! skipped.
+//!
+//! # Statistics (the settle window, epochs `settle_steps..=horizon_steps`)
+//!
+//! With N runs and E window epochs, for UAV i with reported error e (estimate minus truth):
+//! - the sample error covariance is the second moment averaged over runs and window epochs,
+//!   C = (1 / NE) sum e e^T (not mean-subtracted, so a bias counts as error); the predicted
+//!   covariance is the covariance analysis averaged over the same epochs, P = (1 / E) sum P_k.
+//!   In the scenarios at hand both are nearly constant over the window.
+//! - RMS position error sqrt(C_px + C_py) next to the predicted sqrt(P_px + P_py) (2-D, radial);
+//!   the same for velocity.
+//! - `excess` = lambda_max(W (C - P) W), W = Req^(-1/2): how far, in units of the requirement,
+//!   the simulated error exceeds the prediction in its worst direction (<= 0 up to sampling
+//!   noise when the prediction is right or pessimistic).
+//! - NEES: at every window epoch the 6-state NEES with the filter's own reported covariance,
+//!   averaged over the N runs. Runs are independent, so N * NEES_k ~ chi-square(6N) for a
+//!   consistent filter, and the two-sided 95% bounds are the chi-square(6N) 2.5% and 97.5%
+//!   quantiles divided by N. Epochs are correlated, so no bound is claimed for a sum over
+//!   epochs: the report gives the fraction of window epochs whose run-average lies inside the
+//!   bounds (about 0.95 for a consistent filter) and above the upper bound, the largest one,
+//!   and the window mean. The window mean has a smaller spread than one epoch's average, so
+//!   testing it against the N-run bounds is conservative: a UAV is `consistent` when its window
+//!   mean NEES is not above the upper bound, a filter when all its UAVs are.
+//! - `sample_ratio` = the baseline's criterion applied to C against the requirement; the
+//!   requirement holds in simulation when it is <= 1 for every UAV. `predicted_ratio` is the
+//!   covariance analysis' worst ratio over the window (what `coopnav evaluate` reports).
+//!
+//! Deterministic for a seed whatever the number of threads: every run has its own ChaCha8
+//! generator seeded from (seed, baseline, run), runs are spread over the rayon pool and their
+//! results combined in run order.
+
+mod run;
+mod stats;
+
+pub use stats::{chi_square_quantile, nees_bounds};
+
+use crate::eval::reference::covariance_history;
+use crate::eval::{Architecture, baseline_structure, ratio};
+use crate::model::{Design, Scenario};
+use nalgebra::Matrix6;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The validation of a design: every baseline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulationReport {
+    /// Monte Carlo runs per baseline.
+    pub runs: usize,
+    /// The seed the runs were drawn from.
+    pub seed: u64,
+    /// First epoch of the window (settle_steps).
+    pub first_epoch: usize,
+    /// Last epoch of the window (horizon_steps).
+    pub last_epoch: usize,
+    /// Lower 95% bound of the run-averaged 6-state NEES at one epoch.
+    pub nees_lower: f64,
+    /// Upper 95% bound of the run-averaged 6-state NEES at one epoch.
+    pub nees_upper: f64,
+    /// One entry per baseline, in the scenario's order.
+    pub baselines: Vec<BaselineValidation>,
+}
+
+impl SimulationReport {
+    /// Every filter of every baseline is consistent.
+    pub fn consistent(&self) -> bool {
+        self.baselines.iter().all(|b| b.consistent)
+    }
+}
+
+/// The validation of one baseline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BaselineValidation {
+    /// The baseline's name.
+    pub name: String,
+    /// Its architecture class.
+    #[serde(serialize_with = "architecture_name")]
+    pub architecture: Architecture,
+    /// One entry per UAV.
+    pub uavs: Vec<UavValidation>,
+    /// One entry per filter, by host.
+    pub filters: Vec<FilterValidation>,
+    /// Every filter is consistent.
+    pub consistent: bool,
+    /// The requirement holds for the simulated errors (every `sample_ratio` <= 1).
+    pub requirement_met: bool,
+    /// The requirement holds in the covariance analysis (every `predicted_ratio` <= 1).
+    pub predicted_requirement_met: bool,
+}
+
+/// The consistency of one filter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FilterValidation {
+    /// The UAV it runs on (0-based; shown 1-based).
+    pub host: usize,
+    /// The UAVs it estimates (0-based).
+    pub members: Vec<usize>,
+    /// It fuses interaction measurements.
+    pub interaction: bool,
+    /// The window-mean NEES of every UAV it estimates is not above the upper bound.
+    pub consistent: bool,
+}
+
+/// The statistics of one UAV over the settle window (see the module documentation).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UavValidation {
+    /// RMS 2-D position error, m.
+    pub rms_position: f64,
+    /// Predicted 2-D position standard deviation, m.
+    pub predicted_position_std: f64,
+    /// RMS 2-D velocity error, m/s.
+    pub rms_velocity: f64,
+    /// Predicted 2-D velocity standard deviation, m/s.
+    pub predicted_velocity_std: f64,
+    /// lambda_max(W (C - P) W) with W = Req^(-1/2).
+    pub excess: f64,
+    /// Window mean of the run-averaged NEES.
+    pub nees_mean: f64,
+    /// Largest run-averaged NEES over the window.
+    pub nees_max: f64,
+    /// Fraction of window epochs whose run-averaged NEES is inside the bounds.
+    pub nees_inside: f64,
+    /// Fraction of window epochs whose run-averaged NEES is above the upper bound.
+    pub nees_above: f64,
+    /// The run-averaged NEES at every window epoch.
+    pub nees_by_epoch: Vec<f64>,
+    /// `nees_mean` is not above the upper bound.
+    pub consistent: bool,
+    /// The criterion applied to the sample covariance C.
+    pub sample_ratio: f64,
+    /// The covariance analysis' worst ratio over the window.
+    pub predicted_ratio: f64,
+}
+
+fn architecture_name<S: serde::Serializer>(a: &Architecture, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(a.name())
+}
+
+/// Runs `runs` Monte Carlo flights of every baseline of `design` and validates its filters.
+/// `progress(done, total)` is called (from worker threads, in no particular order) after each
+/// run; `total` = runs x baselines. Pure apart from the callback; uses the current rayon pool.
+/// With `runs = 0` every statistic is NaN.
+pub fn simulate(
+    scenario: &Scenario,
+    design: &Design,
+    runs: usize,
+    seed: u64,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> SimulationReport {
+    let d = &scenario.dynamics;
+    let first = d.settle_steps.max(1);
+    let (lower, upper) = nees_bounds(runs, 6);
+    let total = runs * scenario.baselines.len();
+    let done = AtomicUsize::new(0);
+    let baselines = scenario
+        .baselines
+        .iter()
+        .zip(&design.topologies)
+        .enumerate()
+        .map(|(b, (base, t))| {
+            let st = baseline_structure(scenario, &design.sc, t);
+            let plan = run::Plan::new(scenario, &st, first);
+            let outcomes: Vec<run::RunOutcome> = (0..runs)
+                .into_par_iter()
+                .map(|r| {
+                    let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, b, r));
+                    let outcome = plan.run(&mut rng);
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                    outcome
+                })
+                .collect();
+            let history = covariance_history(scenario, &st);
+            let n = scenario.n();
+            let uavs: Vec<UavValidation> = (0..n)
+                .map(|i| {
+                    let predicted: Vec<Matrix6<f64>> = history[first - 1..]
+                        .iter()
+                        .map(|blocks| blocks[i])
+                        .collect();
+                    let errors = outcomes.iter().map(|o| {
+                        (0..predicted.len()).map(move |w| (o.errors[w * n + i], o.nees[w * n + i]))
+                    });
+                    uav_statistics(errors, &predicted, base, runs, (lower, upper))
+                })
+                .collect();
+            let filters: Vec<FilterValidation> = st
+                .filters
+                .iter()
+                .map(|f| {
+                    let members = f.members();
+                    FilterValidation {
+                        host: f.host,
+                        consistent: members.iter().all(|&i| uavs[i].consistent),
+                        members,
+                        interaction: !f.interaction.is_empty(),
+                    }
+                })
+                .collect();
+            BaselineValidation {
+                name: base.name.clone(),
+                architecture: st.architecture,
+                consistent: filters.iter().all(|f| f.consistent),
+                requirement_met: uavs.iter().all(|u| u.sample_ratio <= 1.0),
+                predicted_requirement_met: uavs.iter().all(|u| u.predicted_ratio <= 1.0),
+                uavs,
+                filters,
+            }
+        })
+        .collect();
+    SimulationReport {
+        runs,
+        seed,
+        first_epoch: first,
+        last_epoch: d.horizon_steps,
+        nees_lower: lower,
+        nees_upper: upper,
+        baselines,
+    }
+}
+
+/// The statistics of one UAV from its (error, NEES) per run and window epoch, in run order.
+fn uav_statistics<R, W>(
+    per_run: R,
+    predicted: &[Matrix6<f64>],
+    base: &crate::model::Baseline,
+    runs: usize,
+    (lower, upper): (f64, f64),
+) -> UavValidation
+where
+    R: Iterator<Item = W>,
+    W: Iterator<Item = (nalgebra::Vector6<f64>, f64)>,
+{
+    let epochs = predicted.len();
+    let mut second_moment = Matrix6::<f64>::zeros();
+    let mut nees_sum = vec![0.0; epochs];
+    for run in per_run {
+        for (w, (e, nees)) in run.enumerate() {
+            second_moment += e * e.transpose();
+            nees_sum[w] += nees;
+        }
+    }
+    let samples = (runs * epochs) as f64;
+    let c = second_moment / samples;
+    let p = predicted.iter().fold(Matrix6::zeros(), |acc, m| acc + m) / epochs as f64;
+    let nees_by_epoch: Vec<f64> = nees_sum.iter().map(|s| s / runs as f64).collect();
+    let nees_mean = nees_by_epoch.iter().sum::<f64>() / epochs as f64;
+    let fraction = |pred: &dyn Fn(f64) -> bool| {
+        nees_by_epoch.iter().filter(|&&v| pred(v)).count() as f64 / epochs as f64
+    };
+    let mut whitened = c - p;
+    for r in 0..6 {
+        for col in 0..6 {
+            whitened[(r, col)] /= (base.requirement[r] * base.requirement[col]).sqrt();
+        }
+    }
+    UavValidation {
+        rms_position: (c[(0, 0)] + c[(3, 3)]).sqrt(),
+        predicted_position_std: (p[(0, 0)] + p[(3, 3)]).sqrt(),
+        rms_velocity: (c[(1, 1)] + c[(4, 4)]).sqrt(),
+        predicted_velocity_std: (p[(1, 1)] + p[(4, 4)]).sqrt(),
+        excess: whitened.symmetric_eigenvalues().max(),
+        nees_mean,
+        nees_max: nees_by_epoch
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max),
+        nees_inside: fraction(&|v| (lower..=upper).contains(&v)),
+        nees_above: fraction(&|v| v > upper),
+        consistent: nees_mean <= upper,
+        sample_ratio: ratio(&c, &base.requirement, base.criterion),
+        predicted_ratio: predicted
+            .iter()
+            .map(|m| ratio(m, &base.requirement, base.criterion))
+            .fold(f64::NEG_INFINITY, f64::max),
+        nees_by_epoch,
+    }
+}
+
+/// The seed of run `run` of baseline `baseline` (SplitMix64 finalizers chained, so nearby
+/// inputs give unrelated streams).
+fn run_seed(seed: u64, baseline: usize, run: usize) -> u64 {
+    splitmix(splitmix(splitmix(seed) ^ baseline as u64) ^ run as u64)
+}
+
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_seeds_differ() {
+        let mut seen = std::collections::HashSet::new();
+        for b in 0..3 {
+            for r in 0..100 {
+                assert!(seen.insert(run_seed(1, b, r)));
+            }
+        }
+        assert_ne!(run_seed(1, 0, 0), run_seed(2, 0, 0));
+    }
+}

@@ -1,0 +1,386 @@
+//! One Monte Carlo run of one baseline: the true flight, the sensor readings and the design's
+//! filters (EKFs with the local / interaction split of MODEL.md §4).
+
+use crate::eval::BaselineStructure;
+use crate::eval::dynamics::{MIN_SEPARATION, jacobian, process_noise, transition};
+use crate::eval::structure::{self, Measurement, MeasurementKind};
+use crate::model::Scenario;
+use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use rand::Rng;
+use std::f64::consts::PI;
+
+/// What one run leaves for the statistics, on the settle window only: for window epoch `w`
+/// (epoch `first + w`) and UAV `i`, entry `w * n + i`.
+pub(super) struct RunOutcome {
+    /// Reported estimate minus true state.
+    pub errors: Vec<Vector6<f64>>,
+    /// e^T P^-1 e with the filter's own reported 6x6 covariance block.
+    pub nees: Vec<f64>,
+}
+
+/// Everything about a baseline that does not change from run to run.
+pub(super) struct Plan<'a> {
+    scenario: &'a Scenario,
+    st: &'a BaselineStructure,
+    /// Members of each filter, ascending (the order of its state vector).
+    members: Vec<Vec<usize>>,
+    /// Foreign UAVs of each filter, ascending.
+    foreign: Vec<Vec<usize>>,
+    /// slot[i] = position of UAV i in its host filter's state.
+    slot: Vec<usize>,
+    phi: Vec<DMatrix<f64>>,
+    q: Vec<DMatrix<f64>>,
+    headings: Vec<f64>,
+    /// First epoch of the window.
+    first: usize,
+}
+
+impl<'a> Plan<'a> {
+    /// Prepares the runs of baseline structure `st`; statistics are kept from epoch `first`.
+    pub fn new(scenario: &'a Scenario, st: &'a BaselineStructure, first: usize) -> Self {
+        let n = scenario.n();
+        let d = &scenario.dynamics;
+        let f3 = transition(d.dt);
+        let q3 = process_noise(d.dt, d.accel_noise);
+        let members: Vec<Vec<usize>> = st.filters.iter().map(|f| f.members()).collect();
+        let foreign = st
+            .filters
+            .iter()
+            .map(|f| structure::members(f.foreign))
+            .collect();
+        let mut slot = vec![0; n];
+        for m in &members {
+            for (s, &i) in m.iter().enumerate() {
+                slot[i] = s;
+            }
+        }
+        let block = |m: &[[f64; 3]; 3], dim: usize| {
+            let mut out = DMatrix::zeros(dim, dim);
+            for blk in 0..dim / 3 {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        out[(3 * blk + r, 3 * blk + c)] = m[r][c];
+                    }
+                }
+            }
+            out
+        };
+        let phi = members.iter().map(|m| block(&f3, 6 * m.len())).collect();
+        let q = members.iter().map(|m| block(&q3, 6 * m.len())).collect();
+        Plan {
+            scenario,
+            st,
+            members,
+            foreign,
+            slot,
+            phi,
+            q,
+            headings: scenario.agents.iter().map(|a| a.heading).collect(),
+            first,
+        }
+    }
+
+    /// Flies the scenario once with `rng` and runs the filters.
+    pub fn run(&self, rng: &mut impl Rng) -> RunOutcome {
+        let scenario = self.scenario;
+        let st = self.st;
+        let n = scenario.n();
+        let d = &scenario.dynamics;
+        let f3 = transition(d.dt);
+        let g = [d.dt * d.dt / 2.0, d.dt, 1.0];
+        let sd_w = d.accel_noise.sqrt();
+        let mut normal = Gaussian::default();
+
+        let mut truth: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
+        let mut x: Vec<DVector<f64>> = self
+            .members
+            .iter()
+            .map(|m| {
+                DVector::from_iterator(
+                    6 * m.len(),
+                    m.iter().flat_map(|&i| scenario.agents[i].estimate),
+                )
+            })
+            .collect();
+        let mut p: Vec<DMatrix<f64>> = self
+            .members
+            .iter()
+            .map(|m| {
+                DMatrix::from_diagonal(&DVector::from_iterator(
+                    6 * m.len(),
+                    m.iter()
+                        .flat_map(|&i| [scenario.agents[i].initial_variance; 6]),
+                ))
+            })
+            .collect();
+
+        let window = d.horizon_steps + 1 - self.first.min(d.horizon_steps + 1);
+        let mut out = RunOutcome {
+            errors: Vec::with_capacity(window * n),
+            nees: Vec::with_capacity(window * n),
+        };
+        for k in 1..=d.horizon_steps {
+            // The true flight: x_k = F x_{k-1} + g w per axis, w ~ N(0, q).
+            for s in &mut truth {
+                for axis in 0..2 {
+                    let o = 3 * axis;
+                    let prev = [s[o], s[o + 1], s[o + 2]];
+                    let w = sd_w * normal.sample(rng);
+                    for r in 0..3 {
+                        s[o + r] =
+                            f3[r][0] * prev[0] + f3[r][1] * prev[1] + f3[r][2] * prev[2] + g[r] * w;
+                    }
+                }
+            }
+            let true_pos: Vec<[f64; 2]> = truth.iter().map(|s| [s[0], s[3]]).collect();
+            // One reading per physical measurement, shared by every filter that fuses it.
+            let readings: Vec<Option<Vec<f64>>> = st
+                .measurements
+                .iter()
+                .map(|m| {
+                    let sd = m.variance.sqrt();
+                    let noise: Vec<f64> = (0..m.rows()).map(|_| sd * normal.sample(rng)).collect();
+                    if too_close(m, &true_pos) {
+                        return None;
+                    }
+                    let z = predict(m, &true_pos, &self.headings);
+                    Some(z.iter().zip(&noise).map(|(z, v)| z + v).collect())
+                })
+                .collect();
+
+            // 1. Propagate the local estimates.
+            for fi in 0..x.len() {
+                x[fi] = &self.phi[fi] * &x[fi];
+                p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
+            }
+            // 2. Local updates, linearised at the priors.
+            let prior_pos = self.positions(&x);
+            for (fi, filter) in st.filters.iter().enumerate() {
+                let own = &self.members[fi];
+                let (h, nu, r) = self.stack(&filter.local, &readings, &prior_pos, own, &[]);
+                if h.nrows() > 0 {
+                    update(&mut x[fi], &mut p[fi], &h, &nu, &r);
+                }
+            }
+            // 3. Interaction updates from the other filters' local posteriors; the results
+            // are reported but never propagated.
+            let post_pos = self.positions(&x);
+            let mut reported: Vec<Option<(DVector<f64>, DMatrix<f64>)>> = vec![None; x.len()];
+            for (fi, filter) in st.filters.iter().enumerate() {
+                if filter.interaction.is_empty() {
+                    continue;
+                }
+                let own = &self.members[fi];
+                let foreign = &self.foreign[fi];
+                let (h_all, nu, r) =
+                    self.stack(&filter.interaction, &readings, &post_pos, own, foreign);
+                if h_all.nrows() == 0 {
+                    continue;
+                }
+                let own_dim = 6 * own.len();
+                let h_own = h_all.columns(0, own_dim).into_owned();
+                let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
+                let p_for = self.foreign_covariance(foreign, &p);
+                let noise = &h_for * &p_for * h_for.transpose() + r;
+                let mut xf = x[fi].clone();
+                let mut pf = p[fi].clone();
+                update(&mut xf, &mut pf, &h_own, &nu, &noise);
+                reported[fi] = Some((xf, pf));
+            }
+            if k < self.first {
+                continue;
+            }
+            for (i, t) in truth.iter().enumerate() {
+                let fi = st.host_filter[i];
+                let (xr, pr) = match &reported[fi] {
+                    Some((xr, pr)) => (xr, pr),
+                    None => (&x[fi], &p[fi]),
+                };
+                let o = 6 * self.slot[i];
+                let e = Vector6::from_fn(|r, _| xr[o + r] - t[r]);
+                let block: Matrix6<f64> = pr.fixed_view::<6, 6>(o, o).into_owned();
+                out.nees.push(nees(&e, &block));
+                out.errors.push(e);
+            }
+        }
+        out
+    }
+
+    /// The estimated position of every UAV in the filters' states `x`.
+    fn positions(&self, x: &[DVector<f64>]) -> Vec<[f64; 2]> {
+        (0..self.slot.len())
+            .map(|i| {
+                let v = &x[self.st.host_filter[i]];
+                let o = 6 * self.slot[i];
+                [v[o], v[o + 3]]
+            })
+            .collect()
+    }
+
+    /// The covariance of the foreign states: joint blocks of their filters' local posteriors,
+    /// zero between different filters.
+    fn foreign_covariance(&self, foreign: &[usize], p: &[DMatrix<f64>]) -> DMatrix<f64> {
+        let mut out = DMatrix::zeros(6 * foreign.len(), 6 * foreign.len());
+        for (a, &u) in foreign.iter().enumerate() {
+            for (b, &v) in foreign.iter().enumerate() {
+                let (gu, gv) = (self.st.host_filter[u], self.st.host_filter[v]);
+                if gu == gv {
+                    let blk = p[gu].view((6 * self.slot[u], 6 * self.slot[v]), (6, 6));
+                    out.view_mut((6 * a, 6 * b), (6, 6)).copy_from(&blk);
+                }
+            }
+        }
+        out
+    }
+
+    /// Stacks the rows of measurements `idx` that have a reading: Jacobian over the states of
+    /// `own` then `foreign` at the estimated positions `pos`, innovation (bearings wrapped to
+    /// (-pi, pi]) and the diagonal noise covariance.
+    fn stack(
+        &self,
+        idx: &[usize],
+        readings: &[Option<Vec<f64>>],
+        pos: &[[f64; 2]],
+        own: &[usize],
+        foreign: &[usize],
+    ) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
+        let mut rows = Vec::new();
+        for &k in idx {
+            let m = &self.st.measurements[k];
+            let Some(z) = &readings[k] else { continue };
+            let Some(jac) = jacobian(m, pos) else {
+                continue;
+            };
+            let h = predict(m, pos, &self.headings);
+            for ((entries, var), (z, h)) in jac.into_iter().zip(z.iter().zip(&h)) {
+                let nu = match m.kind {
+                    MeasurementKind::Bearing { .. } => wrap_angle(z - h),
+                    _ => z - h,
+                };
+                rows.push((entries, var, nu));
+            }
+        }
+        let dim = 6 * (own.len() + foreign.len());
+        let mut h = DMatrix::zeros(rows.len(), dim);
+        let mut nu = DVector::zeros(rows.len());
+        let mut r = DMatrix::zeros(rows.len(), rows.len());
+        for (row, (entries, var, innovation)) in rows.iter().enumerate() {
+            r[(row, row)] = *var;
+            nu[row] = *innovation;
+            for &(uav, d, v) in entries {
+                if let Some(s) = own.iter().position(|&m| m == uav) {
+                    h[(row, 6 * s + d)] += v;
+                } else if let Some(s) = foreign.iter().position(|&m| m == uav) {
+                    h[(row, 6 * (own.len() + s) + d)] += v;
+                }
+            }
+        }
+        (h, nu, r)
+    }
+}
+
+/// The noise-free value of `m` at positions `p` (GNSS: x and y).
+fn predict(m: &Measurement, p: &[[f64; 2]], headings: &[f64]) -> Vec<f64> {
+    match m.kind {
+        MeasurementKind::Gnss { uav } => vec![p[uav][0], p[uav][1]],
+        MeasurementKind::Range { a, b } => vec![(p[a][0] - p[b][0]).hypot(p[a][1] - p[b][1])],
+        MeasurementKind::Bearing { observer, target } => vec![
+            (p[target][1] - p[observer][1]).atan2(p[target][0] - p[observer][0])
+                - headings[observer],
+        ],
+    }
+}
+
+/// Whether `m` is a relative measurement between UAVs closer than [`MIN_SEPARATION`].
+fn too_close(m: &Measurement, p: &[[f64; 2]]) -> bool {
+    let pair = match m.kind {
+        MeasurementKind::Gnss { .. } => return false,
+        MeasurementKind::Range { a, b } => (a, b),
+        MeasurementKind::Bearing { observer, target } => (observer, target),
+    };
+    let (a, b) = pair;
+    (p[a][0] - p[b][0]).hypot(p[a][1] - p[b][1]) < MIN_SEPARATION
+}
+
+/// An angle wrapped to (-pi, pi].
+pub(super) fn wrap_angle(a: f64) -> f64 {
+    let r = a.rem_euclid(2.0 * PI);
+    if r > PI { r - 2.0 * PI } else { r }
+}
+
+/// The EKF update x += K nu, P = (I - KH) P (I - KH)^T + K N K^T with K = P H^T S^-1 and
+/// S = H P H^T + N (the Joseph form; equal to P - P H^T S^-1 H P). Skipped when S is not
+/// positive definite.
+fn update(
+    x: &mut DVector<f64>,
+    p: &mut DMatrix<f64>,
+    h: &DMatrix<f64>,
+    nu: &DVector<f64>,
+    noise: &DMatrix<f64>,
+) {
+    let s = h * &*p * h.transpose() + noise;
+    let Some(chol) = s.cholesky() else { return };
+    let gain = &*p * h.transpose() * chol.inverse();
+    *x += &gain * nu;
+    let dim = p.nrows();
+    let ikh = DMatrix::identity(dim, dim) - &gain * h;
+    let post = &ikh * &*p * ikh.transpose() + &gain * noise * gain.transpose();
+    *p = (&post + post.transpose()) * 0.5;
+}
+
+/// e^T P^-1 e, NaN when P is not positive definite.
+fn nees(e: &Vector6<f64>, p: &Matrix6<f64>) -> f64 {
+    match p.cholesky() {
+        Some(c) => e.dot(&c.solve(e)),
+        None => f64::NAN,
+    }
+}
+
+/// Standard normal samples by the Box–Muller transform (both values of a pair are used).
+#[derive(Default)]
+struct Gaussian {
+    spare: Option<f64>,
+}
+
+impl Gaussian {
+    fn sample(&mut self, rng: &mut impl Rng) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let u1 = 1.0 - rng.random::<f64>(); // (0, 1]
+        let u2: f64 = rng.random();
+        let radius = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (2.0 * PI * u2).sin_cos();
+        self.spare = Some(radius * s);
+        radius * c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn wrap_angle_range() {
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_angle(0.1 - 2.0 * PI) - 0.1).abs() < 1e-12);
+        assert!((wrap_angle(-0.1) + 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn box_muller_moments() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut g = Gaussian::default();
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| g.sample(&mut rng)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        let kurt = xs.iter().map(|x| x.powi(4)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 0.01, "{mean}");
+        assert!((var - 1.0).abs() < 0.01, "{var}");
+        assert!((kurt - 3.0).abs() < 0.05, "{kurt}");
+    }
+}
