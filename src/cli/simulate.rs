@@ -63,17 +63,19 @@ pub fn table(scenario: &Scenario, r: &SimulationReport) -> String {
         );
         let _ = writeln!(
             out,
-            "  UAV  rms pos  pred pos  rms vel  pred vel   excess  NEES mean  NEES max  inside  above  ratio sim  ratio pred"
+            "  UAV  rms pos  pred pos  filt pos  rms vel  pred vel  filt vel   excess  NEES mean  NEES max  inside  above  ratio sim  ratio pred"
         );
         for (i, u) in bv.uavs.iter().enumerate() {
             let _ = writeln!(
                 out,
-                "  {:>3}  {:>7.4}  {:>8.4}  {:>7.4}  {:>8.4}  {:>7.3}  {:>9.3}  {:>8.3}  {:>6.2}  {:>5.2}  {:>9.4}  {:>10.4}",
+                "  {:>3}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.3}  {:>9.3}  {:>8.3}  {:>6.2}  {:>5.2}  {:>9.4}  {:>10.4}",
                 i + 1,
                 u.rms_position,
                 u.predicted_position_std,
+                u.filter_position_std,
                 u.rms_velocity,
                 u.predicted_velocity_std,
+                u.filter_velocity_std,
                 u.excess,
                 u.nees_mean,
                 u.nees_max,

@@ -22,8 +22,12 @@
 //!   C = (1 / NE) sum e e^T (not mean-subtracted, so a bias counts as error); the predicted
 //!   covariance is the covariance analysis averaged over the same epochs, P = (1 / E) sum P_k.
 //!   In the scenarios at hand both are nearly constant over the window.
-//! - RMS position error sqrt(C_px + C_py) next to the predicted sqrt(P_px + P_py) (2-D, radial);
-//!   the same for velocity.
+//! - RMS position error sqrt(C_px + C_py) next to the predicted sqrt(P_px + P_py) (2-D, radial)
+//!   and the filters' own reported standard deviation (reported variances averaged over runs and
+//!   window epochs); the same for velocity. The covariance analysis linearises on the nominal,
+//!   noise-free trajectory; the simulated UAVs drift away from it under process noise, so with
+//!   relative measurements (whose information depends on the geometry) the filters' own
+//!   covariance, not the prediction, is what their errors should match.
 //! - `excess` = lambda_max(W (C - P) W), W = Req^(-1/2): how far, in units of the requirement,
 //!   the simulated error exceeds the prediction in its worst direction (<= 0 up to sampling
 //!   noise when the prediction is right or pessimistic).
@@ -125,10 +129,15 @@ pub struct UavValidation {
     pub rms_position: f64,
     /// Predicted 2-D position standard deviation, m.
     pub predicted_position_std: f64,
+    /// The filters' own reported 2-D position standard deviation (root of the reported
+    /// variance averaged over runs and window epochs), m.
+    pub filter_position_std: f64,
     /// RMS 2-D velocity error, m/s.
     pub rms_velocity: f64,
     /// Predicted 2-D velocity standard deviation, m/s.
     pub predicted_velocity_std: f64,
+    /// The filters' own reported 2-D velocity standard deviation, m/s.
+    pub filter_velocity_std: f64,
     /// lambda_max(W (C - P) W) with W = Req^(-1/2).
     pub excess: f64,
     /// Window mean of the run-averaged NEES.
@@ -195,7 +204,10 @@ pub fn simulate(
                         .map(|blocks| blocks[i])
                         .collect();
                     let errors = outcomes.iter().map(|o| {
-                        (0..predicted.len()).map(move |w| (o.errors[w * n + i], o.nees[w * n + i]))
+                        (0..predicted.len()).map(move |w| {
+                            let at = w * n + i;
+                            (o.errors[at], o.nees[at], o.variances[at])
+                        })
                     });
                     uav_statistics(errors, &predicted, base, runs, (lower, upper))
                 })
@@ -245,15 +257,18 @@ fn uav_statistics<R, W>(
 ) -> UavValidation
 where
     R: Iterator<Item = W>,
-    W: Iterator<Item = (nalgebra::Vector6<f64>, f64)>,
+    W: Iterator<Item = (nalgebra::Vector6<f64>, f64, [f64; 2])>,
 {
     let epochs = predicted.len();
     let mut second_moment = Matrix6::<f64>::zeros();
     let mut nees_sum = vec![0.0; epochs];
+    let mut reported = [0.0; 2];
     for run in per_run {
-        for (w, (e, nees)) in run.enumerate() {
+        for (w, (e, nees, var)) in run.enumerate() {
             second_moment += e * e.transpose();
             nees_sum[w] += nees;
+            reported[0] += var[0];
+            reported[1] += var[1];
         }
     }
     let samples = (runs * epochs) as f64;
@@ -273,8 +288,10 @@ where
     UavValidation {
         rms_position: (c[(0, 0)] + c[(3, 3)]).sqrt(),
         predicted_position_std: (p[(0, 0)] + p[(3, 3)]).sqrt(),
+        filter_position_std: (reported[0] / samples).sqrt(),
         rms_velocity: (c[(1, 1)] + c[(4, 4)]).sqrt(),
         predicted_velocity_std: (p[(1, 1)] + p[(4, 4)]).sqrt(),
+        filter_velocity_std: (reported[1] / samples).sqrt(),
         excess: whitened.symmetric_eigenvalues().max(),
         nees_mean,
         nees_max: nees_by_epoch

@@ -16,6 +16,8 @@ pub(super) struct RunOutcome {
     pub errors: Vec<Vector6<f64>>,
     /// e^T P^-1 e with the filter's own reported 6x6 covariance block.
     pub nees: Vec<f64>,
+    /// Reported position and velocity variances (x plus y).
+    pub variances: Vec<[f64; 2]>,
 }
 
 /// Everything about a baseline that does not change from run to run.
@@ -118,6 +120,7 @@ impl<'a> Plan<'a> {
         let mut out = RunOutcome {
             errors: Vec::with_capacity(window * n),
             nees: Vec::with_capacity(window * n),
+            variances: Vec::with_capacity(window * n),
         };
         for k in 1..=d.horizon_steps {
             // The true flight: x_k = F x_{k-1} + g w per axis, w ~ N(0, q).
@@ -200,6 +203,8 @@ impl<'a> Plan<'a> {
                 let e = Vector6::from_fn(|r, _| xr[o + r] - t[r]);
                 let block: Matrix6<f64> = pr.fixed_view::<6, 6>(o, o).into_owned();
                 out.nees.push(nees(&e, &block));
+                out.variances
+                    .push([block[(0, 0)] + block[(3, 3)], block[(1, 1)] + block[(4, 4)]]);
                 out.errors.push(e);
             }
         }
