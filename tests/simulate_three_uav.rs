@@ -98,3 +98,44 @@ fn progress_reaches_the_total() {
     assert_eq!(calls.into_inner(), 8);
     assert_eq!(report.baselines.len(), 2);
 }
+
+/// With every noise scaled down by 1e-6 the estimates stay within millimetres of the nominal
+/// trajectory, so the filters' own covariances (linearised at their estimates) must reproduce
+/// the covariance analysis (linearised on the nominal trajectory): a check of the local and
+/// interaction updates against MODEL.md §4 for every architecture class.
+#[test]
+fn filters_reproduce_the_covariance_analysis_when_noise_is_small() {
+    let mut s = scenario();
+    let scale = 1e-6;
+    s.dynamics.accel_noise *= scale;
+    for a in &mut s.agents {
+        a.initial_variance *= scale;
+        a.estimate = a.state;
+    }
+    s.sensors.gnss.reference_variance *= scale;
+    s.sensors.uwb.reference_variance *= scale;
+    s.sensors.vision.reference_variance *= scale;
+    for name in [
+        "fully-centralized",
+        "locally-centralized",
+        "locally-decentralized",
+        "fully-decentralized",
+    ] {
+        let r = run(&s, &design(&s, name), 4, 9);
+        for b in &r.baselines {
+            for (i, u) in b.uavs.iter().enumerate() {
+                for (filter, predicted) in [
+                    (u.filter_position_std, u.predicted_position_std),
+                    (u.filter_velocity_std, u.predicted_velocity_std),
+                ] {
+                    assert!(
+                        (filter / predicted - 1.0).abs() < 1e-3,
+                        "{name} {} UAV {}: filter {filter} predicted {predicted}",
+                        b.name,
+                        i + 1
+                    );
+                }
+            }
+        }
+    }
+}
