@@ -31,8 +31,8 @@ fn missing_scenario_file_is_named() {
 fn bad_design_file_is_named() {
     let dir = tempfile::tempdir().expect("temp dir");
     let bad = dir.path().join("broken-design.toml");
-    std::fs::write(&bad, "scenario = \"one-uav\"\nsc = [[9], [0]\n").expect("write");
-    let scenario = format!("{DATA}/one-uav.toml");
+    std::fs::write(&bad, "scenario = \"one-uav-short\"\nsc = [[9], [0]\n").expect("write");
+    let scenario = format!("{DATA}/one-uav-short.toml");
     let out = coopnav(&[
         "simulate",
         "--scenario",
@@ -47,7 +47,7 @@ fn bad_design_file_is_named() {
 
 #[test]
 fn json_report() {
-    let scenario = format!("{DATA}/one-uav.toml");
+    let scenario = format!("{DATA}/one-uav-short.toml");
     let design = format!("{DATA}/one-uav-gnss.toml");
     let out = coopnav(&[
         "simulate",
@@ -81,7 +81,7 @@ fn json_report() {
 
 #[test]
 fn zero_runs_is_refused() {
-    let scenario = format!("{DATA}/one-uav.toml");
+    let scenario = format!("{DATA}/one-uav-short.toml");
     let design = format!("{DATA}/one-uav-gnss.toml");
     let out = coopnav(&[
         "simulate",

@@ -7,7 +7,7 @@ use coopnav::simulate::simulate;
 
 fn load() -> (Scenario, Design) {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
-    let scenario = Scenario::load(format!("{dir}/one-uav.toml").as_ref()).expect("scenario");
+    let scenario = Scenario::load(format!("{dir}/one-uav-short.toml").as_ref()).expect("scenario");
     let path = format!("{dir}/one-uav-gnss.toml");
     let text = std::fs::read_to_string(&path).expect("design file");
     let design = Design::from_toml_str(&text, &path, &scenario).expect("design");
