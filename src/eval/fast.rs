@@ -11,11 +11,11 @@
 
 use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure, bit};
-use super::{BaselineEvaluation, Evaluation, ratio};
-use crate::model::{Design, Scenario, Topology};
+use super::{BaselineEvaluation, Evaluation};
+use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
 use nalgebra::{DMatrix, Matrix6};
 use std::collections::HashMap;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
@@ -31,6 +31,8 @@ struct LocalRun {
     mats: Vec<Vec<f64>>,
     /// Whether epochs after `last` repeat `mats.last()` (false only when last = horizon).
     settled: bool,
+    /// Per baseline, the window maxima of each member when the filter has no interaction.
+    summaries: Vec<OnceLock<Vec<WindowMax>>>,
 }
 
 impl LocalRun {
@@ -164,26 +166,34 @@ impl Evaluator {
         let baseline = &self.scenario.baselines[b];
         let mut uav_ratio = vec![f64::NEG_INFINITY; n];
         let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
-        for k in settle..=last {
-            let offset = k - settle;
-            for (fi, filter) in st.filters.iter().enumerate() {
-                let run = &runs[fi];
-                let pl = run.at(offset);
-                let post;
-                let p: &[f64] = if filter.interaction.is_empty() {
-                    pl
-                } else {
-                    post = self.interaction_update(st, fi, &orders, &runs, offset, k);
-                    &post
-                };
-                for (s, &i) in orders[fi].iter().enumerate() {
-                    let blk = Matrix6::from_fn(|r, c| p[(6 * s + r) * run.dim + 6 * s + c]);
-                    uav_ratio[i] =
-                        uav_ratio[i].max(ratio(&blk, &baseline.requirement, baseline.criterion));
-                    for d in 0..6 {
-                        worst_variance[i][d] = worst_variance[i][d].max(blk[(d, d)]);
+        for (fi, filter) in st.filters.iter().enumerate() {
+            let run = &runs[fi];
+            let summary: Vec<WindowMax> = if filter.interaction.is_empty() {
+                // Without interaction the filter's results depend on its local run alone.
+                run.summaries[b]
+                    .get_or_init(|| {
+                        let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
+                        for m in &run.mats {
+                            for (s, t) in trackers.iter_mut().enumerate() {
+                                t.add(m, run.dim, s);
+                            }
+                        }
+                        trackers
+                    })
+                    .clone()
+            } else {
+                let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
+                for k in settle..=last {
+                    let post = self.interaction_update(st, fi, &orders, &runs, k - settle, k);
+                    for (s, t) in trackers.iter_mut().enumerate() {
+                        t.add(&post, run.dim, s);
                     }
                 }
+                trackers
+            };
+            for (s, &i) in orders[fi].iter().enumerate() {
+                uav_ratio[i] = summary[s].ratio;
+                worst_variance[i] = summary[s].variance;
             }
         }
         BaselineEvaluation {
@@ -194,6 +204,10 @@ impl Evaluator {
             uav_ratio,
             worst_variance,
         }
+    }
+
+    fn empty_summaries(&self) -> Vec<OnceLock<Vec<WindowMax>>> {
+        (0..self.scenario.baselines.len()).map(|_| OnceLock::new()).collect()
     }
 
     fn time_invariant(&self, kind: MeasurementKind) -> bool {
@@ -278,6 +292,7 @@ impl Evaluator {
                     dim,
                     mats,
                     settled: true,
+                    summaries: self.empty_summaries(),
                 };
             }
             previous.copy_from_slice(&p);
@@ -286,6 +301,7 @@ impl Evaluator {
             dim,
             mats,
             settled: false,
+            summaries: self.empty_summaries(),
         }
     }
 
@@ -383,6 +399,73 @@ pub(crate) fn joseph_update(
     let dim = p.nrows();
     let ikh = DMatrix::<f64>::identity(dim, dim) - &gain * h;
     Some(&ikh * p * ikh.transpose() + &gain * noise * gain_t)
+}
+
+/// The running maxima of one UAV's ratio and variances over the settle window.
+///
+/// Loewner ratios are eigenvalues; most epochs are skipped exactly: with M_j the whitened block
+/// of the last epoch computed exactly, lambda_max(M) <= lambda_max(M_j) + g(M - M_j) (Weyl), where
+/// g is the Gershgorin bound of the difference. An epoch whose bound is not above the maximum so
+/// far cannot change it.
+#[derive(Debug, Clone)]
+struct WindowMax {
+    criterion: Criterion,
+    inv_sqrt: [f64; 6],
+    inv_req: [f64; 6],
+    ratio: f64,
+    variance: [f64; 6],
+    anchor: Option<([f64; 36], f64)>,
+}
+
+impl WindowMax {
+    fn new(b: &Baseline) -> Self {
+        Self {
+            criterion: b.criterion,
+            inv_sqrt: b.requirement.map(|r| 1.0 / r.sqrt()),
+            inv_req: b.requirement.map(|r| 1.0 / r),
+            ratio: f64::NEG_INFINITY,
+            variance: [f64::NEG_INFINITY; 6],
+            anchor: None,
+        }
+    }
+
+    /// Adds the block of member `slot` of a dim x dim covariance.
+    fn add(&mut self, p: &[f64], dim: usize, slot: usize) {
+        let base = 6 * slot;
+        for d in 0..6 {
+            self.variance[d] = self.variance[d].max(p[(base + d) * dim + base + d]);
+        }
+        if self.criterion == Criterion::Diagonal {
+            for d in 0..6 {
+                self.ratio = self.ratio.max(p[(base + d) * dim + base + d] * self.inv_req[d]);
+            }
+            return;
+        }
+        let mut m = [0.0; 36];
+        for r in 0..6 {
+            for c in 0..6 {
+                m[6 * r + c] = p[(base + r) * dim + base + c] * self.inv_sqrt[r] * self.inv_sqrt[c];
+            }
+        }
+        if let Some((anchor, lambda)) = &self.anchor {
+            let mut g = f64::NEG_INFINITY;
+            for r in 0..6 {
+                let mut row = m[6 * r + r] - anchor[6 * r + r];
+                for c in 0..6 {
+                    if c != r {
+                        row += (m[6 * r + c] - anchor[6 * r + c]).abs();
+                    }
+                }
+                g = g.max(row);
+            }
+            if lambda + g <= self.ratio {
+                return;
+            }
+        }
+        let lambda = Matrix6::from_row_slice(&m).symmetric_eigenvalues().max();
+        self.ratio = self.ratio.max(lambda);
+        self.anchor = Some((m, lambda));
+    }
 }
 
 fn kind_code(kind: MeasurementKind) -> u64 {
