@@ -60,6 +60,8 @@ pub struct Snapshot {
 }
 
 /// Commands to the worker.
+// Commands are rare; a boxed scenario would only complicate the callers.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Command {
     Pause,

@@ -10,10 +10,10 @@
 //! Tests compare it with the reference on random designs and scenarios.
 
 use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
-use super::structure::{BaselineStructure, MeasurementKind, baseline_structure, bit};
+use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
-use nalgebra::{DMatrix, Matrix6};
+use nalgebra::Matrix6;
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
 
@@ -305,7 +305,8 @@ impl Evaluator {
         }
     }
 
-    /// P_f^+(k) of filter `fi` from its local posterior and the foreign filters' ones.
+    /// P_f^+(k) of filter `fi` from its local posterior and the foreign filters' ones
+    /// (MODEL.md §4 step 3), in the Joseph form (see [`joseph_update`]) with sparse Jacobians.
     fn interaction_update(
         &self,
         st: &BaselineStructure,
@@ -315,90 +316,154 @@ impl Evaluator {
         offset: usize,
         k: usize,
     ) -> Vec<f64> {
-        let f = &st.filters[fi];
         let own = &orders[fi];
         let dim = 6 * own.len();
-        let foreign: Vec<usize> = (0..self.scenario.n())
-            .filter(|&u| f.foreign & bit(u) != 0)
-            .collect();
-        let mut rows: Vec<(Vec<Entry>, f64)> = Vec::new();
-        for &mi in &f.interaction {
-            if let Some(r) = jacobian(&st.measurements[mi], &self.positions[k]) {
-                rows.extend(r);
-            }
-        }
         let pl = runs[fi].at(offset);
-        if rows.is_empty() {
-            return pl.to_vec();
-        }
-        let m = rows.len();
-        let fdim = 6 * foreign.len();
-        let mut h_own = DMatrix::<f64>::zeros(m, dim);
-        let mut h_for = DMatrix::<f64>::zeros(m, fdim);
-        for (r, (entries, _)) in rows.iter().enumerate() {
-            for &(uav, d, v) in entries {
-                if let Some(s) = own.iter().position(|&x| x == uav) {
-                    h_own[(r, 6 * s + d)] += v;
-                } else if let Some(s) = foreign.iter().position(|&x| x == uav) {
-                    h_for[(r, 6 * s + d)] += v;
-                }
-            }
-        }
-        let p_loc = DMatrix::from_row_slice(dim, dim, pl);
-        let mut p_for = DMatrix::<f64>::zeros(fdim, fdim);
-        for (a, &u) in foreign.iter().enumerate() {
-            for (b, &v) in foreign.iter().enumerate() {
-                let (gu, gv) = (st.host_filter[u], st.host_filter[v]);
-                if gu != gv {
-                    continue;
-                }
-                let g = &runs[gu];
-                let src = g.at(offset);
-                let su = orders[gu].iter().position(|&x| x == u).unwrap_or(0);
-                let sv = orders[gu].iter().position(|&x| x == v).unwrap_or(0);
-                for r in 0..6 {
-                    for c in 0..6 {
-                        p_for[(6 * a + r, 6 * b + c)] = src[(6 * su + r) * g.dim + 6 * sv + c];
+        // Each row: own entries (state index, value), foreign entries (filter, state, value).
+        let mut own_rows: Vec<Vec<(usize, f64)>> = Vec::new();
+        let mut for_rows: Vec<Vec<(usize, usize, f64)>> = Vec::new();
+        let mut vars: Vec<f64> = Vec::new();
+        for &mi in &st.filters[fi].interaction {
+            let Some(rows) = jacobian(&st.measurements[mi], &self.positions[k]) else {
+                continue;
+            };
+            for (entries, var) in rows {
+                let mut o = Vec::with_capacity(2);
+                let mut f = Vec::with_capacity(2);
+                for (uav, d, v) in entries {
+                    if let Some(s) = own.iter().position(|&x| x == uav) {
+                        o.push((6 * s + d, v));
+                    } else {
+                        let g = st.host_filter[uav];
+                        let s = orders[g].iter().position(|&x| x == uav).unwrap_or(0);
+                        f.push((g, 6 * s + d, v));
                     }
                 }
+                own_rows.push(o);
+                for_rows.push(f);
+                vars.push(var);
             }
         }
-        let pht = &p_loc * h_own.transpose();
-        let mut noise = &h_for * &p_for * h_for.transpose();
-        for (r, (_, var)) in rows.iter().enumerate() {
-            noise[(r, r)] += var;
+        let m = vars.len();
+        if m == 0 {
+            return pl.to_vec();
         }
-        let s = &h_own * &pht + &noise;
-        let post = joseph_update(&p_loc, &h_own, &pht, &s, &noise).unwrap_or(p_loc);
-        let mut out = vec![0.0; dim * dim];
-        for r in 0..dim {
-            for c in 0..dim {
-                out[r * dim + c] = 0.5 * (post[(r, c)] + post[(c, r)]);
+        // PH^T (dim x m, column q contiguous) and N = H_for P_for H_for^T + R.
+        let mut pht = vec![0.0; dim * m];
+        for (q, row) in own_rows.iter().enumerate() {
+            for i in 0..dim {
+                pht[q * dim + i] = row.iter().map(|&(c, v)| pl[i * dim + c] * v).sum();
+            }
+        }
+        let mut noise = vec![0.0; m * m];
+        for q in 0..m {
+            for t in q..m {
+                let mut x = 0.0;
+                for &(g, a, va) in &for_rows[q] {
+                    for &(h, b, vb) in &for_rows[t] {
+                        if g == h {
+                            x += va * vb * runs[g].at(offset)[a * runs[g].dim + b];
+                        }
+                    }
+                }
+                noise[q * m + t] = x;
+                noise[t * m + q] = x;
+            }
+            noise[q * m + q] += vars[q];
+        }
+        let mut s_mat = noise.clone();
+        for q in 0..m {
+            for t in 0..m {
+                s_mat[q * m + t] += own_rows[q].iter().map(|&(c, v)| pht[t * dim + c] * v).sum::<f64>();
+            }
+        }
+        // K^T = S^-1 (P H^T)^T: m x dim, row q = gain column q.
+        let Some(kt) = solve_spd(&s_mat, m, &pht, dim) else {
+            return pl.to_vec();
+        };
+        // A = P - K (PH^T)^T
+        let mut a_mat = pl.to_vec();
+        for i in 0..dim {
+            for j in 0..dim {
+                let mut x = 0.0;
+                for q in 0..m {
+                    x += kt[q * dim + i] * pht[q * dim + j];
+                }
+                a_mat[i * dim + j] -= x;
+            }
+        }
+        // P+ = A - (A H^T) K^T + K N K^T
+        let mut aht = vec![0.0; dim * m];
+        for (q, row) in own_rows.iter().enumerate() {
+            for i in 0..dim {
+                aht[q * dim + i] = row.iter().map(|&(c, v)| a_mat[i * dim + c] * v).sum();
+            }
+        }
+        let mut kn = vec![0.0; dim * m];
+        for t in 0..m {
+            for i in 0..dim {
+                kn[t * dim + i] = (0..m).map(|q| kt[q * dim + i] * noise[q * m + t]).sum();
+            }
+        }
+        let mut out = a_mat;
+        for i in 0..dim {
+            for j in 0..dim {
+                let mut x = 0.0;
+                for q in 0..m {
+                    x += kn[q * dim + i] * kt[q * dim + j] - aht[q * dim + i] * kt[q * dim + j];
+                }
+                out[i * dim + j] += x;
+            }
+        }
+        for i in 0..dim {
+            for j in i + 1..dim {
+                let x = 0.5 * (out[i * dim + j] + out[j * dim + i]);
+                out[i * dim + j] = x;
+                out[j * dim + i] = x;
             }
         }
         out
     }
 }
 
-/// P+ = (I - K H) P (I - K H)^T + K N K^T with K = P H^T S^-1 and N the effective noise
-/// (foreign states and sensor). Equal to P - P H^T S^-1 H P, but first-order insensitive to
-/// errors in K: S is ill-conditioned when two bearings share a line of sight to a poorly known
-/// UAV, and the short form then loses about seven digits. `None` when S is singular.
-pub(crate) fn joseph_update(
-    p: &DMatrix<f64>,
-    h: &DMatrix<f64>,
-    pht: &DMatrix<f64>,
-    s: &DMatrix<f64>,
-    noise: &DMatrix<f64>,
-) -> Option<DMatrix<f64>> {
-    let gain_t = match s.clone().cholesky() {
-        Some(c) => c.solve(&pht.transpose()),
-        None => s.clone().try_inverse()? * pht.transpose(),
-    };
-    let gain = gain_t.transpose();
-    let dim = p.nrows();
-    let ikh = DMatrix::<f64>::identity(dim, dim) - &gain * h;
-    Some(&ikh * p * ikh.transpose() + &gain * noise * gain_t)
+/// Solves S X = B for symmetric positive definite S (m x m, row-major) and B given as m rows
+/// of length `width` (row q = `b[q * width..]`); `None` when S is not positive definite.
+fn solve_spd(s: &[f64], m: usize, b: &[f64], width: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; m * m];
+    for i in 0..m {
+        for j in 0..=i {
+            let mut x = s[i * m + j];
+            for k in 0..j {
+                x -= l[i * m + k] * l[j * m + k];
+            }
+            if i == j {
+                if x.is_nan() || x <= 0.0 || x.is_infinite() {
+                    return None;
+                }
+                l[i * m + i] = x.sqrt();
+            } else {
+                l[i * m + j] = x / l[j * m + j];
+            }
+        }
+    }
+    let mut x = b.to_vec();
+    for col in 0..width {
+        for i in 0..m {
+            let mut v = x[i * width + col];
+            for k in 0..i {
+                v -= l[i * m + k] * x[k * width + col];
+            }
+            x[i * width + col] = v / l[i * m + i];
+        }
+        for i in (0..m).rev() {
+            let mut v = x[i * width + col];
+            for k in i + 1..m {
+                v -= l[k * m + i] * x[k * width + col];
+            }
+            x[i * width + col] = v / l[i * m + i];
+        }
+    }
+    Some(x)
 }
 
 /// The running maxima of one UAV's ratio and variances over the settle window.

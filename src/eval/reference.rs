@@ -29,8 +29,7 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
         })
         .collect();
     let mut history = Vec::with_capacity(dyn_.horizon_steps);
-    for k in 1..=dyn_.horizon_steps {
-        let pos = &positions[k];
+    for pos in &positions[1..] {
         // 1-2. Propagate and fuse local measurements, filter by filter.
         for (fi, filter) in st.filters.iter().enumerate() {
             let dim = 6 * order[fi].len();

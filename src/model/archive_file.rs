@@ -95,7 +95,7 @@ struct RawArchive {
 
 #[derive(Deserialize)]
 struct RawSolution {
-    sc: Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>,
+    sc: super::design::SpannedMatrix,
     #[serde(default)]
     baseline: Vec<Spanned<super::design::RawTopology>>,
     sensor_cost: Spanned<f64>,

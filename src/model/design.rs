@@ -248,16 +248,19 @@ pub fn toml_string(s: &str) -> String {
 pub(crate) struct RawDesign {
     #[serde(default)]
     pub(crate) scenario: Option<Spanned<toml::Value>>,
-    pub(crate) sc: Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>,
+    pub(crate) sc: SpannedMatrix,
     #[serde(default)]
     pub(crate) baseline: Vec<Spanned<RawTopology>>,
 }
 
+/// A list of lists of integers, each with its place in the file.
+pub(crate) type SpannedMatrix = Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>;
+
 #[derive(Deserialize)]
 pub(crate) struct RawTopology {
     name: Spanned<String>,
-    mt: Spanned<Vec<Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>>>,
-    ft: Spanned<Vec<Spanned<Vec<Spanned<i64>>>>>,
+    mt: Spanned<Vec<SpannedMatrix>>,
+    ft: SpannedMatrix,
 }
 
 /// Checks that `v` is a list of `len` entries.
