@@ -44,3 +44,23 @@ fn compare(s: &Scenario, designs: usize, seed: u64) {
 fn paper_scenario_random_designs() {
     compare(&Scenario::paper(), 60, 7);
 }
+
+fn load(path: &str) -> Scenario {
+    Scenario::load(std::path::Path::new(path)).unwrap()
+}
+
+#[test]
+fn non_rigid_wedge_with_per_state_and_diagonal_requirements() {
+    compare(&load("scenarios/wedge-5uav.toml"), 12, 11);
+}
+
+#[test]
+fn six_uavs_with_five_sensor_levels() {
+    compare(&load("scenarios/relay-6uav.toml"), 8, 5);
+}
+
+#[test]
+fn small_scenarios_with_fixed_points() {
+    compare(&load("tests/data/one-uav.toml"), 6, 2);
+    compare(&load("tests/data/two-uav-line.toml"), 20, 3);
+}

@@ -207,7 +207,9 @@ impl Evaluator {
     }
 
     fn empty_summaries(&self) -> Vec<OnceLock<Vec<WindowMax>>> {
-        (0..self.scenario.baselines.len()).map(|_| OnceLock::new()).collect()
+        (0..self.scenario.baselines.len())
+            .map(|_| OnceLock::new())
+            .collect()
     }
 
     fn time_invariant(&self, kind: MeasurementKind) -> bool {
@@ -374,7 +376,10 @@ impl Evaluator {
         let mut s_mat = noise.clone();
         for q in 0..m {
             for t in 0..m {
-                s_mat[q * m + t] += own_rows[q].iter().map(|&(c, v)| pht[t * dim + c] * v).sum::<f64>();
+                s_mat[q * m + t] += own_rows[q]
+                    .iter()
+                    .map(|&(c, v)| pht[t * dim + c] * v)
+                    .sum::<f64>();
             }
         }
         // K^T = S^-1 (P H^T)^T: m x dim, row q = gain column q.
@@ -502,7 +507,9 @@ impl WindowMax {
         }
         if self.criterion == Criterion::Diagonal {
             for d in 0..6 {
-                self.ratio = self.ratio.max(p[(base + d) * dim + base + d] * self.inv_req[d]);
+                self.ratio = self
+                    .ratio
+                    .max(p[(base + d) * dim + base + d] * self.inv_req[d]);
             }
             return;
         }
