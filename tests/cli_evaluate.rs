@@ -1,5 +1,6 @@
 //! `coopnav evaluate` and `coopnav bench` as a user runs them: JSON to the letter, readable
 //! reports, and bad files refused with a message naming the file, key and place.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 use std::process::{Command, Output};
 

@@ -1,5 +1,6 @@
 //! The covariance analysis and the cost counts against answers derived independently of the
 //! evaluator: small per-axis Kalman recursions written out here, and counts worked by hand.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 mod common;
 

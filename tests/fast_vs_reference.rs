@@ -1,6 +1,7 @@
 //! The fast evaluator against the plain reference analysis, on random designs (many with
 //! unobservable states, whose covariances reach 1e5 m^2). Both use the Joseph form for the
 //! interaction update; they then agree to ~1e-12, far inside the bound here.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 mod common;
 

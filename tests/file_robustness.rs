@@ -1,4 +1,5 @@
 //! Whatever the bytes, reading a scenario or design gives a value or an error, never a panic.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 use coopnav::model::Scenario;
 use coopnav::model::archive_file::design_or_solution_from_toml_str;

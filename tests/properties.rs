@@ -1,4 +1,5 @@
 //! Invariants of the model, checked on random designs (proptest).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 mod common;
 

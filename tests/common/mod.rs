@@ -1,4 +1,5 @@
 //! Helpers shared by the integration tests.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 #![allow(dead_code)]
 
 use coopnav::model::{Design, Scenario, SensorConfig, Topology};
