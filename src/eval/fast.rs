@@ -282,7 +282,10 @@ impl Evaluator {
                 }
             }
             for (h, var) in &rows {
-                scalar_update(&mut p, dim, h, *var, &mut ph);
+                scalar_update_upper(&mut p, dim, h, *var, &mut ph);
+            }
+            if !rows.is_empty() {
+                mirror_upper(&mut p, dim);
             }
             let converged = invariant && k > 1 && at_fixed_point(&p, &previous);
             if k >= settle || (converged && mats.is_empty()) {
@@ -592,14 +595,17 @@ fn propagate(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) {
     }
 }
 
-/// Fuses one scalar measurement row h (sparse) with noise `var`: P <- P - P h h^T P / s.
-fn scalar_update(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, ph: &mut [f64]) {
+/// Fuses one scalar measurement row h (sparse) with noise `var`: P <- P - P h h^T P / s,
+/// reading and writing only the upper triangle of the symmetric P (see [`mirror_upper`]).
+fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, ph: &mut [f64]) {
     if h.is_empty() {
         return;
     }
     for (r, out) in ph.iter_mut().enumerate() {
-        let row = &p[r * dim..(r + 1) * dim];
-        *out = h.iter().map(|&(c, v)| row[c] * v).sum();
+        *out = h
+            .iter()
+            .map(|&(c, v)| if c >= r { p[r * dim + c] } else { p[c * dim + r] } * v)
+            .sum();
     }
     let s: f64 = h.iter().map(|&(c, v)| ph[c] * v).sum::<f64>() + var;
     if s <= 0.0 || !s.is_finite() {
@@ -610,9 +616,18 @@ fn scalar_update(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, ph: &m
         if pr == 0.0 {
             continue;
         }
-        let row = &mut p[r * dim..(r + 1) * dim];
-        for (x, &pc) in row.iter_mut().zip(ph.iter()) {
+        let row = &mut p[r * dim + r..(r + 1) * dim];
+        for (x, &pc) in row.iter_mut().zip(&ph[r..]) {
             *x -= pr * pc;
+        }
+    }
+}
+
+/// Copies the upper triangle of P onto the lower one.
+fn mirror_upper(p: &mut [f64], dim: usize) {
+    for r in 1..dim {
+        for c in 0..r {
+            p[r * dim + c] = p[c * dim + r];
         }
     }
 }
