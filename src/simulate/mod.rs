@@ -199,10 +199,9 @@ pub fn simulate(
             let n = scenario.n();
             let uavs: Vec<UavValidation> = (0..n)
                 .map(|i| {
-                    let predicted: Vec<Matrix6<f64>> = history[first - 1..]
-                        .iter()
-                        .map(|blocks| blocks[i])
-                        .collect();
+                    let window = history.get(first - 1..).unwrap_or(&[]);
+                    let predicted: Vec<Matrix6<f64>> =
+                        window.iter().map(|blocks| blocks[i]).collect();
                     let errors = outcomes.iter().map(|o| {
                         (0..predicted.len()).map(move |w| {
                             let at = w * n + i;
