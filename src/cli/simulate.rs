@@ -16,9 +16,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
     }
     let show_progress = std::io::stderr().is_terminal();
     let progress = |done: usize, total: usize| {
-        if show_progress {
+        // About a hundred redraws whatever the number of runs.
+        if show_progress && (done == total || done % (total / 100).max(1) == 0) {
             let mut err = std::io::stderr().lock();
-            let _ = write!(err, "\rsimulating: {done}/{total} runs");
+            let _ = write!(err, "\r{}", progress_bar(done, total));
             let _ = err.flush();
         }
     };
@@ -34,6 +35,20 @@ pub fn run(args: SimulateArgs) -> CliResult {
         print!("{}", table(&scenario, &report));
     }
     Ok(())
+}
+
+/// `simulating [######------] 37/200 runs`.
+fn progress_bar(done: usize, total: usize) -> String {
+    const WIDTH: usize = 30;
+    let filled = (done * WIDTH)
+        .checked_div(total)
+        .unwrap_or(WIDTH)
+        .min(WIDTH);
+    format!(
+        "simulating [{}{}] {done}/{total} runs",
+        "#".repeat(filled),
+        "-".repeat(WIDTH - filled)
+    )
 }
 
 /// The readable report.
@@ -106,4 +121,29 @@ pub fn table(scenario: &Scenario, r: &SimulationReport) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::progress_bar;
+
+    #[test]
+    fn progress_bar_fills() {
+        assert_eq!(
+            progress_bar(0, 10),
+            format!("simulating [{}] 0/10 runs", "-".repeat(30))
+        );
+        assert_eq!(
+            progress_bar(5, 10),
+            format!(
+                "simulating [{}{}] 5/10 runs",
+                "#".repeat(15),
+                "-".repeat(15)
+            )
+        );
+        assert_eq!(
+            progress_bar(10, 10),
+            format!("simulating [{}] 10/10 runs", "#".repeat(30))
+        );
+    }
 }
