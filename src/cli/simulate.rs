@@ -17,7 +17,7 @@ pub fn run(args: SimulateArgs) -> CliResult {
     let show_progress = std::io::stderr().is_terminal();
     let progress = |done: usize, total: usize| {
         // About a hundred redraws whatever the number of runs.
-        if show_progress && (done == total || done % (total / 100).max(1) == 0) {
+        if show_progress && (done == total || done.is_multiple_of((total / 100).max(1))) {
             let mut err = std::io::stderr().lock();
             let _ = write!(err, "\r{}", progress_bar(done, total));
             let _ = err.flush();
