@@ -22,6 +22,7 @@ const FIXED_POINT_TOLERANCE: f64 = 1e-13;
 /// Cache bounds: stored f64 of local recursions, and baseline results.
 const LOCAL_CACHE_DOUBLES: usize = 8 << 20;
 const BASELINE_CACHE_ENTRIES: usize = 1 << 18;
+const INTERACTION_CACHE_ENTRIES: usize = 1 << 18;
 
 /// One filter's local posteriors over the settle window.
 #[derive(Debug)]
@@ -50,6 +51,8 @@ pub struct EvaluatorStats {
     pub baseline_misses: u64,
     pub local_hits: u64,
     pub local_misses: u64,
+    pub interaction_hits: u64,
+    pub interaction_misses: u64,
 }
 
 /// A reusable evaluator bound to one scenario. Not thread-safe; make one per thread.
@@ -64,6 +67,8 @@ pub struct Evaluator {
     local_cache: HashMap<Vec<u64>, Arc<LocalRun>>,
     local_doubles: usize,
     baseline_cache: HashMap<Vec<u64>, BaselineEvaluation>,
+    /// Window maxima of filters with interaction, by everything they depend on.
+    interaction_cache: HashMap<Vec<u64>, Vec<WindowMax>>,
     stats: EvaluatorStats,
 }
 
@@ -87,6 +92,7 @@ impl Evaluator {
             local_cache: HashMap::new(),
             local_doubles: 0,
             baseline_cache: HashMap::new(),
+            interaction_cache: HashMap::new(),
             stats: EvaluatorStats::default(),
         }
     }
@@ -101,6 +107,7 @@ impl Evaluator {
         self.local_cache.clear();
         self.local_doubles = 0;
         self.baseline_cache.clear();
+        self.interaction_cache.clear();
     }
 
     /// Work counters so far.
@@ -145,23 +152,11 @@ impl Evaluator {
         let n = self.scenario.n();
         let dyn_ = &self.scenario.dynamics;
         let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
+        let keys: Vec<Vec<u64>> = (0..st.filters.len()).map(|fi| local_key(st, fi)).collect();
         let runs: Vec<Arc<LocalRun>> = (0..st.filters.len())
-            .map(|fi| self.local_run(st, fi))
+            .map(|fi| self.local_run(st, fi, &keys[fi]))
             .collect();
         let orders: Vec<Vec<usize>> = st.filters.iter().map(|f| f.members()).collect();
-
-        // Epochs after `last` repeat exactly when every local run has settled and every
-        // interaction measurement has a constant Jacobian.
-        let interaction_invariant = st.filters.iter().all(|f| {
-            f.interaction
-                .iter()
-                .all(|&k| self.time_invariant(st.measurements[k].kind))
-        });
-        let last = if interaction_invariant && runs.iter().all(|r| r.settled) {
-            settle + runs.iter().map(|r| r.mats.len() - 1).max().unwrap_or(0)
-        } else {
-            horizon
-        };
 
         let baseline = &self.scenario.baselines[b];
         let mut uav_ratio = vec![f64::NEG_INFINITY; n];
@@ -182,14 +177,58 @@ impl Evaluator {
                     })
                     .clone()
             } else {
-                let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
-                for k in settle..=last {
-                    let post = self.interaction_update(st, fi, &orders, &runs, k - settle, k);
-                    for (s, t) in trackers.iter_mut().enumerate() {
-                        t.add(&post, run.dim, s);
-                    }
+                // With interaction they depend on the filter's local run, its interaction
+                // measurements and the local runs of the filters hosting its foreign UAVs.
+                let partners: Vec<usize> = {
+                    let mut g: Vec<usize> = crate::eval::structure::members(filter.foreign)
+                        .into_iter()
+                        .map(|u| st.host_filter[u])
+                        .collect();
+                    g.sort_unstable();
+                    g.dedup();
+                    g
+                };
+                let mut key = vec![b as u64, keys[fi].len() as u64];
+                key.extend(&keys[fi]);
+                key.push(filter.interaction.len() as u64);
+                for &k in &filter.interaction {
+                    let m = &st.measurements[k];
+                    key.extend([kind_code(m.kind), u64::from(m.level)]);
                 }
-                trackers
+                for &g in &partners {
+                    key.push(keys[g].len() as u64);
+                    key.extend(&keys[g]);
+                }
+                if let Some(hit) = self.interaction_cache.get(&key) {
+                    self.stats.interaction_hits += 1;
+                    hit.clone()
+                } else {
+                    self.stats.interaction_misses += 1;
+                    // Epochs after `last` repeat when the runs involved reached their fixed
+                    // points and the interaction Jacobians are constant.
+                    let invariant = filter
+                        .interaction
+                        .iter()
+                        .all(|&k| self.time_invariant(st.measurements[k].kind));
+                    let involved = partners.iter().chain(std::iter::once(&fi));
+                    let last = if invariant && involved.clone().all(|&g| runs[g].settled) {
+                        settle + involved.map(|&g| runs[g].mats.len() - 1).max().unwrap_or(0)
+                    } else {
+                        horizon
+                    };
+                    let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
+                    for k in settle..=last {
+                        let post = self.interaction_update(st, fi, &orders, &runs, k - settle, k);
+                        for (s, t) in trackers.iter_mut().enumerate() {
+                            t.add(&post, run.dim, s);
+                        }
+                    }
+                    if self.interaction_cache.len() >= INTERACTION_CACHE_ENTRIES {
+                        self.interaction_cache.clear();
+                    }
+                    self.interaction_cache.insert(key, trackers.clone());
+                    trackers
+                }
             };
             for (s, &i) in orders[fi].iter().enumerate() {
                 uav_ratio[i] = summary[s].ratio;
@@ -222,15 +261,10 @@ impl Evaluator {
     }
 
     /// The local recursion of filter `fi`, from the cache when it was run before.
-    fn local_run(&mut self, st: &BaselineStructure, fi: usize) -> Arc<LocalRun> {
-        let f = &st.filters[fi];
-        let mut key = Vec::with_capacity(1 + 2 * f.local.len());
-        key.push(f.mask);
-        for &k in &f.local {
-            let m = &st.measurements[k];
-            key.extend([kind_code(m.kind), u64::from(m.level)]);
-        }
-        if let Some(hit) = self.local_cache.get(&key) {
+    /// The local recursion of filter `fi` (its cache key `key`), from the cache when it was run
+    /// before.
+    fn local_run(&mut self, st: &BaselineStructure, fi: usize, key: &[u64]) -> Arc<LocalRun> {
+        if let Some(hit) = self.local_cache.get(key) {
             self.stats.local_hits += 1;
             return Arc::clone(hit);
         }
@@ -242,7 +276,7 @@ impl Evaluator {
             self.local_doubles = 0;
         }
         self.local_doubles += size;
-        self.local_cache.insert(key, Arc::clone(&run));
+        self.local_cache.insert(key.to_vec(), Arc::clone(&run));
         run
     }
 
@@ -541,6 +575,19 @@ impl WindowMax {
         self.ratio = self.ratio.max(lambda);
         self.anchor = Some((m, lambda));
     }
+}
+
+/// What a filter's local recursion depends on: its members and its local measurements with
+/// their levels.
+fn local_key(st: &BaselineStructure, fi: usize) -> Vec<u64> {
+    let f = &st.filters[fi];
+    let mut key = Vec::with_capacity(1 + 2 * f.local.len());
+    key.push(f.mask);
+    for &k in &f.local {
+        let m = &st.measurements[k];
+        key.extend([kind_code(m.kind), u64::from(m.level)]);
+    }
+    key
 }
 
 fn kind_code(kind: MeasurementKind) -> u64 {
