@@ -5,6 +5,15 @@
 //! [`eval`] (covariance analysis and objectives), [`optimize`] (MOSA), [`worker`] (the optimizer
 //! on a thread), [`simulate`] (Monte Carlo validation), then the shells [`cli`] and [`tui`].
 
+// Lints raised by code outside the explorer's rooms (eval::reference's epoch loop,
+// model::design's raw file types, the worker contract's `Command::Restart`), allowed here until
+// their owners address them; see the tui branch report.
+#![allow(
+    clippy::needless_range_loop,
+    clippy::type_complexity,
+    clippy::large_enum_variant
+)]
+
 pub mod cli;
 pub mod eval;
 pub mod model;

@@ -1,1 +1,131 @@
-//! The terminal explorer: app state + update (plain Rust), views, event loop.
+//! The terminal explorer: app state + update (plain Rust, [`app`]), views (render functions of
+//! that state, [`views`]) and the event loop ([`run`]), which selects over terminal input (a
+//! thread polling crossterm), worker snapshots and a ~30 Hz tick used only when the screen is
+//! out of date.
+
+pub mod app;
+pub mod editor;
+pub mod export;
+pub mod keys;
+#[cfg(test)]
+pub(crate) mod testdata;
+pub mod views;
+
+use crate::worker::{Command, WorkerHandle};
+use app::{App, Effect, Event};
+use crossbeam_channel::{Receiver, select};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// The fastest redraw rate.
+const FRAME: Duration = Duration::from_millis(33);
+
+/// Restores the terminal when dropped, so that every exit path (including `?` on errors)
+/// leaves it as it was; the panic hook installed by `ratatui::try_init` covers panics.
+struct TerminalGuard;
+
+impl Drop for TerminalGuard {
+    fn drop(&mut self) {
+        ratatui::restore();
+    }
+}
+
+/// Polls crossterm on its own thread and forwards terminal events until `stop` is set or the
+/// receiver is gone.
+fn spawn_input(
+    stop: Arc<AtomicBool>,
+) -> (
+    Receiver<std::io::Result<crossterm::event::Event>>,
+    std::thread::JoinHandle<()>,
+) {
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let handle = std::thread::spawn(move || {
+        while !stop.load(Ordering::Relaxed) {
+            match crossterm::event::poll(Duration::from_millis(50)) {
+                Ok(true) => {
+                    if tx.send(crossterm::event::read()).is_err() {
+                        return;
+                    }
+                }
+                Ok(false) => {}
+                Err(e) => {
+                    let _ = tx.send(Err(e));
+                    return;
+                }
+            }
+        }
+    });
+    (rx, handle)
+}
+
+/// Runs the explorer on the terminal until the user quits; the worker is told to stop.
+pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
+    let mut terminal = ratatui::try_init()?;
+    let guard = TerminalGuard;
+    let stop = Arc::new(AtomicBool::new(false));
+    let (input, input_thread) = spawn_input(Arc::clone(&stop));
+    let result = event_loop(&mut terminal, &mut app, &input, &worker);
+    let _ = worker.commands.send(Command::Stop);
+    stop.store(true, Ordering::Relaxed);
+    let _ = input_thread.join();
+    drop(guard);
+    if let Some(t) = worker.thread {
+        let _ = t.join();
+    }
+    result
+}
+
+fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    app: &mut App,
+    input: &Receiver<std::io::Result<crossterm::event::Event>>,
+    worker: &WorkerHandle,
+) -> std::io::Result<()> {
+    let tick = crossbeam_channel::tick(FRAME);
+    let never = crossbeam_channel::never();
+    let mut snapshots = worker.snapshots.clone();
+    terminal.draw(|f| views::render(f, app))?;
+    let mut dirty = false;
+    loop {
+        let mut effects = Vec::new();
+        select! {
+            recv(input) -> ev => match ev {
+                Ok(Ok(crossterm::event::Event::Key(key))) => {
+                    effects = app.update(Event::Key(key));
+                    dirty = true;
+                }
+                Ok(Ok(crossterm::event::Event::Resize(..))) => dirty = true,
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => return Err(e),
+                Err(_) => return Ok(()),
+            },
+            recv(snapshots) -> s => match s {
+                Ok(mut latest) => {
+                    // Keep the latest snapshot only.
+                    while let Ok(next) = snapshots.try_recv() {
+                        latest = next;
+                    }
+                    app.update(Event::Snapshot(Box::new(latest)));
+                    dirty = true;
+                }
+                // The worker is gone: keep showing the last picture.
+                Err(_) => snapshots = never.clone(),
+            },
+            recv(tick) -> _ => {
+                if dirty {
+                    terminal.draw(|f| views::render(f, app))?;
+                    dirty = false;
+                }
+            },
+        }
+        for effect in effects {
+            match effect {
+                Effect::Send(c) => {
+                    let _ = worker.commands.send(c);
+                }
+                Effect::Quit => return Ok(()),
+            }
+        }
+    }
+}

@@ -1,0 +1,724 @@
+//! The explorer's state and its `update`: plain Rust, no terminal I/O, unit-tested.
+
+use super::editor::Editor;
+use super::export::{ExportPrompt, PromptOutcome, design_file};
+use super::keys::{Action, Direction, action_for};
+use crate::model::Scenario;
+use crate::worker::{ArchiveMember, Command, RunState, Snapshot};
+use crossterm::event::{KeyCode, KeyEvent, KeyEventKind};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The three 2-D projections of the objective space: (x objective, y objective), indices into
+/// (sensor cost, communication, computation).
+pub const PROJECTIONS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+
+/// Objective names with units, for axes and headers.
+pub const OBJECTIVE_NAMES: [&str; 3] = [
+    "sensor cost (units)",
+    "communication (items/epoch)",
+    "computation (ops/epoch)",
+];
+
+/// The table's sort key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SortKey {
+    SensorCost,
+    Communication,
+    Computation,
+    /// Largest worst ratio over the baselines (least margin first).
+    WorstRatio,
+}
+
+impl SortKey {
+    /// The next key in the cycle.
+    pub fn next(self) -> Self {
+        match self {
+            SortKey::SensorCost => SortKey::Communication,
+            SortKey::Communication => SortKey::Computation,
+            SortKey::Computation => SortKey::WorstRatio,
+            SortKey::WorstRatio => SortKey::SensorCost,
+        }
+    }
+
+    /// Short name for the table title.
+    pub fn name(self) -> &'static str {
+        match self {
+            SortKey::SensorCost => "sensor cost",
+            SortKey::Communication => "communication",
+            SortKey::Computation => "computation",
+            SortKey::WorstRatio => "worst ratio",
+        }
+    }
+
+    fn value(self, m: &ArchiveMember) -> f64 {
+        match self {
+            SortKey::SensorCost => m.evaluation.sensor_cost,
+            SortKey::Communication => m.evaluation.communication_cost,
+            SortKey::Computation => m.evaluation.computation_complexity,
+            SortKey::WorstRatio => worst_ratio(m),
+        }
+    }
+}
+
+/// The largest worst ratio of a member over its baselines.
+pub fn worst_ratio(m: &ArchiveMember) -> f64 {
+    m.evaluation
+        .baselines
+        .iter()
+        .map(|b| b.worst_ratio)
+        .fold(0.0, f64::max)
+}
+
+/// The detail pane shown beside the Pareto plot on small terminals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pane {
+    Archive,
+    Design,
+    Baseline,
+    Topology,
+}
+
+impl Pane {
+    /// Every pane, in Tab order.
+    pub const ALL: [Pane; 4] = [Pane::Archive, Pane::Design, Pane::Baseline, Pane::Topology];
+
+    /// The tab title.
+    pub fn title(self) -> &'static str {
+        match self {
+            Pane::Archive => "Archive",
+            Pane::Design => "SC+MT",
+            Pane::Baseline => "FT",
+            Pane::Topology => "Topology",
+        }
+    }
+}
+
+/// The open popup, if any.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Popup {
+    None,
+    Help,
+    Editor(Editor),
+    Export(ExportPrompt),
+}
+
+/// What the event loop must do after an update.
+#[derive(Debug, Clone)]
+pub enum Effect {
+    /// Send this command to the worker.
+    Send(Command),
+    /// Leave the explorer.
+    Quit,
+}
+
+/// An input to `update`.
+#[derive(Debug, Clone)]
+pub enum Event {
+    Key(KeyEvent),
+    Snapshot(Box<Snapshot>),
+}
+
+/// The explorer's state.
+#[derive(Debug, Clone)]
+pub struct App {
+    /// The scenario of the run shown.
+    pub scenario: Arc<Scenario>,
+    /// The latest snapshot.
+    pub snapshot: Option<Snapshot>,
+    /// The archive shown (the latest snapshot's).
+    pub archive: Arc<Vec<ArchiveMember>>,
+    /// Archive indices in the table's order.
+    pub order: Vec<usize>,
+    /// The selected archive index.
+    pub selected: Option<usize>,
+    /// The projection shown (index into [`PROJECTIONS`]).
+    pub projection: usize,
+    pub sort: SortKey,
+    /// The baseline shown.
+    pub baseline: usize,
+    pub pane: Pane,
+    pub popup: Popup,
+    /// A one-line message for the status line: text and whether it is an error.
+    pub message: Option<(String, bool)>,
+    /// Where exports go.
+    pub export_dir: PathBuf,
+    /// Draw plots with plain dots instead of Braille.
+    pub dot_marker: bool,
+    /// Pause was asked (shown until the worker confirms).
+    pub pause_requested: bool,
+}
+
+impl App {
+    /// A fresh explorer for `scenario`, before any snapshot.
+    pub fn new(scenario: Scenario, export_dir: PathBuf, dot_marker: bool) -> Self {
+        App {
+            scenario: Arc::new(scenario),
+            snapshot: None,
+            archive: Arc::new(Vec::new()),
+            order: Vec::new(),
+            selected: None,
+            projection: 0,
+            sort: SortKey::SensorCost,
+            baseline: 0,
+            pane: Pane::Archive,
+            popup: Popup::None,
+            message: None,
+            export_dir,
+            dot_marker,
+            pause_requested: false,
+        }
+    }
+
+    /// The selected member.
+    pub fn selected_member(&self) -> Option<&ArchiveMember> {
+        self.selected.and_then(|k| self.archive.get(k))
+    }
+
+    /// The run state of the latest snapshot.
+    pub fn state(&self) -> Option<&RunState> {
+        self.snapshot.as_ref().map(|s| &s.state)
+    }
+
+    /// Applies one event; returns what the event loop must do. Returns whether the screen
+    /// changed through `changed` semantics: every event handled here may change it.
+    pub fn update(&mut self, event: Event) -> Vec<Effect> {
+        match event {
+            Event::Snapshot(s) => {
+                self.apply_snapshot(*s);
+                Vec::new()
+            }
+            Event::Key(key) if key.kind == KeyEventKind::Press => self.key(key),
+            Event::Key(_) => Vec::new(),
+        }
+    }
+
+    fn apply_snapshot(&mut self, s: Snapshot) {
+        let previous = self.selected_member().cloned();
+        self.scenario = Arc::clone(&s.scenario);
+        self.archive = Arc::clone(&s.archive);
+        if !matches!(s.state, RunState::Running) {
+            self.pause_requested = false;
+        }
+        self.snapshot = Some(s);
+        self.baseline = self
+            .baseline
+            .min(self.scenario.baselines.len().saturating_sub(1));
+        self.sort_order();
+        self.selected = match previous {
+            _ if self.archive.is_empty() => None,
+            None => self.order.first().copied(),
+            Some(p) => self
+                .archive
+                .iter()
+                .position(|m| m.design == p.design)
+                .or_else(|| self.nearest_to(&p.evaluation.objectives())),
+        };
+    }
+
+    fn nearest_to(&self, o: &[f64; 3]) -> Option<usize> {
+        let scale = self.scales();
+        self.archive
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                let p = m.evaluation.objectives();
+                let d: f64 = (0..3).map(|i| ((p[i] - o[i]) / scale[i]).powi(2)).sum();
+                (k, d)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k)
+    }
+
+    /// The spread of each objective over the archive (1 when flat), for distances.
+    fn scales(&self) -> [f64; 3] {
+        let mut s = [1.0; 3];
+        for (i, scale) in s.iter_mut().enumerate() {
+            let (lo, hi) = self
+                .archive
+                .iter()
+                .map(|m| m.evaluation.objectives()[i])
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x), hi.max(x))
+                });
+            if hi > lo {
+                *scale = hi - lo;
+            }
+        }
+        s
+    }
+
+    fn sort_order(&mut self) {
+        let key = self.sort;
+        let archive = &self.archive;
+        let mut order: Vec<usize> = (0..archive.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (ma, mb) = (&archive[a], &archive[b]);
+            key.value(ma)
+                .total_cmp(&key.value(mb))
+                .then_with(|| {
+                    ma.evaluation
+                        .objectives()
+                        .partial_cmp(&mb.evaluation.objectives())
+                        .unwrap_or(std::cmp::Ordering::Equal)
+                })
+                .then(a.cmp(&b))
+        });
+        self.order = order;
+    }
+
+    fn key(&mut self, key: KeyEvent) -> Vec<Effect> {
+        match std::mem::replace(&mut self.popup, Popup::None) {
+            Popup::None => self.main_key(key),
+            Popup::Help => {
+                if !matches!(
+                    key.code,
+                    KeyCode::Esc | KeyCode::Char('?') | KeyCode::Char('q')
+                ) {
+                    self.popup = Popup::Help;
+                }
+                Vec::new()
+            }
+            Popup::Editor(editor) => self.editor_key(editor, key),
+            Popup::Export(prompt) => {
+                self.export_key(prompt, key);
+                Vec::new()
+            }
+        }
+    }
+
+    fn main_key(&mut self, key: KeyEvent) -> Vec<Effect> {
+        let Some(action) = action_for(&key) else {
+            return Vec::new();
+        };
+        self.message = None;
+        match action {
+            Action::Quit => return vec![Effect::Send(Command::Stop), Effect::Quit],
+            Action::TogglePause => {
+                let paused = matches!(self.state(), Some(RunState::Paused));
+                if paused {
+                    self.pause_requested = false;
+                    return vec![Effect::Send(Command::Resume)];
+                }
+                if matches!(self.state(), Some(RunState::Running | RunState::Starting)) {
+                    self.pause_requested = true;
+                    return vec![Effect::Send(Command::Pause)];
+                }
+                self.message = Some(("the run is not running".to_string(), false));
+            }
+            Action::Restart => {
+                self.message = Some(("restarted".to_string(), false));
+                return vec![Effect::Send(Command::Restart {
+                    scenario: (*self.scenario).clone(),
+                    warm_start: Vec::new(),
+                })];
+            }
+            Action::Help => self.popup = Popup::Help,
+            Action::EditRequirements => self.popup = Popup::Editor(Editor::new(&self.scenario)),
+            Action::Export => match self.selected_member() {
+                Some(m) => self.popup = Popup::Export(ExportPrompt::new(m, &self.export_dir)),
+                None => self.message = Some(("nothing to export yet".to_string(), true)),
+            },
+            Action::Projection(p) => self.projection = p.min(PROJECTIONS.len() - 1),
+            Action::Move(d) => self.move_selection(d),
+            Action::NextRow => self.step_row(1),
+            Action::PrevRow => self.step_row(-1),
+            Action::CycleSort => {
+                self.sort = self.sort.next();
+                self.sort_order();
+            }
+            Action::CycleBaseline => {
+                let nb = self.scenario.baselines.len().max(1);
+                self.baseline = (self.baseline + 1) % nb;
+            }
+            Action::CyclePane => {
+                let k = Pane::ALL.iter().position(|&p| p == self.pane).unwrap_or(0);
+                self.pane = Pane::ALL[(k + 1) % Pane::ALL.len()];
+            }
+        }
+        Vec::new()
+    }
+
+    fn editor_key(&mut self, mut editor: Editor, key: KeyEvent) -> Vec<Effect> {
+        match key.code {
+            KeyCode::Esc => return Vec::new(),
+            KeyCode::Enter => match editor.apply(&self.scenario) {
+                Ok(edited) => {
+                    let warm_start = self.archive.iter().map(|m| m.design.clone()).collect();
+                    self.message = Some((
+                        "requirements applied; restarting from the current archive".to_string(),
+                        false,
+                    ));
+                    return vec![Effect::Send(Command::Restart {
+                        scenario: edited,
+                        warm_start,
+                    })];
+                }
+                Err(e) => editor.error = Some(e),
+            },
+            KeyCode::Down | KeyCode::Tab => editor.next_field(),
+            KeyCode::Up | KeyCode::BackTab => editor.prev_field(),
+            KeyCode::Backspace => editor.backspace(),
+            KeyCode::Char(c) => editor.type_char(c),
+            _ => {}
+        }
+        self.popup = Popup::Editor(editor);
+        Vec::new()
+    }
+
+    fn export_key(&mut self, mut prompt: ExportPrompt, key: KeyEvent) {
+        let Some(member) = self.selected_member().cloned() else {
+            return;
+        };
+        let dir = self.export_dir.clone();
+        let outcome = if prompt.confirm_overwrite {
+            match key.code {
+                KeyCode::Char('y') => {
+                    prompt.confirm(true, &dir, &design_file(&member, &self.scenario))
+                }
+                KeyCode::Char('n') => prompt.confirm(false, &dir, ""),
+                KeyCode::Esc => PromptOutcome::Cancelled,
+                _ => PromptOutcome::Open,
+            }
+        } else {
+            match key.code {
+                KeyCode::Esc => PromptOutcome::Cancelled,
+                KeyCode::Enter => prompt.submit(&dir, &design_file(&member, &self.scenario)),
+                KeyCode::Backspace => {
+                    prompt.name.pop();
+                    prompt.error = None;
+                    PromptOutcome::Open
+                }
+                KeyCode::Char(c) if !c.is_control() => {
+                    prompt.name.push(c);
+                    prompt.error = None;
+                    PromptOutcome::Open
+                }
+                _ => PromptOutcome::Open,
+            }
+        };
+        match outcome {
+            PromptOutcome::Open => self.popup = Popup::Export(prompt),
+            PromptOutcome::Cancelled => {
+                self.message = Some(("export cancelled".to_string(), false))
+            }
+            PromptOutcome::Written(path) => {
+                self.message = Some((format!("wrote {}", path.display()), false));
+            }
+        }
+    }
+
+    fn step_row(&mut self, delta: isize) {
+        if self.order.is_empty() {
+            return;
+        }
+        let row = self
+            .selected
+            .and_then(|k| self.order.iter().position(|&o| o == k))
+            .unwrap_or(0) as isize;
+        let n = self.order.len() as isize;
+        self.selected = Some(self.order[(row + delta).clamp(0, n - 1) as usize]);
+    }
+
+    /// Moves the selection to the nearest design in direction `d` of the current projection:
+    /// among designs strictly on that side, the one with the smallest distance along `d` plus
+    /// twice the sideways distance (both scaled by the archive's spread).
+    pub fn move_selection(&mut self, d: Direction) {
+        let Some(current) = self.selected_member() else {
+            self.selected = self.order.first().copied();
+            return;
+        };
+        let (xi, yi) = PROJECTIONS[self.projection];
+        let scale = self.scales();
+        let c = current.evaluation.objectives();
+        let (cx, cy) = (c[xi] / scale[xi], c[yi] / scale[yi]);
+        let best = self
+            .archive
+            .iter()
+            .enumerate()
+            .filter_map(|(k, m)| {
+                let o = m.evaluation.objectives();
+                let (dx, dy) = (o[xi] / scale[xi] - cx, o[yi] / scale[yi] - cy);
+                let (along, across) = match d {
+                    Direction::Right => (dx, dy),
+                    Direction::Left => (-dx, dy),
+                    Direction::Up => (dy, dx),
+                    Direction::Down => (-dy, dx),
+                };
+                (along > 1e-12).then_some((k, along + 2.0 * across.abs()))
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, _)) = best {
+            self.selected = Some(k);
+        }
+    }
+
+    /// Archive indices dominated within the current projection (another design is no worse in
+    /// both shown objectives and better in one, beyond 1e-9 relative).
+    pub fn dominated_in_projection(&self) -> Vec<bool> {
+        let (xi, yi) = PROJECTIONS[self.projection];
+        let pts: Vec<(f64, f64)> = self
+            .archive
+            .iter()
+            .map(|m| {
+                let o = m.evaluation.objectives();
+                (o[xi], o[yi])
+            })
+            .collect();
+        let less = |a: f64, b: f64| a < b - 1e-9 * a.abs().max(b.abs());
+        let leq = |a: f64, b: f64| !less(b, a);
+        pts.iter()
+            .map(|&(x, y)| {
+                pts.iter()
+                    .any(|&(qx, qy)| leq(qx, x) && leq(qy, y) && (less(qx, x) || less(qy, y)))
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::tui::testdata::{archive, snapshot};
+    use crossterm::event::KeyModifiers;
+
+    pub(crate) fn press(c: KeyCode) -> Event {
+        Event::Key(KeyEvent::new(c, KeyModifiers::NONE))
+    }
+
+    fn app() -> App {
+        let mut a = App::new(Scenario::paper(), PathBuf::from("designs"), false);
+        a.update(Event::Snapshot(Box::new(snapshot())));
+        a
+    }
+
+    fn cost(a: &App) -> [f64; 3] {
+        a.selected_member().unwrap().evaluation.objectives()
+    }
+
+    #[test]
+    fn first_snapshot_selects_the_first_row() {
+        let a = app();
+        assert_eq!(a.order.len(), archive().len());
+        assert_eq!(cost(&a)[0], 850.0);
+    }
+
+    #[test]
+    fn release_events_are_ignored() {
+        let mut a = app();
+        let mut k = KeyEvent::new(KeyCode::Char('s'), KeyModifiers::NONE);
+        k.kind = KeyEventKind::Release;
+        a.update(Event::Key(k));
+        assert_eq!(a.sort, SortKey::SensorCost);
+    }
+
+    #[test]
+    fn arrows_move_to_the_nearest_design_in_that_direction() {
+        let mut a = app();
+        // Projection 1: sensor cost × communication. Start at the cheapest design.
+        assert_eq!(cost(&a)[..2], [850.0, 12.0]);
+        a.update(press(KeyCode::Right));
+        assert_eq!(cost(&a)[..2], [1000.0, 9.5]);
+        a.update(press(KeyCode::Char('l')));
+        assert_eq!(cost(&a)[..2], [1200.0, 9.5]);
+        a.update(press(KeyCode::Char('j')));
+        assert_eq!(cost(&a)[..2], [1200.0, 7.1]);
+        a.update(press(KeyCode::Up));
+        assert_eq!(cost(&a)[..2], [1200.0, 9.5]);
+        a.update(press(KeyCode::Char('h')));
+        assert_eq!(cost(&a)[..2], [1000.0, 9.5]);
+        a.update(press(KeyCode::Left));
+        assert_eq!(cost(&a)[..2], [850.0, 12.0]);
+        a.update(press(KeyCode::Left)); // nothing further left: stays
+        assert_eq!(cost(&a)[..2], [850.0, 12.0]);
+    }
+
+    #[test]
+    fn sort_cycles_and_the_table_follows_the_selection() {
+        let mut a = app();
+        let before = a.selected;
+        a.update(press(KeyCode::Char('s')));
+        assert_eq!(a.sort, SortKey::Communication);
+        assert_eq!(a.selected, before, "sorting keeps the selected design");
+        let comm: Vec<f64> = a
+            .order
+            .iter()
+            .map(|&k| a.archive[k].evaluation.communication_cost)
+            .collect();
+        assert!(comm.windows(2).all(|w| w[0] <= w[1]), "{comm:?}");
+        let row = a.order.iter().position(|&k| Some(k) == before).unwrap();
+        a.update(press(KeyCode::Char('n')));
+        assert_eq!(a.selected, Some(a.order[(row + 1).min(a.order.len() - 1)]));
+        for _ in 0..3 {
+            a.update(press(KeyCode::Char('s')));
+        }
+        assert_eq!(a.sort, SortKey::SensorCost);
+    }
+
+    #[test]
+    fn next_and_previous_rows_clamp() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('p')));
+        assert_eq!(a.selected, Some(a.order[0]));
+        for _ in 0..20 {
+            a.update(press(KeyCode::Char('n')));
+        }
+        assert_eq!(a.selected, a.order.last().copied());
+    }
+
+    #[test]
+    fn selection_survives_a_new_snapshot() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('n')));
+        let chosen = a.selected_member().unwrap().design.clone();
+        let mut s = snapshot();
+        let mut members = (*s.archive).clone();
+        members.reverse();
+        s.archive = Arc::new(members);
+        a.update(Event::Snapshot(Box::new(s)));
+        assert_eq!(a.selected_member().unwrap().design, chosen);
+    }
+
+    #[test]
+    fn projection_dominance() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('1')));
+        let dominated = a.dominated_in_projection();
+        // The 1200/9.5 design is beaten by 1000/9.5 in cost × communication.
+        let k = a
+            .archive
+            .iter()
+            .position(|m| {
+                m.evaluation.sensor_cost == 1200.0 && m.evaluation.communication_cost == 9.5
+            })
+            .unwrap();
+        assert!(dominated[k]);
+        assert_eq!(dominated.iter().filter(|&&d| d).count(), 1);
+        a.update(press(KeyCode::Char('3')));
+        assert_eq!(a.projection, 2);
+    }
+
+    #[test]
+    fn space_pauses_and_resumes_q_quits() {
+        let mut a = app();
+        let fx = a.update(press(KeyCode::Char(' ')));
+        assert!(matches!(fx[..], [Effect::Send(Command::Pause)]));
+        let mut s = snapshot();
+        s.state = RunState::Paused;
+        a.update(Event::Snapshot(Box::new(s)));
+        let fx = a.update(press(KeyCode::Char(' ')));
+        assert!(matches!(fx[..], [Effect::Send(Command::Resume)]));
+        let fx = a.update(press(KeyCode::Char('q')));
+        assert!(matches!(
+            fx[..],
+            [Effect::Send(Command::Stop), Effect::Quit]
+        ));
+    }
+
+    #[test]
+    fn help_opens_and_esc_closes() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('?')));
+        assert_eq!(a.popup, Popup::Help);
+        a.update(press(KeyCode::Char('s')));
+        assert_eq!(a.popup, Popup::Help, "keys do not leak through the popup");
+        assert_eq!(a.sort, SortKey::SensorCost);
+        a.update(press(KeyCode::Esc));
+        assert_eq!(a.popup, Popup::None);
+    }
+
+    #[test]
+    fn editor_validates_then_restarts_warm() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('w')));
+        assert!(matches!(a.popup, Popup::Editor(_)));
+        for _ in 0..4 {
+            a.update(press(KeyCode::Backspace));
+        }
+        a.update(press(KeyCode::Char('x')));
+        let fx = a.update(press(KeyCode::Enter));
+        assert!(fx.is_empty());
+        let Popup::Editor(e) = &a.popup else {
+            panic!("editor closed on a bad value")
+        };
+        assert!(
+            e.error
+                .as_deref()
+                .unwrap()
+                .starts_with("cruise: requirement: empty")
+        );
+        for c in "0.5".chars() {
+            a.update(press(KeyCode::Char(c)));
+        }
+        let fx = a.update(press(KeyCode::Enter));
+        assert_eq!(a.popup, Popup::None);
+        match &fx[..] {
+            [
+                Effect::Send(Command::Restart {
+                    scenario,
+                    warm_start,
+                }),
+            ] => {
+                assert_eq!(scenario.baselines[0].requirement, [0.5; 6]);
+                assert_eq!(warm_start.len(), archive().len());
+            }
+            other => panic!("{other:?}"),
+        }
+        a.update(press(KeyCode::Char('w')));
+        a.update(press(KeyCode::Esc));
+        assert_eq!(a.popup, Popup::None);
+    }
+
+    #[test]
+    fn export_names_writes_and_confirms_overwrite() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut a = app();
+        a.export_dir = dir.path().join("designs");
+        a.update(press(KeyCode::Char('e')));
+        let Popup::Export(p) = &a.popup else { panic!() };
+        assert_eq!(p.name, "design-850-12.00-1900.toml");
+        a.update(press(KeyCode::Enter));
+        let path = a.export_dir.join("design-850-12.00-1900.toml");
+        assert!(
+            path.exists(),
+            "the directory is created and the file written"
+        );
+        let text = std::fs::read_to_string(&path).unwrap();
+        let sc = Scenario::paper();
+        let back = crate::model::Design::from_toml_str(&text, "x", &sc).unwrap();
+        assert_eq!(&back, &a.selected_member().unwrap().design);
+        assert!(text.contains("sensor_cost = 850.0"));
+        assert!(text.contains("found_for_requirements"));
+
+        // A second export proposes a fresh name.
+        a.update(press(KeyCode::Char('e')));
+        let Popup::Export(p) = &a.popup else { panic!() };
+        assert_eq!(p.name, "design-850-12.00-1900-2.toml");
+        // Typing the existing name asks before overwriting; n keeps the file.
+        for _ in 0..7 {
+            a.update(press(KeyCode::Backspace));
+        }
+        for c in ".toml".chars() {
+            a.update(press(KeyCode::Char(c)));
+        }
+        std::fs::write(&path, "keep").unwrap();
+        a.update(press(KeyCode::Enter));
+        let Popup::Export(p) = &a.popup else { panic!() };
+        assert!(p.confirm_overwrite);
+        a.update(press(KeyCode::Char('n')));
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep");
+        a.update(press(KeyCode::Enter));
+        a.update(press(KeyCode::Char('y')));
+        assert_eq!(a.popup, Popup::None);
+        assert!(
+            std::fs::read_to_string(&path)
+                .unwrap()
+                .starts_with("scenario")
+        );
+        // Esc cancels.
+        a.update(press(KeyCode::Char('e')));
+        a.update(press(KeyCode::Esc));
+        assert_eq!(a.popup, Popup::None);
+        assert_eq!(std::fs::read_dir(&a.export_dir).unwrap().count(), 1);
+    }
+}

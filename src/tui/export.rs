@@ -1,0 +1,164 @@
+//! The export prompt (`e`): a file name in the export directory, confirmation before
+//! overwriting, and the design file with its objective values and requirements.
+
+use crate::model::Scenario;
+use crate::model::archive_file::fmt_f64;
+use crate::model::design::toml_string;
+use crate::worker::ArchiveMember;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The prompt's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportPrompt {
+    /// The file name typed so far (relative to the export directory, or absolute).
+    pub name: String,
+    /// Waiting for y/n: the file exists.
+    pub confirm_overwrite: bool,
+    /// The last failure.
+    pub error: Option<String>,
+}
+
+/// What a key did to the prompt.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PromptOutcome {
+    /// Still open.
+    Open,
+    /// Closed without writing.
+    Cancelled,
+    /// The file was written.
+    Written(PathBuf),
+}
+
+impl ExportPrompt {
+    /// A prompt pre-filled with a name for `member` that does not exist yet in `dir`.
+    pub fn new(member: &ArchiveMember, dir: &Path) -> Self {
+        ExportPrompt {
+            name: default_name(member, dir),
+            confirm_overwrite: false,
+            error: None,
+        }
+    }
+
+    /// The path the name stands for.
+    pub fn path(&self, dir: &Path) -> PathBuf {
+        dir.join(self.name.trim())
+    }
+
+    /// Enter: writes the file, or asks for confirmation when it exists.
+    pub fn submit(&mut self, dir: &Path, text: &str) -> PromptOutcome {
+        if self.name.trim().is_empty() {
+            self.error = Some("type a file name".to_string());
+            return PromptOutcome::Open;
+        }
+        let path = self.path(dir);
+        if path.exists() {
+            self.confirm_overwrite = true;
+            return PromptOutcome::Open;
+        }
+        self.write(&path, text, false)
+    }
+
+    /// y (true) or n (false) while confirming.
+    pub fn confirm(&mut self, yes: bool, dir: &Path, text: &str) -> PromptOutcome {
+        self.confirm_overwrite = false;
+        if yes {
+            let path = self.path(dir);
+            self.write(&path, text, true)
+        } else {
+            self.error = Some("not overwritten; edit the name or Esc".to_string());
+            PromptOutcome::Open
+        }
+    }
+
+    fn write(&mut self, path: &Path, text: &str, overwrite: bool) -> PromptOutcome {
+        if let Some(parent) = path.parent()
+            && !parent.as_os_str().is_empty()
+            && let Err(e) = std::fs::create_dir_all(parent)
+        {
+            self.error = Some(format!("cannot create {}: {e}", parent.display()));
+            return PromptOutcome::Open;
+        }
+        match crate::cli::write_atomic(path, text, overwrite) {
+            Ok(()) => PromptOutcome::Written(path.to_path_buf()),
+            Err(e) => {
+                self.error = Some(e.message);
+                PromptOutcome::Open
+            }
+        }
+    }
+}
+
+/// `design-<sensor cost>-<communication>-<computation>.toml`, with `-2`, `-3` ... appended
+/// when that file exists in `dir`.
+pub fn default_name(member: &ArchiveMember, dir: &Path) -> String {
+    let e = &member.evaluation;
+    let stem = format!(
+        "design-{:.0}-{:.2}-{:.0}",
+        e.sensor_cost, e.communication_cost, e.computation_complexity
+    );
+    let mut name = format!("{stem}.toml");
+    let mut k = 2;
+    while dir.join(&name).exists() {
+        name = format!("{stem}-{k}.toml");
+        k += 1;
+    }
+    name
+}
+
+/// The MODEL.md §2 design file of `member`, with its objective values as keys and the
+/// requirements and weights it was found for as keys and comments.
+pub fn design_file(member: &ArchiveMember, scenario: &Scenario) -> String {
+    let e = &member.evaluation;
+    let mut extra = String::new();
+    let _ = writeln!(extra, "# Exported by the coopnav explorer.");
+    let _ = writeln!(extra, "sensor_cost = {}", fmt_f64(e.sensor_cost));
+    let _ = writeln!(
+        extra,
+        "communication_cost = {}",
+        fmt_f64(e.communication_cost)
+    );
+    let _ = writeln!(
+        extra,
+        "computation_complexity = {}",
+        fmt_f64(e.computation_complexity)
+    );
+    let _ = writeln!(extra, "feasible = {}", e.feasible());
+    let _ = writeln!(
+        extra,
+        "# Found for these requirements (Req diagonal) and weights:"
+    );
+    let names: Vec<String> = scenario
+        .baselines
+        .iter()
+        .map(|b| toml_string(&b.name))
+        .collect();
+    let reqs: Vec<String> = scenario
+        .baselines
+        .iter()
+        .map(|b| {
+            let v: Vec<String> = b.requirement.iter().map(|&r| fmt_f64(r)).collect();
+            format!("[{}]", v.join(", "))
+        })
+        .collect();
+    let weights: Vec<String> = scenario
+        .baselines
+        .iter()
+        .map(|b| fmt_f64(b.weight))
+        .collect();
+    let _ = writeln!(extra, "found_for_baselines = [{}]", names.join(", "));
+    let _ = writeln!(extra, "found_for_requirements = [{}]", reqs.join(", "));
+    let _ = writeln!(extra, "found_for_weights = [{}]", weights.join(", "));
+    for (b, be) in e.baselines.iter().enumerate() {
+        let _ = writeln!(
+            extra,
+            "# {}: {}, communication {}, computation {}, worst ratio {:.4}",
+            scenario.baselines.get(b).map_or("?", |x| x.name.as_str()),
+            be.architecture.name(),
+            be.communication_cost,
+            be.computation_complexity,
+            be.worst_ratio
+        );
+    }
+    member.design.to_toml(scenario, &extra)
+}

@@ -1,0 +1,186 @@
+//! The key bindings, as data: the event handling and the help popup both read this table, so
+//! the help always lists the keys actually bound.
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+/// A direction of selection movement in the Pareto projection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    Left,
+    Right,
+    Up,
+    Down,
+}
+
+/// What a key does in the main view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    Quit,
+    TogglePause,
+    Restart,
+    Help,
+    EditRequirements,
+    Export,
+    /// Show Pareto projection 0, 1 or 2.
+    Projection(usize),
+    Move(Direction),
+    /// Next design in the table's order.
+    NextRow,
+    /// Previous design in the table's order.
+    PrevRow,
+    CycleSort,
+    CycleBaseline,
+    /// Switch the detail pane (small terminals).
+    CyclePane,
+}
+
+/// One binding: the keys, the action and the help text.
+#[derive(Debug, Clone, Copy)]
+pub struct Binding {
+    /// The key codes that trigger it.
+    pub codes: &'static [KeyCode],
+    /// What it does.
+    pub action: Action,
+    /// The help text.
+    pub help: &'static str,
+}
+
+/// Every key of the main view.
+pub const BINDINGS: &[Binding] = &[
+    Binding {
+        codes: &[KeyCode::Char('1')],
+        action: Action::Projection(0),
+        help: "Pareto: sensor cost × communication",
+    },
+    Binding {
+        codes: &[KeyCode::Char('2')],
+        action: Action::Projection(1),
+        help: "Pareto: sensor cost × computation",
+    },
+    Binding {
+        codes: &[KeyCode::Char('3')],
+        action: Action::Projection(2),
+        help: "Pareto: communication × computation",
+    },
+    Binding {
+        codes: &[KeyCode::Left, KeyCode::Char('h')],
+        action: Action::Move(Direction::Left),
+        help: "select the nearest design to the left",
+    },
+    Binding {
+        codes: &[KeyCode::Right, KeyCode::Char('l')],
+        action: Action::Move(Direction::Right),
+        help: "select the nearest design to the right",
+    },
+    Binding {
+        codes: &[KeyCode::Up, KeyCode::Char('k')],
+        action: Action::Move(Direction::Up),
+        help: "select the nearest design above",
+    },
+    Binding {
+        codes: &[KeyCode::Down, KeyCode::Char('j')],
+        action: Action::Move(Direction::Down),
+        help: "select the nearest design below",
+    },
+    Binding {
+        codes: &[KeyCode::Char('n'), KeyCode::PageDown],
+        action: Action::NextRow,
+        help: "next row of the archive table",
+    },
+    Binding {
+        codes: &[KeyCode::Char('p'), KeyCode::PageUp],
+        action: Action::PrevRow,
+        help: "previous row of the archive table",
+    },
+    Binding {
+        codes: &[KeyCode::Char('s')],
+        action: Action::CycleSort,
+        help: "cycle the table's sort key",
+    },
+    Binding {
+        codes: &[KeyCode::Char('b')],
+        action: Action::CycleBaseline,
+        help: "cycle the baseline shown",
+    },
+    Binding {
+        codes: &[KeyCode::Tab],
+        action: Action::CyclePane,
+        help: "switch the detail pane (below 120×36)",
+    },
+    Binding {
+        codes: &[KeyCode::Char(' ')],
+        action: Action::TogglePause,
+        help: "pause / resume the optimizer",
+    },
+    Binding {
+        codes: &[KeyCode::Char('r')],
+        action: Action::Restart,
+        help: "restart the optimizer",
+    },
+    Binding {
+        codes: &[KeyCode::Char('w')],
+        action: Action::EditRequirements,
+        help: "edit requirements and weights, restart",
+    },
+    Binding {
+        codes: &[KeyCode::Char('e')],
+        action: Action::Export,
+        help: "export the selected design",
+    },
+    Binding {
+        codes: &[KeyCode::Char('?')],
+        action: Action::Help,
+        help: "this help",
+    },
+    Binding {
+        codes: &[KeyCode::Char('q')],
+        action: Action::Quit,
+        help: "quit (also Ctrl+C)",
+    },
+];
+
+/// Keys of the popups, for the help.
+pub const POPUP_KEYS: &[(&str, &str)] = &[
+    ("Esc", "close / cancel"),
+    ("Enter", "apply / write file"),
+    ("↑ ↓ Tab", "editor: next field"),
+    ("y / n", "overwrite: yes / no"),
+];
+
+/// The action bound to a key press in the main view (Ctrl+C also quits).
+pub fn action_for(key: &KeyEvent) -> Option<Action> {
+    if key.modifiers.contains(KeyModifiers::CONTROL) {
+        return (key.code == KeyCode::Char('c')).then_some(Action::Quit);
+    }
+    if key.modifiers.intersects(KeyModifiers::ALT) {
+        return None;
+    }
+    BINDINGS
+        .iter()
+        .find(|b| b.codes.contains(&key.code))
+        .map(|b| b.action)
+}
+
+/// The name of a key, as shown in the help.
+pub fn key_name(code: KeyCode) -> String {
+    match code {
+        KeyCode::Char(' ') => "space".to_string(),
+        KeyCode::Char(c) => c.to_string(),
+        KeyCode::Left => "←".to_string(),
+        KeyCode::Right => "→".to_string(),
+        KeyCode::Up => "↑".to_string(),
+        KeyCode::Down => "↓".to_string(),
+        KeyCode::PageUp => "PgUp".to_string(),
+        KeyCode::PageDown => "PgDn".to_string(),
+        KeyCode::Tab => "Tab".to_string(),
+        KeyCode::Enter => "Enter".to_string(),
+        KeyCode::Esc => "Esc".to_string(),
+        other => format!("{other:?}"),
+    }
+}
+
+/// The keys of a binding joined for the help, e.g. `← h`.
+pub fn binding_keys(binding: &Binding) -> String {
+    let names: Vec<String> = binding.codes.iter().map(|&c| key_name(c)).collect();
+    names.join(" ")
+}

@@ -1,0 +1,123 @@
+//! A deterministic hand-made archive for the explorer's tests (not the live worker).
+
+use crate::eval::{BaselineEvaluation, Evaluation, baseline_structure};
+use crate::model::{Design, Scenario, SensorConfig, Topology};
+use crate::worker::{ArchiveMember, RunState, Snapshot};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// A design on 3 UAVs: every measurement the hardware allows, with the given filter hosts
+/// (0-based) per baseline.
+fn design(gnss: [u8; 3], uwb: [u8; 3], vision: [u8; 3], hosts: [[usize; 3]; 2]) -> Design {
+    let mut topologies = Vec::new();
+    for h in hosts {
+        let mut t = Topology::empty(3);
+        for layer in 0..3 {
+            for i in 0..3 {
+                for j in 0..3 {
+                    t.set_mt(layer, i, j, layer == 0 || i != j);
+                }
+            }
+        }
+        t.host = h.to_vec();
+        topologies.push(t);
+    }
+    let mut d = Design {
+        sc: SensorConfig {
+            gnss: gnss.to_vec(),
+            uwb: uwb.to_vec(),
+            vision: vision.to_vec(),
+        },
+        topologies,
+    };
+    d.apply_hardware_mask();
+    d
+}
+
+/// Six mutually non-dominated members with hand-set objective values and ratios.
+pub fn archive() -> Vec<ArchiveMember> {
+    let sc = Scenario::paper();
+    let rows: [(Design, [f64; 3], [f64; 3]); 6] = [
+        (
+            design([1, 1, 1], [0, 0, 0], [0, 0, 0], [[0, 1, 2], [0, 1, 2]]),
+            [850.0, 12.0, 1900.0],
+            [0.91, 0.88, 0.95],
+        ),
+        (
+            design([1, 0, 1], [1, 1, 1], [0, 0, 0], [[0, 0, 2], [0, 1, 2]]),
+            [1000.0, 9.5, 1500.0],
+            [0.62, 0.97, 0.71],
+        ),
+        (
+            design([2, 0, 0], [1, 1, 1], [1, 0, 0], [[0, 0, 0], [0, 0, 0]]),
+            [1200.0, 7.1, 1058.4],
+            [0.55, 0.83, 0.99],
+        ),
+        (
+            design([1, 1, 0], [2, 0, 2], [0, 0, 1], [[0, 1, 0], [0, 1, 0]]),
+            [1200.0, 9.5, 900.0],
+            [0.74, 0.69, 0.93],
+        ),
+        (
+            design([3, 0, 0], [3, 3, 3], [1, 1, 0], [[0, 1, 2], [0, 0, 2]]),
+            [1600.0, 5.0, 2500.0],
+            [0.31, 0.58, 0.64],
+        ),
+        (
+            design([3, 3, 0], [3, 3, 3], [2, 2, 2], [[0, 0, 0], [0, 1, 1]]),
+            [2100.0, 3.0, 3000.0],
+            [0.22, 0.27, 0.41],
+        ),
+    ];
+    rows.into_iter()
+        .map(|(design, o, ratios)| {
+            let baselines = design
+                .topologies
+                .iter()
+                .enumerate()
+                .map(|(b, t)| {
+                    let s = baseline_structure(&sc, &design.sc, t);
+                    let scale = if b == 0 { 1.0 } else { 0.9 };
+                    let uav_ratio: Vec<f64> = ratios.iter().map(|r| r * scale).collect();
+                    BaselineEvaluation {
+                        architecture: s.architecture,
+                        communication_cost: s.communication_cost,
+                        computation_complexity: s.computation_complexity,
+                        worst_ratio: uav_ratio.iter().copied().fold(0.0, f64::max),
+                        worst_variance: uav_ratio.iter().map(|r| [r * 0.2; 6]).collect(),
+                        uav_ratio,
+                    }
+                })
+                .collect();
+            ArchiveMember {
+                design,
+                evaluation: Evaluation {
+                    sensor_cost: o[0],
+                    communication_cost: o[1],
+                    computation_complexity: o[2],
+                    baselines,
+                },
+            }
+        })
+        .collect()
+}
+
+/// A running snapshot holding [`archive`].
+pub fn snapshot() -> Snapshot {
+    Snapshot {
+        scenario: Arc::new(Scenario::paper()),
+        archive: Arc::new(archive()),
+        temperature: 123.4,
+        step: 42,
+        total_steps: 148,
+        evaluated: 4200,
+        acceptance_rate: 0.31,
+        feasible_rate: 0.12,
+        insertions: 17,
+        hypervolume: 1.234e6,
+        reference_point: [2500.0, 15.0, 4000.0],
+        evals_per_sec: 850.0,
+        elapsed: Duration::from_secs(5),
+        state: RunState::Running,
+    }
+}

@@ -1,0 +1,251 @@
+//! Views: render functions of the [`App`](super::app::App) state, no state of their own.
+
+mod design;
+mod pareto;
+mod popups;
+mod status;
+mod table;
+mod topology;
+
+use super::app::{App, Pane};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Paragraph, Wrap};
+
+/// The smallest terminal the explorer draws into.
+pub const MIN_SIZE: (u16, u16) = (80, 24);
+/// From this size on every panel is visible at once.
+pub const WIDE_SIZE: (u16, u16) = (120, 36);
+
+/// Colours for filter groups (named ANSI colours only).
+pub(crate) const GROUP_COLOURS: [Color; 6] = [
+    Color::Cyan,
+    Color::Magenta,
+    Color::LightBlue,
+    Color::LightRed,
+    Color::LightGreen,
+    Color::White,
+];
+
+/// A bordered panel with a bracketed title.
+pub(crate) fn panel(title: String) -> Block<'static> {
+    Block::bordered()
+        .border_style(Style::default().fg(Color::DarkGray))
+        .title(Span::styled(
+            title,
+            Style::default()
+                .fg(Color::White)
+                .add_modifier(Modifier::BOLD),
+        ))
+}
+
+/// A compact number for axes and tables.
+pub(crate) fn compact(x: f64) -> String {
+    let a = x.abs();
+    if a >= 1e6 {
+        format!("{:.2e}", x)
+    } else if a >= 100.0 || x == x.round() {
+        format!("{x:.0}")
+    } else if a >= 10.0 {
+        format!("{x:.1}")
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+/// Draws the whole screen.
+pub fn render(f: &mut Frame, app: &App) {
+    let area = f.area();
+    if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
+        let text = vec![
+            Line::from(Span::styled(
+                "Terminal too small",
+                Style::default()
+                    .fg(Color::Yellow)
+                    .add_modifier(Modifier::BOLD),
+            )),
+            Line::from(format!(
+                "{}×{}; the explorer needs at least {}×{}.",
+                area.width, area.height, MIN_SIZE.0, MIN_SIZE.1
+            )),
+            Line::from("Enlarge the window, or press q to quit."),
+        ];
+        f.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), area);
+        return;
+    }
+    let [body, status_area, hint_area] = area.layout(&Layout::vertical([
+        Constraint::Min(0),
+        Constraint::Length(1),
+        Constraint::Length(1),
+    ]));
+    if area.width >= WIDE_SIZE.0 && area.height >= WIDE_SIZE.1 {
+        wide(f, body, app);
+    } else {
+        narrow(f, body, app);
+    }
+    status::render(f, status_area, hint_area, app);
+    popups::render(f, area, app);
+}
+
+fn wide(f: &mut Frame, body: Rect, app: &App) {
+    let [left, right] = body.layout(&Layout::horizontal([
+        Constraint::Percentage(55),
+        Constraint::Percentage(45),
+    ]));
+    let [pareto_area, table_area] = left.layout(&Layout::vertical([
+        Constraint::Percentage(58),
+        Constraint::Min(0),
+    ]));
+    let [topo_area, bottom] = right.layout(&Layout::vertical([
+        Constraint::Percentage(50),
+        Constraint::Min(0),
+    ]));
+    let [c1, c2] = bottom.layout(&Layout::horizontal([
+        Constraint::Percentage(50),
+        Constraint::Percentage(50),
+    ]));
+    let [sc_area, mt_area] = c1.layout(&Layout::vertical([
+        Constraint::Length(7),
+        Constraint::Min(0),
+    ]));
+    pareto::render(f, pareto_area, app);
+    table::render(f, table_area, app);
+    topology::render(f, topo_area, app);
+    design::render_sc(f, sc_area, app);
+    design::render_mt(f, mt_area, app);
+    design::render_ft(f, c2, app);
+}
+
+fn narrow(f: &mut Frame, body: Rect, app: &App) {
+    let [left, right] = body.layout(&Layout::horizontal([
+        Constraint::Percentage(55),
+        Constraint::Min(0),
+    ]));
+    pareto::render(f, left, app);
+    let [tabs_area, pane_area] = right.layout(&Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(0),
+    ]));
+    let mut spans = vec![Span::styled("Tab ", Style::default().fg(Color::DarkGray))];
+    for p in Pane::ALL {
+        let style = if p == app.pane {
+            Style::default().fg(Color::Black).bg(Color::Cyan)
+        } else {
+            Style::default().fg(Color::Gray)
+        };
+        spans.push(Span::styled(format!(" {} ", p.title()), style));
+    }
+    f.render_widget(Paragraph::new(Line::from(spans)), tabs_area);
+    match app.pane {
+        Pane::Archive => table::render(f, pane_area, app),
+        Pane::Design => {
+            let [sc_area, mt_area] = pane_area.layout(&Layout::vertical([
+                Constraint::Length(7),
+                Constraint::Min(0),
+            ]));
+            design::render_sc(f, sc_area, app);
+            design::render_mt(f, mt_area, app);
+        }
+        Pane::Baseline => design::render_ft(f, pane_area, app),
+        Pane::Topology => topology::render(f, pane_area, app),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Scenario;
+    use crate::tui::app::tests::press;
+    use crate::tui::testdata::snapshot;
+    use crossterm::event::KeyCode;
+    use ratatui::Terminal;
+    use ratatui::backend::TestBackend;
+    use std::path::PathBuf;
+
+    fn app() -> App {
+        let mut a = App::new(Scenario::paper(), PathBuf::from("designs"), true);
+        a.update(crate::tui::app::Event::Snapshot(Box::new(snapshot())));
+        a
+    }
+
+    fn screen(app: &App, w: u16, h: u16) -> String {
+        let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+        t.draw(|f| render(f, app)).unwrap();
+        let buf = t.backend().buffer();
+        let mut out = String::new();
+        for y in 0..h {
+            for x in 0..w {
+                out.push_str(buf[(x, y)].symbol());
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    #[test]
+    fn wide_shows_every_panel() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('n')));
+        a.update(press(KeyCode::Char('n')));
+        let s = screen(&a, 120, 36);
+        for title in [
+            "[Pareto]",
+            "[Archive]",
+            "[SC]",
+            "[MT]",
+            "[FT]",
+            "[Topology]",
+        ] {
+            assert!(s.contains(title), "{title} missing:\n{s}");
+        }
+        insta::assert_snapshot!("wide_120x36", s);
+    }
+
+    #[test]
+    fn narrow_panes() {
+        let mut a = app();
+        insta::assert_snapshot!("narrow_80x24_archive", screen(&a, 80, 24));
+        a.update(press(KeyCode::Tab));
+        insta::assert_snapshot!("narrow_80x24_design", screen(&a, 80, 24));
+        a.update(press(KeyCode::Tab));
+        a.update(press(KeyCode::Char('b')));
+        insta::assert_snapshot!("narrow_80x24_ft_second_baseline", screen(&a, 80, 24));
+        a.update(press(KeyCode::Tab));
+        a.update(press(KeyCode::Char('2')));
+        for _ in 0..5 {
+            a.update(press(KeyCode::Char('n')));
+        }
+        insta::assert_snapshot!("narrow_80x24_topology", screen(&a, 80, 24));
+    }
+
+    #[test]
+    fn popups() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('?')));
+        let s = screen(&a, 80, 24);
+        assert!(s.contains("[Help]"));
+        insta::assert_snapshot!("help_80x24", s);
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('w')));
+        a.update(press(KeyCode::Backspace));
+        a.update(press(KeyCode::Backspace));
+        a.update(press(KeyCode::Backspace));
+        a.update(press(KeyCode::Backspace));
+        a.update(press(KeyCode::Enter));
+        insta::assert_snapshot!("editor_error_80x24", screen(&a, 80, 24));
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('e')));
+        insta::assert_snapshot!("export_120x36", screen(&a, 120, 36));
+    }
+
+    #[test]
+    fn too_small_and_empty() {
+        let a = app();
+        let s = screen(&a, 60, 20);
+        assert!(s.contains("Terminal too small"));
+        let empty = App::new(Scenario::paper(), PathBuf::from("designs"), false);
+        insta::assert_snapshot!("empty_80x24", screen(&empty, 80, 24));
+    }
+}
