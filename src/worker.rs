@@ -180,6 +180,9 @@ mod temporary {
                 continue;
             }
             for _ in 0..BATCH {
+                if !rx.is_empty() {
+                    break;
+                }
                 let design = if !r.archive.is_empty() && rng.random_bool(0.7) {
                     let k = rng.random_range(0..r.archive.len());
                     mutate(&r.archive[k].design, &r.scenario, &mut rng)
