@@ -66,6 +66,9 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let (input, input_thread) = spawn_input(Arc::clone(&stop));
     let result = event_loop(&mut terminal, &mut app, &input, &worker);
+    // A blank alternate screen before leaving it: some multiplexers (tmux 3.3 after the
+    // window grew) otherwise leak its last picture into the main screen.
+    let _ = terminal.clear();
     let _ = worker.commands.send(Command::Stop);
     stop.store(true, Ordering::Relaxed);
     let _ = input_thread.join();

@@ -173,7 +173,7 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
             ]));
         }
         lines.push(Line::from(Span::styled(
-            "bar: worst ratio / requirement",
+            "bar: ratio to requirement",
             Style::default().fg(Color::DarkGray),
         )));
     }

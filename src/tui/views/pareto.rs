@@ -62,11 +62,11 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         (o[xi], o[yi])
     };
     let front: Vec<(f64, f64)> = (0..app.archive.len())
-        .filter(|&k| !dominated[k])
+        .filter(|&k| !dominated[k] && Some(k) != app.selected)
         .map(point)
         .collect();
     let behind: Vec<(f64, f64)> = (0..app.archive.len())
-        .filter(|&k| dominated[k])
+        .filter(|&k| dominated[k] && Some(k) != app.selected)
         .map(point)
         .collect();
     let selected: Vec<(f64, f64)> = app.selected.map(point).into_iter().collect();
