@@ -616,6 +616,31 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn tab_cycles_panes_and_b_cycles_baselines() {
+        let mut a = app();
+        let mut seen = vec![a.pane];
+        for _ in 0..4 {
+            a.update(press(KeyCode::Tab));
+            seen.push(a.pane);
+        }
+        assert_eq!(&seen[..4], &Pane::ALL);
+        assert_eq!(seen[4], Pane::Archive);
+        a.update(press(KeyCode::Char('b')));
+        assert_eq!(a.baseline, 1);
+        a.update(press(KeyCode::Char('b')));
+        assert_eq!(a.baseline, 0);
+    }
+
+    #[test]
+    fn restart_sends_the_current_scenario() {
+        let mut a = app();
+        let fx = a.update(press(KeyCode::Char('r')));
+        assert!(
+            matches!(&fx[..], [Effect::Send(Command::Restart { warm_start, .. })] if warm_start.is_empty())
+        );
+    }
+
+    #[test]
     fn help_opens_and_esc_closes() {
         let mut a = app();
         a.update(press(KeyCode::Char('?')));

@@ -241,6 +241,58 @@ mod tests {
     }
 
     #[test]
+    fn help_lists_every_binding() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('?')));
+        let s = screen(&a, 120, 36);
+        for b in crate::tui::keys::BINDINGS {
+            assert!(s.contains(b.help), "{} missing from the help:\n{s}", b.help);
+            let keys = crate::tui::keys::binding_keys(b);
+            assert!(s.contains(&keys), "{keys} missing from the help:\n{s}");
+        }
+    }
+
+    #[test]
+    fn dot_marker_is_braille_free() {
+        let is_braille = |c: char| ('\u{2800}'..='\u{28FF}').contains(&c);
+        let mut a = app();
+        for _ in 0..5 {
+            a.update(press(KeyCode::Char('n')));
+        }
+        assert!(!screen(&a, 120, 36).chars().any(is_braille));
+        a.dot_marker = false;
+        assert!(screen(&a, 120, 36).chars().any(is_braille));
+    }
+
+    #[test]
+    fn status_tells_the_run_state_and_its_message() {
+        let mut a = app();
+        let mut s = snapshot();
+        s.state = crate::worker::RunState::Infeasible(
+            "the richest design misses cruise by 1.42".to_string(),
+        );
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        let text = screen(&a, 80, 24);
+        assert!(text.contains("INFEASIBLE"), "{text}");
+        assert!(
+            text.contains("the richest design misses cruise by 1.42"),
+            "{text}"
+        );
+        let mut s = snapshot();
+        s.state = crate::worker::RunState::Failed("worker panicked: boom".to_string());
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        let text = screen(&a, 80, 24);
+        assert!(
+            text.contains("FAILED") && text.contains("worker panicked: boom"),
+            "{text}"
+        );
+        let mut s = snapshot();
+        s.state = crate::worker::RunState::Paused;
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        assert!(screen(&a, 80, 24).contains("PAUSED"));
+    }
+
+    #[test]
     fn too_small_and_empty() {
         let a = app();
         let s = screen(&a, 60, 20);
