@@ -1,7 +1,7 @@
 //! The explorer's state and its `update`: plain Rust, no terminal I/O, unit-tested.
 
 use super::editor::Editor;
-use super::export::{ExportPrompt, PromptOutcome, design_file};
+use super::export::{ExportPrompt, PromptOutcome};
 use super::keys::{Action, Direction, action_for};
 use crate::model::Scenario;
 use crate::worker::{ArchiveMember, Command, RunState, Snapshot};
@@ -316,7 +316,10 @@ impl App {
             Action::Help => self.popup = Popup::Help,
             Action::EditRequirements => self.popup = Popup::Editor(Editor::new(&self.scenario)),
             Action::Export => match self.selected_member() {
-                Some(m) => self.popup = Popup::Export(ExportPrompt::new(m, &self.export_dir)),
+                Some(m) => {
+                    self.popup =
+                        Popup::Export(ExportPrompt::new(m, &self.scenario, &self.export_dir))
+                }
                 None => self.message = Some(("nothing to export yet".to_string(), true)),
             },
             Action::Projection(p) => self.projection = p.min(PROJECTIONS.len() - 1),
@@ -367,23 +370,18 @@ impl App {
     }
 
     fn export_key(&mut self, mut prompt: ExportPrompt, key: KeyEvent) {
-        let Some(member) = self.selected_member().cloned() else {
-            return;
-        };
         let dir = self.export_dir.clone();
         let outcome = if prompt.confirm_overwrite {
             match key.code {
-                KeyCode::Char('y') => {
-                    prompt.confirm(true, &dir, &design_file(&member, &self.scenario))
-                }
-                KeyCode::Char('n') => prompt.confirm(false, &dir, ""),
+                KeyCode::Char('y') => prompt.confirm(true, &dir),
+                KeyCode::Char('n') => prompt.confirm(false, &dir),
                 KeyCode::Esc => PromptOutcome::Cancelled,
                 _ => PromptOutcome::Open,
             }
         } else {
             match key.code {
                 KeyCode::Esc => PromptOutcome::Cancelled,
-                KeyCode::Enter => prompt.submit(&dir, &design_file(&member, &self.scenario)),
+                KeyCode::Enter => prompt.submit(&dir),
                 KeyCode::Backspace => {
                     prompt.name.pop();
                     prompt.error = None;

@@ -17,6 +17,8 @@ pub struct ExportPrompt {
     pub confirm_overwrite: bool,
     /// The last failure.
     pub error: Option<String>,
+    /// The file's text, fixed when the prompt opened (the archive may move on meanwhile).
+    pub text: String,
 }
 
 /// What a key did to the prompt.
@@ -31,12 +33,14 @@ pub enum PromptOutcome {
 }
 
 impl ExportPrompt {
-    /// A prompt pre-filled with a name for `member` that does not exist yet in `dir`.
-    pub fn new(member: &ArchiveMember, dir: &Path) -> Self {
+    /// A prompt for `member` (found under `scenario`), pre-filled with a name that does not
+    /// exist yet in `dir`.
+    pub fn new(member: &ArchiveMember, scenario: &Scenario, dir: &Path) -> Self {
         ExportPrompt {
             name: default_name(member, dir),
             confirm_overwrite: false,
             error: None,
+            text: design_file(member, scenario),
         }
     }
 
@@ -46,7 +50,7 @@ impl ExportPrompt {
     }
 
     /// Enter: writes the file, or asks for confirmation when it exists.
-    pub fn submit(&mut self, dir: &Path, text: &str) -> PromptOutcome {
+    pub fn submit(&mut self, dir: &Path) -> PromptOutcome {
         if self.name.trim().is_empty() {
             self.error = Some("type a file name".to_string());
             return PromptOutcome::Open;
@@ -56,22 +60,22 @@ impl ExportPrompt {
             self.confirm_overwrite = true;
             return PromptOutcome::Open;
         }
-        self.write(&path, text, false)
+        self.write(&path, false)
     }
 
     /// y (true) or n (false) while confirming.
-    pub fn confirm(&mut self, yes: bool, dir: &Path, text: &str) -> PromptOutcome {
+    pub fn confirm(&mut self, yes: bool, dir: &Path) -> PromptOutcome {
         self.confirm_overwrite = false;
         if yes {
             let path = self.path(dir);
-            self.write(&path, text, true)
+            self.write(&path, true)
         } else {
             self.error = Some("not overwritten; edit the name or Esc".to_string());
             PromptOutcome::Open
         }
     }
 
-    fn write(&mut self, path: &Path, text: &str, overwrite: bool) -> PromptOutcome {
+    fn write(&mut self, path: &Path, overwrite: bool) -> PromptOutcome {
         if let Some(parent) = path.parent()
             && !parent.as_os_str().is_empty()
             && let Err(e) = std::fs::create_dir_all(parent)
@@ -79,7 +83,7 @@ impl ExportPrompt {
             self.error = Some(format!("cannot create {}: {e}", parent.display()));
             return PromptOutcome::Open;
         }
-        match crate::cli::write_atomic(path, text, overwrite) {
+        match crate::cli::write_atomic(path, &self.text, overwrite) {
             Ok(()) => PromptOutcome::Written(path.to_path_buf()),
             Err(e) => {
                 self.error = Some(e.message);

@@ -1,7 +1,7 @@
 //! The terminal explorer: app state + update (plain Rust, [`app`]), views (render functions of
 //! that state, [`views`]) and the event loop ([`run`]), which selects over terminal input (a
-//! thread polling crossterm), worker snapshots and a ~30 Hz tick used only when the screen is
-//! out of date.
+//! thread polling crossterm), worker snapshots and a frame timer (at most ~30 redraws per
+//! second) armed only when the screen is out of date.
 
 pub mod app;
 pub mod editor;
@@ -14,9 +14,10 @@ pub mod views;
 use crate::worker::{Command, WorkerHandle};
 use app::{App, Effect, Event};
 use crossbeam_channel::{Receiver, select};
+use crossterm::event::KeyEventKind;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// The fastest redraw rate.
 const FRAME: Duration = Duration::from_millis(33);
@@ -85,18 +86,25 @@ fn event_loop(
     input: &Receiver<std::io::Result<crossterm::event::Event>>,
     worker: &WorkerHandle,
 ) -> std::io::Result<()> {
-    let tick = crossbeam_channel::tick(FRAME);
     let never = crossbeam_channel::never();
     let mut snapshots = worker.snapshots.clone();
     terminal.draw(|f| views::render(f, app))?;
+    let mut last_draw = Instant::now();
     let mut dirty = false;
     loop {
         let mut effects = Vec::new();
+        // A frame timer only while the screen is out of date: no wake-ups when idle, at most
+        // one redraw per FRAME.
+        let frame = if dirty {
+            crossbeam_channel::at(last_draw + FRAME)
+        } else {
+            crossbeam_channel::never()
+        };
         select! {
             recv(input) -> ev => match ev {
                 Ok(Ok(crossterm::event::Event::Key(key))) => {
                     effects = app.update(Event::Key(key));
-                    dirty = true;
+                    dirty |= key.kind == KeyEventKind::Press;
                 }
                 Ok(Ok(crossterm::event::Event::Resize(..))) => dirty = true,
                 Ok(Ok(_)) => {}
@@ -115,11 +123,10 @@ fn event_loop(
                 // The worker is gone: keep showing the last picture.
                 Err(_) => snapshots = never.clone(),
             },
-            recv(tick) -> _ => {
-                if dirty {
-                    terminal.draw(|f| views::render(f, app))?;
-                    dirty = false;
-                }
+            recv(frame) -> _ => {
+                terminal.draw(|f| views::render(f, app))?;
+                last_draw = Instant::now();
+                dirty = false;
             },
         }
         for effect in effects {

@@ -88,9 +88,16 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
     };
     let t = &m.design.topologies[b];
     let n = t.n();
+    // Spaced bits when they fit, packed bits otherwise.
+    let spaced = 2 + 3 * 2 * n + 2 * 2 <= area.width.saturating_sub(2) as usize;
+    let (one, zero, sep) = if spaced {
+        ("1 ", "· ", "│ ")
+    } else {
+        ("1", "·", "│")
+    };
     let mut header = vec![Span::raw("  ")];
     for layer in 0..3 {
-        let w = 2 * n + 2;
+        let w = if spaced { 2 * n + 2 } else { n + 1 };
         header.push(Span::styled(
             format!("{:<w$}", format!("L{}", layer + 1)),
             head(),
@@ -102,10 +109,10 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
         for layer in 0..3 {
             for j in 0..n {
                 let on = t.mt(layer, i, j);
-                spans.push(cell(on, if on { "1 ".into() } else { "· ".into() }));
+                spans.push(cell(on, if on { one.into() } else { zero.into() }));
             }
             if layer < 2 {
-                spans.push(Span::styled("│ ", Style::default().fg(Color::DarkGray)));
+                spans.push(Span::styled(sep, Style::default().fg(Color::DarkGray)));
             }
         }
         lines.push(Line::from(spans));
