@@ -62,7 +62,14 @@ fn spawn_input(
 
 /// Runs the explorer on the terminal until the user quits; the worker is told to stop.
 pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
-    let mut terminal = ratatui::try_init()?;
+    let mut terminal = match ratatui::try_init() {
+        Ok(t) => t,
+        Err(e) => {
+            // Undo whatever part of the set-up succeeded.
+            ratatui::restore();
+            return Err(e);
+        }
+    };
     let guard = TerminalGuard;
     let stop = Arc::new(AtomicBool::new(false));
     let (input, input_thread) = spawn_input(Arc::clone(&stop));
