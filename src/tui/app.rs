@@ -23,8 +23,11 @@ pub const OBJECTIVE_NAMES: [&str; 3] = [
 /// The table's sort key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SortKey {
+    /// Sensor cost, ascending.
     SensorCost,
+    /// Weighted communication cost, ascending.
     Communication,
+    /// Weighted computation complexity, ascending.
     Computation,
     /// Largest worst ratio over the baselines (least margin first).
     WorstRatio,
@@ -73,9 +76,13 @@ pub fn worst_ratio(m: &ArchiveMember) -> f64 {
 /// The detail pane shown beside the Pareto plot on small terminals.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pane {
+    /// The archive table.
     Archive,
+    /// [SC] and [MT].
     Design,
+    /// [FT] with the baseline's class, costs and ratios.
     Baseline,
+    /// The topology drawing.
     Topology,
 }
 
@@ -97,9 +104,13 @@ impl Pane {
 /// The open popup, if any.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Popup {
+    /// No popup.
     None,
+    /// The help.
     Help,
+    /// The requirements-and-weights editor.
     Editor(Editor),
+    /// The export prompt.
     Export(ExportPrompt),
 }
 
@@ -115,7 +126,9 @@ pub enum Effect {
 /// An input to `update`.
 #[derive(Debug, Clone)]
 pub enum Event {
+    /// A key from the terminal.
     Key(KeyEvent),
+    /// A snapshot from the worker.
     Snapshot(Box<Snapshot>),
 }
 
@@ -134,10 +147,13 @@ pub struct App {
     pub selected: Option<usize>,
     /// The projection shown (index into [`PROJECTIONS`]).
     pub projection: usize,
+    /// The table's sort key.
     pub sort: SortKey,
     /// The baseline shown.
     pub baseline: usize,
+    /// The detail pane shown below 120×36.
     pub pane: Pane,
+    /// The open popup.
     pub popup: Popup,
     /// A one-line message for the status line: text and whether it is an error.
     pub message: Option<(String, bool)>,
@@ -180,8 +196,7 @@ impl App {
         self.snapshot.as_ref().map(|s| &s.state)
     }
 
-    /// Applies one event; returns what the event loop must do. Returns whether the screen
-    /// changed through `changed` semantics: every event handled here may change it.
+    /// Applies one event; returns what the event loop must do (commands for the worker, quit).
     pub fn update(&mut self, event: Event) -> Vec<Effect> {
         match event {
             Event::Snapshot(s) => {

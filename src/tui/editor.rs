@@ -6,7 +6,9 @@ use crate::model::Scenario;
 /// One editable field.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Field {
+    /// The requirement text.
     Requirement,
+    /// The weight text.
     Weight,
 }
 

@@ -6,29 +6,42 @@ use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 /// A direction of selection movement in the Pareto projection.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Direction {
+    /// Towards lower x.
     Left,
+    /// Towards higher x.
     Right,
+    /// Towards higher y.
     Up,
+    /// Towards lower y.
     Down,
 }
 
 /// What a key does in the main view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Action {
+    /// Leave the explorer (the worker is stopped).
     Quit,
+    /// Pause or resume the optimizer.
     TogglePause,
+    /// Restart the optimizer on the current scenario.
     Restart,
+    /// Open the help.
     Help,
+    /// Open the requirements-and-weights editor.
     EditRequirements,
+    /// Open the export prompt for the selected design.
     Export,
     /// Show Pareto projection 0, 1 or 2.
     Projection(usize),
+    /// Move the selection in the projection.
     Move(Direction),
     /// Next design in the table's order.
     NextRow,
     /// Previous design in the table's order.
     PrevRow,
+    /// Cycle the table's sort key.
     CycleSort,
+    /// Cycle the baseline shown.
     CycleBaseline,
     /// Switch the detail pane (small terminals).
     CyclePane,

@@ -3,6 +3,8 @@
 //! thread polling crossterm), worker snapshots and a frame timer (at most ~30 redraws per
 //! second) armed only when the screen is out of date.
 
+#![warn(missing_docs)]
+
 pub mod app;
 pub mod editor;
 pub mod export;
