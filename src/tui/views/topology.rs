@@ -159,7 +159,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             Span::styled("→ bearing", Style::default().fg(Color::Gray)),
         ]),
         Line::from(Span::styled(
-            "nG Fk: UAV n (G: GNSS), filter on k",
+            "nG Fk: UAV n, G=GNSS, filter k",
             Style::default().fg(Color::Gray),
         )),
         Line::from(groups),
