@@ -375,7 +375,7 @@ impl App {
                 Err(e) => editor.error = Some(e),
             },
             KeyCode::Down | KeyCode::Tab => editor.next_field(),
-            KeyCode::Up | KeyCode::BackTab => editor.prev_field(),
+            KeyCode::Up => editor.prev_field(),
             KeyCode::Backspace => editor.backspace(),
             KeyCode::Char(c) => editor.type_char(c),
             _ => {}

@@ -293,6 +293,57 @@ mod tests {
     }
 
     #[test]
+    fn five_uavs_render_at_both_sizes() {
+        use crate::eval::{BaselineEvaluation, Evaluation, baseline_structure};
+        use crate::model::Design;
+        use crate::worker::ArchiveMember;
+        let mut sc = Scenario::paper();
+        for k in 0..2 {
+            let mut agent = sc.agents[k].clone();
+            agent.name = format!("UAV{}", 4 + k);
+            agent.state[0] += 4.0;
+            sc.agents.push(agent);
+        }
+        let design = Design::richest(&sc);
+        let baselines = design
+            .topologies
+            .iter()
+            .map(|t| {
+                let s = baseline_structure(&sc, &design.sc, t);
+                BaselineEvaluation {
+                    architecture: s.architecture,
+                    communication_cost: s.communication_cost,
+                    computation_complexity: s.computation_complexity,
+                    worst_ratio: 1.2,
+                    uav_ratio: vec![0.5, 0.7, 0.9, 1.1, 1.2],
+                    worst_variance: vec![[0.1; 6]; 5],
+                }
+            })
+            .collect();
+        let member = ArchiveMember {
+            evaluation: Evaluation {
+                sensor_cost: design.sc.cost(&sc),
+                communication_cost: 20.0,
+                computation_complexity: 90000.0,
+                baselines,
+            },
+            design,
+        };
+        let mut snap = snapshot();
+        snap.scenario = std::sync::Arc::new(sc.clone());
+        snap.archive = std::sync::Arc::new(vec![member]);
+        let mut a = App::new(sc, PathBuf::from("designs"), false);
+        a.update(crate::tui::app::Event::Snapshot(Box::new(snap)));
+        let wide = screen(&a, 120, 36);
+        assert!(wide.contains("[MT]") && wide.contains("1.200"), "{wide}");
+        for _ in 0..4 {
+            a.update(press(KeyCode::Tab));
+            let s = screen(&a, 80, 24);
+            assert!(s.contains("RUNNING"), "{s}");
+        }
+    }
+
+    #[test]
     fn too_small_and_empty() {
         let a = app();
         let s = screen(&a, 60, 20);
