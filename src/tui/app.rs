@@ -130,6 +130,8 @@ pub enum Event {
     Key(KeyEvent),
     /// A snapshot from the worker.
     Snapshot(Box<Snapshot>),
+    /// The worker's snapshot channel closed.
+    WorkerGone,
 }
 
 /// The explorer's state.
@@ -201,6 +203,19 @@ impl App {
         match event {
             Event::Snapshot(s) => {
                 self.apply_snapshot(*s);
+                Vec::new()
+            }
+            Event::WorkerGone => {
+                let reported = matches!(
+                    self.state(),
+                    Some(RunState::Finished | RunState::Failed(_) | RunState::Infeasible(_))
+                );
+                if !reported {
+                    self.message = Some((
+                        "the optimizer thread ended without a final report".to_string(),
+                        true,
+                    ));
+                }
                 Vec::new()
             }
             Event::Key(key) if key.kind == KeyEventKind::Press => self.key(key),
@@ -651,6 +666,23 @@ pub(crate) mod tests {
         assert!(
             matches!(&fx[..], [Effect::Send(Command::Restart { warm_start, .. })] if warm_start.is_empty())
         );
+    }
+
+    #[test]
+    fn a_vanished_worker_is_reported() {
+        let mut a = app();
+        a.update(Event::WorkerGone);
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|(m, error)| *error && m.contains("ended"))
+        );
+        let mut s = snapshot();
+        s.state = RunState::Finished;
+        let mut b = app();
+        b.update(Event::Snapshot(Box::new(s)));
+        b.update(Event::WorkerGone);
+        assert_eq!(b.message, None);
     }
 
     #[test]

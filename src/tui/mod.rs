@@ -130,7 +130,11 @@ fn event_loop(
                     dirty = true;
                 }
                 // The worker is gone: keep showing the last picture.
-                Err(_) => snapshots = never.clone(),
+                Err(_) => {
+                    snapshots = never.clone();
+                    app.update(Event::WorkerGone);
+                    dirty = true;
+                }
             },
             recv(frame) -> _ => {
                 terminal.draw(|f| views::render(f, app))?;
