@@ -9,8 +9,8 @@ use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph};
 
-/// Axis bounds with a 5 % margin (±1 when flat).
-fn bounds(values: impl Iterator<Item = f64>) -> [f64; 2] {
+/// Axis bounds with margins of `below` and `above` times the range (±1 when flat).
+fn bounds(values: impl Iterator<Item = f64>, below: f64, above: f64) -> [f64; 2] {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
         (lo.min(x), hi.max(x))
     });
@@ -20,8 +20,8 @@ fn bounds(values: impl Iterator<Item = f64>) -> [f64; 2] {
     if hi - lo < 1e-9 * hi.abs().max(1.0) {
         return [lo - 1.0, hi + 1.0];
     }
-    let m = 0.05 * (hi - lo);
-    [lo - m, hi + m]
+    let range = hi - lo;
+    [lo - below * range, hi + above * range]
 }
 
 fn labels(b: [f64; 2]) -> Vec<Line<'static>> {
@@ -70,8 +70,17 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .map(point)
         .collect();
     let selected: Vec<(f64, f64)> = app.selected.map(point).into_iter().collect();
-    let xb = bounds(app.archive.iter().map(|m| m.evaluation.objectives()[xi]));
-    let yb = bounds(app.archive.iter().map(|m| m.evaluation.objectives()[yi]));
+    // The axis titles take the top and bottom rows of the plot: keep the points off them.
+    let xb = bounds(
+        app.archive.iter().map(|m| m.evaluation.objectives()[xi]),
+        0.05,
+        0.05,
+    );
+    let yb = bounds(
+        app.archive.iter().map(|m| m.evaluation.objectives()[yi]),
+        0.15,
+        0.15,
+    );
     let datasets = vec![
         Dataset::default()
             .marker(Marker::Custom('·'))
