@@ -78,9 +78,9 @@ pub fn worst_ratio(m: &ArchiveMember) -> f64 {
 pub enum Pane {
     /// The archive table.
     Archive,
-    /// [SC] and [MT].
+    /// The SC and MT panels.
     Design,
-    /// [FT] with the baseline's class, costs and ratios.
+    /// The FT panel with the baseline's class, costs and ratios.
     Baseline,
     /// The topology drawing.
     Topology,

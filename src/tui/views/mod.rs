@@ -1,4 +1,4 @@
-//! Views: render functions of the [`App`](super::app::App) state, no state of their own.
+//! Views: render functions of the [`App`] state, no state of their own.
 
 mod design;
 mod pareto;
