@@ -90,7 +90,7 @@ impl Editor {
 
     /// Types a character into the focused field (only characters that can be part of numbers).
     pub fn type_char(&mut self, c: char) {
-        if c.is_ascii_digit() || matches!(c, '.' | ',' | ' ' | 'e' | 'E' | '-' | '+') {
+        if c.is_ascii_digit() || matches!(c, '.' | ',' | ' ' | 'e' | 'E' | '-' | '+' | '[' | ']') {
             self.focused_mut().push(c);
             self.error = None;
         }
