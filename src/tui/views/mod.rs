@@ -262,6 +262,7 @@ mod tests {
         assert!(!screen(&a, 120, 36).chars().any(is_braille));
         a.dot_marker = false;
         assert!(screen(&a, 120, 36).chars().any(is_braille));
+        insta::assert_snapshot!("braille_80x24", screen(&a, 80, 24));
     }
 
     #[test]

@@ -81,6 +81,20 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         0.15,
         0.15,
     );
+    let front = if app.dot_marker {
+        front
+    } else {
+        // One Braille dot is hard to see: draw each design as a small cross of dots. The
+        // plot is about the panel less its borders, the y labels and the x axis rows.
+        let w = f64::from(area.width.saturating_sub(8).max(1));
+        let h = f64::from(area.height.saturating_sub(5).max(1));
+        let dx = (xb[1] - xb[0]) / (2.0 * w);
+        let dy = (yb[1] - yb[0]) / (4.0 * h);
+        front
+            .iter()
+            .flat_map(|&(x, y)| [(x, y), (x - dx, y), (x + dx, y), (x, y - dy), (x, y + dy)])
+            .collect()
+    };
     let datasets = vec![
         Dataset::default()
             .marker(Marker::Custom('·'))
