@@ -69,6 +69,7 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
         Err(e) => {
             // Undo whatever part of the set-up succeeded.
             ratatui::restore();
+            let _ = worker.commands.send(Command::Stop);
             return Err(e);
         }
     };
