@@ -4,10 +4,16 @@ use super::{CliError, CliResult, TuiArgs};
 use crate::model::Neighbourhood;
 use crate::tui::app::App;
 use crate::worker::{WorkerOptions, spawn};
+use std::io::IsTerminal;
 
 /// Runs the command.
 pub fn run(args: TuiArgs) -> CliResult {
     let scenario = super::load_scenario(args.scenario.as_deref())?;
+    if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
+        return Err(CliError::input(
+            "the explorer needs a terminal (stdin and stdout); `coopnav run` works without one",
+        ));
+    }
     let neighbourhood = match args.neighbourhood.as_deref() {
         None => scenario.optimizer.neighbourhood,
         Some(s) => Neighbourhood::parse(s).ok_or_else(|| {
