@@ -163,7 +163,7 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
         let inner = area.width.saturating_sub(2) as usize;
         let bar_width = inner.saturating_sub(12).max(4);
         for (i, &r) in be.uav_ratio.iter().enumerate() {
-            let filled = ((r.min(1.0) * bar_width as f64).round() as usize).min(bar_width);
+            let filled = ((r.min(1.0) * bar_width as f64).floor() as usize).min(bar_width);
             let colour = if r <= 1.0 { Color::Green } else { Color::Red };
             lines.push(Line::from(vec![
                 Span::styled(format!("U{:<2}", i + 1), head()),
