@@ -1,1 +1,155 @@
-//! The terminal explorer: app state + update (plain Rust), views, event loop.
+//! The terminal explorer: app state + update (plain Rust, [`app`]), views (render functions of
+//! that state, [`views`]) and the event loop ([`run`]), which selects over terminal input (a
+//! thread polling crossterm), worker snapshots and a frame timer (at most ~30 redraws per
+//! second) armed only when the screen is out of date.
+
+#![warn(missing_docs)]
+
+pub mod app;
+pub mod editor;
+pub mod export;
+pub mod keys;
+#[cfg(test)]
+pub(crate) mod testdata;
+pub mod views;
+
+use crate::worker::{Command, WorkerHandle};
+use app::{App, Effect, Event};
+use crossbeam_channel::{Receiver, select};
+use crossterm::event::KeyEventKind;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// The fastest redraw rate.
+const FRAME: Duration = Duration::from_millis(33);
+
+/// Restores the terminal when dropped, so that every exit path (including `?` on errors)
+/// leaves it as it was; the panic hook installed by `ratatui::try_init` covers panics.
+struct TerminalGuard;
+
+impl Drop for TerminalGuard {
+    fn drop(&mut self) {
+        ratatui::restore();
+    }
+}
+
+/// Polls crossterm on its own thread and forwards terminal events until `stop` is set or the
+/// receiver is gone.
+fn spawn_input(
+    stop: Arc<AtomicBool>,
+) -> (
+    Receiver<std::io::Result<crossterm::event::Event>>,
+    std::thread::JoinHandle<()>,
+) {
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let handle = std::thread::spawn(move || {
+        while !stop.load(Ordering::Relaxed) {
+            match crossterm::event::poll(Duration::from_millis(50)) {
+                Ok(true) => {
+                    if tx.send(crossterm::event::read()).is_err() {
+                        return;
+                    }
+                }
+                Ok(false) => {}
+                Err(e) => {
+                    let _ = tx.send(Err(e));
+                    return;
+                }
+            }
+        }
+    });
+    (rx, handle)
+}
+
+/// Runs the explorer on the terminal until the user quits; the worker is told to stop.
+pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
+    let mut terminal = match ratatui::try_init() {
+        Ok(t) => t,
+        Err(e) => {
+            // Undo whatever part of the set-up succeeded.
+            ratatui::restore();
+            let _ = worker.commands.send(Command::Stop);
+            return Err(e);
+        }
+    };
+    let guard = TerminalGuard;
+    let stop = Arc::new(AtomicBool::new(false));
+    let (input, input_thread) = spawn_input(Arc::clone(&stop));
+    let result = event_loop(&mut terminal, &mut app, &input, &worker);
+    // A blank alternate screen before leaving it: some multiplexers (tmux 3.3 after the
+    // window grew) otherwise leak its last picture into the main screen.
+    let _ = terminal.clear();
+    let _ = worker.commands.send(Command::Stop);
+    stop.store(true, Ordering::Relaxed);
+    let _ = input_thread.join();
+    drop(guard);
+    if let Some(t) = worker.thread {
+        let _ = t.join();
+    }
+    result
+}
+
+fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    app: &mut App,
+    input: &Receiver<std::io::Result<crossterm::event::Event>>,
+    worker: &WorkerHandle,
+) -> std::io::Result<()> {
+    let never = crossbeam_channel::never();
+    let mut snapshots = worker.snapshots.clone();
+    terminal.draw(|f| views::render(f, app))?;
+    let mut last_draw = Instant::now();
+    let mut dirty = false;
+    loop {
+        let mut effects = Vec::new();
+        // A frame timer only while the screen is out of date: no wake-ups when idle, at most
+        // one redraw per FRAME.
+        let frame = if dirty {
+            crossbeam_channel::at(last_draw + FRAME)
+        } else {
+            crossbeam_channel::never()
+        };
+        select! {
+            recv(input) -> ev => match ev {
+                Ok(Ok(crossterm::event::Event::Key(key))) => {
+                    effects = app.update(Event::Key(key));
+                    dirty |= key.kind == KeyEventKind::Press;
+                }
+                Ok(Ok(crossterm::event::Event::Resize(..))) => dirty = true,
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => return Err(e),
+                Err(_) => return Ok(()),
+            },
+            recv(snapshots) -> s => match s {
+                Ok(mut latest) => {
+                    // Keep the latest snapshot only.
+                    while let Ok(next) = snapshots.try_recv() {
+                        latest = next;
+                    }
+                    app.update(Event::Snapshot(Box::new(latest)));
+                    dirty = true;
+                }
+                // The worker is gone: keep showing the last picture.
+                Err(_) => {
+                    snapshots = never.clone();
+                    app.update(Event::WorkerGone);
+                    dirty = true;
+                }
+            },
+            recv(frame) -> _ => {
+                terminal.draw(|f| views::render(f, app))?;
+                last_draw = Instant::now();
+                dirty = false;
+            },
+        }
+        for effect in effects {
+            match effect {
+                Effect::Send(c) => {
+                    let _ = worker.commands.send(c);
+                }
+                Effect::Quit => return Ok(()),
+            }
+        }
+    }
+}
