@@ -28,8 +28,9 @@ const INTERACTION_CACHE_ENTRIES: usize = 1 << 18;
 #[derive(Debug)]
 struct LocalRun {
     dim: usize,
-    /// Posteriors (row-major, dim x dim) for epochs settle..=last; after `last` they repeat.
-    mats: Vec<Vec<f64>>,
+    /// Posteriors (row-major, dim x dim, one after the other) for epochs settle..=last; after
+    /// `last` they repeat.
+    mats: Vec<f64>,
     /// Whether epochs after `last` repeat `mats.last()` (false only when last = horizon).
     settled: bool,
     /// Per baseline, the window maxima of each member when the filter has no interaction.
@@ -37,9 +38,16 @@ struct LocalRun {
 }
 
 impl LocalRun {
+    /// Number of stored epochs.
+    fn len(&self) -> usize {
+        self.mats.len() / (self.dim * self.dim)
+    }
+
+    /// The posterior of epoch settle + offset.
     fn at(&self, offset: usize) -> &[f64] {
-        let k = offset.min(self.mats.len() - 1);
-        &self.mats[k]
+        let size = self.dim * self.dim;
+        let k = offset.min(self.len() - 1);
+        &self.mats[k * size..(k + 1) * size]
     }
 }
 
@@ -168,7 +176,7 @@ impl Evaluator {
                 run.summaries[b]
                     .get_or_init(|| {
                         let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
-                        for m in &run.mats {
+                        for m in run.mats.chunks_exact(run.dim * run.dim) {
                             for (s, t) in trackers.iter_mut().enumerate() {
                                 t.add(m, run.dim, s);
                             }
@@ -212,15 +220,20 @@ impl Evaluator {
                         .all(|&k| self.time_invariant(st.measurements[k].kind));
                     let involved = partners.iter().chain(std::iter::once(&fi));
                     let last = if invariant && involved.clone().all(|&g| runs[g].settled) {
-                        settle + involved.map(|&g| runs[g].mats.len() - 1).max().unwrap_or(0)
+                        settle + involved.map(|&g| runs[g].len() - 1).max().unwrap_or(0)
                     } else {
                         horizon
                     };
                     let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
+                    let mut plan = self.interaction_plan(st, fi, &orders, settle);
+                    let mut scratch = Scratch::default();
                     for k in settle..=last {
-                        let post = self.interaction_update(st, fi, &orders, &runs, k - settle, k);
+                        if !invariant && k > settle {
+                            plan = self.interaction_plan(st, fi, &orders, k);
+                        }
+                        plan.update(&runs, k - settle, &mut scratch);
                         for (s, t) in trackers.iter_mut().enumerate() {
-                            t.add(&post, run.dim, s);
+                            t.add(&scratch.out, run.dim, s);
                         }
                     }
                     if self.interaction_cache.len() >= INTERACTION_CACHE_ENTRIES {
@@ -270,7 +283,7 @@ impl Evaluator {
         }
         self.stats.local_misses += 1;
         let run = Arc::new(self.run_local(st, fi));
-        let size = run.mats.len() * run.dim * run.dim;
+        let size = run.mats.len();
         if self.local_doubles + size > LOCAL_CACHE_DOUBLES {
             self.local_cache.clear();
             self.local_doubles = 0;
@@ -301,7 +314,8 @@ impl Evaluator {
         let mut previous = p.clone();
         let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         let mut ph = vec![0.0; dim];
-        let mut mats = Vec::new();
+        let window = horizon + 1 - settle;
+        let mut mats = Vec::with_capacity(window * dim * dim);
         for k in 1..=horizon {
             propagate(&mut p, dim, &self.f3, &self.q3);
             if k == 1 || !invariant {
@@ -324,7 +338,7 @@ impl Evaluator {
             let converged = invariant && k > 1 && at_fixed_point(&p, &previous);
             if k >= settle || (converged && mats.is_empty()) {
                 // A recursion settled before the window repeats this posterior over all of it.
-                mats.push(p.clone());
+                mats.extend_from_slice(&p);
             }
             if converged {
                 return LocalRun {
@@ -344,24 +358,22 @@ impl Evaluator {
         }
     }
 
-    /// P_f^+(k) of filter `fi` from its local posterior and the foreign filters' ones
-    /// (MODEL.md §4 step 3), in the Joseph form (see [`joseph_update`]) with sparse Jacobians.
-    fn interaction_update(
+    /// The interaction measurements of filter `fi` at epoch `k`, as sparse rows.
+    fn interaction_plan(
         &self,
         st: &BaselineStructure,
         fi: usize,
         orders: &[Vec<usize>],
-        runs: &[Arc<LocalRun>],
-        offset: usize,
         k: usize,
-    ) -> Vec<f64> {
+    ) -> InteractionPlan {
         let own = &orders[fi];
-        let dim = 6 * own.len();
-        let pl = runs[fi].at(offset);
-        // Each row: own entries (state index, value), foreign entries (filter, state, value).
-        let mut own_rows: Vec<Vec<(usize, f64)>> = Vec::new();
-        let mut for_rows: Vec<Vec<(usize, usize, f64)>> = Vec::new();
-        let mut vars: Vec<f64> = Vec::new();
+        let mut plan = InteractionPlan {
+            fi,
+            dim: 6 * own.len(),
+            own_rows: Vec::new(),
+            for_rows: Vec::new(),
+            vars: Vec::new(),
+        };
         for &mi in &st.filters[fi].interaction {
             let Some(rows) = jacobian(&st.measurements[mi], &self.positions[k]) else {
                 continue;
@@ -378,117 +390,154 @@ impl Evaluator {
                         f.push((g, 6 * s + d, v));
                     }
                 }
-                own_rows.push(o);
-                for_rows.push(f);
-                vars.push(var);
+                plan.own_rows.push(o);
+                plan.for_rows.push(f);
+                plan.vars.push(var);
             }
         }
-        let m = vars.len();
+        plan
+    }
+}
+
+/// One filter's interaction measurements at one epoch: per scalar row, the entries on its own
+/// states (state index, value) and on foreign states (filter, state index, value).
+struct InteractionPlan {
+    fi: usize,
+    dim: usize,
+    own_rows: Vec<Vec<(usize, f64)>>,
+    for_rows: Vec<Vec<(usize, usize, f64)>>,
+    vars: Vec<f64>,
+}
+
+/// Buffers reused across epochs by [`InteractionPlan::update`].
+#[derive(Default)]
+struct Scratch {
+    pht: Vec<f64>,
+    noise: Vec<f64>,
+    s_mat: Vec<f64>,
+    chol: Vec<f64>,
+    kt: Vec<f64>,
+    aht: Vec<f64>,
+    kn: Vec<f64>,
+    out: Vec<f64>,
+}
+
+impl InteractionPlan {
+    /// P_f^+ (MODEL.md §4 step 3) at window offset `offset` into `scratch.out`, in the Joseph
+    /// form `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T +
+    /// R`. It equals `P - P H^T S^-1 H P` but is first-order insensitive to errors in K: S is
+    /// ill-conditioned when two bearings share a line of sight to a poorly known UAV, and the
+    /// short form then loses about seven digits.
+    fn update(&self, runs: &[Arc<LocalRun>], offset: usize, w: &mut Scratch) {
+        let dim = self.dim;
+        let pl = runs[self.fi].at(offset);
+        let m = self.vars.len();
+        w.out.clear();
+        w.out.extend_from_slice(pl);
         if m == 0 {
-            return pl.to_vec();
+            return;
         }
-        // PH^T (dim x m, column q contiguous) and N = H_for P_for H_for^T + R.
-        let mut pht = vec![0.0; dim * m];
-        for (q, row) in own_rows.iter().enumerate() {
+        // PH^T (m columns of length dim) and N.
+        w.pht.clear();
+        for row in &self.own_rows {
             for i in 0..dim {
-                pht[q * dim + i] = row.iter().map(|&(c, v)| pl[i * dim + c] * v).sum();
+                w.pht
+                    .push(row.iter().map(|&(c, v)| pl[i * dim + c] * v).sum());
             }
         }
-        let mut noise = vec![0.0; m * m];
+        w.noise.clear();
+        w.noise.resize(m * m, 0.0);
         for q in 0..m {
             for t in q..m {
                 let mut x = 0.0;
-                for &(g, a, va) in &for_rows[q] {
-                    for &(h, b, vb) in &for_rows[t] {
+                for &(g, a, va) in &self.for_rows[q] {
+                    for &(h, b, vb) in &self.for_rows[t] {
                         if g == h {
                             x += va * vb * runs[g].at(offset)[a * runs[g].dim + b];
                         }
                     }
                 }
-                noise[q * m + t] = x;
-                noise[t * m + q] = x;
+                w.noise[q * m + t] = x;
+                w.noise[t * m + q] = x;
             }
-            noise[q * m + q] += vars[q];
+            w.noise[q * m + q] += self.vars[q];
         }
-        let mut s_mat = noise.clone();
+        w.s_mat.clear();
+        w.s_mat.extend_from_slice(&w.noise);
         for q in 0..m {
             for t in 0..m {
-                s_mat[q * m + t] += own_rows[q]
+                w.s_mat[q * m + t] += self.own_rows[q]
                     .iter()
-                    .map(|&(c, v)| pht[t * dim + c] * v)
+                    .map(|&(c, v)| w.pht[t * dim + c] * v)
                     .sum::<f64>();
             }
         }
-        // K^T = S^-1 (P H^T)^T: m x dim, row q = gain column q.
-        let Some(kt) = solve_spd(&s_mat, m, &pht, dim) else {
-            return pl.to_vec();
-        };
-        // A = P - K (PH^T)^T
-        let mut a_mat = pl.to_vec();
+        // K^T = S^-1 (PH^T)^T: row q = gain column q.
+        w.kt.clear();
+        w.kt.extend_from_slice(&w.pht);
+        if !solve_spd(&w.s_mat, m, &mut w.kt, dim, &mut w.chol) {
+            return;
+        }
+        // A = P - K (PH^T)^T, kept in `out`.
         for i in 0..dim {
             for j in 0..dim {
-                let mut x = 0.0;
-                for q in 0..m {
-                    x += kt[q * dim + i] * pht[q * dim + j];
-                }
-                a_mat[i * dim + j] -= x;
+                let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.pht[q * dim + j]).sum();
+                w.out[i * dim + j] -= x;
             }
         }
         // P+ = A - (A H^T) K^T + K N K^T
-        let mut aht = vec![0.0; dim * m];
-        for (q, row) in own_rows.iter().enumerate() {
+        w.aht.clear();
+        for row in &self.own_rows {
             for i in 0..dim {
-                aht[q * dim + i] = row.iter().map(|&(c, v)| a_mat[i * dim + c] * v).sum();
+                w.aht
+                    .push(row.iter().map(|&(c, v)| w.out[i * dim + c] * v).sum());
             }
         }
-        let mut kn = vec![0.0; dim * m];
+        w.kn.clear();
         for t in 0..m {
             for i in 0..dim {
-                kn[t * dim + i] = (0..m).map(|q| kt[q * dim + i] * noise[q * m + t]).sum();
+                w.kn.push((0..m).map(|q| w.kt[q * dim + i] * w.noise[q * m + t]).sum());
             }
         }
-        let mut out = a_mat;
         for i in 0..dim {
             for j in 0..dim {
-                let mut x = 0.0;
-                for q in 0..m {
-                    x += kn[q * dim + i] * kt[q * dim + j] - aht[q * dim + i] * kt[q * dim + j];
-                }
-                out[i * dim + j] += x;
+                let x: f64 = (0..m)
+                    .map(|q| (w.kn[q * dim + i] - w.aht[q * dim + i]) * w.kt[q * dim + j])
+                    .sum();
+                w.out[i * dim + j] += x;
             }
         }
         for i in 0..dim {
             for j in i + 1..dim {
-                let x = 0.5 * (out[i * dim + j] + out[j * dim + i]);
-                out[i * dim + j] = x;
-                out[j * dim + i] = x;
+                let x = 0.5 * (w.out[i * dim + j] + w.out[j * dim + i]);
+                w.out[i * dim + j] = x;
+                w.out[j * dim + i] = x;
             }
         }
-        out
     }
 }
 
-/// Solves S X = B for symmetric positive definite S (m x m, row-major) and B given as m rows
-/// of length `width` (row q = `b[q * width..]`); `None` when S is not positive definite.
-fn solve_spd(s: &[f64], m: usize, b: &[f64], width: usize) -> Option<Vec<f64>> {
-    let mut l = vec![0.0; m * m];
+/// Solves S X = B in place for symmetric positive definite S (m x m, row-major), B given as m
+/// rows of length `width`; false (B untouched in meaning) when S is not positive definite.
+fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>) -> bool {
+    l.clear();
+    l.resize(m * m, 0.0);
     for i in 0..m {
         for j in 0..=i {
-            let mut x = s[i * m + j];
+            let mut v = s[i * m + j];
             for k in 0..j {
-                x -= l[i * m + k] * l[j * m + k];
+                v -= l[i * m + k] * l[j * m + k];
             }
             if i == j {
-                if x.is_nan() || x <= 0.0 || x.is_infinite() {
-                    return None;
+                if v.is_nan() || v <= 0.0 || v.is_infinite() {
+                    return false;
                 }
-                l[i * m + i] = x.sqrt();
+                l[i * m + i] = v.sqrt();
             } else {
-                l[i * m + j] = x / l[j * m + j];
+                l[i * m + j] = v / l[j * m + j];
             }
         }
     }
-    let mut x = b.to_vec();
     for col in 0..width {
         for i in 0..m {
             let mut v = x[i * width + col];
@@ -505,7 +554,7 @@ fn solve_spd(s: &[f64], m: usize, b: &[f64], width: usize) -> Option<Vec<f64>> {
             x[i * width + col] = v / l[i * m + i];
         }
     }
-    Some(x)
+    true
 }
 
 /// The running maxima of one UAV's ratio and variances over the settle window.
