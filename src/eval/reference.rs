@@ -86,7 +86,7 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
             let s = &h_own * pl * h_own.transpose() + &noise;
             let gain = pl * h_own.transpose() * inverse(&s);
             let ikh = DMatrix::identity(own_dim, own_dim) - &gain * &h_own;
-            // The Joseph form of P - P H^T S^-1 H P (see fast::joseph_update for why).
+            // The Joseph form of P - P H^T S^-1 H P (see docs/model.md for why).
             let post = &ikh * pl * ikh.transpose() + &gain * &noise * gain.transpose();
             full[fi] = (&post + post.transpose()) * 0.5;
         }
