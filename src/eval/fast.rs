@@ -697,11 +697,16 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
     if h.is_empty() {
         return;
     }
-    for (r, out) in ph.iter_mut().enumerate() {
-        *out = h
-            .iter()
-            .map(|&(c, v)| if c >= r { p[r * dim + c] } else { p[c * dim + r] } * v)
-            .sum();
+    // ph = P h, column c of P read as its upper part: rows r < c from column c, rows r >= c
+    // from row c.
+    ph.fill(0.0);
+    for &(c, v) in h {
+        for (r, out) in ph.iter_mut().enumerate().take(c) {
+            *out += p[r * dim + c] * v;
+        }
+        for (out, x) in ph[c..].iter_mut().zip(&p[c * dim + c..(c + 1) * dim]) {
+            *out += x * v;
+        }
     }
     let s: f64 = h.iter().map(|&(c, v)| ph[c] * v).sum::<f64>() + var;
     if s <= 0.0 || !s.is_finite() {
