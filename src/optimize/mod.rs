@@ -1,1 +1,36 @@
 //! Encoding, neighbourhood, archive, hypervolume and the annealer (MODEL.md §6). No I/O.
+//!
+//! - [`encoding`]: the genome and its decoding (with the hardware mask);
+//! - [`neighbourhood`]: the paper's operator and coopnav's default `Adaptive` one;
+//! - [`archive`]: the Pareto archive (feasible, non-dominated, one per objective vector);
+//! - [`hypervolume`]: exact 3-objective hypervolume; [`reference`]: the reference point;
+//! - [`annealer`]: Algorithm 1, one candidate per step;
+//! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
+
+pub mod annealer;
+pub mod archive;
+pub mod encoding;
+pub mod hypervolume;
+pub mod neighbourhood;
+pub mod reference;
+pub mod store;
+
+pub use annealer::{AnnealError, Annealer, Stats, check_satisfiable};
+pub use archive::{Archive, Insertion};
+pub use encoding::Encoding;
+pub use hypervolume::hypervolume;
+pub use reference::reference_point;
+pub use store::{Store, StoreError};
+
+use crate::eval::Evaluation;
+use crate::model::Design;
+
+/// An evaluated design with the genome it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// The genome (for archive members: as proposed, masked genes included).
+    pub genome: Vec<u8>,
+    /// The decoded design.
+    pub design: Design,
+    pub evaluation: Evaluation,
+}
