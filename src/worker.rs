@@ -206,7 +206,7 @@ impl Outbox {
 /// What a command asks of the run loop.
 enum Next {
     Stop,
-    Restart(Scenario, Vec<Design>),
+    Restart(Box<Scenario>, Vec<Design>),
 }
 
 /// The thread's state between runs.
@@ -306,7 +306,7 @@ impl Worker<'_> {
                         store = Store::new(&edited, DEFAULT_STORE_BYTES);
                     }
                     let front = store.front();
-                    let shared = Arc::new(edited.clone());
+                    let shared = Arc::new((*edited).clone());
                     let mut first = idle_snapshot(Arc::clone(&shared), RunState::Starting);
                     first.hypervolume = hypervolume(
                         &front
@@ -319,7 +319,7 @@ impl Worker<'_> {
                     self.out.publish(first);
                     warm = front.into_iter().map(|s| s.design).collect();
                     warm.extend(designs);
-                    scenario = edited;
+                    scenario = *edited;
                 }
             }
         }
@@ -333,7 +333,7 @@ impl Worker<'_> {
                 Ok(Command::Restart {
                     scenario,
                     warm_start,
-                }) => return Next::Restart(scenario, warm_start),
+                }) => return Next::Restart(Box::new(scenario), warm_start),
                 Ok(Command::Pause | Command::Resume) => {}
             }
         }
@@ -399,7 +399,7 @@ impl Worker<'_> {
                 Ok(Command::Restart {
                     scenario,
                     warm_start,
-                }) => break Next::Restart(scenario, warm_start),
+                }) => break Next::Restart(Box::new(scenario), warm_start),
                 Err(TryRecvError::Empty) => {}
             }
             if !annealer.step() {
@@ -430,7 +430,7 @@ impl Worker<'_> {
                 Ok(Command::Restart {
                     scenario,
                     warm_start,
-                }) => return Some(Next::Restart(scenario, warm_start)),
+                }) => return Some(Next::Restart(Box::new(scenario), warm_start)),
             }
         }
     }

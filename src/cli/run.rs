@@ -41,7 +41,7 @@ pub fn run(args: RunArgs) -> CliResult {
     let mut count: u64 = 0;
     while annealer.step() {
         count += 1;
-        if progress && count % 64 == 0 && last.elapsed() >= PROGRESS_EVERY {
+        if progress && count.is_multiple_of(64) && last.elapsed() >= PROGRESS_EVERY {
             last = Instant::now();
             print_progress(&annealer, start.elapsed());
         }
