@@ -1,8 +1,166 @@
-//! `coopnav plot` (not built yet).
+//! `coopnav plot`: the archive's 2-D Pareto projections as SVG files, like the paper's
+//! Fig. 8 and 9: (cost × comm), (cost × comp) and (comm × comp), each coloured by the third
+//! objective, for the weighted objectives and for each baseline (per-baseline communication
+//! and computation re-evaluated with the evaluator).
+//!
+//! Files: `DIR/<set>-cost-comm.svg`, `DIR/<set>-cost-comp.svg`, `DIR/<set>-comm-comp.svg`,
+//! where `<set>` is `weighted` or `baseline<k>-<name>`.
 
-use super::CliResult;
+use super::{CliError, CliResult, PlotArgs, load_scenario};
+use crate::eval::Evaluator;
+use crate::model::archive_file::archive_from_toml_str;
+use crate::model::read_text;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Axis names of the three objectives.
+const NAMES: [&str; 3] = [
+    "sensor cost (CNY)",
+    "communication cost (items/epoch)",
+    "computation complexity",
+];
+const SHORT: [&str; 3] = ["cost", "comm", "comp"];
 
 /// Runs the command.
-pub fn run(_args: super::PlotArgs) -> CliResult {
-    Err(super::CliError::failure("`coopnav plot` is not built yet"))
+pub fn run(args: PlotArgs) -> CliResult {
+    let scenario = load_scenario(args.scenario.as_deref())?;
+    let text = read_text(&args.archive)?;
+    let archive = archive_from_toml_str(&text, &args.archive.display().to_string(), &scenario)?;
+    if archive.solutions.is_empty() {
+        return Err(CliError::input(format!(
+            "{}: the archive has no solutions to plot",
+            args.archive.display()
+        )));
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| CliError::failure(format!("cannot create {}: {e}", args.out.display())))?;
+    let mut evaluator = Evaluator::new(&scenario);
+    let evaluations: Vec<_> = archive
+        .solutions
+        .iter()
+        .map(|s| evaluator.evaluate(&s.design))
+        .collect();
+    let mut sets: Vec<(String, String, Vec<[f64; 3]>)> = vec![(
+        "weighted".to_string(),
+        format!("{}: weighted objectives", scenario.name),
+        archive
+            .solutions
+            .iter()
+            .map(|s| {
+                [
+                    s.sensor_cost,
+                    s.communication_cost,
+                    s.computation_complexity,
+                ]
+            })
+            .collect(),
+    )];
+    for (b, base) in scenario.baselines.iter().enumerate() {
+        let slug: String = base
+            .name
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        sets.push((
+            format!("baseline{}-{slug}", b + 1),
+            format!("{}: baseline {} `{}`", scenario.name, b + 1, base.name),
+            evaluations
+                .iter()
+                .map(|e| {
+                    [
+                        e.sensor_cost,
+                        e.baselines[b].communication_cost as f64,
+                        e.baselines[b].computation_complexity as f64,
+                    ]
+                })
+                .collect(),
+        ));
+    }
+    let mut written = 0;
+    for (slug, title, points) in &sets {
+        for (x, y, c) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+            let path = args
+                .out
+                .join(format!("{slug}-{}-{}.svg", SHORT[x], SHORT[y]));
+            draw(&path, title, points, [x, y, c])
+                .map_err(|e| CliError::failure(format!("cannot draw {}: {e}", path.display())))?;
+            written += 1;
+        }
+    }
+    println!(
+        "wrote {written} SVG files for {} solutions to {}",
+        archive.solutions.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// A colour from blue (t = 0) through green to yellow (t = 1), like viridis.
+fn colour(t: f64) -> RGBColor {
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (33.0, 145.0, 140.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = t.clamp(0.0, 1.0) * 2.0;
+    let k = (t.floor() as usize).min(1);
+    let f = t - k as f64;
+    let (a, b) = (stops[k], stops[k + 1]);
+    let mix = |p: f64, q: f64| (p + (q - p) * f).round().clamp(0.0, 255.0) as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// The range of `v` padded by 5 % (a unit when flat).
+fn padded(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+        (l.min(x), h.max(x))
+    });
+    let pad = if hi > lo { 0.05 * (hi - lo) } else { 1.0 };
+    (lo - pad, hi + pad)
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    points: &[[f64; 3]],
+    axes: [usize; 3],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let [x, y, c] = axes;
+    let root = SVGBackend::new(path, (720, 540)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (x0, x1) = padded(points.iter().map(|p| p[x]));
+    let (y0, y1) = padded(points.iter().map(|p| p[y]));
+    let (c0, c1) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+            (l.min(p[c]), h.max(p[c]))
+        });
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(NAMES[x])
+        .y_desc(NAMES[y])
+        .draw()?;
+    let span = if c1 > c0 { c1 - c0 } else { 1.0 };
+    chart.draw_series(
+        points
+            .iter()
+            .map(|p| Circle::new((p[x], p[y]), 5, colour((p[c] - c0) / span).filled())),
+    )?;
+    root.draw(&Text::new(
+        format!(
+            "colour: {} from {c0:.1} (dark blue) to {c1:.1} (yellow); {} points",
+            NAMES[c],
+            points.len()
+        ),
+        (80, 520),
+        ("sans-serif", 14),
+    ))?;
+    root.present()?;
+    Ok(())
 }

@@ -117,6 +117,11 @@ impl Store {
         self.max_designs
     }
 
+    /// The stored canonical genomes, in the order they were first stored.
+    pub fn genomes(&self) -> impl Iterator<Item = &[u8]> {
+        (0..self.len()).map(|k| self.genome(k))
+    }
+
     fn genome(&self, k: usize) -> &[u8] {
         let l = self.encoding.len();
         &self.genomes[k * l..(k + 1) * l]

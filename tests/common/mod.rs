@@ -49,3 +49,12 @@ pub fn rng(seed: u64) -> ChaCha8Rng {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / a.abs().max(b.abs()).max(1e-300)
 }
+
+/// The optimizer tests' small scenario (`tests/data/opt-2uav.toml`).
+pub fn small_scenario() -> Scenario {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/opt-2uav.toml");
+    match Scenario::load(std::path::Path::new(path)) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}

@@ -1,0 +1,150 @@
+//! `coopnav run` and `coopnav plot` end to end, with the built binary.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
+
+use std::path::Path;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_coopnav");
+
+fn scenario() -> String {
+    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/opt-2uav.toml").to_string()
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    Command::new(BIN).args(args).output().unwrap()
+}
+
+#[test]
+fn run_writes_an_archive_and_refuses_to_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.toml");
+    let out_s = out.to_str().unwrap();
+    let sc = scenario();
+    let o = run(&[
+        "run",
+        "--scenario",
+        &sc,
+        "--seed",
+        "4",
+        "--out",
+        out_s,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Not a terminal: no progress line on stderr.
+    assert!(
+        o.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let size = v["archive_size"].as_u64().unwrap();
+    assert!(size >= 1);
+    assert_eq!(v["seed"], 4);
+    assert_eq!(v["candidates"], 11 * 20);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.matches("[[solution]]").count() as u64, size);
+    assert!(
+        text.contains("[run]") && text.contains("seed = 4") && text.contains("reference_point")
+    );
+    // Every archived design evaluates to its written objectives and is feasible.
+    for k in 1..=size {
+        let e = run(&[
+            "evaluate",
+            "--scenario",
+            &sc,
+            "--design",
+            out_s,
+            "--index",
+            &k.to_string(),
+            "--json",
+        ]);
+        assert!(e.status.success());
+        let ev: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
+        assert_eq!(ev["feasible"], true);
+    }
+    // No overwrite without --force; the file is untouched.
+    let again = run(&["run", "--scenario", &sc, "--seed", "5", "--out", out_s]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), text);
+    let forced = run(&[
+        "run",
+        "--scenario",
+        &sc,
+        "--seed",
+        "5",
+        "--out",
+        out_s,
+        "--force",
+    ]);
+    assert!(forced.status.success());
+    assert!(std::fs::read_to_string(&out).unwrap().contains("seed = 5"));
+}
+
+#[test]
+fn same_seed_same_file_apart_from_timing() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario();
+    let strip = |p: &Path| -> String {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("elapsed_s"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let a = dir.path().join("a.toml");
+    let b = dir.path().join("b.toml");
+    for p in [&a, &b] {
+        let o = run(&[
+            "run",
+            "--scenario",
+            &sc,
+            "--neighbourhood",
+            "paper",
+            "--out",
+            p.to_str().unwrap(),
+        ]);
+        assert!(o.status.success());
+    }
+    assert_eq!(strip(&a), strip(&b));
+}
+
+#[test]
+fn bad_neighbourhood_is_an_input_error() {
+    let o = run(&["run", "--scenario", &scenario(), "--neighbourhood", "wild"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn plot_draws_the_projections() {
+    let dir = tempfile::tempdir().unwrap();
+    let archive = dir.path().join("a.toml");
+    let sc = scenario();
+    let o = run(&["run", "--scenario", &sc, "--out", archive.to_str().unwrap()]);
+    assert!(o.status.success());
+    let pics = dir.path().join("pics/nested");
+    let p = run(&[
+        "plot",
+        "--archive",
+        archive.to_str().unwrap(),
+        "--scenario",
+        &sc,
+        "--out",
+        pics.to_str().unwrap(),
+    ]);
+    assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+    for set in ["weighted", "baseline1-loose", "baseline2-tight"] {
+        for proj in ["cost-comm", "cost-comp", "comm-comp"] {
+            let f = pics.join(format!("{set}-{proj}.svg"));
+            let svg =
+                std::fs::read_to_string(&f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            assert!(
+                svg.contains("<svg") && svg.contains("<circle"),
+                "{}",
+                f.display()
+            );
+        }
+    }
+}

@@ -1,0 +1,130 @@
+//! Worker commands: pause, resume, restart with an edited scenario, stop.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
+
+mod common;
+
+use coopnav::model::{Neighbourhood, Scenario};
+use coopnav::worker::{Command, RunState, Snapshot, WorkerHandle, WorkerOptions, spawn};
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(120);
+
+/// A long schedule so the run is still going when the test acts.
+fn long_scenario() -> Scenario {
+    let mut s = common::small_scenario();
+    s.optimizer.initial_temperature = 1e6;
+    s.optimizer.min_temperature = 1e-6;
+    s.optimizer.cooling = 0.999;
+    s
+}
+
+fn until(h: &WorkerHandle, what: impl Fn(&Snapshot) -> bool) -> Snapshot {
+    loop {
+        let s = h.snapshots.recv_timeout(WAIT).unwrap();
+        if let RunState::Failed(m) = &s.state {
+            panic!("worker failed: {m}");
+        }
+        if what(&s) {
+            return s;
+        }
+    }
+}
+
+fn opts() -> WorkerOptions {
+    WorkerOptions {
+        seed: 1,
+        neighbourhood: Neighbourhood::Adaptive,
+    }
+}
+
+#[test]
+fn pause_stops_evaluation_and_resume_continues() {
+    let h = spawn(long_scenario(), opts());
+    until(&h, |s| s.state == RunState::Running && s.evaluated > 50);
+    h.commands.send(Command::Pause).unwrap();
+    let paused = until(&h, |s| s.state == RunState::Paused);
+    // While paused nothing is sent and nothing is evaluated; the next snapshot after Resume
+    // starts from the paused count.
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        h.snapshots.try_recv().is_err(),
+        "a snapshot arrived while paused"
+    );
+    h.commands.send(Command::Resume).unwrap();
+    let resumed = until(&h, |s| s.state == RunState::Running);
+    assert_eq!(resumed.evaluated, paused.evaluated);
+    let later = until(&h, |s| s.evaluated > paused.evaluated);
+    assert!(later.evaluated > paused.evaluated);
+    h.commands.send(Command::Stop).unwrap();
+    until(&h, |s| s.state == RunState::Finished);
+    h.thread.unwrap().join().unwrap();
+}
+
+#[test]
+fn stop_ends_the_thread() {
+    let h = spawn(long_scenario(), opts());
+    until(&h, |s| s.state == RunState::Running);
+    h.commands.send(Command::Stop).unwrap();
+    let last = until(&h, |s| s.state == RunState::Finished);
+    assert!(last.evaluated > 0);
+    h.thread.unwrap().join().unwrap();
+    // The thread is gone: the channel drains and disconnects.
+    while h.snapshots.recv_timeout(WAIT).is_ok() {}
+}
+
+#[test]
+fn restart_takes_the_edited_scenario() {
+    let h = spawn(long_scenario(), opts());
+    let before = until(&h, |s| s.state == RunState::Running && s.evaluated > 200);
+    assert!(!before.archive.is_empty());
+    let mut edited = long_scenario();
+    edited.baselines[0].requirement = [0.25; 6];
+    edited.baselines[1].weight = 5.0;
+    h.commands
+        .send(Command::Restart {
+            scenario: edited.clone(),
+            warm_start: vec![],
+        })
+        .unwrap();
+    // First the front of stored designs under the edited scenario, then the new run.
+    let front = until(&h, |s| *s.scenario == edited);
+    assert_eq!(front.state, RunState::Starting);
+    for m in front.archive.iter() {
+        assert!(m.evaluation.feasible());
+        assert!(m.evaluation.baselines[0].worst_ratio <= 1.0);
+    }
+    let run = until(&h, |s| s.state == RunState::Running);
+    assert_eq!(*run.scenario, edited);
+    let w = edited.normalized_weights();
+    for m in run.archive.iter() {
+        let e = &m.evaluation;
+        let comm = w[0] * e.baselines[0].communication_cost as f64
+            + w[1] * e.baselines[1].communication_cost as f64;
+        assert!((comm - e.communication_cost).abs() < 1e-9);
+        assert!(e.feasible());
+    }
+    h.commands.send(Command::Stop).unwrap();
+    h.thread.unwrap().join().unwrap();
+}
+
+#[test]
+fn impossible_requirements_are_reported_not_looped() {
+    let mut s = common::small_scenario();
+    s.baselines[1].requirement = [1e-7; 6];
+    let h = spawn(s, opts());
+    let snap = until(&h, |s| matches!(s.state, RunState::Infeasible(_)));
+    match snap.state {
+        RunState::Infeasible(m) => assert!(m.contains("baseline 2"), "{m}"),
+        _ => unreachable!(),
+    }
+    // It can still be restarted with a feasible scenario.
+    h.commands
+        .send(Command::Restart {
+            scenario: common::small_scenario(),
+            warm_start: vec![],
+        })
+        .unwrap();
+    until(&h, |s| s.state == RunState::Finished);
+    h.commands.send(Command::Stop).unwrap();
+    h.thread.unwrap().join().unwrap();
+}
