@@ -382,6 +382,11 @@ impl Worker<'_> {
                     let s = view.snapshot(&annealer, RunState::Paused);
                     self.out.publish(s);
                     match self.wait_paused() {
+                        Some(Next::Stop) => {
+                            let s = view.snapshot(&annealer, RunState::Finished);
+                            self.out.publish(s);
+                            break Next::Stop;
+                        }
                         Some(next) => break next,
                         None => {
                             view.resumed = Instant::now();

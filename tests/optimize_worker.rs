@@ -38,25 +38,35 @@ fn opts() -> WorkerOptions {
 }
 
 #[test]
-fn pause_stops_evaluation_and_resume_continues() {
+fn pause_stops_evaluation() {
     let h = spawn(long_scenario(), opts());
     until(&h, |s| s.state == RunState::Running && s.evaluated > 50);
     h.commands.send(Command::Pause).unwrap();
     let paused = until(&h, |s| s.state == RunState::Paused);
-    // While paused nothing is sent and nothing is evaluated; the next snapshot after Resume
-    // starts from the paused count.
+    // While paused nothing is sent and nothing is evaluated: stopping now reports the count
+    // the pause reported.
     std::thread::sleep(Duration::from_millis(300));
     assert!(
         h.snapshots.try_recv().is_err(),
         "a snapshot arrived while paused"
     );
+    h.commands.send(Command::Stop).unwrap();
+    let last = until(&h, |s| s.state == RunState::Finished);
+    assert_eq!(last.evaluated, paused.evaluated);
+    h.thread.unwrap().join().unwrap();
+}
+
+#[test]
+fn resume_continues_from_the_pause() {
+    let h = spawn(long_scenario(), opts());
+    until(&h, |s| s.state == RunState::Running && s.evaluated > 50);
+    h.commands.send(Command::Pause).unwrap();
+    let paused = until(&h, |s| s.state == RunState::Paused);
     h.commands.send(Command::Resume).unwrap();
     let resumed = until(&h, |s| s.state == RunState::Running);
-    assert_eq!(resumed.evaluated, paused.evaluated);
-    let later = until(&h, |s| s.evaluated > paused.evaluated);
-    assert!(later.evaluated > paused.evaluated);
+    assert!(resumed.evaluated >= paused.evaluated);
+    until(&h, |s| s.evaluated > paused.evaluated + 20);
     h.commands.send(Command::Stop).unwrap();
-    until(&h, |s| s.state == RunState::Finished);
     h.thread.unwrap().join().unwrap();
 }
 
@@ -78,7 +88,7 @@ fn restart_takes_the_edited_scenario() {
     let before = until(&h, |s| s.state == RunState::Running && s.evaluated > 200);
     assert!(!before.archive.is_empty());
     let mut edited = long_scenario();
-    edited.baselines[0].requirement = [0.25; 6];
+    edited.baselines[0].requirement = [0.4; 6];
     edited.baselines[1].weight = 5.0;
     h.commands
         .send(Command::Restart {
@@ -86,9 +96,15 @@ fn restart_takes_the_edited_scenario() {
             warm_start: vec![],
         })
         .unwrap();
-    // First the front of stored designs under the edited scenario, then the new run.
+    // First the front of stored designs under the edited scenario (state Starting), then the
+    // new run; an unread snapshot is replaced by a newer one, so the reader may see either.
     let front = until(&h, |s| *s.scenario == edited);
-    assert_eq!(front.state, RunState::Starting);
+    assert!(
+        matches!(front.state, RunState::Starting | RunState::Running),
+        "{:?}",
+        front.state
+    );
+    assert!(!front.archive.is_empty());
     for m in front.archive.iter() {
         assert!(m.evaluation.feasible());
         assert!(m.evaluation.baselines[0].worst_ratio <= 1.0);
