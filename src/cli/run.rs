@@ -232,7 +232,7 @@ impl Summary<'_> {
         let rp = self.annealer.reference_point();
         let _ = writeln!(
             out,
-            "  {} Pareto solutions; hypervolume {:.6e} (reference point {}, {}, {})",
+            "  {} Pareto solutions; hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
             self.members.len(),
             self.annealer.hypervolume(),
             rp[0],
