@@ -22,6 +22,7 @@
 use super::Solution;
 use super::archive::Archive;
 use super::encoding::{Encoding, GeneKind};
+use super::evaluation::SplitEvaluator;
 use super::hypervolume::hypervolume;
 use super::neighbourhood::neighbour;
 use super::reference::reference_point;
@@ -91,7 +92,7 @@ fn ratio(a: u64, b: u64) -> f64 {
 pub struct Annealer {
     scenario: Scenario,
     encoding: Encoding,
-    evaluator: Evaluator,
+    evaluator: SplitEvaluator,
     rng: ChaCha8Rng,
     neighbourhood: Neighbourhood,
     store: Store,
@@ -134,8 +135,8 @@ impl Annealer {
         warm_start: &[Design],
         store: Store,
     ) -> Result<Self, AnnealError> {
-        let mut evaluator = Evaluator::new(scenario);
-        check_satisfiable_with(&mut evaluator)?;
+        check_satisfiable(scenario)?;
+        let evaluator = SplitEvaluator::new(scenario);
         let settings = &scenario.optimizer;
         let total_levels = count_levels(
             settings.initial_temperature,

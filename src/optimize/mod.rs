@@ -4,12 +4,13 @@
 //! - [`neighbourhood`]: the paper's operator and coopnav's default `Adaptive` one;
 //! - [`archive`]: the Pareto archive (feasible, non-dominated, one per objective vector);
 //! - [`hypervolume`]: exact 3-objective hypervolume; [`reference`]: the reference point;
-//! - [`annealer`]: Algorithm 1, one candidate per step;
+//! - [`annealer`]: Algorithm 1, one candidate per step; [`evaluation`]: baselines in parallel;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
 pub mod annealer;
 pub mod archive;
 pub mod encoding;
+pub mod evaluation;
 pub mod hypervolume;
 pub mod neighbourhood;
 pub mod reference;
