@@ -112,9 +112,37 @@ fn same_seed_same_file_apart_from_timing() {
 }
 
 #[test]
-fn bad_neighbourhood_is_an_input_error() {
+fn bad_arguments_are_input_errors() {
     let o = run(&["run", "--scenario", &scenario(), "--neighbourhood", "wild"]);
     assert_eq!(o.status.code(), Some(2));
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/dir/a.toml");
+    let o = run(&[
+        "run",
+        "--scenario",
+        &scenario(),
+        "--out",
+        missing.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+}
+
+#[test]
+fn impossible_requirements_fail_plainly() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scenario())
+        .unwrap()
+        .replace("requirement = 0.3", "requirement = 1e-7");
+    let sc = dir.path().join("hard.toml");
+    std::fs::write(&sc, text).unwrap();
+    let o = run(&["run", "--scenario", sc.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no design can meet the requirements") && err.contains("baseline 2"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -33,6 +33,19 @@ pub fn run(args: RunArgs) -> CliResult {
             out.display()
         )));
     }
+    if let Some(out) = &args.out {
+        let dir = match out.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => std::path::Path::new("."),
+        };
+        if !dir.is_dir() {
+            return Err(CliError::input(format!(
+                "{}: the directory {} does not exist",
+                out.display(),
+                dir.display()
+            )));
+        }
+    }
     let start = Instant::now();
     let mut annealer = Annealer::new(&scenario, seed, neighbourhood)
         .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
