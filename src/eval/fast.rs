@@ -19,6 +19,8 @@ use std::sync::{Arc, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
+/// Epochs between two looks for the fixed point.
+const FIXED_POINT_STRIDE: usize = 8;
 /// Cache bounds: stored f64 of local recursions, and baseline results.
 const LOCAL_CACHE_DOUBLES: usize = 8 << 20;
 const BASELINE_CACHE_ENTRIES: usize = 1 << 18;
@@ -161,8 +163,16 @@ impl Evaluator {
         let dyn_ = &self.scenario.dynamics;
         let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
         let keys: Vec<Vec<u64>> = (0..st.filters.len()).map(|fi| local_key(st, fi)).collect();
+        // Filters with interaction, and the filters whose estimates they use, need every
+        // posterior of the window; the others only their window maxima.
+        let mut keep_window: Vec<bool> = st.filters.iter().map(|f| !f.interaction.is_empty()).collect();
+        for f in &st.filters {
+            for u in crate::eval::structure::members(f.foreign) {
+                keep_window[st.host_filter[u]] = true;
+            }
+        }
         let runs: Vec<Arc<LocalRun>> = (0..st.filters.len())
-            .map(|fi| self.local_run(st, fi, &keys[fi]))
+            .map(|fi| self.local_run(st, fi, &keys[fi], keep_window[fi]))
             .collect();
         let orders: Vec<Vec<usize>> = st.filters.iter().map(|f| f.members()).collect();
 
@@ -276,24 +286,29 @@ impl Evaluator {
     /// The local recursion of filter `fi`, from the cache when it was run before.
     /// The local recursion of filter `fi` (its cache key `key`), from the cache when it was run
     /// before.
-    fn local_run(&mut self, st: &BaselineStructure, fi: usize, key: &[u64]) -> Arc<LocalRun> {
-        if let Some(hit) = self.local_cache.get(key) {
+    fn local_run(&mut self, st: &BaselineStructure, fi: usize, key: &[u64], keep_window: bool) -> Arc<LocalRun> {
+        let mut key = key.to_vec();
+        key.push(u64::from(keep_window));
+        if let Some(hit) = self.local_cache.get(&key) {
             self.stats.local_hits += 1;
             return Arc::clone(hit);
         }
         self.stats.local_misses += 1;
-        let run = Arc::new(self.run_local(st, fi));
+        let run = Arc::new(self.run_local(st, fi, keep_window));
         let size = run.mats.len();
         if self.local_doubles + size > LOCAL_CACHE_DOUBLES {
             self.local_cache.clear();
             self.local_doubles = 0;
         }
         self.local_doubles += size;
-        self.local_cache.insert(key.to_vec(), Arc::clone(&run));
+        self.local_cache.insert(key, Arc::clone(&run));
         run
     }
 
-    fn run_local(&self, st: &BaselineStructure, fi: usize) -> LocalRun {
+    /// Runs filter `fi`'s local recursion. With `keep_window` every posterior of the window is
+    /// kept (an interaction update needs them); otherwise only the window maxima of every
+    /// baseline are (the filter has no interaction and no other filter uses its estimates).
+    fn run_local(&self, st: &BaselineStructure, fi: usize, keep_window: bool) -> LocalRun {
         let f = &st.filters[fi];
         let order = f.members();
         let dim = 6 * order.len();
@@ -315,9 +330,19 @@ impl Evaluator {
         let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         let mut ph = vec![0.0; dim];
         let window = horizon + 1 - settle;
-        let mut mats = Vec::with_capacity(window * dim * dim);
+        let mut mats = Vec::with_capacity(if keep_window { window * dim * dim } else { dim * dim });
+        let mut trackers: Vec<Vec<WindowMax>> = if keep_window {
+            Vec::new()
+        } else {
+            self.scenario
+                .baselines
+                .iter()
+                .map(|b| vec![WindowMax::new(b); order.len()])
+                .collect()
+        };
+        let mut settled = false;
         for k in 1..=horizon {
-            propagate(&mut p, dim, &self.f3, &self.q3);
+            propagate_upper(&mut p, dim, &self.f3, &self.q3);
             if k == 1 || !invariant {
                 rows.clear();
                 for &mi in &f.local {
@@ -332,29 +357,42 @@ impl Evaluator {
             for (h, var) in &rows {
                 scalar_update_upper(&mut p, dim, h, *var, &mut ph);
             }
-            if !rows.is_empty() {
+            // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
+            // over one epoch); finding it a few epochs late changes nothing.
+            let converged = invariant && k % FIXED_POINT_STRIDE == 0 && at_fixed_point(&p, &previous);
+            if invariant && k % FIXED_POINT_STRIDE == FIXED_POINT_STRIDE - 1 {
+                previous.copy_from_slice(&p);
+            }
+            // A recursion settled before the window repeats this posterior over all of it.
+            let in_window = k >= settle || (converged && k < settle);
+            if in_window || converged {
                 mirror_upper(&mut p, dim);
             }
-            let converged = invariant && k > 1 && at_fixed_point(&p, &previous);
-            if k >= settle || (converged && mats.is_empty()) {
-                // A recursion settled before the window repeats this posterior over all of it.
+            if in_window && keep_window {
                 mats.extend_from_slice(&p);
+            } else if in_window {
+                for per_slot in trackers.iter_mut() {
+                    for (slot, t) in per_slot.iter_mut().enumerate() {
+                        t.add(&p, dim, slot);
+                    }
+                }
             }
             if converged {
-                return LocalRun {
-                    dim,
-                    mats,
-                    settled: true,
-                    summaries: self.empty_summaries(),
-                };
+                settled = true;
+                break;
             }
-            previous.copy_from_slice(&p);
         }
+        let summaries: Vec<OnceLock<Vec<WindowMax>>> = if keep_window {
+            self.empty_summaries()
+        } else {
+            mats.extend_from_slice(&p);
+            trackers.into_iter().map(OnceLock::from).collect()
+        };
         LocalRun {
             dim,
             mats,
-            settled: false,
-            summaries: self.empty_summaries(),
+            settled,
+            summaries,
         }
     }
 
@@ -660,32 +698,36 @@ fn local_entries(
         .collect()
 }
 
-/// P <- F P F^T + Q with F and Q acting on each 3-state axis block.
-fn propagate(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) {
+/// P <- F P F^T + Q on the upper triangle of the symmetric P, with F and Q acting on each
+/// 3-state axis block: every 3x3 block B_IJ (I <= J) becomes F B_IJ F^T (+ Q when I = J).
+fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) {
     let (a, b, c) = (f[0][1], f[0][2], f[1][2]);
-    // Rows: P <- F P.
-    for blk in (0..dim).step_by(3) {
-        for col in 0..dim {
-            let x0 = p[blk * dim + col];
-            let x1 = p[(blk + 1) * dim + col];
-            let x2 = p[(blk + 2) * dim + col];
-            p[blk * dim + col] = x0 + a * x1 + b * x2;
-            p[(blk + 1) * dim + col] = x1 + c * x2;
-        }
-    }
-    // Columns: P <- P F^T.
-    for row in 0..dim {
-        let r = &mut p[row * dim..(row + 1) * dim];
-        for blk in (0..dim).step_by(3) {
-            let (x0, x1, x2) = (r[blk], r[blk + 1], r[blk + 2]);
-            r[blk] = x0 + a * x1 + b * x2;
-            r[blk + 1] = x1 + c * x2;
-        }
-    }
-    for blk in (0..dim).step_by(3) {
-        for (i, qrow) in q.iter().enumerate() {
-            for (j, qv) in qrow.iter().enumerate() {
-                p[(blk + i) * dim + blk + j] += qv;
+    let nb = dim / 3;
+    for bi in 0..nb {
+        for bj in bi..nb {
+            let mut blk = [[0.0; 3]; 3];
+            for (r, row) in blk.iter_mut().enumerate() {
+                for (cc, x) in row.iter_mut().enumerate() {
+                    let (i, j) = (3 * bi + r, 3 * bj + cc);
+                    *x = if i <= j { p[i * dim + j] } else { p[j * dim + i] };
+                }
+            }
+            // T = F B, then B' = T F^T.
+            for col in 0..3 {
+                blk[0][col] += a * blk[1][col] + b * blk[2][col];
+                blk[1][col] += c * blk[2][col];
+            }
+            for row in &mut blk {
+                row[0] += a * row[1] + b * row[2];
+                row[1] += c * row[2];
+            }
+            for (r, row) in blk.iter().enumerate() {
+                for (cc, x) in row.iter().enumerate() {
+                    let (i, j) = (3 * bi + r, 3 * bj + cc);
+                    if i <= j {
+                        p[i * dim + j] = if bi == bj { x + q[r][cc] } else { *x };
+                    }
+                }
             }
         }
     }
