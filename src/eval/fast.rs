@@ -165,7 +165,11 @@ impl Evaluator {
         let keys: Vec<Vec<u64>> = (0..st.filters.len()).map(|fi| local_key(st, fi)).collect();
         // Filters with interaction, and the filters whose estimates they use, need every
         // posterior of the window; the others only their window maxima.
-        let mut keep_window: Vec<bool> = st.filters.iter().map(|f| !f.interaction.is_empty()).collect();
+        let mut keep_window: Vec<bool> = st
+            .filters
+            .iter()
+            .map(|f| !f.interaction.is_empty())
+            .collect();
         for f in &st.filters {
             for u in crate::eval::structure::members(f.foreign) {
                 keep_window[st.host_filter[u]] = true;
@@ -286,7 +290,13 @@ impl Evaluator {
     /// The local recursion of filter `fi`, from the cache when it was run before.
     /// The local recursion of filter `fi` (its cache key `key`), from the cache when it was run
     /// before.
-    fn local_run(&mut self, st: &BaselineStructure, fi: usize, key: &[u64], keep_window: bool) -> Arc<LocalRun> {
+    fn local_run(
+        &mut self,
+        st: &BaselineStructure,
+        fi: usize,
+        key: &[u64],
+        keep_window: bool,
+    ) -> Arc<LocalRun> {
         let mut key = key.to_vec();
         key.push(u64::from(keep_window));
         if let Some(hit) = self.local_cache.get(&key) {
@@ -330,7 +340,11 @@ impl Evaluator {
         let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         let mut ph = vec![0.0; dim];
         let window = horizon + 1 - settle;
-        let mut mats = Vec::with_capacity(if keep_window { window * dim * dim } else { dim * dim });
+        let mut mats = Vec::with_capacity(if keep_window {
+            window * dim * dim
+        } else {
+            dim * dim
+        });
         let mut trackers: Vec<Vec<WindowMax>> = if keep_window {
             Vec::new()
         } else {
@@ -353,13 +367,15 @@ impl Evaluator {
                         );
                     }
                 }
+                compress_rows(&mut rows, order.len());
             }
             for (h, var) in &rows {
                 scalar_update_upper(&mut p, dim, h, *var, &mut ph);
             }
             // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
             // over one epoch); finding it a few epochs late changes nothing.
-            let converged = invariant && k % FIXED_POINT_STRIDE == 0 && at_fixed_point(&p, &previous);
+            let converged =
+                invariant && k % FIXED_POINT_STRIDE == 0 && at_fixed_point(&p, &previous);
             if invariant && k % FIXED_POINT_STRIDE == FIXED_POINT_STRIDE - 1 {
                 previous.copy_from_slice(&p);
             }
@@ -709,7 +725,11 @@ fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 
             for (r, row) in blk.iter_mut().enumerate() {
                 for (cc, x) in row.iter_mut().enumerate() {
                     let (i, j) = (3 * bi + r, 3 * bj + cc);
-                    *x = if i <= j { p[i * dim + j] } else { p[j * dim + i] };
+                    *x = if i <= j {
+                        p[i * dim + j]
+                    } else {
+                        p[j * dim + i]
+                    };
                 }
             }
             // T = F B, then B' = T F^T.
@@ -763,6 +783,45 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
         for (x, &pc) in row.iter_mut().zip(&ph[r..]) {
             *x -= pr * pc;
         }
+    }
+}
+
+/// Replaces measurement rows by at most 2 n equivalent ones when there are more: the local
+/// update depends on the rows only through the information J = H^T R^-1 H, which lives on the
+/// 2 n position states of the n members. With J = V diag(l) V^T, the rows sqrt(l_i) v_i^T of
+/// unit variance carry the same information (directions with l_i below 1e-14 of the largest
+/// carry none).
+fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
+    let npos = 2 * members;
+    if rows.len() <= npos {
+        return;
+    }
+    // Position state of filter state index s: 6 u + 0 -> 2 u, 6 u + 3 -> 2 u + 1.
+    let slot = |state: usize| 2 * (state / 6) + usize::from(state % 6 == 3);
+    let mut j = nalgebra::DMatrix::<f64>::zeros(npos, npos);
+    for (h, var) in rows.iter() {
+        for &(a, va) in h {
+            for &(b, vb) in h {
+                j[(slot(a), slot(b))] += va * vb / var;
+            }
+        }
+    }
+    let eig = j.symmetric_eigen();
+    let largest = eig.eigenvalues.iter().fold(0.0f64, |m, &x| m.max(x));
+    let state = |i: usize| 6 * (i / 2) + 3 * (i % 2);
+    rows.clear();
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l <= 1e-14 * largest {
+            continue;
+        }
+        let scale = l.sqrt();
+        let h: Vec<(usize, f64)> = (0..npos)
+            .filter_map(|r| {
+                let v = eig.eigenvectors[(r, i)] * scale;
+                (v != 0.0).then_some((state(r), v))
+            })
+            .collect();
+        rows.push((h, 1.0));
     }
 }
 
