@@ -1,6 +1,7 @@
 //! End to end: the real binary in a pseudo-terminal (portable-pty + vt100). Waits until the
 //! archive is shown, opens the help, exports a design into a temporary directory, checks that
-//! `coopnav evaluate` accepts it, quits with `q` and checks that the terminal was restored.
+//! `coopnav evaluate` accepts it, simulates it with `m` until the [Monte Carlo] panel shows the
+//! result, quits with `q` and checks that the terminal was restored.
 // The helpers below are test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
@@ -191,6 +192,17 @@ fn explore_export_and_quit_at_80x24() {
         "{file}"
     );
     assert_eq!(json["baselines"].as_array().map(Vec::len), Some(2));
+
+    // Monte Carlo in the background: the panel shows progress, then the result.
+    s.press(b"m");
+    s.wait_for("the Monte Carlo panel", |t| t.contains("[Monte Carlo]"));
+    let text = s.wait_for("the Monte Carlo result", |t| {
+        t.contains("requirement in simulation") || t.contains("panicked")
+    });
+    assert!(!text.contains("panicked"), "{text}");
+    assert_eq!(text.matches("filters consistent: ").count(), 2, "{text}");
+    s.press(b"\x1b");
+    s.wait_for("the panel to close", |t| !t.contains("[Monte Carlo]"));
 
     s.quit();
 }

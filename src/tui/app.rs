@@ -3,11 +3,17 @@
 use super::editor::Editor;
 use super::export::{ExportPrompt, PromptOutcome};
 use super::keys::{Action, Direction, action_for};
-use crate::model::Scenario;
+use crate::model::{Design, Scenario};
+use crate::simulate::SimulationReport;
 use crate::worker::{ArchiveMember, Command, RunState, Snapshot};
 use crossterm::event::{KeyCode, KeyEvent, KeyEventKind};
 use std::path::PathBuf;
 use std::sync::Arc;
+
+/// Monte Carlo runs per baseline of the `m` simulation.
+pub const SIMULATION_RUNS: usize = 100;
+/// The seed of the `m` simulation.
+pub const SIMULATION_SEED: u64 = 1;
 
 /// The three 2-D projections of the objective space: (x objective, y objective), indices into
 /// (sensor cost, communication, computation).
@@ -112,6 +118,59 @@ pub enum Popup {
     Editor(Editor),
     /// The export prompt.
     Export(ExportPrompt),
+    /// The [Monte Carlo] panel: the state of [`App::simulation`].
+    Simulation,
+}
+
+/// The design a Monte Carlo simulation is for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationSubject {
+    /// The design simulated.
+    pub design: Design,
+    /// Its objectives (sensor cost, communication, computation), to label the result.
+    pub objectives: [f64; 3],
+}
+
+/// The Monte Carlo validation started with `m` (one at a time).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Simulation {
+    /// None started yet.
+    None,
+    /// Running in the background: runs done of the total (runs × baselines).
+    Running {
+        /// The design simulated.
+        subject: SimulationSubject,
+        /// Runs done.
+        done: usize,
+        /// Runs in all.
+        total: usize,
+    },
+    /// Finished.
+    Done {
+        /// The design simulated.
+        subject: SimulationSubject,
+        /// The validation.
+        report: Box<SimulationReport>,
+    },
+    /// The simulation panicked or its thread vanished.
+    Failed {
+        /// The design simulated.
+        subject: SimulationSubject,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl Simulation {
+    /// The design simulated, if any.
+    pub fn subject(&self) -> Option<&SimulationSubject> {
+        match self {
+            Simulation::None => None,
+            Simulation::Running { subject, .. }
+            | Simulation::Done { subject, .. }
+            | Simulation::Failed { subject, .. } => Some(subject),
+        }
+    }
 }
 
 /// What the event loop must do after an update.
@@ -121,6 +180,15 @@ pub enum Popup {
 pub enum Effect {
     /// Send this command to the worker.
     Send(Command),
+    /// Simulate `design` on `scenario` in the background ([`SIMULATION_RUNS`] runs,
+    /// [`SIMULATION_SEED`]), reporting through [`Event::SimulationProgress`] and
+    /// [`Event::SimulationDone`] or [`Event::SimulationFailed`].
+    Simulate {
+        /// The design to simulate.
+        design: Design,
+        /// The scenario of the current snapshot.
+        scenario: Arc<Scenario>,
+    },
     /// Leave the explorer.
     Quit,
 }
@@ -134,6 +202,17 @@ pub enum Event {
     Snapshot(Box<Snapshot>),
     /// The worker's snapshot channel closed.
     WorkerGone,
+    /// The running simulation has done `done` of `total` runs.
+    SimulationProgress {
+        /// Runs done.
+        done: usize,
+        /// Runs in all.
+        total: usize,
+    },
+    /// The running simulation finished.
+    SimulationDone(Box<SimulationReport>),
+    /// The running simulation failed (a panic, or its thread ended without a report).
+    SimulationFailed(String),
 }
 
 /// The explorer's state.
@@ -167,6 +246,8 @@ pub struct App {
     pub dot_marker: bool,
     /// Pause was asked (shown until the worker confirms).
     pub pause_requested: bool,
+    /// The Monte Carlo validation started with `m`.
+    pub simulation: Simulation,
 }
 
 impl App {
@@ -187,6 +268,7 @@ impl App {
             export_dir,
             dot_marker,
             pause_requested: false,
+            simulation: Simulation::None,
         }
     }
 
@@ -220,9 +302,77 @@ impl App {
                 }
                 Vec::new()
             }
+            Event::SimulationProgress { done, total } => {
+                if let Simulation::Running {
+                    done: d, total: t, ..
+                } = &mut self.simulation
+                {
+                    (*d, *t) = (done, total);
+                }
+                Vec::new()
+            }
+            Event::SimulationDone(report) => {
+                self.finish_simulation(|subject| Simulation::Done { subject, report });
+                Vec::new()
+            }
+            Event::SimulationFailed(message) => {
+                self.finish_simulation(|subject| Simulation::Failed { subject, message });
+                Vec::new()
+            }
             Event::Key(key) if key.kind == KeyEventKind::Press => self.key(key),
             Event::Key(_) => Vec::new(),
         }
+    }
+
+    /// Ends the running simulation (other states ignore late reports) and shows the panel
+    /// unless another popup is open.
+    fn finish_simulation(&mut self, end: impl FnOnce(SimulationSubject) -> Simulation) {
+        let Simulation::Running { subject, .. } = &self.simulation else {
+            return;
+        };
+        self.simulation = end(subject.clone());
+        if self.popup == Popup::None {
+            self.popup = Popup::Simulation;
+        } else if !matches!(self.popup, Popup::Simulation) {
+            self.message = Some(("Monte Carlo simulation finished".to_string(), false));
+        }
+    }
+
+    /// `m`: starts a simulation of the selected design, or shows the panel (running: ignored
+    /// with a message; finished for the selected design: the result again, no new run).
+    fn start_simulation(&mut self) -> Vec<Effect> {
+        if matches!(self.simulation, Simulation::Running { .. }) {
+            self.message = Some((
+                "a Monte Carlo simulation is already running".to_string(),
+                false,
+            ));
+            self.popup = Popup::Simulation;
+            return Vec::new();
+        }
+        let Some(member) = self.selected_member().cloned() else {
+            self.message = Some(("nothing to simulate yet".to_string(), true));
+            return Vec::new();
+        };
+        self.popup = Popup::Simulation;
+        if let Simulation::Done { subject, .. } = &self.simulation
+            && subject.design == member.design
+        {
+            return Vec::new();
+        }
+        let subject = SimulationSubject {
+            objectives: member.evaluation.objectives(),
+            design: member.design,
+        };
+        let design = subject.design.clone();
+        self.simulation = Simulation::Running {
+            subject,
+            done: 0,
+            total: SIMULATION_RUNS * self.scenario.baselines.len(),
+        };
+        vec![Effect::Simulate {
+            design,
+            scenario: Arc::clone(&self.scenario),
+        }]
     }
 
     fn apply_snapshot(&mut self, s: Snapshot) {
@@ -316,6 +466,12 @@ impl App {
                 self.export_key(prompt, key);
                 Vec::new()
             }
+            Popup::Simulation => {
+                if !matches!(key.code, KeyCode::Esc | KeyCode::Char('q')) {
+                    self.popup = Popup::Simulation;
+                }
+                Vec::new()
+            }
         }
     }
 
@@ -354,6 +510,7 @@ impl App {
                 }
                 None => self.message = Some(("nothing to export yet".to_string(), true)),
             },
+            Action::Simulate => return self.start_simulation(),
             Action::Projection(p) => self.projection = p.min(PROJECTIONS.len() - 1),
             Action::Move(d) => self.move_selection(d),
             Action::NextRow => self.step_row(1),
@@ -509,7 +666,7 @@ impl App {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::tui::testdata::{archive, snapshot};
+    use crate::tui::testdata::{archive, simulation_report, snapshot};
     use crossterm::event::KeyModifiers;
 
     pub(crate) fn press(c: KeyCode) -> Event {
@@ -792,5 +949,121 @@ pub(crate) mod tests {
         a.update(press(KeyCode::Esc));
         assert_eq!(a.popup, Popup::None);
         assert_eq!(std::fs::read_dir(&a.export_dir).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn m_simulates_the_selected_design_once_at_a_time() {
+        let mut a = app();
+        let fx = a.update(press(KeyCode::Char('m')));
+        let selected = a.selected_member().unwrap().clone();
+        match &fx[..] {
+            [Effect::Simulate { design, scenario }] => {
+                assert_eq!(design, &selected.design);
+                assert!(
+                    Arc::ptr_eq(scenario, &a.scenario),
+                    "the snapshot's scenario"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(a.popup, Popup::Simulation);
+        assert!(matches!(
+            &a.simulation,
+            Simulation::Running { subject, done: 0, total: 200 }
+                if subject.objectives == selected.evaluation.objectives()
+        ));
+        // Esc closes the panel; the simulation goes on.
+        a.update(press(KeyCode::Esc));
+        assert_eq!(a.popup, Popup::None);
+        // A second m while running is ignored, with a message.
+        a.update(press(KeyCode::Char('n')));
+        let fx = a.update(press(KeyCode::Char('m')));
+        assert!(fx.is_empty(), "{fx:?}");
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|(m, _)| m.contains("already running"))
+        );
+        assert!(matches!(&a.simulation, Simulation::Running { subject, .. }
+            if subject.design == selected.design));
+        a.update(press(KeyCode::Esc));
+        a.update(Event::SimulationProgress {
+            done: 57,
+            total: 200,
+        });
+        assert!(matches!(
+            a.simulation,
+            Simulation::Running {
+                done: 57,
+                total: 200,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn simulation_reports_end_the_run_and_show_the_panel() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('m')));
+        a.update(press(KeyCode::Esc));
+        // The selection moves on; the result is still shown, for the design simulated.
+        a.update(press(KeyCode::Char('n')));
+        a.update(Event::SimulationDone(Box::new(simulation_report())));
+        assert_eq!(a.popup, Popup::Simulation, "the result opens the panel");
+        let Simulation::Done { subject, report } = &a.simulation else {
+            panic!("{:?}", a.simulation)
+        };
+        assert_eq!(subject.objectives, [850.0, 12.0, 1900.0]);
+        assert_eq!(**report, simulation_report());
+        // Late reports change nothing once done.
+        a.update(Event::SimulationFailed("late".to_string()));
+        a.update(Event::SimulationProgress { done: 1, total: 2 });
+        assert!(matches!(a.simulation, Simulation::Done { .. }));
+        a.update(press(KeyCode::Char('s')));
+        assert_eq!(
+            a.popup,
+            Popup::Simulation,
+            "keys do not leak through the panel"
+        );
+        assert_eq!(a.sort, SortKey::SensorCost);
+        a.update(press(KeyCode::Esc));
+        assert_eq!(a.popup, Popup::None);
+        // m on another design starts a new run; a failure does not close another popup.
+        let fx = a.update(press(KeyCode::Char('m')));
+        assert!(matches!(fx[..], [Effect::Simulate { .. }]));
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('w')));
+        a.update(Event::SimulationFailed(
+            "the simulation panicked: boom".to_string(),
+        ));
+        assert!(
+            matches!(a.popup, Popup::Editor(_)),
+            "an open editor stays open"
+        );
+        assert!(matches!(
+            &a.simulation,
+            Simulation::Failed { message, .. } if message.ends_with("boom")
+        ));
+        a.update(press(KeyCode::Esc));
+        let fx = a.update(press(KeyCode::Char('m')));
+        assert!(
+            matches!(fx[..], [Effect::Simulate { .. }]),
+            "a failure can be retried"
+        );
+    }
+
+    #[test]
+    fn m_on_the_simulated_design_shows_its_result_again() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('m')));
+        a.update(Event::SimulationDone(Box::new(simulation_report())));
+        a.update(press(KeyCode::Esc));
+        let fx = a.update(press(KeyCode::Char('m')));
+        assert!(fx.is_empty(), "{fx:?}");
+        assert_eq!(a.popup, Popup::Simulation);
+        let mut empty = App::new(Scenario::paper(), PathBuf::from("designs"), false);
+        assert!(empty.update(press(KeyCode::Char('m'))).is_empty());
+        assert_eq!(empty.popup, Popup::None);
+        assert!(empty.message.as_ref().is_some_and(|(_, error)| *error));
     }
 }

@@ -31,6 +31,8 @@ pub enum Action {
     EditRequirements,
     /// Open the export prompt for the selected design.
     Export,
+    /// Simulate the selected design (Monte Carlo validation) in the background.
+    Simulate,
     /// Show Pareto projection 0, 1 or 2.
     Projection(usize),
     /// Move the selection in the projection.
@@ -139,6 +141,11 @@ pub const BINDINGS: &[Binding] = &[
         codes: &[KeyCode::Char('e')],
         action: Action::Export,
         help: "export the selected design",
+    },
+    Binding {
+        codes: &[KeyCode::Char('m')],
+        action: Action::Simulate,
+        help: "Monte Carlo: simulate selected design",
     },
     Binding {
         codes: &[KeyCode::Char('?')],

@@ -1,7 +1,8 @@
 //! The terminal explorer: app state + update (plain Rust, [`app`]), views (render functions of
 //! that state, [`views`]) and the event loop ([`run`]), which selects over terminal input (a
-//! thread polling crossterm), worker snapshots and a frame timer (at most ~30 redraws per
-//! second) armed only when the screen is out of date.
+//! thread polling crossterm), worker snapshots, the reports of a Monte Carlo simulation (`m`,
+//! on its own thread) and a frame timer (at most ~30 redraws per second) armed only when the
+//! screen is out of date.
 
 #![warn(missing_docs)]
 
@@ -13,8 +14,10 @@ pub mod keys;
 pub(crate) mod testdata;
 pub mod views;
 
+use crate::model::{Design, Scenario};
+use crate::simulate::simulate;
 use crate::worker::{Command, WorkerHandle};
-use app::{App, Effect, Event};
+use app::{App, Effect, Event, SIMULATION_RUNS, SIMULATION_SEED};
 use crossbeam_channel::{Receiver, select};
 use crossterm::event::KeyEventKind;
 use std::sync::Arc;
@@ -23,6 +26,68 @@ use std::time::{Duration, Instant};
 
 /// The fastest redraw rate.
 const FRAME: Duration = Duration::from_millis(33);
+
+/// The name of the Monte Carlo thread: its panics are caught and shown in the panel, so the
+/// panic hook leaves the terminal alone for them.
+const SIMULATION_THREAD: &str = "coopnav-simulate";
+
+/// Wraps the panic hook (ratatui's, which restores the terminal) so that it stays silent for
+/// panics of the simulation thread: `catch_unwind` turns those into a message in the panel.
+fn quiet_simulation_panics() {
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().name() != Some(SIMULATION_THREAD) {
+            hook(info);
+        }
+    }));
+}
+
+/// The text of a caught panic.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}
+
+/// Simulates `design` on its own thread; progress, then the report or the panic message,
+/// arrive as [`Event`]s on the returned channel, which closes when the thread ends.
+fn spawn_simulation(design: Design, scenario: Arc<Scenario>) -> Receiver<Event> {
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let spawned = std::thread::Builder::new()
+        .name(SIMULATION_THREAD.to_string())
+        .spawn({
+            let tx = tx.clone();
+            move || {
+                let progress = |done: usize, total: usize| {
+                    let _ = tx.send(Event::SimulationProgress { done, total });
+                };
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    simulate(
+                        &scenario,
+                        &design,
+                        SIMULATION_RUNS,
+                        SIMULATION_SEED,
+                        &progress,
+                    )
+                }));
+                let _ = tx.send(match result {
+                    Ok(report) => Event::SimulationDone(Box::new(report)),
+                    Err(payload) => Event::SimulationFailed(format!(
+                        "the simulation panicked: {}",
+                        panic_message(payload.as_ref())
+                    )),
+                });
+            }
+        });
+    if let Err(e) = spawned {
+        let _ = tx.send(Event::SimulationFailed(format!(
+            "cannot start the simulation thread: {e}"
+        )));
+    }
+    rx
+}
 
 /// Restores the terminal when dropped, so that every exit path (including `?` on errors)
 /// leaves it as it was; the panic hook installed by `ratatui::try_init` covers panics.
@@ -74,6 +139,7 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
         }
     };
     let guard = TerminalGuard;
+    quiet_simulation_panics();
     let stop = Arc::new(AtomicBool::new(false));
     let (input, input_thread) = spawn_input(Arc::clone(&stop));
     let result = event_loop(&mut terminal, &mut app, &input, &worker);
@@ -98,6 +164,7 @@ fn event_loop(
 ) -> std::io::Result<()> {
     let never = crossbeam_channel::never();
     let mut snapshots = worker.snapshots.clone();
+    let mut simulation = crossbeam_channel::never();
     terminal.draw(|f| views::render(f, app))?;
     let mut last_draw = Instant::now();
     let mut dirty = false;
@@ -137,6 +204,20 @@ fn event_loop(
                     dirty = true;
                 }
             },
+            recv(simulation) -> ev => {
+                match ev {
+                    Ok(ev) => effects = app.update(ev),
+                    // The thread ended; a report was sent before unless it vanished (a
+                    // late failure is ignored once a report arrived).
+                    Err(_) => {
+                        simulation = crossbeam_channel::never();
+                        effects = app.update(Event::SimulationFailed(
+                            "the simulation thread ended without a report".to_string(),
+                        ));
+                    }
+                }
+                dirty = true;
+            },
             recv(frame) -> _ => {
                 terminal.draw(|f| views::render(f, app))?;
                 last_draw = Instant::now();
@@ -147,6 +228,9 @@ fn event_loop(
             match effect {
                 Effect::Send(c) => {
                     let _ = worker.commands.send(c);
+                }
+                Effect::Simulate { design, scenario } => {
+                    simulation = spawn_simulation(design, scenario);
                 }
                 Effect::Quit => return Ok(()),
             }

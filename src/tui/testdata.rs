@@ -1,7 +1,8 @@
 //! A deterministic hand-made archive for the explorer's tests (not the live worker).
 
-use crate::eval::{BaselineEvaluation, Evaluation, baseline_structure};
+use crate::eval::{Architecture, BaselineEvaluation, Evaluation, baseline_structure};
 use crate::model::{Design, Scenario, SensorConfig, Topology};
+use crate::simulate::{BaselineValidation, FilterValidation, SimulationReport, UavValidation};
 use crate::worker::{ArchiveMember, RunState, Snapshot};
 use std::sync::Arc;
 use std::time::Duration;
@@ -119,5 +120,69 @@ pub fn snapshot() -> Snapshot {
         evals_per_sec: 850.0,
         elapsed: Duration::from_secs(5),
         state: RunState::Running,
+    }
+}
+
+/// A hand-made Monte Carlo report for the paper scenario (3 UAVs, 2 baselines): the first
+/// baseline consistent and met, the second with an inconsistent UAV and a missed requirement.
+pub fn simulation_report() -> SimulationReport {
+    let uav = |rms: f64, predicted: f64, nees: f64, sample: f64, ratio: f64| UavValidation {
+        rms_position: rms,
+        predicted_position_std: predicted,
+        filter_position_std: predicted * 1.01,
+        rms_velocity: rms / 4.0,
+        predicted_velocity_std: predicted / 4.0,
+        filter_velocity_std: predicted / 4.0,
+        excess: sample - ratio,
+        nees_mean: nees,
+        nees_max: nees * 1.2,
+        nees_inside: 0.95,
+        nees_above: 0.02,
+        nees_by_epoch: vec![nees; 3],
+        consistent: nees <= 6.73,
+        sample_ratio: sample,
+        predicted_ratio: ratio,
+    };
+    let filter = |host: usize, consistent: bool| FilterValidation {
+        host,
+        members: vec![host],
+        interaction: true,
+        consistent,
+    };
+    SimulationReport {
+        runs: 100,
+        seed: 1,
+        first_epoch: 40,
+        last_epoch: 80,
+        nees_lower: 5.35,
+        nees_upper: 6.73,
+        baselines: vec![
+            BaselineValidation {
+                name: "cruise".to_string(),
+                architecture: Architecture::FullyDecentralized,
+                uavs: vec![
+                    uav(0.412, 0.398, 6.02, 0.93, 0.91),
+                    uav(0.385, 0.391, 5.87, 0.86, 0.88),
+                    uav(0.431, 0.420, 6.21, 0.97, 0.95),
+                ],
+                filters: vec![filter(0, true), filter(1, true), filter(2, true)],
+                consistent: true,
+                requirement_met: true,
+                predicted_requirement_met: true,
+            },
+            BaselineValidation {
+                name: "approach".to_string(),
+                architecture: Architecture::LocallyCentralized,
+                uavs: vec![
+                    uav(0.301, 0.288, 6.40, 0.82, 0.82),
+                    uav(0.655, 0.402, 9.84, 1.31, 0.79),
+                    uav(0.322, 0.317, 6.11, 0.88, 0.86),
+                ],
+                filters: vec![filter(0, false), filter(2, true)],
+                consistent: false,
+                requirement_met: false,
+                predicted_requirement_met: true,
+            },
+        ],
     }
 }

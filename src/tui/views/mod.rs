@@ -241,6 +241,61 @@ mod tests {
     }
 
     #[test]
+    fn monte_carlo_panel() {
+        use crate::tui::app::Event;
+        let mut a = app();
+        a.update(press(KeyCode::Char('m')));
+        a.update(Event::SimulationProgress {
+            done: 57,
+            total: 200,
+        });
+        let s = screen(&a, 80, 24);
+        assert!(
+            s.contains("[Monte Carlo]") && s.contains("57/200 runs"),
+            "{s}"
+        );
+        a.update(Event::SimulationDone(Box::new(
+            crate::tui::testdata::simulation_report(),
+        )));
+        let s = screen(&a, 80, 24);
+        for text in [
+            "850 / 12 / 1900 (selected)",
+            "fully-decentralized",
+            "filters consistent: yes",
+            "filters consistent: no",
+            "requirement in simulation: met (predicted: met)",
+            "requirement in simulation: NOT met (predicted: met)",
+            "9.84  [5.35, 6.73]",
+            "1.31 / 0.79",
+        ] {
+            assert!(s.contains(text), "{text} missing:\n{s}");
+        }
+        insta::assert_snapshot!("monte_carlo_80x24", s);
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('n')));
+        a.update(press(KeyCode::Char('m')));
+        a.update(Event::SimulationFailed(
+            "the simulation panicked: boom".to_string(),
+        ));
+        let s = screen(&a, 120, 36);
+        assert!(s.contains("(selected)") && s.contains("boom"), "{s}");
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('p')));
+        a.update(press(KeyCode::Char('m')));
+        a.update(Event::SimulationDone(Box::new(
+            crate::tui::testdata::simulation_report(),
+        )));
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('n')));
+        a.popup = crate::tui::app::Popup::Simulation;
+        let s = screen(&a, 120, 36);
+        assert!(
+            s.contains("(no longer selected)") && s.contains("UAV3"),
+            "{s}"
+        );
+    }
+
+    #[test]
     fn help_lists_every_binding() {
         let mut a = app();
         a.update(press(KeyCode::Char('?')));

@@ -1,7 +1,8 @@
-//! Popups: [Help] (generated from the bindings), [Requirements] and [Export].
+//! Popups: [Help] (generated from the bindings), [Requirements], [Export] and [Monte Carlo].
 
-use super::panel;
-use crate::tui::app::{App, Popup};
+use super::{compact, panel};
+use crate::simulate::{BaselineValidation, SimulationReport};
+use crate::tui::app::{App, Popup, SIMULATION_RUNS, SIMULATION_SEED, Simulation};
 use crate::tui::editor::{Editor, Field};
 use crate::tui::export::ExportPrompt;
 use crate::tui::keys::{BINDINGS, POPUP_KEYS, binding_keys};
@@ -36,6 +37,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         Popup::Help => help(f, area),
         Popup::Editor(e) => editor(f, area, e),
         Popup::Export(p) => export(f, area, app, p),
+        Popup::Simulation => simulation(f, area, app),
     }
 }
 
@@ -163,4 +165,158 @@ fn export(f: &mut Frame, area: Rect, app: &App, p: &ExportPrompt) {
     ]));
     let block = panel("[Export] selected design".to_string());
     f.render_widget(Paragraph::new(lines).block(block), r);
+}
+
+fn gray(text: String) -> Span<'static> {
+    Span::styled(text, Style::default().fg(Color::Gray))
+}
+
+fn verdict(text: &'static str, good: bool) -> Span<'static> {
+    let colour = if good { Color::Green } else { Color::Red };
+    Span::styled(
+        text,
+        Style::default().fg(colour).add_modifier(Modifier::BOLD),
+    )
+}
+
+/// The [Monte Carlo] panel: progress, the report or the failure of the `m` simulation.
+fn simulation(f: &mut Frame, area: Rect, app: &App) {
+    let mut lines = Vec::new();
+    if let Some(subject) = app.simulation.subject() {
+        let [s, c, p] = subject.objectives;
+        let selected = app
+            .selected_member()
+            .is_some_and(|m| m.design == subject.design);
+        lines.push(Line::from(vec![
+            gray("design ".to_string()),
+            Span::styled(
+                format!("{} / {} / {}", compact(s), compact(c), compact(p)),
+                key_style(),
+            ),
+            gray(if selected {
+                " (selected)".to_string()
+            } else {
+                " (no longer selected)".to_string()
+            }),
+        ]));
+    }
+    match &app.simulation {
+        Simulation::None => lines.push(Line::from(
+            "no simulation yet: m simulates the selected design",
+        )),
+        Simulation::Running { done, total, .. } => {
+            lines.push(
+                gray(format!(
+                    "{SIMULATION_RUNS} runs per baseline, seed {SIMULATION_SEED}"
+                ))
+                .into(),
+            );
+            lines.push(Line::from(""));
+            let bar = 40;
+            let full = (done * bar).checked_div(*total).unwrap_or(0).min(bar);
+            lines.push(Line::from(vec![
+                Span::raw("running  "),
+                Span::styled("█".repeat(full), Style::default().fg(Color::Cyan)),
+                Span::styled("░".repeat(bar - full), Style::default().fg(Color::DarkGray)),
+                Span::raw(format!("  {done}/{total} runs")),
+            ]));
+        }
+        Simulation::Done { report, .. } => report_lines(&mut lines, app, report),
+        Simulation::Failed { message, .. } => {
+            lines.push(Line::from(""));
+            lines.push(Line::from(Span::styled(
+                message.clone(),
+                Style::default().fg(Color::Red),
+            )));
+        }
+    }
+    // Rows after wrapping (by characters: close enough for these short lines).
+    let width = area.width.min(78).saturating_sub(2).max(1) as usize;
+    let rows: usize = lines.iter().map(|l| l.width().max(1).div_ceil(width)).sum();
+    let r = centred(area, 78, u16::try_from(rows + 2).unwrap_or(u16::MAX));
+    f.render_widget(Clear, r);
+    let block = panel("[Monte Carlo] Esc closes".to_string());
+    f.render_widget(
+        Paragraph::new(lines)
+            .block(block)
+            .wrap(Wrap { trim: false }),
+        r,
+    );
+}
+
+fn report_lines(lines: &mut Vec<Line<'static>>, app: &App, report: &SimulationReport) {
+    lines.push(
+        gray(format!(
+            "{} runs per baseline, seed {}, window epochs {}..{}",
+            report.runs, report.seed, report.first_epoch, report.last_epoch
+        ))
+        .into(),
+    );
+    for b in &report.baselines {
+        lines.push(Line::from(""));
+        baseline_lines(lines, app, report, b);
+    }
+}
+
+fn baseline_lines(
+    lines: &mut Vec<Line<'static>>,
+    app: &App,
+    report: &SimulationReport,
+    b: &BaselineValidation,
+) {
+    let yes_no = |v: bool| if v { "yes" } else { "no" };
+    lines.push(Line::from(vec![
+        Span::styled(
+            format!("{}  ", b.name),
+            Style::default()
+                .fg(Color::White)
+                .add_modifier(Modifier::BOLD),
+        ),
+        Span::raw(format!("{}  ", b.architecture.name())),
+        gray("filters consistent: ".to_string()),
+        verdict(yes_no(b.consistent), b.consistent),
+    ]));
+    lines.push(Line::from(vec![
+        gray("  requirement in simulation: ".to_string()),
+        verdict(
+            if b.requirement_met { "met" } else { "NOT met" },
+            b.requirement_met,
+        ),
+        gray(" (predicted: ".to_string()),
+        Span::raw(if b.predicted_requirement_met {
+            "met"
+        } else {
+            "not"
+        }),
+        gray(")".to_string()),
+    ]));
+    lines.push(Line::from(Span::styled(
+        format!(
+            "  {:<8}{:<22}{:<24}{}",
+            "UAV", "RMS pos / pred σ (m)", "NEES mean [95% bounds]", "ratio sim / pred"
+        ),
+        Style::default().fg(Color::DarkGray),
+    )));
+    for (i, u) in b.uavs.iter().enumerate() {
+        let name = app
+            .scenario
+            .agents
+            .get(i)
+            .map_or_else(|| format!("UAV{}", i + 1), |a| a.name.clone());
+        let ok = |good: bool| Style::default().fg(if good { Color::Green } else { Color::Red });
+        lines.push(Line::from(vec![
+            Span::styled(format!("  {name:<8}"), key_style()),
+            Span::raw(format!(
+                "{:<22}",
+                format!("{:.3} / {:.3}", u.rms_position, u.predicted_position_std)
+            )),
+            Span::styled(format!("{:<6.2}", u.nees_mean), ok(u.consistent)),
+            Span::raw(format!(
+                "{:<18}",
+                format!("[{:.2}, {:.2}]", report.nees_lower, report.nees_upper)
+            )),
+            Span::styled(format!("{:.2}", u.sample_ratio), ok(u.sample_ratio <= 1.0)),
+            Span::raw(format!(" / {:.2}", u.predicted_ratio)),
+        ]));
+    }
 }
