@@ -27,16 +27,19 @@ use std::time::{Duration, Instant};
 /// The fastest redraw rate.
 const FRAME: Duration = Duration::from_millis(33);
 
-/// The name of the Monte Carlo thread: its panics are caught and shown in the panel, so the
-/// panic hook leaves the terminal alone for them.
+/// The name (prefix) of the Monte Carlo thread and of its rayon pool's threads: their panics
+/// are caught and shown in the panel, so the panic hook leaves the terminal alone for them.
 const SIMULATION_THREAD: &str = "coopnav-simulate";
 
 /// Wraps the panic hook (ratatui's, which restores the terminal) so that it stays silent for
-/// panics of the simulation thread: `catch_unwind` turns those into a message in the panel.
+/// panics of the simulation threads: `catch_unwind` turns those into a message in the panel.
 fn quiet_simulation_panics() {
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        if std::thread::current().name() != Some(SIMULATION_THREAD) {
+        let simulating = std::thread::current()
+            .name()
+            .is_some_and(|n| n.starts_with(SIMULATION_THREAD));
+        if !simulating {
             hook(info);
         }
     }));
@@ -51,8 +54,9 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".to_string())
 }
 
-/// Simulates `design` on its own thread; progress, then the report or the panic message,
-/// arrive as [`Event`]s on the returned channel, which closes when the thread ends.
+/// Simulates `design` on its own thread and rayon pool (apart from the optimizer's); progress,
+/// then the report or the panic message, arrive as [`Event`]s on the returned channel, which
+/// closes when the thread ends.
 fn spawn_simulation(design: Design, scenario: Arc<Scenario>) -> Receiver<Event> {
     let (tx, rx) = crossbeam_channel::unbounded();
     let spawned = std::thread::Builder::new()
@@ -63,14 +67,29 @@ fn spawn_simulation(design: Design, scenario: Arc<Scenario>) -> Receiver<Event> 
                 let progress = |done: usize, total: usize| {
                     let _ = tx.send(Event::SimulationProgress { done, total });
                 };
+                let pool = match rayon::ThreadPoolBuilder::new()
+                    .thread_name(|i| format!("{SIMULATION_THREAD}-{i}"))
+                    .build()
+                {
+                    Ok(pool) => pool,
+                    Err(e) => {
+                        let _ = tx.send(Event::SimulationFailed(format!(
+                            "cannot start the simulation threads: {e}"
+                        )));
+                        return;
+                    }
+                };
+                // A panic on a pool thread is carried back by `install`.
                 let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    simulate(
-                        &scenario,
-                        &design,
-                        SIMULATION_RUNS,
-                        SIMULATION_SEED,
-                        &progress,
-                    )
+                    pool.install(|| {
+                        simulate(
+                            &scenario,
+                            &design,
+                            SIMULATION_RUNS,
+                            SIMULATION_SEED,
+                            &progress,
+                        )
+                    })
                 }));
                 let _ = tx.send(match result {
                     Ok(report) => Event::SimulationDone(Box::new(report)),
@@ -234,6 +253,55 @@ fn event_loop(
                 }
                 Effect::Quit => return Ok(()),
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn events(rx: &Receiver<Event>) -> Vec<Event> {
+        // The channel closes when the thread ends.
+        rx.iter().collect()
+    }
+
+    #[test]
+    fn the_simulation_thread_reports_progress_then_the_report() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/one-uav-short.toml");
+        let scenario = Scenario::load(&path).unwrap();
+        let design = Design::richest(&scenario);
+        let got = events(&spawn_simulation(design, Arc::new(scenario)));
+        let (last, progress) = got.split_last().unwrap();
+        assert_eq!(progress.len(), SIMULATION_RUNS);
+        assert!(progress.iter().all(|e| matches!(
+            e,
+            Event::SimulationProgress { total, .. } if *total == SIMULATION_RUNS
+        )));
+        match last {
+            Event::SimulationDone(report) => {
+                assert_eq!(
+                    (report.runs, report.seed),
+                    (SIMULATION_RUNS, SIMULATION_SEED)
+                );
+                assert_eq!(report.baselines.len(), 1);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_panic_in_the_simulation_becomes_a_message() {
+        let scenario = Scenario::paper();
+        let mut design = Design::richest(&scenario);
+        design.sc.gnss.clear();
+        let got = events(&spawn_simulation(design, Arc::new(scenario)));
+        match got.last() {
+            Some(Event::SimulationFailed(m)) => {
+                assert!(m.starts_with("the simulation panicked: "), "{m}")
+            }
+            other => panic!("{other:?}"),
         }
     }
 }
