@@ -380,7 +380,7 @@ impl Evaluator {
                 previous.copy_from_slice(&p);
             }
             // A recursion settled before the window repeats this posterior over all of it.
-            let in_window = k >= settle || (converged && k < settle);
+            let in_window = k >= settle || converged;
             if in_window || converged {
                 mirror_upper(&mut p, dim);
             }
@@ -733,9 +733,10 @@ fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 
                 }
             }
             // T = F B, then B' = T F^T.
-            for col in 0..3 {
-                blk[0][col] += a * blk[1][col] + b * blk[2][col];
-                blk[1][col] += c * blk[2][col];
+            let [r0, r1, r2] = &mut blk;
+            for ((x0, x1), x2) in r0.iter_mut().zip(r1.iter_mut()).zip(r2.iter()) {
+                *x0 += a * *x1 + b * x2;
+                *x1 += c * x2;
             }
             for row in &mut blk {
                 row[0] += a * row[1] + b * row[2];
