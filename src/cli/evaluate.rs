@@ -9,8 +9,7 @@ use std::fmt::Write as _;
 
 /// Runs the command.
 pub fn run(args: EvaluateArgs) -> CliResult {
-    let scenario = Scenario::load(&args.scenario)?;
-    let design = load_design(&args.design, &scenario, args.index)?;
+    let (scenario, design) = args.target.load()?;
     let evaluation = Evaluator::new(&scenario).evaluate(&design);
     if args.json {
         println!("{}", to_json(&scenario, &evaluation));

@@ -117,9 +117,9 @@ pub struct RunArgs {
     pub neighbourhood: Option<String>,
 }
 
-/// Arguments of `coopnav evaluate`.
+/// A scenario and one design of it (a design file, or a solution of an archive).
 #[derive(Args, Debug)]
-pub struct EvaluateArgs {
+pub struct DesignArgs {
     /// Scenario file.
     #[arg(long)]
     pub scenario: PathBuf,
@@ -129,6 +129,22 @@ pub struct EvaluateArgs {
     /// 1-based solution number when --design is an archive.
     #[arg(long)]
     pub index: Option<usize>,
+}
+
+impl DesignArgs {
+    /// Loads the scenario and the design.
+    pub fn load(&self) -> Result<(crate::model::Scenario, crate::model::Design), CliError> {
+        let scenario = crate::model::Scenario::load(&self.scenario)?;
+        let design = evaluate::load_design(&self.design, &scenario, self.index)?;
+        Ok((scenario, design))
+    }
+}
+
+/// Arguments of `coopnav evaluate`.
+#[derive(Args, Debug)]
+pub struct EvaluateArgs {
+    #[command(flatten)]
+    pub target: DesignArgs,
     /// Print the MODEL.md §7 JSON object.
     #[arg(long)]
     pub json: bool,
@@ -169,15 +185,8 @@ pub struct PlotArgs {
 /// Arguments of `coopnav simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
-    /// Scenario file.
-    #[arg(long)]
-    pub scenario: PathBuf,
-    /// Design file, or an archive file with --index.
-    #[arg(long)]
-    pub design: PathBuf,
-    /// 1-based solution number when --design is an archive.
-    #[arg(long)]
-    pub index: Option<usize>,
+    #[command(flatten)]
+    pub target: DesignArgs,
     /// Number of Monte Carlo runs.
     #[arg(long, default_value_t = 100)]
     pub runs: usize,

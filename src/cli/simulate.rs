@@ -1,6 +1,5 @@
 //! `coopnav simulate`: Monte Carlo validation of one design, as a table or JSON.
 
-use super::evaluate::load_design;
 use super::{CliError, CliResult, SimulateArgs};
 use crate::model::Scenario;
 use crate::simulate::{SimulationReport, simulate};
@@ -9,8 +8,7 @@ use std::io::{IsTerminal, Write as _};
 
 /// Runs the command.
 pub fn run(args: SimulateArgs) -> CliResult {
-    let scenario = Scenario::load(&args.scenario)?;
-    let design = load_design(&args.design, &scenario, args.index)?;
+    let (scenario, design) = args.target.load()?;
     if args.runs == 0 {
         return Err(CliError::input("--runs must be at least 1"));
     }

@@ -63,21 +63,32 @@ impl ArchiveFile {
         }
         for (k, s) in self.solutions.iter().enumerate() {
             let _ = writeln!(out, "\n[[solution]]  # {}", k + 1);
-            let _ = writeln!(out, "sensor_cost = {}", fmt_f64(s.sensor_cost));
-            let _ = writeln!(
-                out,
-                "communication_cost = {}",
-                fmt_f64(s.communication_cost)
-            );
-            let _ = writeln!(
-                out,
-                "computation_complexity = {}",
-                fmt_f64(s.computation_complexity)
+            write_objectives(
+                &mut out,
+                [
+                    s.sensor_cost,
+                    s.communication_cost,
+                    s.computation_complexity,
+                ],
             );
             s.design
                 .write_body(&mut out, scenario, "solution.baseline", "");
         }
         out
+    }
+}
+
+/// Writes the three objective keys (sensor cost, communication, computation) as TOML lines.
+pub fn write_objectives(out: &mut String, objectives: [f64; 3]) {
+    for (key, x) in [
+        "sensor_cost",
+        "communication_cost",
+        "computation_complexity",
+    ]
+    .iter()
+    .zip(objectives)
+    {
+        let _ = writeln!(out, "{key} = {}", fmt_f64(x));
     }
 }
 

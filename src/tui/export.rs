@@ -2,7 +2,7 @@
 //! overwriting, and the design file with its objective values and requirements.
 
 use crate::model::Scenario;
-use crate::model::archive_file::fmt_f64;
+use crate::model::archive_file::{fmt_f64, write_objectives};
 use crate::model::design::toml_string;
 use crate::worker::ArchiveMember;
 use std::fmt::Write as _;
@@ -116,17 +116,7 @@ pub fn design_file(member: &ArchiveMember, scenario: &Scenario) -> String {
     let e = &member.evaluation;
     let mut extra = String::new();
     let _ = writeln!(extra, "# Exported by the coopnav explorer.");
-    let _ = writeln!(extra, "sensor_cost = {}", fmt_f64(e.sensor_cost));
-    let _ = writeln!(
-        extra,
-        "communication_cost = {}",
-        fmt_f64(e.communication_cost)
-    );
-    let _ = writeln!(
-        extra,
-        "computation_complexity = {}",
-        fmt_f64(e.computation_complexity)
-    );
+    write_objectives(&mut extra, e.objectives());
     let _ = writeln!(extra, "feasible = {}", e.feasible());
     let _ = writeln!(
         extra,
