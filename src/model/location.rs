@@ -104,9 +104,45 @@ impl<'a> ErrorSite<'a> {
         }
         FileError {
             path: self.path.to_string(),
-            key: String::new(),
+            key: position
+                .map(|(line, _)| self.key_at(line))
+                .unwrap_or_default(),
             position,
             message,
+        }
+    }
+
+    /// The dotted key assigned on 1-based `line` (`dynamics.dt`, `baseline[2].weight`), read
+    /// from the text: the last table header above it and the key before `=`. Empty when the
+    /// line assigns nothing.
+    fn key_at(&self, line: usize) -> String {
+        let mut table = String::new();
+        let mut counts: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+        for text in self.map.text.lines().take(line.saturating_sub(1)) {
+            let t = text.trim();
+            if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split("]]").next()) {
+                let name = name.trim().to_string();
+                let k = counts.entry(name.clone()).or_insert(0);
+                *k += 1;
+                table = format!("{name}[{k}]");
+            } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split(']').next()) {
+                table = name.trim().to_string();
+            }
+        }
+        let Some(text) = self.map.text.lines().nth(line.saturating_sub(1)) else {
+            return String::new();
+        };
+        let Some((key, _)) = text.split_once('=') else {
+            return String::new();
+        };
+        let key = key.trim().trim_matches('"');
+        if key.is_empty() || key.contains(['[', '#', '"', '\'']) {
+            return String::new();
+        }
+        if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
         }
     }
 }
@@ -114,6 +150,28 @@ impl<'a> ErrorSite<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn toml_errors_name_the_key_of_their_line() {
+        let text = "name = \"x\"\n[dynamics]\ndt = \"a\"\n[[baseline]]\nw = 1\n[[baseline]]\nw = 1\nw = 2\n";
+        let site = ErrorSite::new("f.toml", text);
+        assert_eq!(site.key_at(3), "dynamics.dt");
+        assert_eq!(site.key_at(8), "baseline[2].w");
+        assert_eq!(site.key_at(4), "");
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct D {
+            dt: f64,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct S {
+            dynamics: D,
+        }
+        let err = toml::from_str::<S>("[dynamics]\ndt = \"a\"\n").unwrap_err();
+        let e = ErrorSite::new("f.toml", "[dynamics]\ndt = \"a\"\n").from_toml(&err);
+        assert_eq!((e.key.as_str(), e.position), ("dynamics.dt", Some((2, 6))));
+    }
 
     #[test]
     fn positions_are_one_based_lines_and_columns() {
