@@ -19,6 +19,8 @@ use std::sync::{Arc, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
+/// Cholesky pivot spread of S above which the interaction update uses the Joseph form.
+const JOSEPH_PIVOT_SPREAD: f64 = 1e4;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
 /// Cache bounds: stored f64 of local recursions, and baseline results.
@@ -477,11 +479,12 @@ struct Scratch {
 }
 
 impl InteractionPlan {
-    /// P_f^+ (MODEL.md §4 step 3) at window offset `offset` into `scratch.out`, in the Joseph
-    /// form `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T +
-    /// R`. It equals `P - P H^T S^-1 H P` but is first-order insensitive to errors in K: S is
-    /// ill-conditioned when two bearings share a line of sight to a poorly known UAV, and the
-    /// short form then loses about seven digits.
+    /// P_f^+ (MODEL.md §4 step 3) at window offset `offset` into `scratch.out`: the short form
+    /// `P - P H^T S^-1 H P` when S is well conditioned, else the Joseph form
+    /// `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T + R`,
+    /// equal to it but first-order insensitive to errors in K: S is ill-conditioned when two
+    /// bearings share a line of sight to a poorly known UAV, and the short form then loses
+    /// about seven digits.
     fn update(&self, runs: &[Arc<LocalRun>], offset: usize, w: &mut Scratch) {
         let dim = self.dim;
         let pl = runs[self.fi].at(offset);
@@ -529,15 +532,20 @@ impl InteractionPlan {
         // K^T = S^-1 (PH^T)^T: row q = gain column q.
         w.kt.clear();
         w.kt.extend_from_slice(&w.pht);
-        if !solve_spd(&w.s_mat, m, &mut w.kt, dim, &mut w.chol) {
+        let Some(pivot_spread) = solve_spd(&w.s_mat, m, &mut w.kt, dim, &mut w.chol) else {
             return;
-        }
-        // A = P - K (PH^T)^T, kept in `out`.
+        };
+        // A = P - K (PH^T)^T, kept in `out`: the short form.
         for i in 0..dim {
             for j in 0..dim {
                 let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.pht[q * dim + j]).sum();
                 w.out[i * dim + j] -= x;
             }
+        }
+        if pivot_spread < JOSEPH_PIVOT_SPREAD {
+            // S is well conditioned: the short form is accurate to rounding.
+            symmetrize(&mut w.out, dim);
+            return;
         }
         // P+ = A - (A H^T) K^T + K N K^T
         w.aht.clear();
@@ -561,19 +569,26 @@ impl InteractionPlan {
                 w.out[i * dim + j] += x;
             }
         }
-        for i in 0..dim {
-            for j in i + 1..dim {
-                let x = 0.5 * (w.out[i * dim + j] + w.out[j * dim + i]);
-                w.out[i * dim + j] = x;
-                w.out[j * dim + i] = x;
-            }
+        symmetrize(&mut w.out, dim);
+    }
+}
+
+/// Replaces a square matrix by the mean of it and its transpose.
+fn symmetrize(p: &mut [f64], dim: usize) {
+    for i in 0..dim {
+        for j in i + 1..dim {
+            let x = 0.5 * (p[i * dim + j] + p[j * dim + i]);
+            p[i * dim + j] = x;
+            p[j * dim + i] = x;
         }
     }
 }
 
 /// Solves S X = B in place for symmetric positive definite S (m x m, row-major), B given as m
-/// rows of length `width`; false (B untouched in meaning) when S is not positive definite.
-fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>) -> bool {
+/// rows of length `width`. Returns the squared spread of the Cholesky pivots
+/// (max L_ii / min L_ii)^2, a cheap lower estimate of S's condition number, or `None` when S
+/// is not positive definite.
+fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>) -> Option<f64> {
     l.clear();
     l.resize(m * m, 0.0);
     for i in 0..m {
@@ -584,7 +599,7 @@ fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>)
             }
             if i == j {
                 if v.is_nan() || v <= 0.0 || v.is_infinite() {
-                    return false;
+                    return None;
                 }
                 l[i * m + i] = v.sqrt();
             } else {
@@ -608,7 +623,10 @@ fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>)
             x[i * width + col] = v / l[i * m + i];
         }
     }
-    true
+    let (lo, hi) = (0..m).fold((f64::INFINITY, 0.0f64), |(lo, hi), i| {
+        (lo.min(l[i * m + i]), hi.max(l[i * m + i]))
+    });
+    Some((hi / lo).powi(2))
 }
 
 /// The running maxima of one UAV's ratio and variances over the settle window.
