@@ -126,8 +126,10 @@ fn draw(
     axes: [usize; 3],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let [x, y, c] = axes;
-    let root = SVGBackend::new(path, (720, 540)).into_drawing_area();
+    let root = SVGBackend::new(path, (720, 560)).into_drawing_area();
     root.fill(&WHITE)?;
+    // The chart above, the colour legend in its own strip below the x axis label.
+    let (upper, lower) = root.split_vertically(530);
     let (x0, x1) = padded(points.iter().map(|p| p[x]));
     let (y0, y1) = padded(points.iter().map(|p| p[y]));
     let (c0, c1) = points
@@ -135,7 +137,7 @@ fn draw(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
             (l.min(p[c]), h.max(p[c]))
         });
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(&upper)
         .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(44)
@@ -152,13 +154,13 @@ fn draw(
             .iter()
             .map(|p| Circle::new((p[x], p[y]), 5, colour((p[c] - c0) / span).filled())),
     )?;
-    root.draw(&Text::new(
+    lower.draw(&Text::new(
         format!(
             "colour: {} from {c0:.1} (dark blue) to {c1:.1} (yellow); {} points",
             NAMES[c],
             points.len()
         ),
-        (80, 520),
+        (80, 6),
         ("sans-serif", 14),
     ))?;
     root.present()?;
