@@ -3,10 +3,12 @@
 //!
 //! Layers, each depending only on those above it: [`model`] (the problem as data, file forms),
 //! [`eval`] (covariance analysis and objectives), [`optimize`] (MOSA), [`worker`] (the optimizer
-//! on a thread), [`simulate`] (Monte Carlo validation), then the shells [`cli`] and [`tui`].
+//! on a thread), [`simulate`] (Monte Carlo validation), [`files`] (safe writes), then the shells
+//! [`cli`] and [`tui`].
 
 pub mod cli;
 pub mod eval;
+pub mod files;
 pub mod model;
 pub mod optimize;
 pub mod simulate;

@@ -11,7 +11,7 @@ mod tui;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
-pub use files::{load_scenario, write_atomic};
+pub use files::load_scenario;
 
 /// A failure of a command: the message for stderr and the exit code.
 #[derive(Debug)]
@@ -41,6 +41,16 @@ impl CliError {
 impl From<crate::model::FileError> for CliError {
     fn from(e: crate::model::FileError) -> Self {
         CliError::input(e.to_string())
+    }
+}
+
+impl From<crate::files::WriteError> for CliError {
+    fn from(e: crate::files::WriteError) -> Self {
+        if e.is_input() {
+            CliError::input(e.to_string())
+        } else {
+            CliError::failure(e.to_string())
+        }
     }
 }
 

@@ -1,7 +1,8 @@
 //! `coopnav run`: the optimizer headless; writes the archive (MODEL.md §7 plus a `[run]` table).
 
-use super::{CliError, CliResult, RunArgs, load_scenario, write_atomic};
+use super::{CliError, CliResult, RunArgs, load_scenario};
 use crate::eval::Architecture;
+use crate::files::write_atomic;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
 use crate::optimize::{Annealer, Solution};
 use serde_json::json;

@@ -83,10 +83,10 @@ impl ExportPrompt {
             self.error = Some(format!("cannot create {}: {e}", parent.display()));
             return PromptOutcome::Open;
         }
-        match crate::cli::write_atomic(path, &self.text, overwrite) {
+        match crate::files::write_atomic(path, &self.text, overwrite) {
             Ok(()) => PromptOutcome::Written(path.to_path_buf()),
             Err(e) => {
-                self.error = Some(e.message);
+                self.error = Some(e.to_string());
                 PromptOutcome::Open
             }
         }
