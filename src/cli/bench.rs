@@ -1,10 +1,12 @@
 //! `coopnav bench`: evaluations per second on given designs, one thread.
 
 use super::evaluate::load_design;
-use super::{BenchArgs, CliError, CliResult};
+use super::{BenchArgs, CliError, CliResult, load_scenario, output};
 use crate::eval::Evaluator;
 use crate::model::archive_file::archive_from_toml_str;
-use crate::model::{Design, Scenario, read_text};
+use crate::model::text::number;
+use crate::model::{Design, read_text};
+use std::fmt::Write as _;
 use std::time::Instant;
 
 /// Runs the command.
@@ -12,10 +14,10 @@ pub fn run(args: BenchArgs) -> CliResult {
     if !(args.seconds.is_finite() && args.seconds > 0.0 && args.seconds <= 3600.0) {
         return Err(CliError::input(format!(
             "--seconds must be in (0, 3600], got {}",
-            args.seconds
+            number(args.seconds)
         )));
     }
-    let scenario = Scenario::load(&args.scenario)?;
+    let scenario = load_scenario(Some(&args.scenario))?;
     let mut designs: Vec<Design> = Vec::new();
     for path in &args.designs {
         let text = read_text(path)?;
@@ -47,16 +49,19 @@ pub fn run(args: BenchArgs) -> CliResult {
     }
     let elapsed = start.elapsed().as_secs_f64();
     let stats = evaluator.stats();
-    println!(
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "designs: {}  evaluations: {count}  seconds: {elapsed:.3}  (checksum {checksum:.6e})",
         designs.len()
     );
     if args.warm {
-        println!(
+        let _ = writeln!(
+            out,
             "cache: baseline hits {} misses {}, filter hits {} misses {}",
             stats.baseline_hits, stats.baseline_misses, stats.local_hits, stats.local_misses
         );
     }
-    println!("evaluations/s: {:.0}", count as f64 / elapsed);
-    Ok(())
+    let _ = writeln!(out, "evaluations/s: {:.0}", count as f64 / elapsed);
+    output::print(&out)
 }

@@ -1,8 +1,10 @@
-//! `coopnav evaluate`: one design against a scenario, as the MODEL.md §7 JSON or a report.
+//! `coopnav evaluate`: one design against a scenario, as the JSON of docs/spec.md §7 or a
+//! report.
 
-use super::{CliResult, EvaluateArgs};
+use super::{CliResult, EvaluateArgs, output};
 use crate::eval::{Evaluation, Evaluator, baseline_structure};
 use crate::model::archive_file::design_or_solution_from_toml_str;
+use crate::model::text::{fixed, name, number};
 use crate::model::{Design, Scenario, read_text};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -12,11 +14,10 @@ pub fn run(args: EvaluateArgs) -> CliResult {
     let (scenario, design) = args.target.load()?;
     let evaluation = Evaluator::new(&scenario).evaluate(&design);
     if args.json {
-        println!("{}", to_json(&scenario, &evaluation));
+        output::print(&format!("{}\n", to_json(&scenario, &evaluation)))
     } else {
-        print!("{}", report(&scenario, &design, &evaluation));
+        output::print(&report(&scenario, &design, &evaluation))
     }
-    Ok(())
 }
 
 /// Loads a design file, or solution `index` of an archive file.
@@ -34,7 +35,7 @@ pub fn load_design(
     )?)
 }
 
-/// The MODEL.md §7 JSON object.
+/// The JSON object of docs/spec.md §7.
 pub fn to_json(scenario: &Scenario, e: &Evaluation) -> serde_json::Value {
     let weights = scenario.normalized_weights();
     let baselines: Vec<serde_json::Value> = e
@@ -72,27 +73,31 @@ pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
     } else {
         "INFEASIBLE"
     };
-    let _ = writeln!(out, "Design on scenario `{}`: {verdict}", scenario.name);
-    let _ = writeln!(out, "  sensor cost             {}", e.sensor_cost);
     let _ = writeln!(
         out,
-        "  communication cost      {:.4} items/epoch (weighted)",
-        e.communication_cost
+        "Design on scenario `{}`: {verdict}",
+        name(&scenario.name)
+    );
+    let _ = writeln!(out, "  sensor cost             {}", number(e.sensor_cost));
+    let _ = writeln!(
+        out,
+        "  communication cost      {} items/epoch (weighted)",
+        fixed(e.communication_cost, 4)
     );
     let _ = writeln!(
         out,
-        "  computation complexity  {:.4} (weighted)",
-        e.computation_complexity
+        "  computation complexity  {} (weighted)",
+        fixed(e.computation_complexity, 4)
     );
     for (b, (be, t)) in e.baselines.iter().zip(&design.topologies).enumerate() {
         let base = &scenario.baselines[b];
         let st = baseline_structure(scenario, &design.sc, t);
         let _ = writeln!(
             out,
-            "\nBaseline {} `{}` (weight {:.4}, {} criterion): {}",
+            "\nBaseline {} `{}` (weight {}, {} criterion): {}",
             b + 1,
-            base.name,
-            weights[b],
+            name(&base.name),
+            fixed(weights[b], 4),
             base.criterion.key(),
             if be.feasible() { "met" } else { "NOT met" }
         );
@@ -128,11 +133,15 @@ pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
         for (i, r) in be.uav_ratio.iter().enumerate() {
             let _ = writeln!(
                 out,
-                "    UAV {} {:<12} {:>12.6}  {}",
+                "    UAV {} {:<12} {:>12}  {}",
                 i + 1,
-                scenario.agents[i].name,
-                r,
-                if *r <= 1.0 { "pass" } else { "FAIL" }
+                name(&scenario.agents[i].name),
+                fixed(*r, 6),
+                if r.is_finite() && *r <= 1.0 {
+                    "pass"
+                } else {
+                    "FAIL"
+                }
             );
         }
     }

@@ -3,6 +3,7 @@
 mod bench;
 mod evaluate;
 mod files;
+pub mod output;
 mod plot;
 mod run;
 mod simulate;
@@ -34,6 +35,14 @@ impl CliError {
         Self {
             message: message.into(),
             code: 1,
+        }
+    }
+
+    /// The reader of standard output has gone away: stop quietly, exit code 0.
+    pub fn reader_gone() -> Self {
+        Self {
+            message: String::new(),
+            code: 0,
         }
     }
 }
@@ -75,12 +84,34 @@ enum Command {
     /// Run the optimizer headless and write the archive.
     Run(RunArgs),
     /// Evaluate one design (or one archive solution) against a scenario.
+    ///
+    /// Prints the objectives and, per baseline, the architecture class, the filters with their
+    /// local and interaction measurements and each UAV's worst ratio (<= 1 meets the
+    /// requirement). With --json, one JSON object (docs/spec.md §7). The model, the file formats
+    /// and the JSON are specified in docs/spec.md.
     Evaluate(EvaluateArgs),
     /// Measure evaluations per second on given designs (one thread).
     Bench(BenchArgs),
     /// Draw the archive's 2-D Pareto projections as SVG files.
     Plot(PlotArgs),
     /// Monte Carlo validation: fly the scenario and run the design's real filters.
+    ///
+    /// Columns of the table, per UAV, over the window epochs settle_steps..=horizon_steps:
+    ///   rms pos, rms vel    2-D RMS error of the filters' estimates in the runs
+    ///   pred pos, pred vel  the same predicted by the covariance analysis
+    ///   filt pos, filt vel  the same from the filters' own reported covariances
+    ///   excess              lambda_max(W (C - P) W), W = Req^(-1/2), C the simulated error
+    ///                       covariance, P the predicted one: how far the simulated error
+    ///                       exceeds the prediction in its worst direction, in units of the
+    ///                       requirement (<= 0 up to sampling noise when the prediction holds)
+    ///   NEES mean, max      the 6-state NEES averaged over the runs at each epoch: its mean
+    ///                       and largest value over the window (6 for a consistent filter)
+    ///   inside              fraction of window epochs whose run-averaged NEES lies inside the
+    ///                       95% chi-square bounds (about 0.95 for a consistent filter)
+    ///   above               fraction of window epochs above the upper bound (overconfidence)
+    ///   ratio sim, pred     the requirement's ratio of C and of P (<= 1 meets it)
+    /// Method and interpretation: docs/validation.md.
+    #[command(verbatim_doc_comment)]
     Simulate(SimulateArgs),
 }
 
@@ -144,7 +175,7 @@ pub struct DesignArgs {
 impl DesignArgs {
     /// Loads the scenario and the design.
     pub fn load(&self) -> Result<(crate::model::Scenario, crate::model::Design), CliError> {
-        let scenario = crate::model::Scenario::load(&self.scenario)?;
+        let scenario = load_scenario(Some(&self.scenario))?;
         let design = evaluate::load_design(&self.design, &scenario, self.index)?;
         Ok((scenario, design))
     }
@@ -155,7 +186,7 @@ impl DesignArgs {
 pub struct EvaluateArgs {
     #[command(flatten)]
     pub target: DesignArgs,
-    /// Print the MODEL.md §7 JSON object.
+    /// Print the JSON object of docs/spec.md §7.
     #[arg(long)]
     pub json: bool,
 }
@@ -184,7 +215,8 @@ pub struct PlotArgs {
     /// Archive file written by `coopnav run`.
     #[arg(long)]
     pub archive: PathBuf,
-    /// Scenario file the archive was found for (default: the embedded paper scenario).
+    /// Scenario file the archive was found for (default: the shipped scenario the archive
+    /// names in its `scenario` key; refused when it names another).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Directory for the SVG files (created when missing).
@@ -192,13 +224,17 @@ pub struct PlotArgs {
     pub out: PathBuf,
 }
 
+/// The largest `--runs` of `coopnav simulate`.
+pub const MAX_RUNS: u64 = 10_000;
+
 /// Arguments of `coopnav simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     #[command(flatten)]
     pub target: DesignArgs,
-    /// Number of Monte Carlo runs.
-    #[arg(long, default_value_t = 100)]
+    /// Number of Monte Carlo runs per baseline, 1 to 10000 (time and memory grow with it).
+    #[arg(long, default_value_t = 100,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=MAX_RUNS))]
     pub runs: usize,
     /// Random seed.
     #[arg(long, default_value_t = 1)]
@@ -233,7 +269,9 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("coopnav: {}", e.message);
+            if !e.message.is_empty() {
+                eprintln!("coopnav: {}", e.message);
+            }
             e.code
         }
     }

@@ -6,10 +6,11 @@
 //! Files: `DIR/<set>-cost-comm.svg`, `DIR/<set>-cost-comp.svg`, `DIR/<set>-comm-comp.svg`,
 //! where `<set>` is `weighted` or `baseline<k>-<name>`.
 
-use super::{CliError, CliResult, PlotArgs, load_scenario};
+use super::{CliError, CliResult, PlotArgs, load_scenario, output};
 use crate::eval::Evaluator;
-use crate::model::archive_file::archive_from_toml_str;
-use crate::model::read_text;
+use crate::model::archive_file::{archive_from_toml_str, scenario_name_from_toml_str};
+use crate::model::text::{fixed, name};
+use crate::model::{Scenario, read_text};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -23,9 +24,11 @@ const SHORT: [&str; 3] = ["cost", "comm", "comp"];
 
 /// Runs the command.
 pub fn run(args: PlotArgs) -> CliResult {
-    let scenario = load_scenario(args.scenario.as_deref())?;
     let text = read_text(&args.archive)?;
-    let archive = archive_from_toml_str(&text, &args.archive.display().to_string(), &scenario)?;
+    let shown = args.archive.display().to_string();
+    let named = scenario_name_from_toml_str(&text, &shown)?;
+    let scenario = scenario_for(args.scenario.as_deref(), named.as_deref(), &shown)?;
+    let archive = archive_from_toml_str(&text, &shown, &scenario)?;
     if archive.solutions.is_empty() {
         return Err(CliError::input(format!(
             "{}: the archive has no solutions to plot",
@@ -42,7 +45,7 @@ pub fn run(args: PlotArgs) -> CliResult {
         .collect();
     let mut sets: Vec<(String, String, Vec<[f64; 3]>)> = vec![(
         "weighted".to_string(),
-        format!("{}: weighted objectives", scenario.name),
+        format!("{}: weighted objectives", name(&scenario.name)),
         archive
             .solutions
             .iter()
@@ -63,7 +66,12 @@ pub fn run(args: PlotArgs) -> CliResult {
             .collect();
         sets.push((
             format!("baseline{}-{slug}", b + 1),
-            format!("{}: baseline {} `{}`", scenario.name, b + 1, base.name),
+            format!(
+                "{}: baseline {} `{}`",
+                name(&scenario.name),
+                b + 1,
+                name(&base.name)
+            ),
             evaluations
                 .iter()
                 .map(|e| {
@@ -87,12 +95,48 @@ pub fn run(args: PlotArgs) -> CliResult {
             written += 1;
         }
     }
-    println!(
-        "wrote {written} SVG files for {} solutions to {}",
+    output::print(&format!(
+        "wrote {written} SVG files for {} solutions to {}\n",
         archive.solutions.len(),
         args.out.display()
-    );
-    Ok(())
+    ))
+}
+
+/// The scenario to plot against: the `--scenario` file (with a warning when the archive names
+/// another), else the shipped scenario the archive names. An archive that names a scenario
+/// not shipped is refused; one that names none is plotted against the paper scenario, with a
+/// warning.
+fn scenario_for(
+    given: Option<&Path>,
+    named: Option<&str>,
+    archive: &str,
+) -> Result<Scenario, CliError> {
+    if let Some(path) = given {
+        let scenario = load_scenario(Some(path))?;
+        if let Some(n) = named.filter(|n| *n != scenario.name) {
+            eprintln!(
+                "coopnav: warning: {archive} was made for scenario \"{}\", plotting it against \"{}\" ({})",
+                name(n),
+                name(&scenario.name),
+                path.display()
+            );
+        }
+        return Ok(scenario);
+    }
+    match named {
+        Some(n) => Scenario::shipped(n).ok_or_else(|| {
+            CliError::input(format!(
+                "{archive}: the archive was made for scenario \"{}\", which is not shipped with coopnav; pass its scenario file with --scenario",
+                name(n)
+            ))
+        }),
+        None => {
+            eprintln!(
+                "coopnav: warning: {archive} names no scenario; plotting it against the embedded paper scenario \"paper-3uav\""
+            );
+            Ok(Scenario::paper())
+        }
+    }
 }
 
 /// A colour from blue (t = 0) through green to yellow (t = 1), like viridis.
@@ -156,8 +200,10 @@ fn draw(
     )?;
     lower.draw(&Text::new(
         format!(
-            "colour: {} from {c0:.1} (dark blue) to {c1:.1} (yellow); {} points",
+            "colour: {} from {} (dark blue) to {} (yellow); {} points",
             NAMES[c],
+            fixed(c0, 1),
+            fixed(c1, 1),
             points.len()
         ),
         (80, 6),

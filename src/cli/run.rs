@@ -1,6 +1,6 @@
 //! `coopnav run`: the optimizer headless; writes the archive (MODEL.md §7 plus a `[run]` table).
 
-use super::{CliError, CliResult, RunArgs, load_scenario};
+use super::{CliError, CliResult, RunArgs, load_scenario, output};
 use crate::eval::Architecture;
 use crate::files::write_atomic;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
@@ -110,15 +110,18 @@ pub fn run(args: RunArgs) -> CliResult {
         neighbourhood,
         elapsed,
     };
-    if args.json {
-        println!("{}", summary.json(args.out.as_deref()));
-    } else {
-        print!("{}", summary.text());
-        if let Some(out) = &args.out {
-            println!("wrote {} solutions to {}", members.len(), out.display());
-        }
+    if args.out.is_none() {
+        eprintln!("coopnav: note: nothing was saved; pass --out FILE to write the archive");
     }
-    Ok(())
+    if args.json {
+        output::print(&format!("{}\n", summary.json(args.out.as_deref())))
+    } else {
+        let mut text = summary.text();
+        if let Some(out) = &args.out {
+            let _ = writeln!(text, "wrote {} solutions to {}", members.len(), out.display());
+        }
+        output::print(&text)
+    }
 }
 
 fn print_progress(a: &Annealer, elapsed: Duration) {

@@ -1,6 +1,6 @@
 //! `coopnav simulate`: Monte Carlo validation of one design, as a table or JSON.
 
-use super::{CliError, CliResult, SimulateArgs};
+use super::{CliError, CliResult, SimulateArgs, output};
 use crate::model::Scenario;
 use crate::simulate::{SimulationReport, simulate};
 use std::fmt::Write as _;
@@ -28,11 +28,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
     if args.json {
         let text = serde_json::to_string(&report)
             .map_err(|e| CliError::failure(format!("cannot write JSON: {e}")))?;
-        println!("{text}");
+        output::print(&format!("{text}\n"))
     } else {
-        print!("{}", table(&scenario, &report));
+        output::print(&table(&scenario, &report))
     }
-    Ok(())
 }
 
 /// `simulating [######------] 37/200 runs`.

@@ -196,7 +196,7 @@ pub struct BaselineStructure {
     pub measurements: Vec<Measurement>,
     /// Non-empty filters, by host.
     pub filters: Vec<Filter>,
-    /// host_filter[i] = index into `filters` of the filter estimating UAV i.
+    /// `host_filter[i]` = index into `filters` of the filter estimating UAV i.
     pub host_filter: Vec<usize>,
     pub architecture: Architecture,
     pub communication_cost: u64,

@@ -1,7 +1,7 @@
 //! Archive files (MODEL.md §7): one `[[solution]]` per design with its objective values, and
 //! design-or-archive loading for `coopnav evaluate`.
 
-use super::design::{Design, RawDesign, toml_string};
+use super::design::{Design, RawDesign, check_scenario_key, name_other_scenario, toml_string};
 use super::location::{ErrorSite, FileError};
 use super::scenario::Scenario;
 use serde::Deserialize;
@@ -101,6 +101,7 @@ pub fn fmt_f64(x: f64) -> String {
 struct RawArchive {
     #[serde(default)]
     scenario: Option<Spanned<toml::Value>>,
+    #[serde(default)]
     solution: Vec<Spanned<RawSolution>>,
 }
 
@@ -122,6 +123,18 @@ pub fn archive_from_toml_str(
 ) -> Result<ArchiveFile, FileError> {
     let site = ErrorSite::new(path, text);
     let raw: RawArchive = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
+    check_scenario_key(&site, raw.scenario.as_ref())?;
+    let named = raw.scenario.clone();
+    archive_solutions(&site, raw, scenario)
+        .map_err(|e| name_other_scenario(&site, named.as_ref(), scenario, e))
+}
+
+/// The solutions of a parsed archive, validated against `scenario`.
+fn archive_solutions(
+    site: &ErrorSite,
+    raw: RawArchive,
+    scenario: &Scenario,
+) -> Result<ArchiveFile, FileError> {
     let mut solutions = Vec::with_capacity(raw.solution.len());
     for (k, s) in raw.solution.into_iter().enumerate() {
         let prefix = format!("solution[{}].", k + 1);
@@ -131,7 +144,7 @@ pub fn archive_from_toml_str(
             sc: s.sc,
             baseline: s.baseline,
         };
-        let design = raw_design.validate(&site, scenario, &prefix)?;
+        let design = raw_design.validate(site, scenario, &prefix)?;
         let num = |v: &Spanned<f64>, name: &str| {
             let x = *v.get_ref();
             if x.is_finite() && x >= 0.0 {
@@ -140,7 +153,10 @@ pub fn archive_from_toml_str(
                 Err(site.at(
                     format!("{prefix}{name}"),
                     v.span(),
-                    format!("must be a finite number >= 0, got {x}"),
+                    format!(
+                        "must be a finite number >= 0, got {}",
+                        super::text::number(x)
+                    ),
                 ))
             }
         };
@@ -171,9 +187,15 @@ pub fn design_or_solution_from_toml_str(
 ) -> Result<Design, FileError> {
     let site = ErrorSite::new(path, text);
     let table: toml::Table = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
-    if table.contains_key("solution") {
+    if table.contains_key("solution") || table.contains_key("run") {
         let archive = archive_from_toml_str(text, path, scenario)?;
         let count = archive.solutions.len();
+        if count == 0 {
+            return Err(site.nowhere(
+                "solution",
+                "this archive holds no solutions ([[solution]] tables): there is no design to pick",
+            ));
+        }
         let k = match index {
             Some(k) => k,
             None if count == 1 => 1,
@@ -201,4 +223,14 @@ pub fn design_or_solution_from_toml_str(
         ));
     }
     Design::from_toml_str(text, path, scenario)
+}
+
+/// The scenario name an archive (or design) file records in its `scenario` key, if any.
+pub fn scenario_name_from_toml_str(text: &str, path: &str) -> Result<Option<String>, FileError> {
+    let site = ErrorSite::new(path, text);
+    let table: toml::Table = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
+    Ok(match table.get("scenario") {
+        Some(toml::Value::String(s)) => Some(s.trim().to_string()),
+        _ => None,
+    })
 }

@@ -3,6 +3,7 @@
 
 use super::location::{ErrorSite, FileError};
 use super::scenario::Scenario;
+use super::text;
 use serde::Deserialize;
 use std::fmt::Write as _;
 use toml::Spanned;
@@ -53,7 +54,7 @@ pub struct Topology {
     n: usize,
     /// 3 n n bits, index layer * n * n + i * n + j (0-based).
     mt: Vec<bool>,
-    /// host[i] = the UAV (0-based) whose filter estimates UAV i.
+    /// `host[i]` = the UAV (0-based) whose filter estimates UAV i.
     pub host: Vec<usize>,
 }
 
@@ -173,7 +174,7 @@ impl Design {
     pub fn from_toml_str(text: &str, path: &str, scenario: &Scenario) -> Result<Design, FileError> {
         let site = ErrorSite::new(path, text);
         let raw: RawDesign = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
-        raw.validate(&site, scenario, "")
+        raw.validate_file(&site, scenario)
     }
 
     /// The design as a MODEL.md §2 design file; `extra` lines (already TOML) go after `scenario`.
@@ -278,7 +279,69 @@ fn check_len<T>(
     Ok(())
 }
 
+/// Checks the file's `scenario` key: absent or a string.
+pub(crate) fn check_scenario_key(
+    site: &ErrorSite,
+    key: Option<&Spanned<toml::Value>>,
+) -> Result<(), FileError> {
+    match key {
+        Some(s) if !matches!(s.get_ref(), toml::Value::String(_)) => Err(site.at(
+            "scenario",
+            s.span(),
+            "must be a string (the scenario's name)",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// When the file names another scenario than `scenario`, turns `err` (a problem found
+/// against `scenario`) into an error that says so first: the likely cause is the wrong
+/// `--scenario`, not a broken file.
+pub(crate) fn name_other_scenario(
+    site: &ErrorSite,
+    key: Option<&Spanned<toml::Value>>,
+    scenario: &Scenario,
+    err: FileError,
+) -> FileError {
+    let Some((span, toml::Value::String(named))) = key.map(|k| (k.span(), k.get_ref())) else {
+        return err;
+    };
+    if named.trim() == scenario.name {
+        return err;
+    }
+    let mut first = String::new();
+    if let Some((line, _)) = err.position {
+        first.push_str(&format!("line {line}: "));
+    }
+    if !err.key.is_empty() {
+        first.push_str(&format!("key `{}`: ", err.key));
+    }
+    first.push_str(&err.message);
+    site.at(
+        "scenario",
+        span,
+        format!(
+            "this file was made for scenario \"{}\", but the scenario given is \"{}\"; pass the file of \"{}\" with --scenario (against \"{}\": {first})",
+            text::name(named),
+            text::name(&scenario.name),
+            text::name(named),
+            text::name(&scenario.name),
+        ),
+    )
+}
+
 impl RawDesign {
+    /// Validates a design file against `scenario`, naming a scenario mismatch first.
+    pub(crate) fn validate_file(
+        &self,
+        site: &ErrorSite,
+        scenario: &Scenario,
+    ) -> Result<Design, FileError> {
+        check_scenario_key(site, self.scenario.as_ref())?;
+        self.validate(site, scenario, "")
+            .map_err(|e| name_other_scenario(site, self.scenario.as_ref(), scenario, e))
+    }
+
     /// Validates against `scenario`; `prefix` (e.g. `solution[3].`) is put before every key.
     pub(crate) fn validate(
         &self,
@@ -287,15 +350,6 @@ impl RawDesign {
         prefix: &str,
     ) -> Result<Design, FileError> {
         let n = scenario.n();
-        if let Some(s) = &self.scenario
-            && !matches!(s.get_ref(), toml::Value::String(_))
-        {
-            return Err(site.at(
-                format!("{prefix}scenario"),
-                s.span(),
-                "must be a string (the scenario's name)",
-            ));
-        }
         let key = format!("{prefix}sc");
         check_len(site, &key, &self.sc, 3, "rows (GNSS, UWB, vision levels)")?;
         let top = scenario.sensors.max_level();
@@ -339,7 +393,7 @@ impl RawDesign {
         if self.baseline.len() != nb {
             let msg = format!(
                 "the scenario `{}` has {nb} baselines, the design has {} [[{prefix}baseline]] tables",
-                scenario.name,
+                text::name(&scenario.name),
                 self.baseline.len()
             );
             return Err(match self.baseline.get(nb) {
@@ -372,9 +426,10 @@ impl RawTopology {
                 format!("{key}.name"),
                 self.name.span(),
                 format!(
-                    "baselines are matched by position: baseline {} of the scenario is \"{expected}\", got \"{}\"",
+                    "baselines are matched by position: baseline {} of the scenario is \"{}\", got \"{}\"",
                     b + 1,
-                    self.name.get_ref()
+                    text::name(expected),
+                    text::name(self.name.get_ref())
                 ),
             ));
         }

@@ -95,21 +95,54 @@ impl<'a> ErrorSite<'a> {
         }
     }
 
-    /// Wraps a TOML syntax or type error, keeping its position.
+    /// Wraps a TOML syntax or type error, keeping its position. An error on a table header
+    /// names that table; `[x]` written where `[[x]]` (a list of tables) is meant says so.
     pub fn from_toml(&self, err: &toml::de::Error) -> FileError {
         let position = err.span().map(|s| self.map.position(s.start));
         let mut message = err.message().trim().to_string();
         if message.is_empty() {
             message = "invalid TOML".to_string();
         }
+        let line = position.map(|(line, _)| line);
+        let mut key = line.map(|l| self.key_at(l)).unwrap_or_default();
+        if let Some(table) = line.and_then(|l| self.header_at(l)) {
+            let single = self.declared_single(&table);
+            if message == "duplicate key" {
+                message = format!("duplicate key: the table `{table}` is declared twice");
+            }
+            if single && (message.starts_with("duplicate key") || message.contains("sequence")) {
+                message.push_str(&format!(
+                    "; `[{table}]` declares one table, a list of tables is written `[[{table}]]` for every entry"
+                ));
+            }
+            key = table;
+        }
         FileError {
             path: self.path.to_string(),
-            key: position
-                .map(|(line, _)| self.key_at(line))
-                .unwrap_or_default(),
+            key,
             position,
             message,
         }
+    }
+
+    /// The table named by a header (`[x]` or `[[x]]`) on 1-based `line`, if it is one.
+    fn header_at(&self, line: usize) -> Option<String> {
+        let t = self.map.text.lines().nth(line.checked_sub(1)?)?.trim();
+        let inner = t.strip_prefix('[')?;
+        let inner = inner.strip_prefix('[').unwrap_or(inner);
+        let name = inner.split(']').next()?.trim();
+        (!name.is_empty()).then(|| name.to_string())
+    }
+
+    /// Whether some line declares `table` as a single table `[table]`.
+    fn declared_single(&self, table: &str) -> bool {
+        self.map.text.lines().any(|l| {
+            let t = l.trim();
+            !t.starts_with("[[")
+                && t.strip_prefix('[')
+                    .and_then(|r| r.split(']').next())
+                    .is_some_and(|n| n.trim() == table)
+        })
     }
 
     /// The dotted key assigned on 1-based `line` (`dynamics.dt`, `baseline[2].weight`), read
@@ -171,6 +204,26 @@ mod tests {
         let err = toml::from_str::<S>("[dynamics]\ndt = \"a\"\n").unwrap_err();
         let e = ErrorSite::new("f.toml", "[dynamics]\ndt = \"a\"\n").from_toml(&err);
         assert_eq!((e.key.as_str(), e.position), ("dynamics.dt", Some((2, 6))));
+    }
+
+    #[test]
+    fn a_single_table_for_a_list_is_named_with_the_fix() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct A {
+            x: i64,
+        }
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct S {
+            agent: Vec<A>,
+        }
+        for text in ["[agent]\nx = 1\n[agent]\nx = 2\n", "[agent]\nx = 1\n"] {
+            let err = toml::from_str::<S>(text).unwrap_err();
+            let e = ErrorSite::new("f.toml", text).from_toml(&err);
+            assert_eq!(e.key, "agent", "{e}");
+            assert!(e.message.contains("[[agent]]"), "{e}");
+        }
     }
 
     #[test]

@@ -5,6 +5,7 @@ pub mod archive_file;
 pub mod design;
 pub mod location;
 pub mod scenario;
+pub mod text;
 
 pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo};
 pub use design::{Design, SensorConfig, Topology};

@@ -2,6 +2,7 @@
 //! (MODEL.md §1), with the reading and validation of scenario files.
 
 use super::location::{ErrorSite, FileError};
+use super::text;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -10,6 +11,53 @@ pub const MAX_AGENTS: usize = 64;
 
 /// The scenario embedded in the binary: the paper's Table 4 setting.
 pub const PAPER_SCENARIO: &str = include_str!("../../scenarios/paper-3uav.toml");
+
+/// The scenarios shipped in `scenarios/`, embedded in the binary: (name, TOML text).
+pub const SHIPPED_SCENARIOS: [(&str, &str); 3] = [
+    ("paper-3uav", PAPER_SCENARIO),
+    (
+        "wedge-5uav",
+        include_str!("../../scenarios/wedge-5uav.toml"),
+    ),
+    (
+        "relay-6uav",
+        include_str!("../../scenarios/relay-6uav.toml"),
+    ),
+];
+
+/// The accepted range of a number in a scenario file (docs/spec.md §1): inside it every
+/// quantity the covariance analysis computes is a finite number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Range {
+    const fn new(min: f64, max: f64) -> Self {
+        Self { min, max }
+    }
+
+    /// Whether `x` lies in the range (bounds included).
+    pub fn contains(self, x: f64) -> bool {
+        x >= self.min && x <= self.max
+    }
+}
+
+/// `dynamics.dt`, in s.
+pub const DT_RANGE: Range = Range::new(1e-6, 1e3);
+/// `dynamics.accel_noise`.
+pub const ACCEL_NOISE_RANGE: Range = Range::new(1e-12, 1e6);
+/// Every variance: `initial_variance`, `reference_variance`, requirement entries.
+pub const VARIANCE_RANGE: Range = Range::new(1e-12, 1e12);
+/// Every entry of `state` and `estimate` (m, m/s, m/s^2), in magnitude.
+pub const STATE_RANGE: Range = Range::new(-1e7, 1e7);
+/// `heading`, in rad.
+pub const HEADING_RANGE: Range = Range::new(-1e3, 1e3);
+/// Every cost entry.
+pub const COST_RANGE: Range = Range::new(0.0, 1e12);
+/// Names longer than this many characters are accepted with a warning.
+pub const LONG_NAME: usize = 64;
 
 /// A complete problem: what flies, what can be fitted, and what accuracy is required when.
 #[derive(Debug, Clone, PartialEq)]
@@ -129,7 +177,7 @@ pub enum Criterion {
     /// P <= Req in the Loewner order: lambda_max(W P W) <= 1.
     #[default]
     Loewner,
-    /// Every variance below its bound: max_d P[d,d] / req[d] <= 1.
+    /// Every variance below its bound: `max_d P[d,d] / req[d] <= 1`.
     Diagonal,
 }
 
@@ -218,10 +266,23 @@ impl Scenario {
         self.agents.len()
     }
 
-    /// Baseline weights normalised to sum to 1.
+    /// Baseline weights normalised to sum to 1. The weights are first divided by the largest,
+    /// so that no sum overflows whatever finite positive weights are given.
     pub fn normalized_weights(&self) -> Vec<f64> {
-        let total: f64 = self.baselines.iter().map(|b| b.weight).sum();
-        self.baselines.iter().map(|b| b.weight / total).collect()
+        let largest = self
+            .baselines
+            .iter()
+            .map(|b| b.weight)
+            .fold(0.0_f64, f64::max);
+        let scaled: Vec<f64> = self.baselines.iter().map(|b| b.weight / largest).collect();
+        let total: f64 = scaled.iter().sum();
+        scaled.iter().map(|w| w / total).collect()
+    }
+
+    /// The shipped scenario named `name`, if there is one.
+    pub fn shipped(name: &str) -> Option<Scenario> {
+        let (_, text) = SHIPPED_SCENARIOS.iter().find(|(n, _)| *n == name)?;
+        Scenario::from_toml_str(text, &format!("<embedded scenarios/{name}.toml>")).ok()
     }
 
     /// The paper's scenario, embedded in the binary.
@@ -235,16 +296,34 @@ impl Scenario {
 
     /// Reads and validates a scenario from TOML text; `path` names the file in messages.
     pub fn from_toml_str(text: &str, path: &str) -> Result<Scenario, FileError> {
+        Scenario::from_toml_str_with_warnings(text, path).map(|(s, _)| s)
+    }
+
+    /// Like [`Scenario::from_toml_str`], also returning the warnings: things accepted that are
+    /// probably not meant (a level-0 cost, a better level that costs less, a very long name).
+    pub fn from_toml_str_with_warnings(
+        text: &str,
+        path: &str,
+    ) -> Result<(Scenario, Vec<FileError>), FileError> {
         let site = ErrorSite::new(path, text);
         let raw: RawScenario = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
-        raw.validate(&site)
+        let mut warnings = Vec::new();
+        let scenario = raw.validate(&site, &mut warnings)?;
+        Ok((scenario, warnings))
     }
 
     /// Reads and validates a scenario file.
     pub fn load(path: &std::path::Path) -> Result<Scenario, FileError> {
+        Scenario::load_with_warnings(path).map(|(s, _)| s)
+    }
+
+    /// Reads and validates a scenario file, also returning its warnings.
+    pub fn load_with_warnings(
+        path: &std::path::Path,
+    ) -> Result<(Scenario, Vec<FileError>), FileError> {
         let shown = path.display().to_string();
         let text = super::read_text(path)?;
-        Scenario::from_toml_str(&text, &shown)
+        Scenario::from_toml_str_with_warnings(&text, &shown)
     }
 }
 
@@ -256,7 +335,7 @@ impl Scenario {
 struct RawScenario {
     name: Spanned<String>,
     #[serde(default)]
-    description: Option<String>,
+    description: Option<Spanned<String>>,
     dynamics: RawDynamics,
     #[serde(default)]
     agent: Vec<Spanned<RawAgent>>,
@@ -333,7 +412,7 @@ fn positive(site: &ErrorSite, key: &str, v: &Spanned<f64>) -> Result<f64, FileEr
         return Err(site.at(
             key,
             v.span(),
-            format!("must be a finite number > 0, got {x}"),
+            format!("must be a finite number > 0, got {}", text::number(x)),
         ));
     }
     Ok(x)
@@ -343,9 +422,130 @@ fn positive(site: &ErrorSite, key: &str, v: &Spanned<f64>) -> Result<f64, FileEr
 fn finite(site: &ErrorSite, key: &str, v: &Spanned<f64>) -> Result<f64, FileError> {
     let x = *v.get_ref();
     if !x.is_finite() {
-        return Err(site.at(key, v.span(), format!("must be a finite number, got {x}")));
+        return Err(site.at(
+            key,
+            v.span(),
+            format!("must be a finite number, got {}", text::number(x)),
+        ));
     }
     Ok(x)
+}
+
+/// The message for a number outside its accepted range.
+fn out_of_range(x: f64, range: Range) -> String {
+    format!(
+        "must be a number from {} to {}, got {}: outside this range the covariance analysis \
+         cannot be trusted to give finite numbers (accepted ranges: docs/spec.md §1)",
+        text::number(range.min),
+        text::number(range.max),
+        text::number(x)
+    )
+}
+
+/// A finite number > 0 inside `range`.
+fn positive_in(
+    site: &ErrorSite,
+    key: &str,
+    v: &Spanned<f64>,
+    range: Range,
+) -> Result<f64, FileError> {
+    let x = positive(site, key, v)?;
+    if !range.contains(x) {
+        return Err(site.at(key, v.span(), out_of_range(x, range)));
+    }
+    Ok(x)
+}
+
+/// A finite number inside `range`.
+fn finite_in(
+    site: &ErrorSite,
+    key: &str,
+    v: &Spanned<f64>,
+    range: Range,
+) -> Result<f64, FileError> {
+    let x = finite(site, key, v)?;
+    if !range.contains(x) {
+        return Err(site.at(key, v.span(), out_of_range(x, range)));
+    }
+    Ok(x)
+}
+
+/// A name: trimmed, not empty, no control characters; a very long one gives a warning.
+fn name(
+    site: &ErrorSite,
+    key: &str,
+    v: &Spanned<String>,
+    warnings: &mut Vec<FileError>,
+) -> Result<String, FileError> {
+    let name = v.get_ref().trim().to_string();
+    if name.is_empty() {
+        return Err(site.at(key, v.span(), "must not be empty"));
+    }
+    if let Some((k, c)) = name
+        .chars()
+        .enumerate()
+        .find(|(_, c)| !text::allowed_in_name(*c))
+    {
+        return Err(site.at(
+            key,
+            v.span(),
+            format!(
+                "must not contain control characters, found U+{:04X} at character {} of \"{}\"",
+                u32::from(c),
+                k + 1,
+                text::name(&name)
+            ),
+        ));
+    }
+    let len = name.chars().count();
+    if len > LONG_NAME {
+        warnings.push(site.at(
+            key,
+            v.span(),
+            format!(
+                "the name is {len} characters long; reports show only its first {LONG_NAME}"
+            ),
+        ));
+    }
+    Ok(name)
+}
+
+/// Refuses a name already used by an earlier entry of the same list (`what` = `agent`).
+fn unique<'a>(
+    site: &ErrorSite,
+    what: &str,
+    names: impl Iterator<Item = (&'a str, std::ops::Range<usize>)>,
+) -> Result<(), FileError> {
+    let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (k, (name, span)) in names.enumerate() {
+        if let Some(first) = seen.insert(name, k + 1) {
+            return Err(site.at(
+                format!("{what}[{}].name", k + 1),
+                span,
+                format!(
+                    "the name \"{}\" is already used by {what}[{first}]; names must be distinct",
+                    text::name(name)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The free-text description: any text but control characters other than newline and tab.
+fn description(site: &ErrorSite, v: &Spanned<String>) -> Result<String, FileError> {
+    let d = v.get_ref();
+    if let Some(c) = d.chars().find(|c| c.is_control() && *c != '\n' && *c != '\t') {
+        return Err(site.at(
+            "description",
+            v.span(),
+            format!(
+                "must not contain control characters other than newline and tab, found U+{:04X}",
+                u32::from(c)
+            ),
+        ));
+    }
+    Ok(d.clone())
 }
 
 fn state6(
@@ -366,17 +566,22 @@ fn state6(
     }
     let mut out = [0.0; 6];
     for (d, item) in items.iter().enumerate() {
-        out[d] = finite(site, &format!("{key}[{}]", d + 1), item)?;
+        out[d] = finite_in(site, &format!("{key}[{}]", d + 1), item, STATE_RANGE)?;
     }
     Ok(out)
 }
 
 impl RawScenario {
-    fn validate(self, site: &ErrorSite) -> Result<Scenario, FileError> {
-        let name = self.name.get_ref().trim().to_string();
-        if name.is_empty() {
-            return Err(site.at("name", self.name.span(), "must not be empty"));
-        }
+    fn validate(
+        self,
+        site: &ErrorSite,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<Scenario, FileError> {
+        let name = name(site, "name", &self.name, warnings)?;
+        let description = match &self.description {
+            Some(d) => description(site, d)?,
+            None => String::new(),
+        };
         let dynamics = self.dynamics.validate(site)?;
         if self.agent.is_empty() {
             return Err(site.nowhere("agent", "at least one [[agent]] is required"));
@@ -392,9 +597,17 @@ impl RawScenario {
             .agent
             .iter()
             .enumerate()
-            .map(|(i, a)| a.get_ref().validate(site, i + 1))
+            .map(|(i, a)| a.get_ref().validate(site, i + 1, warnings))
             .collect::<Result<Vec<_>, _>>()?;
-        let sensors = self.sensors.validate(site)?;
+        unique(
+            site,
+            "agent",
+            self.agent
+                .iter()
+                .zip(&agents)
+                .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
+        )?;
+        let sensors = self.sensors.validate(site, warnings)?;
         if self.baseline.is_empty() {
             return Err(site.nowhere("baseline", "at least one [[baseline]] is required"));
         }
@@ -402,15 +615,23 @@ impl RawScenario {
             .baseline
             .iter()
             .enumerate()
-            .map(|(i, b)| b.get_ref().validate(site, i + 1))
+            .map(|(i, b)| b.get_ref().validate(site, i + 1, warnings))
             .collect::<Result<Vec<_>, _>>()?;
+        unique(
+            site,
+            "baseline",
+            self.baseline
+                .iter()
+                .zip(&baselines)
+                .map(|(raw, b)| (b.name.as_str(), raw.get_ref().name.span())),
+        )?;
         let optimizer = match self.optimizer {
             Some(o) => o.validate(site)?,
             None => OptimizerSettings::default(),
         };
         Ok(Scenario {
             name,
-            description: self.description.unwrap_or_default(),
+            description,
             dynamics,
             agents,
             sensors,
@@ -422,8 +643,13 @@ impl RawScenario {
 
 impl RawDynamics {
     fn validate(&self, site: &ErrorSite) -> Result<Dynamics, FileError> {
-        let dt = positive(site, "dynamics.dt", &self.dt)?;
-        let accel_noise = positive(site, "dynamics.accel_noise", &self.accel_noise)?;
+        let dt = positive_in(site, "dynamics.dt", &self.dt, DT_RANGE)?;
+        let accel_noise = positive_in(
+            site,
+            "dynamics.accel_noise",
+            &self.accel_noise,
+            ACCEL_NOISE_RANGE,
+        )?;
         let horizon = *self.horizon_steps.get_ref();
         if !(1..=1_000_000).contains(&horizon) {
             return Err(site.at(
@@ -457,24 +683,27 @@ impl RawDynamics {
 }
 
 impl RawAgent {
-    fn validate(&self, site: &ErrorSite, index: usize) -> Result<Agent, FileError> {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        index: usize,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<Agent, FileError> {
         let key = format!("agent[{index}]");
-        let name = self.name.get_ref().trim().to_string();
-        if name.is_empty() {
-            return Err(site.at(format!("{key}.name"), self.name.span(), "must not be empty"));
-        }
+        let name = name(site, &format!("{key}.name"), &self.name, warnings)?;
         let state = state6(site, &format!("{key}.state"), &self.state)?;
         let estimate = match &self.estimate {
             Some(e) => state6(site, &format!("{key}.estimate"), e)?,
             None => state,
         };
-        let initial_variance = positive(
+        let initial_variance = positive_in(
             site,
             &format!("{key}.initial_variance"),
             &self.initial_variance,
+            VARIANCE_RANGE,
         )?;
         let heading = match &self.heading {
-            Some(h) => finite(site, &format!("{key}.heading"), h)?,
+            Some(h) => finite_in(site, &format!("{key}.heading"), h, HEADING_RANGE)?,
             None => 0.0,
         };
         Ok(Agent {
@@ -488,10 +717,17 @@ impl RawAgent {
 }
 
 impl RawSensors {
-    fn validate(&self, site: &ErrorSite) -> Result<SensorCatalogue, FileError> {
-        let gnss = self.gnss.get_ref().validate(site, "sensors.gnss")?;
-        let uwb = self.uwb.get_ref().validate(site, "sensors.uwb")?;
-        let vision = self.vision.get_ref().validate(site, "sensors.vision")?;
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<SensorCatalogue, FileError> {
+        let gnss = self.gnss.get_ref().validate(site, "sensors.gnss", warnings)?;
+        let uwb = self.uwb.get_ref().validate(site, "sensors.uwb", warnings)?;
+        let vision = self
+            .vision
+            .get_ref()
+            .validate(site, "sensors.vision", warnings)?;
         for (key, s, raw) in [
             ("sensors.uwb", &uwb, &self.uwb),
             ("sensors.vision", &vision, &self.vision),
@@ -513,7 +749,12 @@ impl RawSensors {
 }
 
 impl RawSensorType {
-    fn validate(&self, site: &ErrorSite, key: &str) -> Result<SensorType, FileError> {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        key: &str,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<SensorType, FileError> {
         let items = self.cost.get_ref();
         if items.len() < 2 || items.len() > 256 {
             return Err(site.at(
@@ -530,14 +771,53 @@ impl RawSensorType {
             let k = format!("{key}.cost[{}]", l + 1);
             let x = finite(site, &k, c)?;
             if x < 0.0 {
-                return Err(site.at(k, c.span(), format!("a cost must not be negative, got {x}")));
+                return Err(site.at(
+                    k,
+                    c.span(),
+                    format!("a cost must not be negative, got {}", text::number(x)),
+                ));
+            }
+            if !COST_RANGE.contains(x) {
+                return Err(site.at(
+                    k,
+                    c.span(),
+                    format!(
+                        "a cost must be from 0 to {}, got {}",
+                        text::number(COST_RANGE.max),
+                        text::number(x)
+                    ),
+                ));
+            }
+            if l == 0 && x != 0.0 {
+                warnings.push(site.at(
+                    &k,
+                    c.span(),
+                    format!(
+                        "level 0 means \"not fitted\", yet it costs {}: every UAV pays it whatever the design",
+                        text::number(x)
+                    ),
+                ));
+            }
+            if l >= 2 && x < cost[l - 1] {
+                warnings.push(site.at(
+                    &k,
+                    c.span(),
+                    format!(
+                        "level {l} costs less than level {} ({} < {}) although it is more accurate: level {} will never be worth choosing",
+                        l - 1,
+                        text::number(x),
+                        text::number(cost[l - 1]),
+                        l - 1
+                    ),
+                ));
             }
             cost.push(x);
         }
-        let reference_variance = positive(
+        let reference_variance = positive_in(
             site,
             &format!("{key}.reference_variance"),
             &self.reference_variance,
+            VARIANCE_RANGE,
         )?;
         Ok(SensorType {
             cost,
@@ -547,12 +827,14 @@ impl RawSensorType {
 }
 
 impl RawBaseline {
-    fn validate(&self, site: &ErrorSite, index: usize) -> Result<Baseline, FileError> {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        index: usize,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<Baseline, FileError> {
         let key = format!("baseline[{index}]");
-        let name = self.name.get_ref().trim().to_string();
-        if name.is_empty() {
-            return Err(site.at(format!("{key}.name"), self.name.span(), "must not be empty"));
-        }
+        let name = name(site, &format!("{key}.name"), &self.name, warnings)?;
         let weight = positive(site, &format!("{key}.weight"), &self.weight)?;
         let requirement = requirement(site, &format!("{key}.requirement"), &self.requirement)?;
         let criterion = match &self.criterion {
@@ -591,10 +873,15 @@ fn requirement(
         _ => None,
     };
     let check = |x: f64, what: &str| {
-        if x.is_finite() && x > 0.0 {
-            Ok(x)
+        if !(x.is_finite() && x > 0.0) {
+            Err(bad(format!(
+                "{what} must be a finite number > 0, got {}",
+                text::number(x)
+            )))
+        } else if !VARIANCE_RANGE.contains(x) {
+            Err(bad(format!("{what} {}", out_of_range(x, VARIANCE_RANGE))))
         } else {
-            Err(bad(format!("{what} must be a finite number > 0, got {x}")))
+            Ok(x)
         }
     };
     match v.get_ref() {
@@ -637,7 +924,7 @@ impl RawOptimizer {
                 return Err(site.at(
                     "optimizer.p_nbhd",
                     p.span(),
-                    format!("must be in (0, 1], got {x}"),
+                    format!("must be in (0, 1], got {}", text::number(x)),
                 ));
             }
             o.p_nbhd = x;
@@ -656,7 +943,8 @@ impl RawOptimizer {
                 .map(|s| s.span());
             let msg = format!(
                 "optimizer.min_temperature ({}) must not exceed optimizer.initial_temperature ({})",
-                o.min_temperature, o.initial_temperature
+                text::number(o.min_temperature),
+                text::number(o.initial_temperature)
             );
             return Err(match span {
                 Some(s) => site.at("optimizer.min_temperature", s, msg),
@@ -669,7 +957,7 @@ impl RawOptimizer {
                 return Err(site.at(
                     "optimizer.cooling",
                     c.span(),
-                    format!("must be in (0, 1), got {x}"),
+                    format!("must be in (0, 1), got {}", text::number(x)),
                 ));
             }
             o.cooling = x;

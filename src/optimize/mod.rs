@@ -3,7 +3,7 @@
 //! - [`encoding`]: the genome and its decoding (with the hardware mask);
 //! - [`neighbourhood`]: the paper's operator and coopnav's default `Adaptive` one;
 //! - [`archive`]: the Pareto archive (feasible, non-dominated, one per objective vector);
-//! - [`hypervolume`]: exact 3-objective hypervolume; [`reference`]: the reference point;
+//! - [`hypervolume`](mod@hypervolume): exact 3-objective hypervolume; [`reference`](mod@reference): the reference point;
 //! - [`annealer`]: Algorithm 1, one candidate per step; [`evaluation`]: baselines in parallel;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 

@@ -11,7 +11,7 @@
 //! baseline's requirement uniformly by `s` divides every ratio by `s`, for both criteria; that
 //! is applied in place. Any other change of a requirement or criterion, or of the dynamics,
 //! agents or sensor variances, re-evaluates the stored designs with a new
-//! [`Evaluator`](crate::eval::Evaluator) (exact, slower).
+//! [`crate::eval::Evaluator`] (exact, slower).
 
 use super::Solution;
 use super::archive::Archive;
