@@ -782,7 +782,7 @@ impl RawSensorType {
                     k,
                     c.span(),
                     format!(
-                        "a cost must be from 0 to {}, got {}",
+                        "a cost must be from 0 to {}, got {} (accepted ranges: docs/spec.md §1)",
                         text::number(COST_RANGE.max),
                         text::number(x)
                     ),
@@ -1066,6 +1066,64 @@ mod tests {
     fn level_lists_must_agree() {
         let e = err(&with("cost = [0, 100, 150, 200]", "cost = [0, 100, 150]"));
         assert_eq!(e.key, "sensors.uwb.cost");
+    }
+
+    #[test]
+    fn weights_normalise_without_overflow() {
+        let both = with("weight = 0.7", "weight = 1e308").replacen(
+            "weight = 0.3",
+            "weight = 1.7976931348623157e308",
+            1,
+        );
+        let s = Scenario::from_toml_str(&both, "s").unwrap();
+        let w = s.normalized_weights();
+        assert!((w[0] - 1.0 / (1.0 + f64::MAX / 1e308)).abs() < 1e-15, "{w:?}");
+        assert!((w[0] + w[1] - 1.0).abs() < 1e-15, "{w:?}");
+        let s = Scenario::from_toml_str(&with("weight = 0.7", "weight = 1e-300"), "s").unwrap();
+        assert_eq!(s.normalized_weights(), vec![1e-300 / 0.3, 1.0]);
+        assert_eq!(Scenario::paper().normalized_weights(), vec![0.7, 0.3]);
+    }
+
+    #[test]
+    fn shipped_scenarios_are_valid_and_named_as_their_files() {
+        for (name, _) in SHIPPED_SCENARIOS {
+            assert_eq!(Scenario::shipped(name).unwrap().name, name);
+        }
+        assert!(Scenario::shipped("my-own").is_none());
+    }
+
+    #[test]
+    fn range_bounds_are_included_and_outside_refused() {
+        for (from, ok, bad, key) in [
+            ("dt = 0.1", "dt = 1e3", "dt = 1.0001e3", "dynamics.dt"),
+            ("dt = 0.1", "dt = 1e-6", "dt = 9e-7", "dynamics.dt"),
+            (
+                "initial_variance = 5.0",
+                "initial_variance = 1e12",
+                "initial_variance = 2e12",
+                "agent[1].initial_variance",
+            ),
+            (
+                "heading = 0.0",
+                "heading = -1e3",
+                "heading = -1001",
+                "agent[1].heading",
+            ),
+        ] {
+            assert!(Scenario::from_toml_str(&with(from, ok), "s").is_ok(), "{ok}");
+            assert_eq!(err(&with(from, bad)).key, key);
+        }
+    }
+
+    #[test]
+    fn warnings_name_key_and_line() {
+        let text = with("cost = [0, 150, 200, 250]", "cost = [5, 150, 140, 250]");
+        let (_, w) = Scenario::from_toml_str_with_warnings(&text, "s").unwrap();
+        let keys: Vec<&str> = w.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["sensors.vision.cost[1]", "sensors.vision.cost[3]"]);
+        assert!(w.iter().all(|e| e.position.is_some()));
+        let (_, w) = Scenario::from_toml_str_with_warnings(PAPER_SCENARIO, "s").unwrap();
+        assert!(w.is_empty(), "{w:?}");
     }
 
     #[test]
