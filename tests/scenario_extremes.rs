@@ -15,19 +15,38 @@ const DESIGNS: [&str; 4] = [
     include_str!("data/paper-richest.toml"),
 ];
 
-/// A number as TOML: mostly ordinary magnitudes (1e-3 to 1e3, inside every accepted range),
-/// sometimes any magnitude, a negative one, an extreme of f64, zero, inf or nan.
-fn number() -> impl Strategy<Value = String> {
+/// An ordinary number as TOML: 1e-3 to 1e3, inside every accepted range.
+fn ordinary() -> impl Strategy<Value = String> {
+    (-3.0f64..3.0).prop_map(|e| format!("{:e}", 10f64.powf(e)))
+}
+
+/// Any number as TOML: any magnitude of f64 with either sign, its extremes, zero, inf, nan.
+fn wild() -> impl Strategy<Value = String> {
     prop_oneof![
-        24 => (-3.0f64..3.0).prop_map(|e| format!("{:e}", 10f64.powf(e))),
-        1 => (-30.0f64..30.0).prop_map(|e| format!("{:e}", 10f64.powf(e))),
-        1 => (-30.0f64..30.0).prop_map(|e| format!("{:e}", -(10f64.powf(e)))),
-        1 => prop::sample::select(vec![
+        2 => (-300.0f64..300.0).prop_map(|e| format!("{:e}", 10f64.powf(e))),
+        1 => (-300.0f64..300.0).prop_map(|e| format!("{:e}", -(10f64.powf(e)))),
+        2 => prop::sample::select(vec![
             "1e308", "1.7976931348623157e308", "5e-324", "2.2250738585072014e-308", "1e-300",
-            "0.0", "-0.0", "inf", "-inf", "nan", "1e12", "1e-12", "1e3", "1e-6", "1e7", "-1e7",
+            "1e30", "0.0", "-0.0", "inf", "-inf", "nan", "1e12", "1e-12", "1e3", "1e-6", "1e7",
+            "-1e7",
         ])
         .prop_map(str::to_string),
     ]
+}
+
+/// 17 scenario numbers: ordinary ones with one or two replaced by wild ones, so that every
+/// case tests a wild value in one place while the rest of the scenario is sensible.
+fn numbers() -> impl Strategy<Value = Vec<String>> {
+    (
+        prop::collection::vec(ordinary(), 17),
+        prop::collection::vec((0usize..17, wild()), 1..=2),
+    )
+        .prop_map(|(mut v, wilds)| {
+            for (k, x) in wilds {
+                v[k] = x;
+            }
+            v
+        })
 }
 
 /// The paper scenario with `n` numbers replaced (in order: dt, accel_noise, three
@@ -111,9 +130,9 @@ fn check(v: &[String], horizon: usize, settle: usize, design: usize) -> Result<b
 fn every_reported_number_is_finite_or_the_input_is_refused() {
     let accepted = std::cell::Cell::new(0);
     let refused = std::cell::Cell::new(0);
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(200));
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(400));
     let strategy = (
-        prop::collection::vec(number(), 17),
+        numbers(),
         1usize..30,
         1usize..30,
         0usize..4,
