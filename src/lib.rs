@@ -1,5 +1,7 @@
 //! coopnav: offline design of the sensor configuration and integration architecture of a
-//! multi-UAV cooperative navigation system (MODEL.md; choices in `docs/model.md`).
+//! multi-UAV cooperative navigation system. The model, file formats and JSON are specified in
+//! `docs/spec.md` (cited in comments as "MODEL.md §N", its sections 1 to 7); coopnav's own
+//! choices are in `docs/model.md`.
 //!
 //! Layers, each depending only on those above it: [`model`] (the problem as data, file forms),
 //! [`eval`] (covariance analysis and objectives), [`optimize`] (MOSA), [`worker`] (the optimizer

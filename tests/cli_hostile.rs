@@ -115,11 +115,8 @@ fn values_that_cannot_give_finite_numbers_are_refused_up_front() {
 #[test]
 fn huge_equal_weights_normalise_to_halves() {
     let dir = tempfile::tempdir().unwrap();
-    let text = paper_with("weight = 0.7", "weight = 1e308").replacen(
-        "weight = 0.3",
-        "weight = 1e308",
-        1,
-    );
+    let text =
+        paper_with("weight = 0.7", "weight = 1e308").replacen("weight = 0.3", "weight = 1e308", 1);
     let s = write(&dir, "w.toml", &text);
     let o = evaluate(&s, "tests/data/paper-ld.toml", true);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -144,7 +141,12 @@ fn duplicate_names_are_refused() {
     let text = paper_with("name = \"UAV2\"", "name = \"UAV1\"");
     let s = write(&dir, "d.toml", &text);
     let o = evaluate(&s, "tests/data/paper-fc.toml", false);
-    assert_refused(&o, "d.toml", nth_line_of(&text, "name = \"UAV1\"", 1), "agent[2].name");
+    assert_refused(
+        &o,
+        "d.toml",
+        nth_line_of(&text, "name = \"UAV1\"", 1),
+        "agent[2].name",
+    );
     assert!(stderr(&o).contains("agent[1]"), "{}", stderr(&o));
     let text = paper_with("name = \"approach\"", "name = \"cruise\"");
     let s = write(&dir, "b.toml", &text);
@@ -157,8 +159,11 @@ fn duplicate_names_are_refused() {
 fn doubtful_values_are_accepted_with_warnings_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
     let long = "L".repeat(1 << 20);
-    let text = paper_with("cost = [0, 250, 350, 450]", "cost = [10, 250, 200, 450]")
-        .replacen("name = \"UAV3\"", &format!("name = \"{long}\""), 1);
+    let text = paper_with("cost = [0, 250, 350, 450]", "cost = [10, 250, 200, 450]").replacen(
+        "name = \"UAV3\"",
+        &format!("name = \"{long}\""),
+        1,
+    );
     let s = write(&dir, "w.toml", &text);
     let o = evaluate(&s, "tests/data/paper-fc.toml", false);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -199,11 +204,7 @@ fn control_characters_in_names_are_refused_and_never_echoed() {
             "name = \"cru\\u0007ise\"",
             "baseline[1].name",
         ),
-        (
-            "name = \"paper-3uav\"",
-            "name = \"paper\\r3uav\"",
-            "name",
-        ),
+        ("name = \"paper-3uav\"", "name = \"paper\\r3uav\"", "name"),
     ] {
         let text = paper_with(from, to);
         let s = write(&dir, "c.toml", &text);
@@ -211,7 +212,9 @@ fn control_characters_in_names_are_refused_and_never_echoed() {
         assert_refused(&o, "c.toml", line_of(&text, to), key);
         assert!(stderr(&o).contains("control character"), "{}", stderr(&o));
         assert!(
-            !o.stderr.iter().any(|&b| b == 0x1b || b == 0x07 || b == b'\r'),
+            !o.stderr
+                .iter()
+                .any(|&b| b == 0x1b || b == 0x07 || b == b'\r'),
             "{:?}",
             stderr(&o)
         );
@@ -331,7 +334,10 @@ fn a_single_table_for_a_list_names_the_key() {
     let s = write(&dir, "b.toml", &all);
     let o = evaluate(&s, "tests/data/paper-fc.toml", false);
     let e = stderr(&o);
-    assert!(e.contains("key `baseline`") && e.contains("[[baseline]]"), "{e}");
+    assert!(
+        e.contains("key `baseline`") && e.contains("[[baseline]]"),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -373,7 +379,13 @@ fn every_printing_command(dir: &tempfile::TempDir) -> Vec<Vec<String>> {
     let pics = dir.path().join("pics").display().to_string();
     let v = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     vec![
-        v(&["evaluate", "--scenario", PAPER, "--design", "tests/data/paper-ld.toml"]),
+        v(&[
+            "evaluate",
+            "--scenario",
+            PAPER,
+            "--design",
+            "tests/data/paper-ld.toml",
+        ]),
         v(&[
             "evaluate",
             "--scenario",
@@ -424,7 +436,10 @@ fn a_closed_pipe_ends_every_command_quietly() {
         let o = with_closed_pipe(&args);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(0), "{args:?}: {e}");
-        assert!(!e.contains("panicked") && !e.contains("Broken pipe"), "{args:?}: {e}");
+        assert!(
+            !e.contains("panicked") && !e.contains("Broken pipe"),
+            "{args:?}: {e}"
+        );
     }
 }
 
@@ -436,7 +451,10 @@ fn a_full_disk_on_stdout_is_a_message_and_exit_1() {
         let o = with_full_disk(&args);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
-        assert!(e.contains("cannot write to standard output"), "{args:?}: {e}");
+        assert!(
+            e.contains("cannot write to standard output"),
+            "{args:?}: {e}"
+        );
         assert!(!e.contains("panicked"), "{args:?}: {e}");
     }
 }
@@ -486,13 +504,7 @@ fn plot_without_scenario_uses_the_shipped_scenario_the_archive_names() {
     let text = archive.to_toml(&w);
     let a = write(&dir, "wedge.toml", &text);
     let pics = dir.path().join("pics");
-    let o = coopnav(&[
-        "plot",
-        "--archive",
-        &a,
-        "--out",
-        pics.to_str().unwrap(),
-    ]);
+    let o = coopnav(&["plot", "--archive", &a, "--out", pics.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let svg = std::fs::read_to_string(pics.join("weighted-cost-comm.svg")).unwrap();
     assert!(svg.contains("wedge-5uav"), "the title names the scenario");

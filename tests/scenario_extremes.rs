@@ -100,7 +100,12 @@ fn scenario_text(v: &[String], horizon: usize, settle: usize) -> String {
 }
 
 /// The outcome of one random scenario: refused, or evaluated with every number finite.
-fn check(v: &[String], horizon: usize, settle: usize, design: usize) -> Result<bool, TestCaseError> {
+fn check(
+    v: &[String],
+    horizon: usize,
+    settle: usize,
+    design: usize,
+) -> Result<bool, TestCaseError> {
     let settle = settle.min(horizon);
     let text = scenario_text(v, horizon, settle);
     let scenario = match Scenario::from_toml_str(&text, "x.toml") {
@@ -113,7 +118,11 @@ fn check(v: &[String], horizon: usize, settle: usize, design: usize) -> Result<b
     };
     let d = design_or_solution_from_toml_str(DESIGNS[design], "d.toml", &scenario, None).unwrap();
     let e = Evaluator::new(&scenario).evaluate(&d);
-    let mut numbers = vec![e.sensor_cost, e.communication_cost, e.computation_complexity];
+    let mut numbers = vec![
+        e.sensor_cost,
+        e.communication_cost,
+        e.computation_complexity,
+    ];
     numbers.extend(scenario.normalized_weights());
     for b in &e.baselines {
         numbers.push(b.worst_ratio);
@@ -131,12 +140,7 @@ fn every_reported_number_is_finite_or_the_input_is_refused() {
     let accepted = std::cell::Cell::new(0);
     let refused = std::cell::Cell::new(0);
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(400));
-    let strategy = (
-        numbers(),
-        1usize..30,
-        1usize..30,
-        0usize..4,
-    );
+    let strategy = (numbers(), 1usize..30, 1usize..30, 0usize..4);
     let result = runner.run(&strategy, |(v, horizon, settle, design)| {
         let cell = if check(&v, horizon, settle, design)? {
             &accepted
@@ -175,8 +179,8 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
                         let scenario = Scenario::from_toml_str(&text, "c.toml").unwrap();
                         let mut evaluator = Evaluator::new(&scenario);
                         for d in DESIGNS {
-                            let d = design_or_solution_from_toml_str(d, "d", &scenario, None)
-                                .unwrap();
+                            let d =
+                                design_or_solution_from_toml_str(d, "d", &scenario, None).unwrap();
                             let e = evaluator.evaluate(&d);
                             for b in &e.baselines {
                                 assert!(b.worst_ratio.is_finite(), "{text}");

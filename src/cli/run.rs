@@ -118,7 +118,12 @@ pub fn run(args: RunArgs) -> CliResult {
     } else {
         let mut text = summary.text();
         if let Some(out) = &args.out {
-            let _ = writeln!(text, "wrote {} solutions to {}", members.len(), out.display());
+            let _ = writeln!(
+                text,
+                "wrote {} solutions to {}",
+                members.len(),
+                out.display()
+            );
         }
         output::print(&text)
     }

@@ -502,9 +502,7 @@ fn name(
         warnings.push(site.at(
             key,
             v.span(),
-            format!(
-                "the name is {len} characters long; reports show only its first {LONG_NAME}"
-            ),
+            format!("the name is {len} characters long; reports show only its first {LONG_NAME}"),
         ));
     }
     Ok(name)
@@ -535,7 +533,10 @@ fn unique<'a>(
 /// The free-text description: any text but control characters other than newline and tab.
 fn description(site: &ErrorSite, v: &Spanned<String>) -> Result<String, FileError> {
     let d = v.get_ref();
-    if let Some(c) = d.chars().find(|c| c.is_control() && *c != '\n' && *c != '\t') {
+    if let Some(c) = d
+        .chars()
+        .find(|c| c.is_control() && *c != '\n' && *c != '\t')
+    {
         return Err(site.at(
             "description",
             v.span(),
@@ -722,7 +723,10 @@ impl RawSensors {
         site: &ErrorSite,
         warnings: &mut Vec<FileError>,
     ) -> Result<SensorCatalogue, FileError> {
-        let gnss = self.gnss.get_ref().validate(site, "sensors.gnss", warnings)?;
+        let gnss = self
+            .gnss
+            .get_ref()
+            .validate(site, "sensors.gnss", warnings)?;
         let uwb = self.uwb.get_ref().validate(site, "sensors.uwb", warnings)?;
         let vision = self
             .vision
@@ -1077,7 +1081,10 @@ mod tests {
         );
         let s = Scenario::from_toml_str(&both, "s").unwrap();
         let w = s.normalized_weights();
-        assert!((w[0] - 1.0 / (1.0 + f64::MAX / 1e308)).abs() < 1e-15, "{w:?}");
+        assert!(
+            (w[0] - 1.0 / (1.0 + f64::MAX / 1e308)).abs() < 1e-15,
+            "{w:?}"
+        );
         assert!((w[0] + w[1] - 1.0).abs() < 1e-15, "{w:?}");
         let s = Scenario::from_toml_str(&with("weight = 0.7", "weight = 1e-300"), "s").unwrap();
         assert_eq!(s.normalized_weights(), vec![1e-300 / 0.3, 1.0]);
@@ -1110,7 +1117,10 @@ mod tests {
                 "agent[1].heading",
             ),
         ] {
-            assert!(Scenario::from_toml_str(&with(from, ok), "s").is_ok(), "{ok}");
+            assert!(
+                Scenario::from_toml_str(&with(from, ok), "s").is_ok(),
+                "{ok}"
+            );
             assert_eq!(err(&with(from, bad)).key, key);
         }
     }
