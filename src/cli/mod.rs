@@ -94,14 +94,14 @@ enum Command {
     Bench(BenchArgs),
     /// Draw the archive's 2-D Pareto projections as SVG files.
     Plot(PlotArgs),
-    /// Monte Carlo validation: fly the scenario and run the design's real filters.
+    /// Monte Carlo validation: fly the scenario and run the design's real filters
     ///
     /// Columns of the table, per UAV, over the window epochs settle_steps..=horizon_steps:
     ///   rms pos, rms vel    2-D RMS error of the filters' estimates in the runs
     ///   pred pos, pred vel  the same predicted by the covariance analysis
     ///   filt pos, filt vel  the same from the filters' own reported covariances
-    ///   excess              lambda_max(W (C - P) W), W = Req^(-1/2), C the simulated error
-    ///                       covariance, P the predicted one: how far the simulated error
+    ///   excess              lambda_max(W (C - P) W), W = Req^(-1/2), C the simulated errors'
+    ///                       second moment, P the predicted covariance: how far the error
     ///                       exceeds the prediction in its worst direction, in units of the
     ///                       requirement (<= 0 up to sampling noise when the prediction holds)
     ///   NEES mean, max      the 6-state NEES averaged over the runs at each epoch: its mean
