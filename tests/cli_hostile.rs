@@ -565,3 +565,39 @@ fn help_explains_the_columns_and_points_into_the_repository() {
     assert!(out.contains("docs/spec.md"), "{out}");
     assert!(!out.contains("../shared"), "{out}");
 }
+
+#[test]
+fn plot_warns_when_the_given_scenario_is_not_the_one_the_archive_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let archive = dir.path().join("a.toml");
+    let o = coopnav(&[
+        "run",
+        "--scenario",
+        SMALL,
+        "--out",
+        archive.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&archive).unwrap().replacen(
+        "scenario = \"opt-2uav\"",
+        "scenario = \"renamed\"",
+        1,
+    );
+    let a = write(&dir, "renamed.toml", &text);
+    let pics = dir.path().join("pics");
+    let o = coopnav(&[
+        "plot",
+        "--archive",
+        &a,
+        "--scenario",
+        SMALL,
+        "--out",
+        pics.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("warning") && e.contains("\"renamed\"") && e.contains("\"opt-2uav\""),
+        "{e}"
+    );
+}
