@@ -1,5 +1,5 @@
 //! The repository stands alone: its docs do not send the reader outside it, and the CI runs
-//! exactly the test commands the README gives.
+//! exactly the test command the README gives, and the API docs build without a warning.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests panic on a broken invariant
 
 fn read(path: &str) -> String {
@@ -21,7 +21,27 @@ fn the_ci_runs_the_readme_test_commands_verbatim() {
         .filter(|l| !l.trim().is_empty())
         .collect();
     assert_eq!(block.lines().collect::<Vec<_>>(), commands);
-    assert!(commands.iter().any(|c| c.contains("cargo doc --no-deps")));
+    assert_eq!(commands.len(), 1, "one test command: {commands:?}");
+}
+
+/// `cargo doc --no-deps` with warnings denied, in a target directory of its own (so it never
+/// waits on the build that runs this test).
+#[test]
+fn the_api_docs_build_without_a_warning() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::process::Command::new(cargo)
+        .args(["doc", "--no-deps", "--quiet"])
+        .current_dir(root)
+        .env("CARGO_TARGET_DIR", format!("{root}/target/doc-check"))
+        .env("RUSTDOCFLAGS", "-D warnings")
+        .output()
+        .expect("cargo runs");
+    assert!(
+        out.status.success(),
+        "cargo doc failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
