@@ -362,3 +362,95 @@ fn weights_are_normalised() {
     // GNSS 350 * 3, UWB 150 * 2, vision level 3 = 250.
     assert_eq!(c.sensor_cost, 1600.0);
 }
+
+/// Both evaluators on `s`: every baseline infeasible, and no ratio reported as a pass.
+fn assert_never_passes(s: &Scenario, what: &str) {
+    let d = Design::richest(s);
+    for e in [Evaluator::new(s).evaluate(&d), evaluate_reference(s, &d)] {
+        assert!(!e.feasible(), "{what}: feasible {e:?}");
+        for b in &e.baselines {
+            assert!(!b.feasible(), "{what}: baseline feasible {b:?}");
+            assert!(
+                b.worst_ratio.is_nan() || b.worst_ratio > 1.0,
+                "{what}: worst ratio {}",
+                b.worst_ratio
+            );
+            // The ratio is never below what the variances alone show (lambda_max >= diagonal).
+            for v in &b.worst_variance {
+                for d6 in 0..6 {
+                    assert!(
+                        !(v[d6] / 0.23 > b.worst_ratio),
+                        "{what}: variance {} but ratio {}",
+                        v[d6],
+                        b.worst_ratio
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn covariances_that_overflow_never_pass() {
+    for dt in [1e30, 1e100, 1e308] {
+        let mut s = Scenario::paper();
+        s.dynamics.dt = dt;
+        assert_never_passes(&s, &format!("dt = {dt:e}"));
+    }
+    let mut s = Scenario::paper();
+    for a in &mut s.agents {
+        a.initial_variance = 1e308;
+    }
+    assert_never_passes(&s, "initial_variance = 1e308");
+}
+
+#[test]
+fn non_finite_ratios_and_objectives_are_infeasible() {
+    let s = Scenario::paper();
+    let good = Evaluator::new(&s).evaluate(&Design::richest(&s));
+    assert!(good.feasible());
+    for bad in [f64::NAN, f64::NEG_INFINITY, f64::INFINITY] {
+        let mut e = good.clone();
+        e.baselines[0].worst_ratio = bad;
+        assert!(
+            !e.baselines[0].feasible() && !e.feasible(),
+            "worst ratio {bad}"
+        );
+        let mut e = good.clone();
+        e.sensor_cost = bad;
+        assert!(!e.feasible(), "sensor cost {bad}");
+        let mut e = good.clone();
+        e.communication_cost = bad;
+        assert!(!e.feasible(), "communication cost {bad}");
+    }
+}
+
+#[test]
+fn a_nearly_perfect_uwb_never_loses_the_gnss_information() {
+    // The fast evaluator merged the rows of a filter through an eigendecomposition of their
+    // information, accurate to 1e-16 of its largest eigenvalue only: with UWB at 1e-15 m^2 the
+    // GNSS information (1 m^2) vanished and the absolute positions drifted (ratio 3e5).
+    let d = Design::richest(&Scenario::paper());
+    let mut previous: Option<Vec<f64>> = None;
+    for v in [1e-9, 1e-12, 1e-15, 1e-18] {
+        let mut s = Scenario::paper();
+        s.sensors.uwb.reference_variance = v;
+        let fast = Evaluator::new(&s).evaluate(&d);
+        let slow = evaluate_reference(&s, &d);
+        let ratios: Vec<f64> = fast.baselines.iter().map(|b| b.worst_ratio).collect();
+        for (f, r) in fast.baselines.iter().zip(&slow.baselines) {
+            assert!(
+                common::rel(f.worst_ratio, r.worst_ratio) < 1e-9,
+                "UWB {v:e}: fast {} reference {}",
+                f.worst_ratio,
+                r.worst_ratio
+            );
+        }
+        if let Some(p) = &previous {
+            for (x, y) in p.iter().zip(&ratios) {
+                assert!(*y <= x * (1.0 + 1e-9), "UWB {v:e}: ratio {x} -> {y}");
+            }
+        }
+        previous = Some(ratios);
+    }
+}

@@ -98,6 +98,37 @@ proptest! {
     }
 
     #[test]
+    fn a_smaller_measurement_variance_never_raises_a_ratio(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -5.0f64..1.0, drop in 0.5f64..7.0, density in 0.1f64..0.8) {
+        // Smaller noise gives a smaller posterior in the Loewner order at every step of the
+        // analysis (local and interaction updates, propagation), so no ratio may rise. Down
+        // to 1e-12 here, beside covariances of unobservable states up to 1e5 m^2: below, the
+        // spread exceeds what doubles resolve (docs/model.md, "Precision"); the richest design,
+        // fully observable, is checked down to 1e-18 in tests/evaluate_model.rs.
+        let s = &scenarios()[which];
+        let mut rng = common::rng(seed);
+        let d = common::random_design(s, &mut rng, density);
+        let with = |v: f64| {
+            let mut s2 = s.clone();
+            let kind = match sensor {
+                0 => &mut s2.sensors.gnss,
+                1 => &mut s2.sensors.uwb,
+                _ => &mut s2.sensors.vision,
+            };
+            kind.reference_variance = v;
+            Evaluator::new(&s2).evaluate(&d)
+        };
+        let v = 10f64.powf(exponent);
+        let (before, after) = (with(v), with(v * 10f64.powf(-drop)));
+        for (b, (x, y)) in before.baselines.iter().zip(&after.baselines).enumerate() {
+            for i in 0..s.n() {
+                let (rx, ry) = (x.uav_ratio[i], y.uav_ratio[i]);
+                prop_assert!(ry <= rx * (1.0 + 1e-7) + 1e-12,
+                    "baseline {} UAV {}: variance {:e} ratio {} -> {}", b, i + 1, v, rx, ry);
+            }
+        }
+    }
+
+    #[test]
     fn relabelling_the_uavs_permutes_the_results(seed in any::<u64>(), which in 0usize..2, density in 0.1f64..0.8) {
         let s = &scenarios()[which];
         let n = s.n();

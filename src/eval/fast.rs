@@ -11,7 +11,7 @@
 
 use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
-use super::{BaselineEvaluation, Evaluation};
+use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
 use nalgebra::Matrix6;
 use std::collections::HashMap;
@@ -21,6 +21,8 @@ use std::sync::{Arc, OnceLock};
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
 /// Cholesky pivot spread of S above which the interaction update uses the Joseph form.
 const JOSEPH_PIVOT_SPREAD: f64 = 1e4;
+/// Largest ratio between the information scales of rows that [`compress_rows`] merges.
+const COMPRESS_SCALE_SPREAD: f64 = 1e6;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
 /// Cache bounds: stored f64 of local recursions, and baseline results.
@@ -268,7 +270,7 @@ impl Evaluator {
             architecture: st.architecture,
             communication_cost: st.communication_cost,
             computation_complexity: st.computation_complexity,
-            worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, worst),
             uav_ratio,
             worst_variance,
         }
@@ -533,6 +535,11 @@ impl InteractionPlan {
         w.kt.clear();
         w.kt.extend_from_slice(&w.pht);
         let Some(pivot_spread) = solve_spd(&w.s_mat, m, &mut w.kt, dim, &mut w.chol) else {
+            // As the reference: no update when S is not positive definite through rounding,
+            // and a NaN covariance when S is not a number (it then fails every requirement).
+            if w.s_mat.iter().any(|x| !x.is_finite()) {
+                w.out.fill(f64::NAN);
+            }
             return;
         };
         // A = P - K (PH^T)^T, kept in `out`: the short form.
@@ -661,13 +668,12 @@ impl WindowMax {
     fn add(&mut self, p: &[f64], dim: usize, slot: usize) {
         let base = 6 * slot;
         for d in 0..6 {
-            self.variance[d] = self.variance[d].max(p[(base + d) * dim + base + d]);
+            self.variance[d] = worst(self.variance[d], p[(base + d) * dim + base + d]);
         }
         if self.criterion == Criterion::Diagonal {
             for d in 0..6 {
-                self.ratio = self
-                    .ratio
-                    .max(p[(base + d) * dim + base + d] * self.inv_req[d]);
+                let v = checked_variance(p[(base + d) * dim + base + d]);
+                self.ratio = worst(self.ratio, v * self.inv_req[d]);
             }
             return;
         }
@@ -676,6 +682,13 @@ impl WindowMax {
             for c in 0..6 {
                 m[6 * r + c] = p[(base + r) * dim + base + c] * self.inv_sqrt[r] * self.inv_sqrt[c];
             }
+        }
+        if m.iter().any(|x| !x.is_finite()) || (0..6).any(|d| m[7 * d] < 0.0) {
+            // NaN, infinite or a negative variance: no bound holds; the ratio becomes NaN or
+            // +inf for good.
+            self.ratio = worst(self.ratio, loewner_ratio(&Matrix6::from_row_slice(&m)));
+            self.anchor = None;
+            return;
         }
         if let Some((anchor, lambda)) = &self.anchor {
             let mut g = f64::NEG_INFINITY;
@@ -692,8 +705,8 @@ impl WindowMax {
                 return;
             }
         }
-        let lambda = Matrix6::from_row_slice(&m).symmetric_eigenvalues().max();
-        self.ratio = self.ratio.max(lambda);
+        let lambda = loewner_ratio(&Matrix6::from_row_slice(&m));
+        self.ratio = worst(self.ratio, lambda);
         self.anchor = Some((m, lambda));
     }
 }
@@ -810,9 +823,23 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
 /// 2 n position states of the n members. With J = V diag(l) V^T, the rows sqrt(l_i) v_i^T of
 /// unit variance carry the same information (directions with l_i below 1e-14 of the largest
 /// carry none).
+///
+/// The eigendecomposition is accurate to about 1e-16 of the largest l_i only, so rows are
+/// compressed only when their information scales |h|^2 / var lie within
+/// [`COMPRESS_SCALE_SPREAD`] of each other; otherwise they are kept and fused one by one
+/// (a UWB variance of 1e-15 beside a GNSS one of 1 m^2 would lose the GNSS information).
 fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
     let npos = 2 * members;
     if rows.len() <= npos {
+        return;
+    }
+    let (lo, hi) = rows
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), (h, var)| {
+            let scale = h.iter().map(|&(_, v)| v * v).sum::<f64>() / var;
+            (lo.min(scale), hi.max(scale))
+        });
+    if !(hi <= COMPRESS_SCALE_SPREAD * lo) {
         return;
     }
     // Position state of filter state index s: 6 u + 0 -> 2 u, 6 u + 3 -> 2 u + 1.
@@ -854,6 +881,9 @@ fn mirror_upper(p: &mut [f64], dim: usize) {
 }
 
 fn at_fixed_point(p: &[f64], previous: &[f64]) -> bool {
+    if p.iter().any(|x| !x.is_finite()) {
+        return false;
+    }
     let scale = p.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let change = p
         .iter()

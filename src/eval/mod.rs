@@ -27,9 +27,10 @@ pub struct BaselineEvaluation {
 }
 
 impl BaselineEvaluation {
-    /// The requirement is met (worst_ratio <= 1).
+    /// The requirement is met: worst_ratio is a finite number <= 1. A NaN or infinite ratio
+    /// (a covariance that overflowed or is not a number) never meets it.
     pub fn feasible(&self) -> bool {
-        self.worst_ratio <= 1.0
+        self.worst_ratio.is_finite() && self.worst_ratio <= 1.0
     }
 }
 
@@ -45,9 +46,10 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    /// Every baseline's requirement is met.
+    /// Every baseline's requirement is met and the three objectives are finite numbers.
     pub fn feasible(&self) -> bool {
-        self.baselines.iter().all(BaselineEvaluation::feasible)
+        self.objectives().iter().all(|x| x.is_finite())
+            && self.baselines.iter().all(BaselineEvaluation::feasible)
     }
 
     /// (sensor cost, communication cost, computation complexity).
@@ -84,12 +86,30 @@ impl Evaluation {
     }
 }
 
-/// The ratio of a covariance block to the requirement (MODEL.md §4).
+/// The larger of two numbers, NaN when either is NaN (`f64::max` would drop the NaN, and a
+/// window maximum over epochs with a NaN covariance would then look finite).
+pub fn worst(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// A variance as the ratios see it: NaN when it is negative, which no covariance can be (the
+/// analysis lost its precision, e.g. on a time step near overflow), so it never passes.
+pub fn checked_variance(v: f64) -> f64 {
+    if v < 0.0 { f64::NAN } else { v }
+}
+
+/// The ratio of a covariance block to the requirement (MODEL.md §4). NaN when the block holds
+/// a NaN or a negative variance, +inf when it holds an infinity: none ever meets a requirement.
 pub fn ratio(p: &Matrix6<f64>, requirement: &[f64; 6], criterion: Criterion) -> f64 {
+    let diagonal = (0..6)
+        .map(|d| checked_variance(p[(d, d)]) / requirement[d])
+        .fold(f64::NEG_INFINITY, worst);
     match criterion {
-        Criterion::Diagonal => (0..6)
-            .map(|d| p[(d, d)] / requirement[d])
-            .fold(f64::NEG_INFINITY, f64::max),
+        Criterion::Diagonal => diagonal,
         Criterion::Loewner => {
             let mut m = *p;
             for r in 0..6 {
@@ -97,9 +117,25 @@ pub fn ratio(p: &Matrix6<f64>, requirement: &[f64; 6], criterion: Criterion) -> 
                     m[(r, c)] /= (requirement[r] * requirement[c]).sqrt();
                 }
             }
-            m.symmetric_eigenvalues().max()
+            loewner_ratio(&m)
         }
     }
+}
+
+/// lambda_max of a whitened symmetric 6x6 block: NaN when an entry is NaN or a diagonal entry
+/// is negative, +inf when an entry is infinite, and never below the largest diagonal entry (lambda_max >= every
+/// diagonal entry of a symmetric matrix, so the guard changes nothing where the eigenvalue
+/// solver is accurate, and catches it where it is not, e.g. on entries near overflow).
+pub fn loewner_ratio(m: &Matrix6<f64>) -> f64 {
+    if m.iter().any(|x| x.is_nan()) || (0..6).any(|d| m[(d, d)] < 0.0) {
+        return f64::NAN;
+    }
+    if m.iter().any(|x| x.is_infinite()) {
+        return f64::INFINITY;
+    }
+    let diagonal = (0..6).map(|d| m[(d, d)]).fold(f64::NEG_INFINITY, f64::max);
+    let lambda = m.symmetric_eigenvalues().max();
+    worst(lambda, diagonal)
 }
 
 /// Evaluates a design with the plain reference analysis (slow; for tests and checks).
@@ -117,9 +153,9 @@ pub fn evaluate_reference(scenario: &Scenario, design: &Design) -> Evaluation {
             let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
             for blocks in &history[settle - 1..] {
                 for (i, p) in blocks.iter().enumerate() {
-                    uav_ratio[i] = uav_ratio[i].max(ratio(p, &b.requirement, b.criterion));
+                    uav_ratio[i] = worst(uav_ratio[i], ratio(p, &b.requirement, b.criterion));
                     for d in 0..6 {
-                        worst_variance[i][d] = worst_variance[i][d].max(p[(d, d)]);
+                        worst_variance[i][d] = worst(worst_variance[i][d], p[(d, d)]);
                     }
                 }
             }
@@ -127,7 +163,7 @@ pub fn evaluate_reference(scenario: &Scenario, design: &Design) -> Evaluation {
                 architecture: st.architecture,
                 communication_cost: st.communication_cost,
                 computation_complexity: st.computation_complexity,
-                worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, worst),
                 uav_ratio,
                 worst_variance,
             }

@@ -107,8 +107,12 @@ fn slot(members: &[usize], uav: usize) -> usize {
     members.iter().position(|&m| m == uav).unwrap_or(0)
 }
 
+/// S^-1; zero (no update) when S is singular through rounding, NaN when S is not a number.
 fn inverse(s: &DMatrix<f64>) -> DMatrix<f64> {
     let n = s.nrows();
+    if s.iter().any(|x| !x.is_finite()) {
+        return DMatrix::from_element(n, n, f64::NAN);
+    }
     s.clone()
         .cholesky()
         .map(|c| c.inverse())
