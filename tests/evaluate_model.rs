@@ -454,3 +454,25 @@ fn a_nearly_perfect_uwb_never_loses_the_gnss_information() {
         previous = Some(ratios);
     }
 }
+
+#[test]
+fn shipped_scenarios_load_and_have_feasible_designs() {
+    for path in [
+        "scenarios/paper-3uav.toml",
+        "scenarios/wedge-5uav.toml",
+        "scenarios/relay-6uav.toml",
+        "scenarios/grid-12uav.toml",
+        "scenarios/split-20uav.toml",
+    ] {
+        let s = load(path);
+        let mut ev = Evaluator::new(&s);
+        let richest = ev.evaluate(&Design::richest(&s));
+        assert!(richest.feasible(), "{path}: richest design {richest:?}");
+    }
+    let grid = load("scenarios/grid-12uav.toml");
+    assert_eq!(grid.n(), 12);
+    assert_eq!(grid.baselines.len(), 2);
+    assert_eq!(grid.baselines[0].requirement, [0.23; 6]);
+    assert_eq!(grid.baselines[1].requirement, [0.17; 6]);
+    assert_eq!(load("scenarios/split-20uav.toml").n(), 20);
+}

@@ -1,53 +1,90 @@
-//! The fast evaluator against the plain reference analysis, on random designs (many with
-//! unobservable states, whose covariances reach 1e5 m^2). Both use the Joseph form for the
-//! interaction update; they then agree to ~1e-12, far inside the bound here.
+//! The fast evaluator against the plain reference analysis, on random designs of every shipped
+//! scenario (many with unobservable states, whose covariances reach 1e5 m^2) and of N = 12 and
+//! 20. Both use the Joseph form for the interaction update; they then agree to ~1e-12, far
+//! inside the bound here. The early-exit feasibility check and the cheap objectives must give
+//! exactly what the full evaluation gives.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 mod common;
 
-use coopnav::eval::{Evaluator, evaluate_reference};
-use coopnav::model::Scenario;
+use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};
+use coopnav::model::{Design, Scenario};
 
 fn compare(s: &Scenario, designs: usize, seed: u64) {
     let mut rng = common::rng(seed);
     let mut ev = Evaluator::new(s);
+    // A second evaluator that only ever runs the early-exit check, so its caches hold what
+    // the check alone computed.
+    let mut check = Evaluator::new(s);
+    let mut feasible = 0;
     for k in 0..designs {
-        let density = [0.2, 0.5, 0.9][k % 3];
-        let d = common::random_design(s, &mut rng, density);
+        let d = match k % 4 {
+            3 => Design::richest(s),
+            r => common::random_design(s, &mut rng, [0.2, 0.5, 0.9][r]),
+        };
         let fast = ev.evaluate(&d);
         let slow = evaluate_reference(s, &d);
-        assert_eq!(fast.sensor_cost, slow.sensor_cost);
-        assert_eq!(fast.communication_cost, slow.communication_cost);
-        assert_eq!(fast.computation_complexity, slow.computation_complexity);
-        for (b, (f, r)) in fast.baselines.iter().zip(&slow.baselines).enumerate() {
-            assert_eq!(f.architecture, r.architecture);
-            assert!(
-                common::rel(f.worst_ratio, r.worst_ratio) < 1e-9,
-                "design {k} baseline {b}: fast {} reference {}\n{d:?}",
-                f.worst_ratio,
-                r.worst_ratio
-            );
-            for (i, (vf, vr)) in f.worst_variance.iter().zip(&r.worst_variance).enumerate() {
-                for d6 in 0..6 {
-                    assert!(
-                        common::rel(vf[d6], vr[d6]) < 1e-9,
-                        "design {k} b {b} uav {i} var {d6}: {} vs {}",
-                        vf[d6],
-                        vr[d6]
-                    );
-                }
+        same(&fast, &slow, k, &d);
+        feasible += usize::from(slow.feasible());
+        assert_eq!(fast.feasible(), slow.feasible(), "design {k}");
+        assert_eq!(ev.objectives(&d), slow.objectives(), "design {k}");
+        let quick = check.evaluate_if_feasible(&d);
+        assert_eq!(quick.is_some(), slow.feasible(), "design {k}");
+        if let Some(q) = &quick {
+            assert_eq!(q, &fast, "design {k}");
+        }
+        assert_eq!(check.feasible(&d), slow.feasible(), "design {k}");
+        // After the check, the full evaluation from its caches is still exact.
+        assert_eq!(check.evaluate(&d), fast, "design {k}");
+        assert_eq!(ev.evaluate_if_feasible(&d).is_some(), slow.feasible());
+    }
+    assert!(
+        feasible > 0,
+        "{}: no feasible design among {designs}",
+        s.name
+    );
+}
+
+fn same(fast: &Evaluation, slow: &Evaluation, k: usize, d: &Design) {
+    assert_eq!(fast.sensor_cost, slow.sensor_cost);
+    assert_eq!(fast.communication_cost, slow.communication_cost);
+    assert_eq!(fast.computation_complexity, slow.computation_complexity);
+    for (b, (f, r)) in fast.baselines.iter().zip(&slow.baselines).enumerate() {
+        assert_eq!(f.architecture, r.architecture);
+        assert!(
+            common::rel(f.worst_ratio, r.worst_ratio) < 1e-9,
+            "design {k} baseline {b}: fast {} reference {}\n{d:?}",
+            f.worst_ratio,
+            r.worst_ratio
+        );
+        for (i, (vf, vr)) in f.worst_variance.iter().zip(&r.worst_variance).enumerate() {
+            for d6 in 0..6 {
+                assert!(
+                    common::rel(vf[d6], vr[d6]) < 1e-9,
+                    "design {k} b {b} uav {i} var {d6}: {} vs {}",
+                    vf[d6],
+                    vr[d6]
+                );
             }
         }
     }
 }
 
+fn load(path: &str) -> Scenario {
+    Scenario::load(std::path::Path::new(path)).unwrap()
+}
+
+/// `s` with its horizon and settle window cut to `horizon` and `settle` epochs (the reference
+/// analysis is slow at N = 12 and 20).
+fn shortened(mut s: Scenario, horizon: usize, settle: usize) -> Scenario {
+    s.dynamics.horizon_steps = horizon;
+    s.dynamics.settle_steps = settle;
+    s
+}
+
 #[test]
 fn paper_scenario_random_designs() {
     compare(&Scenario::paper(), 60, 7);
-}
-
-fn load(path: &str) -> Scenario {
-    Scenario::load(std::path::Path::new(path)).unwrap()
 }
 
 #[test]
@@ -64,4 +101,16 @@ fn six_uavs_with_five_sensor_levels() {
 fn small_scenarios_with_fixed_points() {
     compare(&load("tests/data/one-uav.toml"), 6, 2);
     compare(&load("tests/data/two-uav-line.toml"), 20, 3);
+}
+
+#[test]
+fn rigid_twelve_uav_grid() {
+    // The full horizon (fixed points reached) on few designs, then a short one on more.
+    compare(&load("scenarios/grid-12uav.toml"), 4, 12);
+    compare(&shortened(load("scenarios/grid-12uav.toml"), 40, 30), 8, 13);
+}
+
+#[test]
+fn twenty_uavs_in_two_drifting_groups() {
+    compare(&shortened(load("scenarios/split-20uav.toml"), 12, 6), 4, 20);
 }

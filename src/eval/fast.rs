@@ -136,12 +136,83 @@ impl Evaluator {
             .topologies
             .iter()
             .enumerate()
-            .map(|(b, t)| self.evaluate_baseline(b, design, t))
+            .map(|(b, t)| self.evaluate_baseline(b, design, t, false).0)
             .collect();
         Evaluation::from_baselines(design.sc.cost(&self.scenario), baselines, &self.weights)
     }
 
-    fn evaluate_baseline(&mut self, b: usize, design: &Design, t: &Topology) -> BaselineEvaluation {
+    /// The three objectives of a design (sensor cost, weighted communication cost, weighted
+    /// computation complexity), without the covariance analysis: the same numbers as
+    /// `evaluate(design).objectives()`, at the cost of building the filters only.
+    pub fn objectives(&self, design: &Design) -> [f64; 3] {
+        let (mut comm, mut comp) = (0.0, 0.0);
+        for (t, w) in design.topologies.iter().zip(&self.weights) {
+            let st = baseline_structure(&self.scenario, &design.sc, t);
+            comm += w * st.communication_cost as f64;
+            comp += w * st.computation_complexity as f64;
+        }
+        [design.sc.cost(&self.scenario), comm, comp]
+    }
+
+    /// The full evaluation of a design when it is feasible, `None` when it is not; exactly
+    /// `Some(e)` with `e = self.evaluate(design)` if `e.feasible()`, else `None`.
+    ///
+    /// An infeasible design costs less: the analysis stops at the first UAV and epoch whose
+    /// ratio fails (or is not a number), and skips the remaining filters and baselines. Filters
+    /// without interaction are analysed before those with, and baselines found in the cache
+    /// are looked at first. A feasible design is analysed completely and cached, so a later
+    /// [`Evaluator::evaluate`] of it is a cache hit.
+    pub fn evaluate_if_feasible(&mut self, design: &Design) -> Option<Evaluation> {
+        self.stats.evaluations += 1;
+        let sensor_cost = design.sc.cost(&self.scenario);
+        if !sensor_cost.is_finite() {
+            return None;
+        }
+        let nb = design.topologies.len();
+        let mut results: Vec<Option<BaselineEvaluation>> = vec![None; nb];
+        // Cached baselines first: a cached failure ends the check for free.
+        for pass in [true, false] {
+            for (b, t) in design.topologies.iter().enumerate() {
+                if results[b].is_some() {
+                    continue;
+                }
+                let (st, key) = self.baseline_key(b, design, t);
+                let cached = self.baseline_cache.get(&key).cloned();
+                let result = match cached {
+                    Some(hit) => {
+                        self.stats.baseline_hits += 1;
+                        hit
+                    }
+                    None if pass => continue,
+                    None => self.analyse_and_cache(b, &st, key, true).0,
+                };
+                if !result.feasible() {
+                    return None;
+                }
+                results[b] = Some(result);
+            }
+        }
+        let e = Evaluation::from_baselines(
+            sensor_cost,
+            results.into_iter().flatten().collect(),
+            &self.weights,
+        );
+        e.feasible().then_some(e)
+    }
+
+    /// Whether a design is feasible: `self.evaluate(design).feasible()`, with the early exits
+    /// of [`Evaluator::evaluate_if_feasible`].
+    pub fn feasible(&mut self, design: &Design) -> bool {
+        self.evaluate_if_feasible(design).is_some()
+    }
+
+    /// The baseline's structure and its cache key (everything its analysis depends on).
+    fn baseline_key(
+        &self,
+        b: usize,
+        design: &Design,
+        t: &Topology,
+    ) -> (BaselineStructure, Vec<u64>) {
         let st = baseline_structure(&self.scenario, &design.sc, t);
         let mut key = Vec::with_capacity(2 + t.n() + 3 * st.measurements.len());
         key.push(b as u64);
@@ -149,24 +220,58 @@ impl Evaluator {
         for m in &st.measurements {
             key.extend([kind_code(m.kind), m.used_for, u64::from(m.level)]);
         }
-        if let Some(hit) = self.baseline_cache.get(&key) {
-            self.stats.baseline_hits += 1;
-            return hit.clone();
-        }
-        self.stats.baseline_misses += 1;
-        let result = self.analyse(b, &st);
-        if self.baseline_cache.len() >= BASELINE_CACHE_ENTRIES {
-            self.baseline_cache.clear();
-        }
-        self.baseline_cache.insert(key, result.clone());
-        result
+        (st, key)
     }
 
-    fn analyse(&mut self, b: usize, st: &BaselineStructure) -> BaselineEvaluation {
+    /// One baseline's result, and whether it is complete (always, unless `stop_early`).
+    fn evaluate_baseline(
+        &mut self,
+        b: usize,
+        design: &Design,
+        t: &Topology,
+        stop_early: bool,
+    ) -> (BaselineEvaluation, bool) {
+        let (st, key) = self.baseline_key(b, design, t);
+        if let Some(hit) = self.baseline_cache.get(&key) {
+            self.stats.baseline_hits += 1;
+            return (hit.clone(), true);
+        }
+        self.analyse_and_cache(b, &st, key, stop_early)
+    }
+
+    /// Analyses a baseline and caches its result when complete.
+    fn analyse_and_cache(
+        &mut self,
+        b: usize,
+        st: &BaselineStructure,
+        key: Vec<u64>,
+        stop_early: bool,
+    ) -> (BaselineEvaluation, bool) {
+        self.stats.baseline_misses += 1;
+        let (result, complete) = self.analyse(b, st, stop_early);
+        if complete {
+            if self.baseline_cache.len() >= BASELINE_CACHE_ENTRIES {
+                self.baseline_cache.clear();
+            }
+            self.baseline_cache.insert(key, result.clone());
+        }
+        (result, complete)
+    }
+
+    /// The covariance analysis of one baseline. With `stop_early` it returns as soon as a
+    /// ratio fails (the result, incomplete, is then infeasible); the flag says whether the
+    /// result is complete.
+    fn analyse(
+        &mut self,
+        b: usize,
+        st: &BaselineStructure,
+        stop_early: bool,
+    ) -> (BaselineEvaluation, bool) {
         let n = self.scenario.n();
         let dyn_ = &self.scenario.dynamics;
         let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
-        let keys: Vec<Vec<u64>> = (0..st.filters.len()).map(|fi| local_key(st, fi)).collect();
+        let nf = st.filters.len();
+        let keys: Vec<Vec<u64>> = (0..nf).map(|fi| local_key(st, fi)).collect();
         // Filters with interaction, and the filters whose estimates they use, need every
         // posterior of the window; the others only their window maxima.
         let mut keep_window: Vec<bool> = st
@@ -179,16 +284,43 @@ impl Evaluator {
                 keep_window[st.host_filter[u]] = true;
             }
         }
-        let runs: Vec<Arc<LocalRun>> = (0..st.filters.len())
-            .map(|fi| self.local_run(st, fi, &keys[fi], keep_window[fi]))
-            .collect();
+        // Local runs are computed when first needed (an early exit may need few).
+        let placeholder = Arc::new(LocalRun {
+            dim: 0,
+            mats: Vec::new(),
+            settled: false,
+            summaries: Vec::new(),
+        });
+        let mut runs: Vec<Arc<LocalRun>> = vec![placeholder; nf];
+        let mut have = vec![false; nf];
         let orders: Vec<Vec<usize>> = st.filters.iter().map(|f| f.members()).collect();
 
-        let baseline = &self.scenario.baselines[b];
         let mut uav_ratio = vec![f64::NEG_INFINITY; n];
         let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
-        for (fi, filter) in st.filters.iter().enumerate() {
-            let run = &runs[fi];
+        let fails = |t: &WindowMax| !(t.ratio <= 1.0);
+        // Filters without interaction first: they are cheaper and need no other filter.
+        let mut order: Vec<usize> = (0..nf).collect();
+        order.sort_by_key(|&fi| !st.filters[fi].interaction.is_empty());
+        let mut complete = true;
+        for fi in order {
+            let filter = &st.filters[fi];
+            let partners: Vec<usize> = {
+                let mut g: Vec<usize> = crate::eval::structure::members(filter.foreign)
+                    .into_iter()
+                    .map(|u| st.host_filter[u])
+                    .collect();
+                g.sort_unstable();
+                g.dedup();
+                g
+            };
+            for &g in partners.iter().chain(std::iter::once(&fi)) {
+                if !have[g] {
+                    runs[g] = self.local_run(st, g, &keys[g], keep_window[g]);
+                    have[g] = true;
+                }
+            }
+            let run = Arc::clone(&runs[fi]);
+            let baseline = &self.scenario.baselines[b];
             let summary: Vec<WindowMax> = if filter.interaction.is_empty() {
                 // Without interaction the filter's results depend on its local run alone.
                 run.summaries[b]
@@ -205,15 +337,6 @@ impl Evaluator {
             } else {
                 // With interaction they depend on the filter's local run, its interaction
                 // measurements and the local runs of the filters hosting its foreign UAVs.
-                let partners: Vec<usize> = {
-                    let mut g: Vec<usize> = crate::eval::structure::members(filter.foreign)
-                        .into_iter()
-                        .map(|u| st.host_filter[u])
-                        .collect();
-                    g.sort_unstable();
-                    g.dedup();
-                    g
-                };
                 let mut key = vec![b as u64, keys[fi].len() as u64];
                 key.extend(&keys[fi]);
                 key.push(filter.interaction.len() as u64);
@@ -245,6 +368,7 @@ impl Evaluator {
                     let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
                     let mut plan = self.interaction_plan(st, fi, &orders, settle);
                     let mut scratch = Scratch::default();
+                    let mut stopped = false;
                     for k in settle..=last {
                         if !invariant && k > settle {
                             plan = self.interaction_plan(st, fi, &orders, k);
@@ -253,11 +377,19 @@ impl Evaluator {
                         for (s, t) in trackers.iter_mut().enumerate() {
                             t.add(&scratch.out, run.dim, s);
                         }
+                        if stop_early && trackers.iter().any(fails) {
+                            stopped = true;
+                            break;
+                        }
                     }
-                    if self.interaction_cache.len() >= INTERACTION_CACHE_ENTRIES {
-                        self.interaction_cache.clear();
+                    if stopped {
+                        complete = false;
+                    } else {
+                        if self.interaction_cache.len() >= INTERACTION_CACHE_ENTRIES {
+                            self.interaction_cache.clear();
+                        }
+                        self.interaction_cache.insert(key, trackers.clone());
                     }
-                    self.interaction_cache.insert(key, trackers.clone());
                     trackers
                 }
             };
@@ -265,15 +397,20 @@ impl Evaluator {
                 uav_ratio[i] = summary[s].ratio;
                 worst_variance[i] = summary[s].variance;
             }
+            if stop_early && summary.iter().any(fails) {
+                complete = false;
+                break;
+            }
         }
-        BaselineEvaluation {
+        let result = BaselineEvaluation {
             architecture: st.architecture,
             communication_cost: st.communication_cost,
             computation_complexity: st.computation_complexity,
             worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, worst),
             uav_ratio,
             worst_variance,
-        }
+        };
+        (result, complete)
     }
 
     fn empty_summaries(&self) -> Vec<OnceLock<Vec<WindowMax>>> {
