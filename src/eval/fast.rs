@@ -668,10 +668,8 @@ impl InteractionPlan {
                     .sum::<f64>();
             }
         }
-        // K^T = S^-1 (PH^T)^T: row q = gain column q.
-        w.kt.clear();
-        w.kt.extend_from_slice(&w.pht);
-        let Some(pivot_spread) = solve_spd(&w.s_mat, m, &mut w.kt, dim, &mut w.chol) else {
+        // S = L L^T, then Y = L^-1 (PH^T)^T.
+        let Some(pivot_spread) = cholesky(&w.s_mat, m, &mut w.chol) else {
             // As the reference: no update when S is not positive definite through rounding,
             // and a NaN covariance when S is not a number (it then fails every requirement).
             if w.s_mat.iter().any(|x| !x.is_finite()) {
@@ -679,17 +677,29 @@ impl InteractionPlan {
             }
             return;
         };
+        w.kt.clear();
+        w.kt.extend_from_slice(&w.pht);
+        forward_substitute(&w.chol, m, &mut w.kt, dim);
+        if pivot_spread < JOSEPH_PIVOT_SPREAD {
+            // S is well conditioned: the short form P - Y^T Y is accurate to rounding (upper
+            // triangle, then mirrored).
+            for i in 0..dim {
+                for j in i..dim {
+                    let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.kt[q * dim + j]).sum();
+                    w.out[i * dim + j] -= x;
+                }
+            }
+            mirror_upper(&mut w.out, dim);
+            return;
+        }
+        // K^T = L^-T Y = S^-1 (PH^T)^T: row q = gain column q.
+        back_substitute(&w.chol, m, &mut w.kt, dim);
         // A = P - K (PH^T)^T, kept in `out`: the short form.
         for i in 0..dim {
             for j in 0..dim {
                 let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.pht[q * dim + j]).sum();
                 w.out[i * dim + j] -= x;
             }
-        }
-        if pivot_spread < JOSEPH_PIVOT_SPREAD {
-            // S is well conditioned: the short form is accurate to rounding.
-            symmetrize(&mut w.out, dim);
-            return;
         }
         // P+ = A - (A H^T) K^T + K N K^T
         w.aht.clear();
@@ -728,11 +738,10 @@ fn symmetrize(p: &mut [f64], dim: usize) {
     }
 }
 
-/// Solves S X = B in place for symmetric positive definite S (m x m, row-major), B given as m
-/// rows of length `width`. Returns the squared spread of the Cholesky pivots
-/// (max L_ii / min L_ii)^2, a cheap lower estimate of S's condition number, or `None` when S
-/// is not positive definite.
-fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>) -> Option<f64> {
+/// The Cholesky factor L (row-major, lower) of a symmetric positive definite S (m x m,
+/// row-major). Returns the squared spread of its pivots (max L_ii / min L_ii)^2, a cheap lower
+/// estimate of S's condition number, or `None` when S is not positive definite.
+fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
     l.clear();
     l.resize(m * m, 0.0);
     for i in 0..m {
@@ -751,26 +760,54 @@ fn solve_spd(s: &[f64], m: usize, x: &mut [f64], width: usize, l: &mut Vec<f64>)
             }
         }
     }
-    for col in 0..width {
-        for i in 0..m {
-            let mut v = x[i * width + col];
-            for k in 0..i {
-                v -= l[i * m + k] * x[k * width + col];
-            }
-            x[i * width + col] = v / l[i * m + i];
-        }
-        for i in (0..m).rev() {
-            let mut v = x[i * width + col];
-            for k in i + 1..m {
-                v -= l[k * m + i] * x[k * width + col];
-            }
-            x[i * width + col] = v / l[i * m + i];
-        }
-    }
     let (lo, hi) = (0..m).fold((f64::INFINITY, 0.0f64), |(lo, hi), i| {
         (lo.min(l[i * m + i]), hi.max(l[i * m + i]))
     });
     Some((hi / lo).powi(2))
+}
+
+/// X <- L^-1 X for the Cholesky factor L (m x m) and X given as m rows of length `width`.
+fn forward_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
+    for i in 0..m {
+        for k in 0..i {
+            let f = l[i * m + k];
+            if f != 0.0 {
+                let (done, rest) = x.split_at_mut(i * width);
+                for (xi, xk) in rest[..width]
+                    .iter_mut()
+                    .zip(&done[k * width..(k + 1) * width])
+                {
+                    *xi -= f * xk;
+                }
+            }
+        }
+        let d = l[i * m + i];
+        for xi in &mut x[i * width..(i + 1) * width] {
+            *xi /= d;
+        }
+    }
+}
+
+/// X <- L^-T X (see [`forward_substitute`]).
+fn back_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
+    for i in (0..m).rev() {
+        for k in i + 1..m {
+            let f = l[k * m + i];
+            if f != 0.0 {
+                let (head, tail) = x.split_at_mut(k * width);
+                for (xi, xk) in head[i * width..(i + 1) * width]
+                    .iter_mut()
+                    .zip(&tail[..width])
+                {
+                    *xi -= f * xk;
+                }
+            }
+        }
+        let d = l[i * m + i];
+        for xi in &mut x[i * width..(i + 1) * width] {
+            *xi /= d;
+        }
+    }
 }
 
 /// The running maxima of one UAV's ratio and variances over the settle window.
