@@ -1,10 +1,11 @@
 //! Writes the design sets that `coopnav bench` is measured on (docs/performance.md):
 //! `benches/designs/<scenario>/random-K.toml`, K = 1..=6, random genomes of the optimizer's
-//! encoding (seed 1), decoded as the optimizer does.
+//! encoding (seed 1), decoded as the optimizer does, and `richest.toml` (every sensor at its
+//! top level, every measurement, one centralized filter: feasible in every shipped scenario).
 //!
 //! `cargo run --release --example bench_designs -- scenarios/grid-12uav.toml ...`
 
-use coopnav::model::Scenario;
+use coopnav::model::{Design, Scenario};
 use coopnav::optimize::Encoding;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -23,6 +24,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             coopnav::files::write_atomic(&file, &design.to_toml(&scenario, ""), true)?;
             println!("{}", file.display());
         }
+        let file = dir.join("richest.toml");
+        let richest = Design::richest(&scenario).to_toml(&scenario, "");
+        coopnav::files::write_atomic(&file, &richest, true)?;
+        println!("{}", file.display());
     }
     Ok(())
 }

@@ -379,7 +379,7 @@ fn assert_never_passes(s: &Scenario, what: &str) {
             for v in &b.worst_variance {
                 for d6 in 0..6 {
                     assert!(
-                        !(v[d6] / 0.23 > b.worst_ratio),
+                        b.worst_ratio.is_nan() || v[d6] / 0.23 <= b.worst_ratio || v[d6].is_nan(),
                         "{what}: variance {} but ratio {}",
                         v[d6],
                         b.worst_ratio

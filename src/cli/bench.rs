@@ -1,11 +1,19 @@
-//! `coopnav bench`: evaluations per second on given designs, one thread.
+//! `coopnav bench`: evaluations per second on given designs (or on random walks from them),
+//! one thread.
 
 use super::evaluate::load_design;
 use super::{BenchArgs, CliError, CliResult};
 use crate::eval::Evaluator;
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::{Design, Scenario, read_text};
+use crate::optimize::Encoding;
+use crate::optimize::neighbourhood::adaptive_move;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
+
+/// Steps of the `--walk` from each design.
+const WALK_STEPS: usize = 100;
 
 /// Runs the command.
 pub fn run(args: BenchArgs) -> CliResult {
@@ -33,25 +41,47 @@ pub fn run(args: BenchArgs) -> CliResult {
         ));
     }
     let mut evaluator = Evaluator::new(&scenario);
+    let encoding = Encoding::new(&scenario);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
     let start = Instant::now();
     let mut count: u64 = 0;
+    let mut feasible: u64 = 0;
     let mut checksum = 0.0;
     while start.elapsed().as_secs_f64() < args.seconds {
         for d in &designs {
-            if !args.warm {
-                evaluator.clear_caches();
+            let mut genome = encoding.encode(d);
+            for step in 0..if args.walk { WALK_STEPS } else { 1 } {
+                if !(args.warm || args.walk) {
+                    evaluator.clear_caches();
+                }
+                let design = if args.walk {
+                    genome = adaptive_move(&encoding, &genome, &mut rng);
+                    encoding.decode(&genome)
+                } else {
+                    d.clone()
+                };
+                let ok = if args.feasibility {
+                    evaluator.feasible(&design)
+                } else {
+                    let e = evaluator.evaluate(&design);
+                    checksum += e.baselines[0].worst_ratio;
+                    e.feasible()
+                };
+                feasible += u64::from(ok);
+                count += 1;
+                if args.walk && step % 10 == 9 && start.elapsed().as_secs_f64() >= args.seconds {
+                    break;
+                }
             }
-            checksum += evaluator.evaluate(d).baselines[0].worst_ratio;
-            count += 1;
         }
     }
     let elapsed = start.elapsed().as_secs_f64();
     let stats = evaluator.stats();
     println!(
-        "designs: {}  evaluations: {count}  seconds: {elapsed:.3}  (checksum {checksum:.6e})",
+        "designs: {}  evaluations: {count}  feasible: {feasible}  seconds: {elapsed:.3}  (checksum {checksum:.6e})",
         designs.len()
     );
-    if args.warm {
+    if args.warm || args.walk {
         println!(
             "cache: baseline hits {} misses {}, filter hits {} misses {}",
             stats.baseline_hits, stats.baseline_misses, stats.local_hits, stats.local_misses

@@ -176,6 +176,14 @@ pub struct BenchArgs {
     /// cold, so the figure is the cost of a design never seen before).
     #[arg(long)]
     pub warm: bool,
+    /// Evaluate a random walk of small moves (the optimizer's adaptive operator, seed 1) from
+    /// each design, 100 steps from each in turn, with the caches kept: the cost of the
+    /// candidates a run evaluates.
+    #[arg(long)]
+    pub walk: bool,
+    /// Time the early-exit feasibility check instead of the full evaluation.
+    #[arg(long)]
+    pub feasibility: bool,
 }
 
 /// Arguments of `coopnav plot`.

@@ -297,7 +297,7 @@ impl Evaluator {
 
         let mut uav_ratio = vec![f64::NEG_INFINITY; n];
         let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
-        let fails = |t: &WindowMax| !(t.ratio <= 1.0);
+        let fails = |t: &WindowMax| t.ratio.is_nan() || t.ratio > 1.0;
         // Filters without interaction first: they are cheaper and need no other filter.
         let mut order: Vec<usize> = (0..nf).collect();
         order.sort_by_key(|&fi| !st.filters[fi].interaction.is_empty());
@@ -1013,7 +1013,7 @@ fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
             let scale = h.iter().map(|&(_, v)| v * v).sum::<f64>() / var;
             (lo.min(scale), hi.max(scale))
         });
-    if !(hi <= COMPRESS_SCALE_SPREAD * lo) {
+    if hi.is_nan() || hi > COMPRESS_SCALE_SPREAD * lo {
         return;
     }
     // Position state of filter state index s: 6 u + 0 -> 2 u, 6 u + 3 -> 2 u + 1.
