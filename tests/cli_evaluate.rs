@@ -282,3 +282,36 @@ fn bench_prints_evaluations_per_second_last() {
         .unwrap();
     assert!(rate > 0.0);
 }
+
+#[test]
+fn bench_walks_and_checks_feasibility() {
+    for flags in [
+        &["--walk"][..],
+        &["--feasibility"][..],
+        &["--walk", "--feasibility"][..],
+    ] {
+        let mut args = vec![
+            "bench",
+            "--scenario",
+            PAPER,
+            "--designs",
+            "tests/data/paper-richest.toml",
+            "--seconds",
+            "0.2",
+        ];
+        args.extend_from_slice(flags);
+        let o = coopnav(&args);
+        assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
+        let out = String::from_utf8_lossy(&o.stdout);
+        // The richest design is feasible: a walk from it or the check of it finds feasible ones.
+        let feasible: u64 = out
+            .split("feasible: ")
+            .nth(1)
+            .and_then(|t| t.split_whitespace().next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(feasible > 0, "{flags:?}: {out}");
+        assert!(out.lines().last().unwrap().starts_with("evaluations/s: "));
+    }
+}
