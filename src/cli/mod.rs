@@ -12,6 +12,7 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 pub use files::load_scenario;
+pub use simulate::SimulateArgs;
 
 /// A failure of a command: the message for stderr and the exit code.
 #[derive(Debug)]
@@ -190,22 +191,6 @@ pub struct PlotArgs {
     /// Directory for the SVG files (created when missing).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// Arguments of `coopnav simulate`.
-#[derive(Args, Debug)]
-pub struct SimulateArgs {
-    #[command(flatten)]
-    pub target: DesignArgs,
-    /// Number of Monte Carlo runs.
-    #[arg(long, default_value_t = 100)]
-    pub runs: usize,
-    /// Random seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Runs the command line; returns the process exit code.

@@ -1,61 +1,353 @@
-//! `coopnav simulate`: Monte Carlo validation of one design, as a table or JSON.
+//! `coopnav simulate`: Monte Carlo validation of one design (a table or JSON), or of every
+//! solution of an archive (one row per solution).
 
-use super::{CliError, CliResult, SimulateArgs};
-use crate::model::Scenario;
-use crate::simulate::{SimulationReport, simulate};
+use super::evaluate::load_design;
+use super::{CliError, CliResult};
+use crate::model::archive_file::archive_from_toml_str;
+use crate::model::{ArchiveFile, Scenario, read_text};
+use crate::simulate::{
+    Controller, DesignVerdict, Settings, Truth, Validation, validate, validate_front,
+};
+use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// Arguments of `coopnav simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Scenario file.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Design file, or an archive file with --index (the full report of one design).
+    #[arg(long, required_unless_present = "archive", conflicts_with = "archive")]
+    pub design: Option<PathBuf>,
+    /// Archive file: validate every solution (or the one picked by --index), one row each.
+    #[arg(long)]
+    pub archive: Option<PathBuf>,
+    /// 1-based solution number of an archive.
+    #[arg(long)]
+    pub index: Option<usize>,
+    /// Number of Monte Carlo runs per baseline.
+    #[arg(long, default_value_t = 100)]
+    pub runs: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// How the simulated UAVs fly.
+    #[arg(long, value_enum, default_value_t = TruthArg::FormationKeeping)]
+    pub truth: TruthArg,
+    /// Feedback gains `KP,KV,KA` of the formation-keeping law u = -K (x̂ - x_nom) on each axis
+    /// (default: the LQR gains of docs/validation.md).
+    #[arg(long, value_name = "KP,KV,KA")]
+    pub gains: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The `--truth` values.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TruthArg {
+    /// Each UAV follows its nominal trajectory under feedback on its own filter's estimate.
+    FormationKeeping,
+    /// No control: the UAVs drift under process noise (the earlier behaviour).
+    OpenLoop,
+}
 
 /// Runs the command.
 pub fn run(args: SimulateArgs) -> CliResult {
-    let (scenario, design) = args.target.load()?;
+    let scenario = Scenario::load(&args.scenario)?;
     if args.runs == 0 {
         return Err(CliError::input("--runs must be at least 1"));
     }
-    let show_progress = std::io::stderr().is_terminal();
-    let progress = |done: usize, total: usize| {
-        // About a hundred redraws whatever the number of runs.
-        if show_progress && (done == total || done.is_multiple_of((total / 100).max(1))) {
-            let mut err = std::io::stderr().lock();
-            let _ = write!(err, "\r{}", progress_bar(done, total));
-            let _ = err.flush();
-        }
+    let settings = Settings {
+        runs: args.runs,
+        seed: args.seed,
+        truth: truth(&args, scenario.dynamics.dt)?,
     };
-    let report = simulate(&scenario, &design, args.runs, args.seed, &progress);
-    if show_progress {
-        eprint!("\r\x1b[2K");
-    }
-    if args.json {
-        let text = serde_json::to_string(&report)
-            .map_err(|e| CliError::failure(format!("cannot write JSON: {e}")))?;
-        println!("{text}");
-    } else {
-        print!("{}", table(&scenario, &report));
+    match (&args.design, &args.archive) {
+        (Some(design), _) => {
+            let design = load_design(design, &scenario, args.index)?;
+            let validation = with_progress("runs", |progress| {
+                validate(&scenario, &design, &settings, progress, &AtomicBool::new(false))
+            })
+            .map_err(|e| CliError::failure(e.to_string()))?;
+            if args.json {
+                println!("{}", to_json(&validation)?);
+            } else {
+                print!("{}", table(&scenario, &validation));
+            }
+        }
+        (None, Some(path)) => {
+            let archive = load_archive(path, &scenario)?;
+            let picked: Vec<usize> = match args.index {
+                None => (0..archive.solutions.len()).collect(),
+                Some(k) if (1..=archive.solutions.len()).contains(&k) => vec![k - 1],
+                Some(k) => {
+                    return Err(CliError::input(format!(
+                        "{}: --index {k} is out of range: the archive has {n} solutions (1 to {n})",
+                        path.display(),
+                        n = archive.solutions.len()
+                    )));
+                }
+            };
+            let designs: Vec<_> = picked
+                .iter()
+                .map(|&k| archive.solutions[k].design.clone())
+                .collect();
+            let verdicts = with_progress("runs", |progress| {
+                validate_front(
+                    &scenario,
+                    &designs,
+                    &settings,
+                    progress,
+                    &AtomicBool::new(false),
+                )
+            })
+            .map_err(|e| CliError::failure(e.to_string()))?;
+            let rows: Vec<FrontRow> = picked
+                .iter()
+                .zip(verdicts)
+                .map(|(&k, verdict)| FrontRow {
+                    index: k + 1,
+                    objectives: [
+                        archive.solutions[k].sensor_cost,
+                        archive.solutions[k].communication_cost,
+                        archive.solutions[k].computation_complexity,
+                    ],
+                    verdict,
+                })
+                .collect();
+            if args.json {
+                println!("{}", front_json(&settings, &rows)?);
+            } else {
+                print!("{}", front_table(&scenario, &settings, &rows));
+            }
+        }
+        (None, None) => return Err(CliError::input("give --design D or --archive F")),
     }
     Ok(())
 }
 
+/// The truth model of `--truth` and `--gains`; gains that are malformed, not finite or
+/// unstable are refused.
+fn truth(args: &SimulateArgs, dt: f64) -> Result<Truth, CliError> {
+    match (args.truth, &args.gains) {
+        (TruthArg::OpenLoop, Some(_)) => Err(CliError::input(
+            "--gains needs --truth formation-keeping (the open-loop truth has no controller)",
+        )),
+        (TruthArg::OpenLoop, None) => Ok(Truth::OpenLoop),
+        (TruthArg::FormationKeeping, None) => Ok(Truth::formation_keeping(dt)),
+        (TruthArg::FormationKeeping, Some(text)) => {
+            let gains = parse_gains(text)?;
+            Controller::new(dt, gains)
+                .map(Truth::FormationKeeping)
+                .map_err(|e| CliError::input(format!("--gains: {e}")))
+        }
+    }
+}
+
+/// `KP,KV,KA` as three numbers.
+fn parse_gains(text: &str) -> Result<[f64; 3], CliError> {
+    let bad = || {
+        CliError::input(format!(
+            "--gains: expected three numbers KP,KV,KA separated by commas, got `{text}`"
+        ))
+    };
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>().map_err(|_| bad()))
+        .collect::<Result<_, _>>()?;
+    <[f64; 3]>::try_from(values).map_err(|_| bad())
+}
+
+/// Reads an archive made for `scenario`; an archive of another scenario is refused.
+fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliError> {
+    let text = read_text(path)?;
+    let named = toml::from_str::<toml::Table>(&text)
+        .ok()
+        .and_then(|t| t.get("scenario").and_then(|v| v.as_str().map(String::from)));
+    if let Some(name) = named
+        && name != scenario.name
+    {
+        return Err(CliError::input(format!(
+            "{}: this archive was made for scenario `{name}`, not for `{}` (the --scenario file)",
+            path.display(),
+            scenario.name
+        )));
+    }
+    let archive = archive_from_toml_str(&text, &path.display().to_string(), scenario)?;
+    if archive.solutions.is_empty() {
+        return Err(CliError::input(format!(
+            "{}: the archive has no solutions",
+            path.display()
+        )));
+    }
+    Ok(archive)
+}
+
+/// Runs `work` with a progress bar on stderr when stderr is a terminal (about a hundred
+/// redraws whatever the total), cleared afterwards.
+fn with_progress<T>(unit: &str, work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> T) -> T {
+    let show = std::io::stderr().is_terminal();
+    let progress = |done: usize, total: usize| {
+        if show && (done == total || done.is_multiple_of((total / 100).max(1))) {
+            let mut err = std::io::stderr().lock();
+            let _ = write!(err, "\r{}", progress_bar(done, total, unit));
+            let _ = err.flush();
+        }
+    };
+    let out = work(&progress);
+    if show {
+        eprint!("\r\x1b[2K");
+    }
+    out
+}
+
 /// `simulating [######------] 37/200 runs`.
-fn progress_bar(done: usize, total: usize) -> String {
+fn progress_bar(done: usize, total: usize, unit: &str) -> String {
     const WIDTH: usize = 30;
     let filled = (done * WIDTH)
         .checked_div(total)
         .unwrap_or(WIDTH)
         .min(WIDTH);
     format!(
-        "simulating [{}{}] {done}/{total} runs",
+        "simulating [{}{}] {done}/{total} {unit}",
         "#".repeat(filled),
         "-".repeat(WIDTH - filled)
     )
 }
 
-/// The readable report.
-pub fn table(scenario: &Scenario, r: &SimulationReport) -> String {
+/// The JSON report of one design: the [`crate::simulate::SimulationReport`] fields, `truth`
+/// (with the controller's gains) and, in every baseline, its `flight` deviations.
+fn to_json(v: &Validation) -> Result<serde_json::Value, CliError> {
+    let mut out = json_value(&v.report)?;
+    out["truth"] = json_value(&v.truth)?;
+    if let Some(baselines) = out["baselines"].as_array_mut() {
+        for (b, f) in baselines.iter_mut().zip(&v.flight) {
+            b["flight"] = json_value(f)?;
+        }
+    }
+    Ok(out)
+}
+
+fn json_value(x: &impl serde::Serialize) -> Result<serde_json::Value, CliError> {
+    serde_json::to_value(x).map_err(|e| CliError::failure(format!("cannot write JSON: {e}")))
+}
+
+/// One solution of an archive and its verdict.
+struct FrontRow {
+    /// 1-based.
+    index: usize,
+    /// Sensor cost, communication, computation.
+    objectives: [f64; 3],
+    verdict: DesignVerdict,
+}
+
+fn truth_line(settings: &Settings) -> String {
+    match settings.truth {
+        Truth::OpenLoop => "truth open-loop".to_string(),
+        Truth::FormationKeeping(c) => format!(
+            "truth formation-keeping, gains K = [{:.4}, {:.4}, {:.4}]",
+            c.gains[0], c.gains[1], c.gains[2]
+        ),
+    }
+}
+
+/// The JSON of a front: settings and one object per solution.
+fn front_json(settings: &Settings, rows: &[FrontRow]) -> Result<serde_json::Value, CliError> {
+    let solutions = rows
+        .iter()
+        .map(|r| {
+            let mut v = json_value(&r.verdict)?;
+            v["index"] = r.index.into();
+            v["sensor_cost"] = r.objectives[0].into();
+            v["communication_cost"] = r.objectives[1].into();
+            v["computation_complexity"] = r.objectives[2].into();
+            Ok(v)
+        })
+        .collect::<Result<Vec<_>, CliError>>()?;
+    Ok(serde_json::json!({
+        "runs": settings.runs,
+        "seed": settings.seed,
+        "truth": json_value(&settings.truth)?,
+        "solutions": solutions,
+    }))
+}
+
+/// The readable table of a front: one row per solution.
+fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Monte Carlo validation of {} solutions on scenario `{}`: {} runs per baseline, seed {}, {}",
+        rows.len(),
+        scenario.name,
+        settings.runs,
+        settings.seed,
+        truth_line(settings)
+    );
+    let _ = writeln!(
+        out,
+        "ratio: worst over UAVs, predicted by the covariance analysis / simulated (window epochs {}..={})",
+        scenario.dynamics.settle_steps.max(1),
+        scenario.dynamics.horizon_steps
+    );
+    let mut header = format!("{:>4}  {:>7}  {:>6}  {:>9}", "#", "sensor", "comm", "comp");
+    for b in &scenario.baselines {
+        let _ = write!(header, "  {:>17}", format!("{} pred/sim", b.name));
+    }
+    let _ = write!(header, "  {:>4}  {:>10}", "met", "consistent");
+    let _ = writeln!(out, "{header}");
+    let yes = |b: bool| if b { "yes" } else { "NO" };
+    for r in rows {
+        let mut line = format!(
+            "{:>4}  {:>7.1}  {:>6.2}  {:>9.1}",
+            r.index, r.objectives[0], r.objectives[1], r.objectives[2]
+        );
+        for b in &r.verdict.baselines {
+            let _ = write!(
+                line,
+                "  {:>17}",
+                format!("{:.3} / {:.3}", b.predicted_ratio, b.simulated_ratio)
+            );
+        }
+        let _ = write!(
+            line,
+            "  {:>4}  {:>10}",
+            yes(r.verdict.requirement_met),
+            yes(r.verdict.consistent)
+        );
+        let _ = writeln!(out, "{line}");
+    }
+    let met = rows.iter().filter(|r| r.verdict.requirement_met).count();
+    let _ = writeln!(
+        out,
+        "{met} of {} solutions meet their requirements in simulation",
+        rows.len()
+    );
+    out
+}
+
+/// The readable report of one design.
+pub fn table(scenario: &Scenario, v: &Validation) -> String {
+    let r = &v.report;
     let mut out = String::new();
     let _ = writeln!(
         out,
         "Monte Carlo validation on scenario `{}`: {} runs per baseline, seed {}, window epochs {}..={}",
         scenario.name, r.runs, r.seed, r.first_epoch, r.last_epoch
+    );
+    let _ = writeln!(
+        out,
+        "{}",
+        truth_line(&Settings {
+            runs: r.runs,
+            seed: r.seed,
+            truth: v.truth
+        })
     );
     let _ = writeln!(
         out,
@@ -117,22 +409,52 @@ pub fn table(scenario: &Scenario, r: &SimulationReport) -> String {
                 }
             );
         }
+        if let Some(flight) = v.flight.get(b) {
+            let _ = writeln!(
+                out,
+                "  Flight vs nominal trajectory (RMS / largest over runs and window epochs):"
+            );
+            let positions: Vec<String> = flight
+                .uavs
+                .iter()
+                .enumerate()
+                .map(|(i, d)| format!("UAV {} {:.3} / {:.3} m", i + 1, d.rms, d.max))
+                .collect();
+            let _ = writeln!(out, "    position: {}", positions.join(", "));
+            let _ = writeln!(
+                out,
+                "    pair   nominal m   distance dev m (rms / max)   bearing dev deg (rms / max)"
+            );
+            for p in &flight.pairs {
+                let _ = writeln!(
+                    out,
+                    "    {:>2}-{:<2}  {:>9.3}   {:>12.3} / {:>9.3}   {:>13.2} / {:>9.2}",
+                    p.a + 1,
+                    p.b + 1,
+                    p.nominal_distance,
+                    p.distance.rms,
+                    p.distance.max,
+                    p.bearing.rms.to_degrees(),
+                    p.bearing.max.to_degrees()
+                );
+            }
+        }
     }
     out
 }
 
 #[cfg(test)]
 mod tests {
-    use super::progress_bar;
+    use super::{parse_gains, progress_bar};
 
     #[test]
     fn progress_bar_fills() {
         assert_eq!(
-            progress_bar(0, 10),
+            progress_bar(0, 10, "runs"),
             format!("simulating [{}] 0/10 runs", "-".repeat(30))
         );
         assert_eq!(
-            progress_bar(5, 10),
+            progress_bar(5, 10, "runs"),
             format!(
                 "simulating [{}{}] 5/10 runs",
                 "#".repeat(15),
@@ -140,8 +462,16 @@ mod tests {
             )
         );
         assert_eq!(
-            progress_bar(10, 10),
+            progress_bar(10, 10, "runs"),
             format!("simulating [{}] 10/10 runs", "#".repeat(30))
         );
+    }
+
+    #[test]
+    fn gains_parse() {
+        assert_eq!(parse_gains("1, 2.5,-3").ok(), Some([1.0, 2.5, -3.0]));
+        assert!(parse_gains("1,2").is_err());
+        assert!(parse_gains("1,2,3,4").is_err());
+        assert!(parse_gains("1,x,3").is_err());
     }
 }

@@ -3,7 +3,10 @@
 //! covariance analysis (MODEL.md §4) predicts.
 //!
 //! Per run and baseline, the true state of every UAV starts at its `state` and follows
-//! x_k = F x_{k-1} + g w per axis, w ~ N(0, q). Every physical measurement the baseline switches
+//! x_k = F x_{k-1} + g (u_{k-1} + w) per axis, w ~ N(0, q), where the command u is the
+//! formation-keeping law of [`control`] on the UAV's own reported estimate (known to the
+//! filter, which adds g u to its prediction), or zero with [`Truth::OpenLoop`]. Every physical
+//! measurement the baseline switches
 //! on is read once per epoch from the true positions with its own noise (GNSS: x and y each with
 //! variance reference/L; UWB range; bearing atan2(dy, dx) - heading of the observer), and that
 //! one reading goes to every filter that fuses it. Every filter is an EKF started at its UAVs'
@@ -25,9 +28,13 @@
 //! - RMS position error sqrt(C_px + C_py) next to the predicted sqrt(P_px + P_py) (2-D, radial)
 //!   and the filters' own reported standard deviation (reported variances averaged over runs and
 //!   window epochs); the same for velocity. The covariance analysis linearises on the nominal,
-//!   noise-free trajectory; the simulated UAVs drift away from it under process noise, so with
-//!   relative measurements (whose information depends on the geometry) the filters' own
-//!   covariance, not the prediction, is what their errors should match.
+//!   noise-free trajectory; in open loop the simulated UAVs drift away from it under process
+//!   noise, so with relative measurements (whose information depends on the geometry) the
+//!   filters' own covariance, not the prediction, is what their errors should match.
+//! - [`FlightDeviation`]: how far the true flight left the nominal trajectory the analysis
+//!   linearises on: per UAV the RMS and largest |p - p_nom|, per pair of UAVs the RMS and
+//!   largest deviation of their distance and of the bearing of the higher-index UAV seen from
+//!   the lower one (geometric, wrapped), over all runs and window epochs.
 //! - `excess` = lambda_max(W (C - P) W), W = Req^(-1/2): how far, in units of the requirement,
 //!   the simulated error exceeds the prediction in its worst direction (<= 0 up to sampling
 //!   noise when the prediction is right or pessimistic).
@@ -45,12 +52,17 @@
 //!   covariance analysis' worst ratio over the window (what `coopnav evaluate` reports).
 //!
 //! Deterministic for a seed whatever the number of threads: every run has its own ChaCha8
-//! generator seeded from (seed, baseline, run), runs are spread over the rayon pool and their
-//! results combined in run order.
+//! generator seeded from (seed, baseline, run), runs are spread over the rayon pool in chunks
+//! of [`CHUNK`] and their results added to the statistics in run order (memory does not grow
+//! with the number of runs).
 
+pub mod control;
+mod front;
 mod run;
 mod stats;
 
+pub use control::{Controller, ControllerError, LqrWeights, Truth};
+pub use front::{BaselineVerdict, DesignVerdict, validate_front};
 pub use stats::{chi_square_quantile, nees_bounds};
 
 use crate::eval::reference::covariance_history;
@@ -61,7 +73,84 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// Runs flown in parallel before their results are added to the statistics (in run order).
+pub const CHUNK: usize = 64;
+
+/// How to fly a Monte Carlo validation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Runs per baseline.
+    pub runs: usize,
+    /// The seed the runs are drawn from.
+    pub seed: u64,
+    /// The truth model.
+    pub truth: Truth,
+}
+
+impl Settings {
+    /// `runs` runs from `seed`, formation keeping with the default LQR gain.
+    pub fn new(scenario: &Scenario, runs: usize, seed: u64) -> Settings {
+        Settings {
+            runs,
+            seed,
+            truth: Truth::formation_keeping(scenario.dynamics.dt),
+        }
+    }
+}
+
+/// The validation was cancelled before it finished.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the Monte Carlo validation was cancelled")]
+pub struct Cancelled;
+
+/// A validation with the truth model flown and the flight's deviations from the nominal
+/// trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Validation {
+    /// The truth model flown.
+    pub truth: Truth,
+    /// The filters' validation.
+    pub report: SimulationReport,
+    /// One entry per baseline, in the scenario's order.
+    pub flight: Vec<FlightDeviation>,
+}
+
+/// How far the true flights of one baseline left the nominal trajectory, over all runs and
+/// window epochs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FlightDeviation {
+    /// Per UAV, |true position - nominal position|, m.
+    pub uavs: Vec<Deviation>,
+    /// Per unordered pair of UAVs.
+    pub pairs: Vec<PairDeviation>,
+}
+
+/// The RMS and the largest absolute value of a deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Deviation {
+    /// Root mean square.
+    pub rms: f64,
+    /// Largest absolute value.
+    pub max: f64,
+}
+
+/// The deviations of one pair of UAVs from their nominal geometry.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairDeviation {
+    /// The lower-index UAV (0-based; shown 1-based).
+    pub a: usize,
+    /// The higher-index UAV (0-based).
+    pub b: usize,
+    /// Nominal distance, averaged over the window, m.
+    pub nominal_distance: f64,
+    /// True distance minus nominal, m.
+    pub distance: Deviation,
+    /// Bearing of b from a (atan2 of the true relative position, no heading) minus nominal,
+    /// wrapped to (-pi, pi], rad.
+    pub bearing: Deviation,
+}
 
 /// The validation of a design: every baseline.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -162,10 +251,11 @@ fn architecture_name<S: serde::Serializer>(a: &Architecture, s: S) -> Result<S::
     s.serialize_str(a.name())
 }
 
-/// Runs `runs` Monte Carlo flights of every baseline of `design` and validates its filters.
-/// `progress(done, total)` is called (from worker threads, in no particular order) after each
-/// run; `total` = runs x baselines. Pure apart from the callback; uses the current rayon pool.
-/// With `runs = 0` every statistic is NaN.
+/// Runs `runs` Monte Carlo flights of every baseline of `design`, formation keeping with the
+/// default controller, and validates its filters. `progress(done, total)` is called (from
+/// worker threads, in no particular order) after each run; `total` = runs x baselines. Pure
+/// apart from the callback; uses the current rayon pool. With `runs = 0` every statistic is
+/// NaN.
 pub fn simulate(
     scenario: &Scenario,
     design: &Design,
@@ -173,107 +263,213 @@ pub fn simulate(
     seed: u64,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> SimulationReport {
-    let d = &scenario.dynamics;
-    let first = d.settle_steps.max(1);
-    let (lower, upper) = nees_bounds(runs, 6);
-    let total = runs * scenario.baselines.len();
-    let done = AtomicUsize::new(0);
-    let baselines = scenario
-        .baselines
-        .iter()
-        .zip(&design.topologies)
-        .enumerate()
-        .map(|(b, (base, t))| {
-            let st = baseline_structure(scenario, &design.sc, t);
-            let plan = run::Plan::new(scenario, &st, first);
-            let outcomes: Vec<run::RunOutcome> = (0..runs)
-                .into_par_iter()
-                .map(|r| {
-                    let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, b, r));
-                    let outcome = plan.run(&mut rng);
-                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                    outcome
-                })
-                .collect();
-            let history = covariance_history(scenario, &st);
-            let n = scenario.n();
-            let uavs: Vec<UavValidation> = (0..n)
-                .map(|i| {
-                    let window = history.get(first - 1..).unwrap_or(&[]);
-                    let predicted: Vec<Matrix6<f64>> =
-                        window.iter().map(|blocks| blocks[i]).collect();
-                    let errors = outcomes.iter().map(|o| {
-                        (0..predicted.len()).map(move |w| {
-                            let at = w * n + i;
-                            (o.errors[at], o.nees[at], o.variances[at])
-                        })
-                    });
-                    uav_statistics(errors, &predicted, base, runs, (lower, upper))
-                })
-                .collect();
-            let filters: Vec<FilterValidation> = st
-                .filters
-                .iter()
-                .map(|f| {
-                    let members = f.members();
-                    FilterValidation {
-                        host: f.host,
-                        consistent: members.iter().all(|&i| uavs[i].consistent),
-                        members,
-                        interaction: !f.interaction.is_empty(),
-                    }
-                })
-                .collect();
-            BaselineValidation {
-                name: base.name.clone(),
-                architecture: st.architecture,
-                consistent: filters.iter().all(|f| f.consistent),
-                requirement_met: uavs.iter().all(|u| u.sample_ratio <= 1.0),
-                predicted_requirement_met: uavs.iter().all(|u| u.predicted_ratio <= 1.0),
-                uavs,
-                filters,
-            }
-        })
-        .collect();
-    SimulationReport {
-        runs,
-        seed,
-        first_epoch: first,
-        last_epoch: d.horizon_steps,
-        nees_lower: lower,
-        nees_upper: upper,
-        baselines,
+    let settings = Settings::new(scenario, runs, seed);
+    let never = AtomicBool::new(false);
+    match validate(scenario, design, &settings, progress, &never) {
+        Ok(v) => v.report,
+        Err(Cancelled) => unreachable!("the cancel flag is never set"),
     }
 }
 
-/// The statistics of one UAV from its (error, NEES) per run and window epoch, in run order.
-fn uav_statistics<R, W>(
-    per_run: R,
+/// Flies `settings.runs` Monte Carlo runs of every baseline of `design` with
+/// `settings.truth`, validates its filters and measures the flight's deviations from the
+/// nominal trajectory. `progress(done, total)` as for [`simulate`]. When `cancel` becomes true
+/// the remaining runs are skipped and the result is `Err(Cancelled)`.
+pub fn validate(
+    scenario: &Scenario,
+    design: &Design,
+    settings: &Settings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Validation, Cancelled> {
+    let total = settings.runs * scenario.baselines.len();
+    let done = AtomicUsize::new(0);
+    let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+    validate_counted(scenario, design, settings, &tick, cancel)
+}
+
+/// [`validate`] with a bare `tick` after each run.
+fn validate_counted(
+    scenario: &Scenario,
+    design: &Design,
+    settings: &Settings,
+    tick: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Result<Validation, Cancelled> {
+    let d = &scenario.dynamics;
+    let runs = settings.runs;
+    let first = d.settle_steps.max(1);
+    let (lower, upper) = nees_bounds(runs, 6);
+    let n = scenario.n();
+    let mut baselines = Vec::with_capacity(scenario.baselines.len());
+    let mut flight = Vec::with_capacity(scenario.baselines.len());
+    for (b, (base, t)) in scenario.baselines.iter().zip(&design.topologies).enumerate() {
+        let st = baseline_structure(scenario, &design.sc, t);
+        let plan = run::Plan::new(scenario, &st, first, settings.truth);
+        let history = covariance_history(scenario, &st);
+        let window = history.get(first - 1..).unwrap_or(&[]);
+        let mut sums = Sums::new(n, window.len());
+        let mut start = 0;
+        while start < runs {
+            let end = (start + CHUNK).min(runs);
+            let outcomes: Vec<Option<run::RunOutcome>> = (start..end)
+                .into_par_iter()
+                .map(|r| {
+                    if cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let mut rng = ChaCha8Rng::seed_from_u64(run_seed(settings.seed, b, r));
+                    let outcome = plan.run(&mut rng);
+                    tick();
+                    Some(outcome)
+                })
+                .collect();
+            for o in outcomes {
+                sums.add(&o.ok_or(Cancelled)?);
+            }
+            start = end;
+        }
+        let uavs: Vec<UavValidation> = (0..n)
+            .map(|i| {
+                let predicted: Vec<Matrix6<f64>> = window.iter().map(|blocks| blocks[i]).collect();
+                uav_statistics(&sums, i, &predicted, base, runs, (lower, upper))
+            })
+            .collect();
+        let filters: Vec<FilterValidation> = st
+            .filters
+            .iter()
+            .map(|f| {
+                let members = f.members();
+                FilterValidation {
+                    host: f.host,
+                    consistent: members.iter().all(|&i| uavs[i].consistent),
+                    members,
+                    interaction: !f.interaction.is_empty(),
+                }
+            })
+            .collect();
+        flight.push(sums.flight(&plan.nominal_distances()));
+        baselines.push(BaselineValidation {
+            name: base.name.clone(),
+            architecture: st.architecture,
+            consistent: filters.iter().all(|f| f.consistent),
+            requirement_met: uavs.iter().all(|u| u.sample_ratio <= 1.0),
+            predicted_requirement_met: uavs.iter().all(|u| u.predicted_ratio <= 1.0),
+            uavs,
+            filters,
+        });
+    }
+    Ok(Validation {
+        truth: settings.truth,
+        report: SimulationReport {
+            runs,
+            seed: settings.seed,
+            first_epoch: first,
+            last_epoch: d.horizon_steps,
+            nees_lower: lower,
+            nees_upper: upper,
+            baselines,
+        },
+        flight,
+    })
+}
+
+/// Running sums over the runs of one baseline, added in run order.
+struct Sums {
+    n: usize,
+    epochs: usize,
+    runs: usize,
+    /// Per UAV: sum of e e^T.
+    second_moment: Vec<Matrix6<f64>>,
+    /// Per UAV and window epoch: sum of the NEES over the runs.
+    nees: Vec<Vec<f64>>,
+    /// Per UAV: sums of the reported position and velocity variances.
+    reported: Vec<[f64; 2]>,
+    /// Per UAV: sum of squares and largest position deviation.
+    position: Vec<[f64; 2]>,
+    /// Per pair: the same for the distance and the bearing deviations.
+    distance: Vec<[f64; 2]>,
+    bearing: Vec<[f64; 2]>,
+}
+
+impl Sums {
+    fn new(n: usize, epochs: usize) -> Sums {
+        let pairs = n * n.saturating_sub(1) / 2;
+        Sums {
+            n,
+            epochs,
+            runs: 0,
+            second_moment: vec![Matrix6::zeros(); n],
+            nees: vec![vec![0.0; epochs]; n],
+            reported: vec![[0.0; 2]; n],
+            position: vec![[0.0; 2]; n],
+            distance: vec![[0.0; 2]; pairs],
+            bearing: vec![[0.0; 2]; pairs],
+        }
+    }
+
+    fn add(&mut self, o: &run::RunOutcome) {
+        let accumulate = |acc: &mut [f64; 2], x: f64| {
+            acc[0] += x * x;
+            acc[1] = acc[1].max(x.abs());
+        };
+        for w in 0..self.epochs {
+            for i in 0..self.n {
+                let at = w * self.n + i;
+                let e = &o.errors[at];
+                self.second_moment[i] += e * e.transpose();
+                self.nees[i][w] += o.nees[at];
+                self.reported[i][0] += o.variances[at][0];
+                self.reported[i][1] += o.variances[at][1];
+                accumulate(&mut self.position[i], o.position_deviation[at]);
+            }
+            let pairs = self.distance.len();
+            for p in 0..pairs {
+                accumulate(&mut self.distance[p], o.distance_deviation[w * pairs + p]);
+                accumulate(&mut self.bearing[p], o.bearing_deviation[w * pairs + p]);
+            }
+        }
+        self.runs += 1;
+    }
+
+    fn flight(&self, nominal_distances: &[f64]) -> FlightDeviation {
+        let samples = (self.runs * self.epochs) as f64;
+        let deviation = |acc: &[f64; 2]| Deviation {
+            rms: (acc[0] / samples).sqrt(),
+            max: if self.runs == 0 { f64::NAN } else { acc[1] },
+        };
+        FlightDeviation {
+            uavs: self.position.iter().map(deviation).collect(),
+            pairs: run::pairs(self.n)
+                .into_iter()
+                .enumerate()
+                .map(|(p, (a, b))| PairDeviation {
+                    a,
+                    b,
+                    nominal_distance: nominal_distances[p],
+                    distance: deviation(&self.distance[p]),
+                    bearing: deviation(&self.bearing[p]),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The statistics of UAV `i` from the sums over the runs.
+fn uav_statistics(
+    sums: &Sums,
+    i: usize,
     predicted: &[Matrix6<f64>],
     base: &crate::model::Baseline,
     runs: usize,
     (lower, upper): (f64, f64),
-) -> UavValidation
-where
-    R: Iterator<Item = W>,
-    W: Iterator<Item = (nalgebra::Vector6<f64>, f64, [f64; 2])>,
-{
+) -> UavValidation {
     let epochs = predicted.len();
-    let mut second_moment = Matrix6::<f64>::zeros();
-    let mut nees_sum = vec![0.0; epochs];
-    let mut reported = [0.0; 2];
-    for run in per_run {
-        for (w, (e, nees, var)) in run.enumerate() {
-            second_moment += e * e.transpose();
-            nees_sum[w] += nees;
-            reported[0] += var[0];
-            reported[1] += var[1];
-        }
-    }
     let samples = (runs * epochs) as f64;
-    let c = second_moment / samples;
+    let c = sums.second_moment[i] / samples;
+    let reported = sums.reported[i];
     let p = predicted.iter().fold(Matrix6::zeros(), |acc, m| acc + m) / epochs as f64;
-    let nees_by_epoch: Vec<f64> = nees_sum.iter().map(|s| s / runs as f64).collect();
+    let nees_by_epoch: Vec<f64> = sums.nees[i].iter().map(|s| s / runs as f64).collect();
     let nees_mean = nees_by_epoch.iter().sum::<f64>() / epochs as f64;
     let fraction = |pred: &dyn Fn(f64) -> bool| {
         nees_by_epoch.iter().filter(|&&v| pred(v)).count() as f64 / epochs as f64

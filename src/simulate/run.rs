@@ -1,6 +1,7 @@
 //! One Monte Carlo run of one baseline: the true flight, the sensor readings and the design's
 //! filters (EKFs with the local / interaction split of MODEL.md §4).
 
+use super::control::Truth;
 use crate::eval::BaselineStructure;
 use crate::eval::dynamics::{MIN_SEPARATION, jacobian, process_noise, transition};
 use crate::eval::structure::{self, Measurement, MeasurementKind};
@@ -18,6 +19,21 @@ pub(super) struct RunOutcome {
     pub nees: Vec<f64>,
     /// Reported position and velocity variances (x plus y).
     pub variances: Vec<[f64; 2]>,
+    /// |true position - nominal position| of every UAV, m.
+    pub position_deviation: Vec<f64>,
+    /// For window epoch `w` and pair `p` (in [`pairs`] order), entry `w * pairs + p`: true
+    /// inter-UAV distance minus nominal, m.
+    pub distance_deviation: Vec<f64>,
+    /// The same for the bearing of the higher-index UAV seen from the lower one (geometric,
+    /// without heading), wrapped to (-pi, pi], rad.
+    pub bearing_deviation: Vec<f64>,
+}
+
+/// Every unordered pair (a, b), a < b, in the order (0,1), (0,2), ..., (1,2), ...
+pub(super) fn pairs(n: usize) -> Vec<(usize, usize)> {
+    (0..n)
+        .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+        .collect()
 }
 
 /// Everything about a baseline that does not change from run to run.
@@ -35,11 +51,21 @@ pub(super) struct Plan<'a> {
     headings: Vec<f64>,
     /// First epoch of the window.
     first: usize,
+    truth: Truth,
+    /// The nominal state of every UAV at epochs 0..=horizon.
+    nominal: Vec<Vec<[f64; 6]>>,
+    pairs: Vec<(usize, usize)>,
 }
 
 impl<'a> Plan<'a> {
-    /// Prepares the runs of baseline structure `st`; statistics are kept from epoch `first`.
-    pub fn new(scenario: &'a Scenario, st: &'a BaselineStructure, first: usize) -> Self {
+    /// Prepares the runs of baseline structure `st` flown with `truth`; statistics are kept
+    /// from epoch `first`.
+    pub fn new(
+        scenario: &'a Scenario,
+        st: &'a BaselineStructure,
+        first: usize,
+        truth: Truth,
+    ) -> Self {
         let n = scenario.n();
         let d = &scenario.dynamics;
         let f3 = transition(d.dt);
@@ -69,6 +95,15 @@ impl<'a> Plan<'a> {
         };
         let phi = members.iter().map(|m| block(&f3, 6 * m.len())).collect();
         let q = members.iter().map(|m| block(&q3, 6 * m.len())).collect();
+        let mut state: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
+        let mut nominal = Vec::with_capacity(d.horizon_steps + 1);
+        nominal.push(state.clone());
+        for _ in 0..d.horizon_steps {
+            for s in &mut state {
+                *s = propagate(&f3, s, [0.0; 3], [0.0; 2]);
+            }
+            nominal.push(state.clone());
+        }
         Plan {
             scenario,
             st,
@@ -79,7 +114,25 @@ impl<'a> Plan<'a> {
             q,
             headings: scenario.agents.iter().map(|a| a.heading).collect(),
             first,
+            truth,
+            nominal,
+            pairs: pairs(n),
         }
+    }
+
+    /// The nominal distance of every pair (in [`pairs`] order) averaged over the window.
+    pub fn nominal_distances(&self) -> Vec<f64> {
+        let window = self.nominal.get(self.first..).unwrap_or(&[]);
+        self.pairs
+            .iter()
+            .map(|&(a, b)| {
+                let sum: f64 = window
+                    .iter()
+                    .map(|s| (s[b][0] - s[a][0]).hypot(s[b][3] - s[a][3]))
+                    .sum();
+                sum / window.len() as f64
+            })
+            .collect()
     }
 
     /// Flies the scenario once with `rng` and runs the filters.
@@ -116,24 +169,37 @@ impl<'a> Plan<'a> {
             })
             .collect();
 
+        // The estimate of every UAV its filter reported at the previous epoch (the
+        // controller's input).
+        let mut estimate: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.estimate).collect();
         let window = d.horizon_steps + 1 - self.first.min(d.horizon_steps + 1);
+        let pair_rows = window * self.pairs.len();
         let mut out = RunOutcome {
             errors: Vec::with_capacity(window * n),
             nees: Vec::with_capacity(window * n),
             variances: Vec::with_capacity(window * n),
+            position_deviation: Vec::with_capacity(window * n),
+            distance_deviation: Vec::with_capacity(pair_rows),
+            bearing_deviation: Vec::with_capacity(pair_rows),
         };
         for k in 1..=d.horizon_steps {
-            // The true flight: x_k = F x_{k-1} + g w per axis, w ~ N(0, q).
-            for s in &mut truth {
-                for axis in 0..2 {
-                    let o = 3 * axis;
-                    let prev = [s[o], s[o + 1], s[o + 2]];
-                    let w = sd_w * normal.sample(rng);
-                    for r in 0..3 {
-                        s[o + r] =
-                            f3[r][0] * prev[0] + f3[r][1] * prev[1] + f3[r][2] * prev[2] + g[r] * w;
+            // The commands of epoch k - 1: u = -K (x̂ - x_nom) per axis (zero in open loop).
+            let commands: Vec<[f64; 2]> = (0..n)
+                .map(|i| match &self.truth {
+                    Truth::OpenLoop => [0.0; 2],
+                    Truth::FormationKeeping(c) => {
+                        let nom = &self.nominal[k - 1][i];
+                        let e = &estimate[i];
+                        [0, 3].map(|o| {
+                            c.command([e[o] - nom[o], e[o + 1] - nom[o + 1], e[o + 2] - nom[o + 2]])
+                        })
                     }
-                }
+                })
+                .collect();
+            // The true flight: x_k = F x_{k-1} + g (u + w) per axis, w ~ N(0, q).
+            for (s, u) in truth.iter_mut().zip(&commands) {
+                let w = [sd_w * normal.sample(rng), sd_w * normal.sample(rng)];
+                *s = propagate(&f3, s, g, [u[0] + w[0], u[1] + w[1]]);
             }
             let true_pos: Vec<[f64; 2]> = truth.iter().map(|s| [s[0], s[3]]).collect();
             // One reading per physical measurement, shared by every filter that fuses it.
@@ -151,9 +217,16 @@ impl<'a> Plan<'a> {
                 })
                 .collect();
 
-            // 1. Propagate the local estimates.
+            // 1. Propagate the local estimates, with the commands the filters know.
             for fi in 0..x.len() {
                 x[fi] = &self.phi[fi] * &x[fi];
+                for (s, &i) in self.members[fi].iter().enumerate() {
+                    for (axis, u) in commands[i].iter().enumerate() {
+                        for r in 0..3 {
+                            x[fi][6 * s + 3 * axis + r] += g[r] * u;
+                        }
+                    }
+                }
                 p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
             }
             // 2. Local updates, linearised at the priors.
@@ -190,8 +263,30 @@ impl<'a> Plan<'a> {
                 update(&mut xf, &mut pf, &h_own, &nu, &noise);
                 reported[fi] = Some((xf, pf));
             }
+            for (i, e) in estimate.iter_mut().enumerate() {
+                let fi = st.host_filter[i];
+                let xr = reported[fi].as_ref().map_or(&x[fi], |(xr, _)| xr);
+                let o = 6 * self.slot[i];
+                *e = std::array::from_fn(|r| xr[o + r]);
+            }
             if k < self.first {
                 continue;
+            }
+            let nominal_pos: Vec<[f64; 2]> =
+                self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
+            for (t, nom) in true_pos.iter().zip(&nominal_pos) {
+                out.position_deviation
+                    .push((t[0] - nom[0]).hypot(t[1] - nom[1]));
+            }
+            for &(a, b) in &self.pairs {
+                let geometry = |p: &[[f64; 2]]| {
+                    let (dx, dy) = (p[b][0] - p[a][0], p[b][1] - p[a][1]);
+                    (dx.hypot(dy), dy.atan2(dx))
+                };
+                let (r_true, th_true) = geometry(&true_pos);
+                let (r_nom, th_nom) = geometry(&nominal_pos);
+                out.distance_deviation.push(r_true - r_nom);
+                out.bearing_deviation.push(wrap_angle(th_true - th_nom));
             }
             for (i, t) in truth.iter().enumerate() {
                 let fi = st.host_filter[i];
@@ -282,6 +377,18 @@ impl<'a> Plan<'a> {
         }
         (h, nu, r)
     }
+}
+
+/// One step of both axes of state `s` = [px, vx, ax, py, vy, ay]: F s + g u per axis.
+fn propagate(f: &[[f64; 3]; 3], s: &[f64; 6], g: [f64; 3], u: [f64; 2]) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    for axis in 0..2 {
+        let o = 3 * axis;
+        for r in 0..3 {
+            out[o + r] = f[r][0] * s[o] + f[r][1] * s[o + 1] + f[r][2] * s[o + 2] + g[r] * u[axis];
+        }
+    }
+    out
 }
 
 /// The noise-free value of `m` at positions `p` (GNSS: x and y).
