@@ -95,3 +95,207 @@ fn zero_runs_is_refused() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--runs"));
 }
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn simulate_one_uav(extra: &[&str]) -> std::process::Output {
+    let scenario = format!("{DATA}/one-uav-short.toml");
+    let design = format!("{DATA}/one-uav-gnss.toml");
+    let mut args = vec!["simulate", "--scenario", &scenario, "--design", &design];
+    args.extend_from_slice(extra);
+    coopnav(&args)
+}
+
+#[test]
+fn json_report_has_truth_and_flight() {
+    let out = simulate_one_uav(&["--runs", "10", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["truth"]["truth"], "formation-keeping");
+    assert_eq!(v["truth"]["gains"].as_array().map(Vec::len), Some(3));
+    let flight = &v["baselines"][0]["flight"];
+    assert!(flight["uavs"][0]["rms"].as_f64().is_some_and(|x| x > 0.0));
+    assert_eq!(flight["pairs"].as_array().map(Vec::len), Some(0));
+
+    let out = simulate_one_uav(&["--runs", "10", "--json", "--truth", "open-loop"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["truth"]["truth"], "open-loop");
+}
+
+#[test]
+fn text_report_shows_the_flight() {
+    let scenario = format!("{DATA}/../../scenarios/paper-3uav.toml");
+    let design = format!("{DATA}/../../docs/designs/fully-centralized.toml");
+    let out = coopnav(&[
+        "simulate",
+        "--scenario",
+        &scenario,
+        "--design",
+        &design,
+        "--runs",
+        "2",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("truth formation-keeping, gains K = ["),
+        "{text}"
+    );
+    assert!(text.contains("Flight vs nominal trajectory"), "{text}");
+    assert!(text.contains("     1-2 "), "{text}");
+    assert!(text.contains("     2-3 "), "{text}");
+}
+
+#[test]
+fn bad_controller_settings_are_refused_with_exit_2() {
+    for (gains, needle) in [
+        ("0,0,0", "unstable"),
+        ("400,0,0", "unstable"),
+        ("1,2", "three numbers"),
+        ("1,x,3", "three numbers"),
+        ("inf,1,1", "finite"),
+    ] {
+        let out = simulate_one_uav(&["--runs", "2", "--gains", gains]);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "--gains {gains}: {}",
+            stderr(&out)
+        );
+        assert!(
+            stderr(&out).contains(needle),
+            "--gains {gains}: {}",
+            stderr(&out)
+        );
+    }
+    let out = simulate_one_uav(&["--runs", "2", "--truth", "open-loop", "--gains", "1,1,1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--gains needs"), "{}", stderr(&out));
+    let out = simulate_one_uav(&["--runs", "2", "--truth", "sideways"]);
+    assert_eq!(out.status.code(), Some(2));
+    // A stable hand-set gain is flown.
+    let out = simulate_one_uav(&["--runs", "2", "--gains", "5,3,0.7", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["truth"]["gains"][1], 3.0);
+}
+
+#[test]
+fn zero_runs_exit_2() {
+    let out = simulate_one_uav(&["--runs", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let archive = format!("{DATA}/one-uav-archive.toml");
+    let scenario = format!("{DATA}/one-uav-short.toml");
+    let out = coopnav(&[
+        "simulate",
+        "--scenario",
+        &scenario,
+        "--archive",
+        &archive,
+        "--runs",
+        "0",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--runs"));
+}
+
+fn simulate_archive(extra: &[&str]) -> std::process::Output {
+    let scenario = format!("{DATA}/one-uav-short.toml");
+    let archive = format!("{DATA}/one-uav-archive.toml");
+    let mut args = vec!["simulate", "--scenario", &scenario, "--archive", &archive];
+    args.extend_from_slice(extra);
+    coopnav(&args)
+}
+
+#[test]
+fn archive_one_row_per_solution() {
+    let out = simulate_archive(&["--runs", "20", "--seed", "3", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(out.stderr.is_empty(), "no progress bar off a terminal");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["runs"], 20);
+    assert_eq!(v["seed"], 3);
+    let sols = v["solutions"].as_array().expect("solutions");
+    assert_eq!(sols.len(), 2);
+    for (k, s) in sols.iter().enumerate() {
+        assert_eq!(s["index"], k + 1);
+        let b = &s["baselines"][0];
+        assert_eq!(b["name"], "cruise");
+        let (pred, sim) = (
+            b["predicted_ratio"].as_f64().expect("number"),
+            b["simulated_ratio"].as_f64().expect("number"),
+        );
+        assert_eq!(s["requirement_met"], sim <= 1.0);
+        // GNSS only: a linear filter, simulated within sampling error of predicted.
+        assert!((sim / pred - 1.0).abs() < 0.3, "{pred} {sim}");
+        assert!(s["consistent"].is_boolean());
+    }
+    // Level 3 GNSS is more accurate than level 2.
+    assert!(sols[1]["predicted_worst_ratio"].as_f64() < sols[0]["predicted_worst_ratio"].as_f64());
+    // --index picks one solution, with the same verdict (same run seeds).
+    let out = simulate_archive(&["--runs", "20", "--seed", "3", "--json", "--index", "2"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let one: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(one["solutions"].as_array().map(Vec::len), Some(1));
+    assert_eq!(one["solutions"][0], sols[1]);
+    // The text table.
+    let out = simulate_archive(&["--runs", "5"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("cruise pred/sim"), "{text}");
+    assert!(
+        text.lines()
+            .filter(|l| l.starts_with("   1  ") || l.starts_with("   2  "))
+            .count()
+            == 2,
+        "{text}"
+    );
+    assert!(
+        text.contains("of 2 solutions meet their requirements"),
+        "{text}"
+    );
+}
+
+#[test]
+fn archive_bad_input_exit_2() {
+    for k in ["0", "3"] {
+        let out = simulate_archive(&["--runs", "2", "--index", k]);
+        assert_eq!(out.status.code(), Some(2), "--index {k}");
+        assert!(stderr(&out).contains("out of range"), "{}", stderr(&out));
+        assert!(
+            stderr(&out).contains("one-uav-archive.toml"),
+            "{}",
+            stderr(&out)
+        );
+    }
+    // An archive of another scenario.
+    let dir = tempfile::tempdir().expect("temp dir");
+    let other = dir.path().join("other.toml");
+    let text = std::fs::read_to_string(format!("{DATA}/one-uav-archive.toml")).expect("read");
+    std::fs::write(&other, text.replace("\"one-uav-short\"", "\"paper-3uav\"")).expect("write");
+    let scenario = format!("{DATA}/one-uav-short.toml");
+    let out = coopnav(&[
+        "simulate",
+        "--scenario",
+        &scenario,
+        "--archive",
+        other.to_str().expect("utf-8"),
+        "--runs",
+        "2",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("other.toml") && err.contains("paper-3uav"),
+        "{err}"
+    );
+    // Both --design and --archive, or neither.
+    let archive = format!("{DATA}/one-uav-archive.toml");
+    let out = simulate_one_uav(&["--archive", &archive]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = coopnav(&["simulate", "--scenario", &scenario]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -71,7 +71,13 @@ pub fn run(args: SimulateArgs) -> CliResult {
         (Some(design), _) => {
             let design = load_design(design, &scenario, args.index)?;
             let validation = with_progress("runs", |progress| {
-                validate(&scenario, &design, &settings, progress, &AtomicBool::new(false))
+                validate(
+                    &scenario,
+                    &design,
+                    &settings,
+                    progress,
+                    &AtomicBool::new(false),
+                )
             })
             .map_err(|e| CliError::failure(e.to_string()))?;
             if args.json {

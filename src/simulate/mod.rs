@@ -303,7 +303,12 @@ fn validate_counted(
     let n = scenario.n();
     let mut baselines = Vec::with_capacity(scenario.baselines.len());
     let mut flight = Vec::with_capacity(scenario.baselines.len());
-    for (b, (base, t)) in scenario.baselines.iter().zip(&design.topologies).enumerate() {
+    for (b, (base, t)) in scenario
+        .baselines
+        .iter()
+        .zip(&design.topologies)
+        .enumerate()
+    {
         let st = baseline_structure(scenario, &design.sc, t);
         let plan = run::Plan::new(scenario, &st, first, settings.truth);
         let history = covariance_history(scenario, &st);

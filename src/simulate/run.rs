@@ -272,8 +272,7 @@ impl<'a> Plan<'a> {
             if k < self.first {
                 continue;
             }
-            let nominal_pos: Vec<[f64; 2]> =
-                self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
+            let nominal_pos: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
             for (t, nom) in true_pos.iter().zip(&nominal_pos) {
                 out.position_deviation
                     .push((t[0] - nom[0]).hypot(t[1] - nom[1]));
