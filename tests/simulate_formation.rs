@@ -25,6 +25,7 @@ fn fly(s: &Scenario, d: &Design, runs: usize, truth: Truth) -> Validation {
         runs,
         seed: 11,
         truth,
+        min_separation: 0.0,
     };
     validate(s, d, &settings, &|_, _| {}, &AtomicBool::new(false)).expect("not cancelled")
 }

@@ -42,6 +42,10 @@ pub struct SimulateArgs {
     /// (default: the LQR gains of docs/validation.md).
     #[arg(long, value_name = "KP,KV,KA")]
     pub gains: Option<String>,
+    /// Opt-in filter gate, m: fuse no relative measurement (range, bearing) between UAVs whose
+    /// estimates are closer than this (default 0: the filters of the covariance analysis).
+    #[arg(long, default_value_t = 0.0, value_name = "M")]
+    pub min_separation: f64,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -62,10 +66,17 @@ pub fn run(args: SimulateArgs) -> CliResult {
     if args.runs == 0 {
         return Err(CliError::input("--runs must be at least 1"));
     }
+    if !(args.min_separation.is_finite() && args.min_separation >= 0.0) {
+        return Err(CliError::input(format!(
+            "--min-separation must be a finite distance >= 0 m, got {}",
+            args.min_separation
+        )));
+    }
     let settings = Settings {
         runs: args.runs,
         seed: args.seed,
         truth: truth(&args, scenario.dynamics.dt)?,
+        min_separation: args.min_separation,
     };
     match (&args.design, &args.archive) {
         (Some(design), _) => {
@@ -231,6 +242,7 @@ fn progress_bar(done: usize, total: usize, unit: &str) -> String {
 fn to_json(v: &Validation) -> Result<serde_json::Value, CliError> {
     let mut out = json_value(&v.report)?;
     out["truth"] = json_value(&v.truth)?;
+    out["min_separation"] = v.min_separation.into();
     if let Some(baselines) = out["baselines"].as_array_mut() {
         for (b, f) in baselines.iter_mut().zip(&v.flight) {
             b["flight"] = json_value(f)?;
@@ -253,13 +265,21 @@ struct FrontRow {
 }
 
 fn truth_line(settings: &Settings) -> String {
-    match settings.truth {
+    let mut line = match settings.truth {
         Truth::OpenLoop => "truth open-loop".to_string(),
         Truth::FormationKeeping(c) => format!(
             "truth formation-keeping, gains K = [{:.4}, {:.4}, {:.4}]",
             c.gains[0], c.gains[1], c.gains[2]
         ),
+    };
+    if settings.min_separation > 0.0 {
+        let _ = write!(
+            line,
+            "; filters gate relative measurements below {} m",
+            settings.min_separation
+        );
     }
+    line
 }
 
 /// The JSON of a front: settings and one object per solution.
@@ -279,6 +299,7 @@ fn front_json(settings: &Settings, rows: &[FrontRow]) -> Result<serde_json::Valu
         "runs": settings.runs,
         "seed": settings.seed,
         "truth": json_value(&settings.truth)?,
+        "min_separation": settings.min_separation,
         "solutions": solutions,
     }))
 }
@@ -352,7 +373,8 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
         truth_line(&Settings {
             runs: r.runs,
             seed: r.seed,
-            truth: v.truth
+            truth: v.truth,
+            min_separation: v.min_separation,
         })
     );
     let _ = writeln!(

@@ -87,6 +87,10 @@ pub struct Settings {
     pub seed: u64,
     /// The truth model.
     pub truth: Truth,
+    /// Opt-in gate (m): the filters fuse no relative measurement between UAVs whose
+    /// estimates are closer than this. 0 (the default) keeps MODEL.md's filters, which skip
+    /// only below [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION).
+    pub min_separation: f64,
 }
 
 impl Settings {
@@ -96,6 +100,7 @@ impl Settings {
             runs,
             seed,
             truth: Truth::formation_keeping(scenario.dynamics.dt),
+            min_separation: 0.0,
         }
     }
 }
@@ -111,6 +116,8 @@ pub struct Cancelled;
 pub struct Validation {
     /// The truth model flown.
     pub truth: Truth,
+    /// The filters' relative-measurement gate, m (see [`Settings::min_separation`]).
+    pub min_separation: f64,
     /// The filters' validation.
     pub report: SimulationReport,
     /// One entry per baseline, in the scenario's order.
@@ -310,7 +317,13 @@ fn validate_counted(
         .enumerate()
     {
         let st = baseline_structure(scenario, &design.sc, t);
-        let plan = run::Plan::new(scenario, &st, first, settings.truth);
+        let plan = run::Plan::new(
+            scenario,
+            &st,
+            first,
+            settings.truth,
+            settings.min_separation,
+        );
         let history = covariance_history(scenario, &st);
         let window = history.get(first - 1..).unwrap_or(&[]);
         let mut sums = Sums::new(n, window.len());
@@ -366,6 +379,7 @@ fn validate_counted(
     }
     Ok(Validation {
         truth: settings.truth,
+        min_separation: settings.min_separation,
         report: SimulationReport {
             runs,
             seed: settings.seed,

@@ -52,6 +52,8 @@ pub(super) struct Plan<'a> {
     /// First epoch of the window.
     first: usize,
     truth: Truth,
+    /// Relative measurements are not fused when the estimated separation is below this, m.
+    min_separation: f64,
     /// The nominal state of every UAV at epochs 0..=horizon.
     nominal: Vec<Vec<[f64; 6]>>,
     pairs: Vec<(usize, usize)>,
@@ -59,12 +61,14 @@ pub(super) struct Plan<'a> {
 
 impl<'a> Plan<'a> {
     /// Prepares the runs of baseline structure `st` flown with `truth`; statistics are kept
-    /// from epoch `first`.
+    /// from epoch `first`; the filters fuse no relative measurement between UAVs whose
+    /// estimates are closer than `min_separation` (at least [`MIN_SEPARATION`]).
     pub fn new(
         scenario: &'a Scenario,
         st: &'a BaselineStructure,
         first: usize,
         truth: Truth,
+        min_separation: f64,
     ) -> Self {
         let n = scenario.n();
         let d = &scenario.dynamics;
@@ -115,6 +119,7 @@ impl<'a> Plan<'a> {
             headings: scenario.agents.iter().map(|a| a.heading).collect(),
             first,
             truth,
+            min_separation: min_separation.max(MIN_SEPARATION),
             nominal,
             pairs: pairs(n),
         }
@@ -347,6 +352,9 @@ impl<'a> Plan<'a> {
         for &k in idx {
             let m = &self.st.measurements[k];
             let Some(z) = &readings[k] else { continue };
+            if self.min_separation > MIN_SEPARATION && closer_than(m, pos, self.min_separation) {
+                continue;
+            }
             let Some(jac) = jacobian(m, pos) else {
                 continue;
             };
@@ -381,10 +389,10 @@ impl<'a> Plan<'a> {
 /// One step of both axes of state `s` = [px, vx, ax, py, vy, ay]: F s + g u per axis.
 fn propagate(f: &[[f64; 3]; 3], s: &[f64; 6], g: [f64; 3], u: [f64; 2]) -> [f64; 6] {
     let mut out = [0.0; 6];
-    for axis in 0..2 {
+    for (axis, u) in u.iter().enumerate() {
         let o = 3 * axis;
         for r in 0..3 {
-            out[o + r] = f[r][0] * s[o] + f[r][1] * s[o + 1] + f[r][2] * s[o + 2] + g[r] * u[axis];
+            out[o + r] = f[r][0] * s[o] + f[r][1] * s[o + 1] + f[r][2] * s[o + 2] + g[r] * u;
         }
     }
     out
@@ -404,13 +412,18 @@ fn predict(m: &Measurement, p: &[[f64; 2]], headings: &[f64]) -> Vec<f64> {
 
 /// Whether `m` is a relative measurement between UAVs closer than [`MIN_SEPARATION`].
 fn too_close(m: &Measurement, p: &[[f64; 2]]) -> bool {
+    closer_than(m, p, MIN_SEPARATION)
+}
+
+/// Whether `m` is a relative measurement between UAVs closer than `distance` at `p`.
+fn closer_than(m: &Measurement, p: &[[f64; 2]], distance: f64) -> bool {
     let pair = match m.kind {
         MeasurementKind::Gnss { .. } => return false,
         MeasurementKind::Range { a, b } => (a, b),
         MeasurementKind::Bearing { observer, target } => (observer, target),
     };
     let (a, b) = pair;
-    (p[a][0] - p[b][0]).hypot(p[a][1] - p[b][1]) < MIN_SEPARATION
+    (p[a][0] - p[b][0]).hypot(p[a][1] - p[b][1]) < distance
 }
 
 /// An angle wrapped to (-pi, pi].
