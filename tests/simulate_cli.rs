@@ -299,3 +299,21 @@ fn archive_bad_input_exit_2() {
     let out = coopnav(&["simulate", "--scenario", &scenario]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn bad_min_separation_exit_2() {
+    for m in ["-1", "nan", "inf"] {
+        let arg = format!("--min-separation={m}");
+        let out = simulate_one_uav(&["--runs", "2", &arg]);
+        assert_eq!(out.status.code(), Some(2), "--min-separation {m}");
+        assert!(
+            stderr(&out).contains("--min-separation"),
+            "{}",
+            stderr(&out)
+        );
+    }
+    let out = simulate_one_uav(&["--runs", "2", "--min-separation", "1.5", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["min_separation"], 1.5);
+}

@@ -146,3 +146,35 @@ fn filters_know_the_commanded_input() {
     assert!(u.nees_mean > v.report.nees_lower, "{u:?}");
     assert!((u.rms_position / u.predicted_position_std - 1.0).abs() < 0.1);
 }
+
+/// The gate only removes relative measurements: a GNSS-only design is unchanged by it, and a
+/// gate wider than the whole formation turns a UWB/bearing design into its GNSS-only part
+/// (larger errors).
+#[test]
+fn min_separation_gate_removes_relative_measurements_only() {
+    let s = scenario();
+    let d = design(&s, "fully-centralized");
+    let truth = Truth::formation_keeping(s.dynamics.dt);
+    let run = |gate: f64| {
+        let settings = Settings {
+            runs: 10,
+            seed: 3,
+            truth,
+            min_separation: gate,
+        };
+        validate(&s, &d, &settings, &|_, _| {}, &AtomicBool::new(false)).expect("runs")
+    };
+    let off = run(0.0);
+    let tiny = run(1e-3);
+    let wide = run(100.0);
+    // The formation is 1.8 to 2.2 m across: a 1 mm gate never applies.
+    assert_eq!(off.report, tiny.report);
+    for (o, w) in off.report.baselines.iter().zip(&wide.report.baselines) {
+        for (uo, uw) in o.uavs.iter().zip(&w.uavs) {
+            assert!(
+                uw.filter_position_std > 1.2 * uo.filter_position_std,
+                "{uo:?} {uw:?}"
+            );
+        }
+    }
+}
