@@ -13,6 +13,7 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 pub use files::load_scenario;
+pub use simulate::SimulateArgs;
 
 /// A failure of a command: the message for stderr and the exit code.
 #[derive(Debug)]
@@ -230,26 +231,6 @@ pub struct PlotArgs {
     /// Directory for the SVG files (created when missing).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-/// The largest `--runs` of `coopnav simulate`.
-pub const MAX_RUNS: u64 = 10_000;
-
-/// Arguments of `coopnav simulate`.
-#[derive(Args, Debug)]
-pub struct SimulateArgs {
-    #[command(flatten)]
-    pub target: DesignArgs,
-    /// Number of Monte Carlo runs per baseline, 1 to 10000 (time and memory grow with it).
-    #[arg(long, default_value_t = 100,
-          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=MAX_RUNS))]
-    pub runs: usize,
-    /// Random seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// Runs the command line; returns the process exit code.
