@@ -6,8 +6,12 @@
 
 use crate::eval::Evaluation;
 use crate::model::{Design, Neighbourhood, Scenario};
+use crate::optimize::annealer::panic_message;
 use crate::optimize::store::DEFAULT_STORE_BYTES;
-use crate::optimize::{Annealer, Solution, Store, check_satisfiable, hypervolume, reference_point};
+use crate::optimize::{
+    AnnealOptions, Annealer, Phase, Solution, Store, check_satisfiable, hypervolume,
+    reference_point,
+};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -23,7 +27,8 @@ pub struct ArchiveMember {
 /// What the worker is doing.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunState {
-    /// Looking for initial feasible designs and the energy normalisation.
+    /// Checking the requirements, then drawing the start-up samples (feasible designs for the
+    /// energy normalisation).
     Starting,
     Running,
     Paused,
@@ -85,6 +90,8 @@ pub enum Command {
 pub struct WorkerOptions {
     pub seed: u64,
     pub neighbourhood: Neighbourhood,
+    /// Annealing threads (0: every core); never changes the archive.
+    pub threads: usize,
 }
 
 /// The caller's side of a running worker.
@@ -150,13 +157,7 @@ pub fn spawn(scenario: Scenario, options: WorkerOptions) -> WorkerHandle {
 fn guarded(out: &mut Outbox, body: impl FnOnce(&mut Outbox)) {
     let result = catch_unwind(AssertUnwindSafe(|| body(out)));
     if let Err(payload) = result {
-        let msg = if let Some(s) = payload.downcast_ref::<&str>() {
-            (*s).to_string()
-        } else if let Some(s) = payload.downcast_ref::<String>() {
-            s.clone()
-        } else {
-            "unknown panic".to_string()
-        };
+        let msg = panic_message(payload);
         out.fail(format!("the optimizer panicked: {msg}"));
     }
 }
@@ -200,6 +201,15 @@ impl Outbox {
         let mut s = self.last.clone();
         s.state = RunState::Failed(message);
         self.publish(s);
+    }
+}
+
+/// The state of a run that is going: `Starting` while it draws its start-up samples.
+fn live(a: &Annealer) -> RunState {
+    if a.phase() == Phase::Sampling {
+        RunState::Starting
+    } else {
+        RunState::Running
     }
 }
 
@@ -272,7 +282,7 @@ impl RunView {
             self.hypervolume = a.hypervolume();
             self.archive_key = key;
         }
-        let elapsed = self.elapsed(state == RunState::Running);
+        let elapsed = self.elapsed(matches!(state, RunState::Running | RunState::Starting));
         Snapshot {
             scenario: Arc::clone(&self.scenario),
             archive: Arc::clone(&self.archive),
@@ -354,13 +364,11 @@ impl Worker<'_> {
             return self.wait_idle();
         }
         let taken = std::mem::replace(store, Store::new(scenario, 0));
-        let mut annealer = match Annealer::warm_started(
-            scenario,
-            self.options.seed,
-            self.options.neighbourhood,
-            warm,
-            taken,
-        ) {
+        let options = AnnealOptions {
+            threads: self.options.threads,
+            ..AnnealOptions::new(self.options.seed, self.options.neighbourhood)
+        };
+        let mut annealer = match Annealer::warm_started(scenario, options, warm, taken) {
             Ok(a) => a,
             Err(e) => {
                 *store = Store::new(scenario, DEFAULT_STORE_BYTES);
@@ -372,7 +380,7 @@ impl Worker<'_> {
             }
         };
         let mut view = RunView::new(shared);
-        let s = view.snapshot(&annealer, RunState::Running);
+        let s = view.snapshot(&annealer, live(&annealer));
         self.out.publish(s);
         let mut last = Instant::now();
         let next = loop {
@@ -390,7 +398,7 @@ impl Worker<'_> {
                         Some(next) => break next,
                         None => {
                             view.resumed = Instant::now();
-                            let s = view.snapshot(&annealer, RunState::Running);
+                            let s = view.snapshot(&annealer, live(&annealer));
                             self.out.publish(s);
                         }
                     }
@@ -407,17 +415,23 @@ impl Worker<'_> {
                 }) => break Next::Restart(Box::new(scenario), warm_start),
                 Err(TryRecvError::Empty) => {}
             }
-            if !annealer.step() {
+            let before = annealer.phase();
+            let stepped = annealer.step();
+            if !matches!(stepped, Ok(true)) {
                 view.active += view.resumed.elapsed();
-                let s = view.snapshot(&annealer, RunState::Finished);
+                let state = match stepped {
+                    Err(e) => RunState::Failed(e.to_string()),
+                    Ok(_) => RunState::Finished,
+                };
+                let s = view.snapshot(&annealer, state);
                 self.out.publish(s);
                 // Keep the store while waiting, so a restart can use every design.
                 *store = annealer.into_store();
                 return self.wait_idle();
             }
-            if last.elapsed() >= SNAPSHOT_INTERVAL {
+            if last.elapsed() >= SNAPSHOT_INTERVAL || annealer.phase() != before {
                 last = Instant::now();
-                let s = view.snapshot(&annealer, RunState::Running);
+                let s = view.snapshot(&annealer, live(&annealer));
                 self.out.publish(s);
             }
         };

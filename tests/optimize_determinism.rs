@@ -4,14 +4,14 @@
 mod common;
 
 use coopnav::model::{Design, Neighbourhood};
-use coopnav::optimize::Annealer;
+use coopnav::optimize::{AnnealOptions, Annealer};
 use coopnav::worker::{RunState, Snapshot, WorkerOptions, spawn};
 use std::time::Duration;
 
 fn direct(seed: u64, nb: Neighbourhood) -> Vec<(Design, [f64; 3])> {
     let s = common::small_scenario();
-    let mut a = Annealer::new(&s, seed, nb).unwrap();
-    a.run();
+    let mut a = Annealer::new(&s, AnnealOptions::new(seed, nb)).unwrap();
+    a.run().unwrap();
     assert!(a.finished());
     a.archive()
         .members()
@@ -29,6 +29,7 @@ fn via_worker(seed: u64, nb: Neighbourhood, eager: bool) -> Vec<(Design, [f64; 3
         WorkerOptions {
             seed,
             neighbourhood: nb,
+            threads: 0,
         },
     );
     let last: Snapshot = loop {

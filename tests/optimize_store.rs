@@ -7,7 +7,7 @@ mod common;
 use coopnav::eval::Evaluator;
 use coopnav::model::{Neighbourhood, Scenario};
 use coopnav::optimize::archive::{Archive, same_objectives};
-use coopnav::optimize::{Annealer, Encoding, Store};
+use coopnav::optimize::{AnnealOptions, Annealer, Encoding, Store};
 
 fn brute_front(store: &Store, s: &Scenario) -> Vec<[f64; 3]> {
     let enc = Encoding::new(s);
@@ -27,11 +27,11 @@ fn same_set(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
 #[test]
 fn front_for_matches_fresh_evaluation_of_every_stored_design() {
     let s = common::small_scenario();
-    let mut a = Annealer::new(&s, 2, Neighbourhood::Adaptive).unwrap();
-    a.run();
+    let mut a = Annealer::new(&s, AnnealOptions::new(2, Neighbourhood::Adaptive)).unwrap();
+    a.run().unwrap();
     let store = a.store();
     assert!(store.len() > 50);
-    // Unedited: the store's front is the run's archive (every candidate was stored).
+    // Unedited: the store's front is the run's archive (every analysed candidate was stored).
     let own: Vec<[f64; 3]> = store
         .front_for(&s)
         .unwrap()

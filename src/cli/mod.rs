@@ -125,6 +125,37 @@ pub struct RunArgs {
     /// Neighbourhood operator: adaptive (default) or paper.
     #[arg(long)]
     pub neighbourhood: Option<String>,
+    /// Annealing chains (default: the scenario's optimizer.chains; 1 is the paper's
+    /// single-chain Algorithm 1).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=crate::model::scenario::MAX_CHAINS as u64))]
+    pub chains: Option<u64>,
+    /// Worker threads (default: every core). The archive does not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+    /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    pub reference_point: Option<[f64; 3]>,
+}
+
+/// Parses `x,y,z` (three finite numbers).
+fn parse_point(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = || {
+        format!(
+            "expected three finite numbers `x,y,z` (sensor cost, communication, computation), got `{s}`"
+        )
+    };
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut p = [0.0; 3];
+    for (k, t) in parts.iter().enumerate() {
+        p[k] = t.parse::<f64>().map_err(|_| bad())?;
+        if !p[k].is_finite() {
+            return Err(bad());
+        }
+    }
+    Ok(p)
 }
 
 /// A scenario and one design of it (a design file, or a solution of an archive).
@@ -190,6 +221,10 @@ pub struct PlotArgs {
     /// Directory for the SVG files (created when missing).
     #[arg(long)]
     pub out: PathBuf,
+    /// Hypervolume reference point `cost,comm,comp` for the printed hypervolume (default:
+    /// coopnav's own, from the scenario).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    pub reference_point: Option<[f64; 3]>,
 }
 
 /// Arguments of `coopnav simulate`.
@@ -235,6 +270,20 @@ pub fn main() -> i32 {
         Err(e) => {
             eprintln!("coopnav: {}", e.message);
             e.code
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_point;
+
+    #[test]
+    fn reference_points_parse() {
+        assert_eq!(parse_point("2800,40,4000"), Ok([2800.0, 40.0, 4000.0]));
+        assert_eq!(parse_point(" 1.5, 2 ,3e3"), Ok([1.5, 2.0, 3000.0]));
+        for bad in ["", "1,2", "1,2,3,4", "1,x,3", "1,inf,3", "1,,3"] {
+            assert!(parse_point(bad).is_err(), "{bad}");
         }
     }
 }

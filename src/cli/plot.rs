@@ -10,6 +10,7 @@ use super::{CliError, CliResult, PlotArgs, load_scenario};
 use crate::eval::Evaluator;
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::read_text;
+use crate::optimize::{hypervolume, reference_point};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -87,10 +88,17 @@ pub fn run(args: PlotArgs) -> CliResult {
             written += 1;
         }
     }
+    let reference = args
+        .reference_point
+        .unwrap_or_else(|| reference_point(&scenario));
+    let hv = hypervolume(&sets[0].2, reference);
     println!(
-        "wrote {written} SVG files for {} solutions to {}",
+        "wrote {written} SVG files for {} solutions to {}; hypervolume {hv:.6e} (reference point {}, {}, {})",
         archive.solutions.len(),
-        args.out.display()
+        args.out.display(),
+        reference[0],
+        reference[1],
+        reference[2]
     );
     Ok(())
 }

@@ -4,7 +4,7 @@ use super::{CliError, CliResult, RunArgs, load_scenario};
 use crate::eval::Architecture;
 use crate::files::write_atomic;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
-use crate::optimize::{Annealer, Solution};
+use crate::optimize::{AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
@@ -47,22 +47,50 @@ pub fn run(args: RunArgs) -> CliResult {
             )));
         }
     }
+    let mut scenario = scenario;
+    if let Some(c) = args.chains {
+        scenario.optimizer.chains = c as usize;
+    }
+    let options = AnnealOptions {
+        threads: args.threads.map_or(0, |t| t as usize),
+        ..AnnealOptions::new(seed, neighbourhood)
+    };
     let start = Instant::now();
-    let mut annealer = Annealer::new(&scenario, seed, neighbourhood)
-        .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
     let progress = std::io::stderr().is_terminal();
-    let mut last = Instant::now();
-    let mut count: u64 = 0;
-    while annealer.step() {
-        count += 1;
-        if progress && count.is_multiple_of(64) && last.elapsed() >= PROGRESS_EVERY {
-            last = Instant::now();
-            print_progress(&annealer, start.elapsed());
+    if progress {
+        status_line(&format!(
+            "scenario `{}`: checking that the richest design meets the requirements",
+            scenario.name
+        ));
+    }
+    let mut annealer = Annealer::new(&scenario, options)
+        .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
+    let reference = args
+        .reference_point
+        .unwrap_or_else(|| annealer.reference_point());
+    let mut last: Option<Instant> = None;
+    loop {
+        if progress && last.is_none_or(|t| t.elapsed() >= PROGRESS_EVERY) {
+            last = Some(Instant::now());
+            print_progress(&annealer, reference, start.elapsed());
+        }
+        match annealer.step() {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                if progress {
+                    eprintln!();
+                }
+                return Err(CliError::failure(format!(
+                    "scenario `{}`: {e}",
+                    scenario.name
+                )));
+            }
         }
     }
     let elapsed = start.elapsed();
     if progress {
-        print_progress(&annealer, elapsed);
+        print_progress(&annealer, reference, elapsed);
         eprintln!();
     }
     let stats = annealer.stats();
@@ -78,7 +106,7 @@ pub fn run(args: RunArgs) -> CliResult {
             .then(x[1].total_cmp(&y[1]))
             .then(x[2].total_cmp(&y[2]))
     });
-    let hv = annealer.hypervolume();
+    let hv = hypervolume(&annealer.archive().points(), reference);
     let file = ArchiveFile {
         scenario: scenario.name.clone(),
         solutions: members
@@ -95,7 +123,7 @@ pub fn run(args: RunArgs) -> CliResult {
             evaluations: stats.evaluations,
             elapsed_s: elapsed.as_secs_f64(),
             hypervolume: hv,
-            reference_point: annealer.reference_point(),
+            reference_point: reference,
             neighbourhood: neighbourhood.key().to_string(),
         }),
     };
@@ -109,6 +137,8 @@ pub fn run(args: RunArgs) -> CliResult {
         seed,
         neighbourhood,
         elapsed,
+        reference,
+        hypervolume: hv,
     };
     if args.json {
         println!("{}", summary.json(args.out.as_deref()));
@@ -121,21 +151,44 @@ pub fn run(args: RunArgs) -> CliResult {
     Ok(())
 }
 
-fn print_progress(a: &Annealer, elapsed: Duration) {
-    let s = a.stats();
-    let rate = s.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
+/// The status line of a run (pure: the text only).
+fn progress_text(
+    p: &Progress,
+    hv: f64,
+    chains: usize,
+    threads: usize,
+    elapsed: Duration,
+) -> String {
+    let rate = p.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
+    let secs = elapsed.as_secs_f64();
+    match p.phase {
+        Phase::Sampling => format!(
+            "start-up: {}/{} feasible samples, {} evaluations, {secs:.1} s",
+            p.samples_found, p.samples_wanted, p.evaluations
+        ),
+        Phase::Annealing | Phase::Finished => format!(
+            "level {}/{}  T {:.3}  archive {}  HV {:.6e}  {:.0} eval/s ({} chains, {} threads)  {secs:.1} s",
+            p.level, p.total_levels, p.temperature, p.archive, hv, rate, chains, threads
+        ),
+    }
+}
+
+/// Replaces the status line on stderr.
+fn status_line(text: &str) {
     let mut err = std::io::stderr();
-    let _ = write!(
-        err,
-        "\rT {:>9.3}  level {:>4}/{}  archive {:>4}  HV {:.6e}  {:>8.0} eval/s ",
-        a.temperature(),
-        a.level(),
-        a.total_levels(),
-        a.archive().len(),
-        a.hypervolume(),
-        rate
-    );
+    let _ = write!(err, "\r\x1b[2K{text}");
     let _ = err.flush();
+}
+
+fn print_progress(a: &Annealer, reference: [f64; 3], elapsed: Duration) {
+    let hv = hypervolume(&a.archive().points(), reference);
+    status_line(&progress_text(
+        &a.progress(),
+        hv,
+        a.chain_count(),
+        a.threads(),
+        elapsed,
+    ));
 }
 
 /// What the summary shows.
@@ -146,6 +199,8 @@ struct Summary<'a> {
     seed: u64,
     neighbourhood: Neighbourhood,
     elapsed: Duration,
+    reference: [f64; 3],
+    hypervolume: f64,
 }
 
 impl Summary<'_> {
@@ -205,8 +260,11 @@ impl Summary<'_> {
             "candidates": s.candidates,
             "elapsed_s": secs,
             "evaluations_per_s": s.evaluations as f64 / secs.max(1e-9),
-            "hypervolume": self.annealer.hypervolume(),
-            "reference_point": self.annealer.reference_point(),
+            "hypervolume": self.hypervolume,
+            "reference_point": self.reference,
+            "chains": self.annealer.chain_count(),
+            "threads": self.annealer.threads(),
+            "skipped_candidates": s.skipped,
             "feasible_rate": s.feasible_rate(),
             "acceptance_rate": s.acceptance_rate(),
             "insertions": s.insertions,
@@ -229,26 +287,29 @@ impl Summary<'_> {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "Scenario `{}`, seed {}, {} neighbourhood",
+            "Scenario `{}`, seed {}, {} neighbourhood, {} chains on {} threads",
             self.scenario.name,
             self.seed,
-            self.neighbourhood.key()
+            self.neighbourhood.key(),
+            self.annealer.chain_count(),
+            self.annealer.threads()
         );
         let _ = writeln!(
             out,
-            "  {} evaluations ({} candidates) in {secs:.2} s ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
+            "  {} evaluations ({} candidates, {} rejected without covariance) in {secs:.2} s ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
             s.evaluations,
             s.candidates,
+            s.skipped,
             s.evaluations as f64 / secs.max(1e-9),
             100.0 * s.feasible_rate(),
             100.0 * s.acceptance_rate()
         );
-        let rp = self.annealer.reference_point();
+        let rp = self.reference;
         let _ = writeln!(
             out,
             "  {} Pareto solutions; hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
             self.members.len(),
-            self.annealer.hypervolume(),
+            self.hypervolume,
             rp[0],
             rp[1],
             rp[2]

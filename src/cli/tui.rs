@@ -25,6 +25,7 @@ pub fn run(args: TuiArgs) -> CliResult {
     let options = WorkerOptions {
         seed: args.seed.unwrap_or(scenario.optimizer.seed),
         neighbourhood,
+        threads: 0,
     };
     let app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
     let worker = spawn(scenario, options);

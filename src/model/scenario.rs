@@ -195,7 +195,14 @@ pub struct OptimizerSettings {
     pub seed: u64,
     /// coopnav's own key: the neighbourhood operator.
     pub neighbourhood: Neighbourhood,
+    /// coopnav's own key: the number of annealing chains (1: the paper's Algorithm 1).
+    pub chains: usize,
 }
+
+/// Default number of annealing chains.
+pub const DEFAULT_CHAINS: usize = 8;
+/// Largest number of annealing chains.
+pub const MAX_CHAINS: usize = 4096;
 
 impl Default for OptimizerSettings {
     fn default() -> Self {
@@ -208,6 +215,7 @@ impl Default for OptimizerSettings {
             normalization_samples: 20,
             seed: 1,
             neighbourhood: Neighbourhood::default(),
+            chains: DEFAULT_CHAINS,
         }
     }
 }
@@ -324,6 +332,7 @@ struct RawOptimizer {
     normalization_samples: Option<Spanned<i64>>,
     seed: Option<Spanned<i64>>,
     neighbourhood: Option<Spanned<String>>,
+    chains: Option<Spanned<i64>>,
 }
 
 /// A finite number > 0.
@@ -690,6 +699,16 @@ impl RawOptimizer {
                 ));
             }
             o.seed = x as u64;
+        }
+        if let Some(n) = &self.chains {
+            o.chains = count(site, "optimizer.chains", n, 1)?;
+            if o.chains > MAX_CHAINS {
+                return Err(site.at(
+                    "optimizer.chains",
+                    n.span(),
+                    format!("must be at most {MAX_CHAINS}, got {}", o.chains),
+                ));
+            }
         }
         if let Some(n) = &self.neighbourhood {
             o.neighbourhood = Neighbourhood::parse(n.get_ref()).ok_or_else(|| {

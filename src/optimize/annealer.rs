@@ -1,6 +1,23 @@
-//! The paper's Algorithm 1 (MODEL.md §6), one candidate per [`Annealer::step`] so a caller can
-//! pause, snapshot or stop between candidates. Timing never touches the random stream: the
-//! same scenario, seed, operator and warm start give the same archive.
+//! The annealer (MODEL.md §6): one or several chains ([`Chain`]) that together spend the
+//! scenario's budget (`total_levels × inner_iterations` candidates) and feed one shared
+//! archive. Each [`Annealer::step`] does a bounded amount of work (one start-up evaluation per
+//! pending sample, or one candidate per chain), so a caller can pause, snapshot or stop
+//! between steps. Timing never touches a random stream: the same scenario, seed, chain count,
+//! operator and warm start give the same archive, whatever the number of threads.
+//!
+//! **One chain** (`optimizer.chains = 1`) is the paper's Algorithm 1 exactly as coopnav has
+//! always run it: one random stream for start-up and annealing, the Metropolis draw taken
+//! only for a feasible candidate that does not enter the archive.
+//!
+//! **Several chains** (the default): in every temperature level the `inner_iterations`
+//! candidates are shared out over the chains (chain c does `inner / C`, one more when
+//! `c < inner % C`), in rounds of one candidate per chain. Within a round every chain reads
+//! the archive as it was at the start of the round; after the round their offers are inserted
+//! in chain order. At the end of a level every chain restarts from an archive member (see
+//! [`Restart`]) drawn with its own stream, in chain order. Chain c anneals its own weighting
+//! of the three normalised objectives ([`direction`]), so the chains pull towards different
+//! parts of the front. Its step draws the Metropolis number first and analyses the covariance
+//! only when the outcome depends on feasibility (*lazy constraint*, [`StepOrder::DrawFirst`]).
 //!
 //! Start-up (documented deviation: the paper redraws random designs until one is feasible,
 //! which almost never happens here):
@@ -13,29 +30,38 @@
 //!    `1 + (available enrichments) / 10` per round, and it is evaluated again. Every
 //!    enrichment strictly increases the richness (levels, bits on, fewer filters), so the
 //!    repair ends, at the latest at a design with everything on and one filter, which has
-//!    the richest design's covariance and is feasible.
+//!    the richest design's covariance and is feasible. With one chain the samples are drawn
+//!    one after the other from the run's stream; with several, each sample has its own
+//!    stream and they are repaired in parallel.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
-//! 4. The samples (and the warm-start designs) are offered to the archive; the current design
-//!    is the first sample, or a random archive member when warm-started.
+//! 4. The warm-start designs and the samples are offered to the archive. With one chain the
+//!    current design is the first sample, or a random archive member when warm-started; with
+//!    several, each chain starts as after a level.
 
 use super::Solution;
 use super::archive::Archive;
+pub use super::chain::Stats;
+use super::chain::{Chain, Outcome, StepContext, StepOrder, stream};
 use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::hypervolume::hypervolume;
-use super::neighbourhood::neighbour;
 use super::reference::reference_point;
 use super::store::{DEFAULT_STORE_BYTES, Store};
 use crate::eval::{Evaluation, Evaluator};
 use crate::model::{Design, Neighbourhood, Scenario};
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
 
 /// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
 const MAX_LEVELS: usize = 1_000_000;
+/// First stream number of the start-up samples of a multi-chain run (chains use 1..=C).
+const SAMPLE_STREAMS: u64 = 1 << 32;
 
-/// Why a run cannot start.
+/// Why a run cannot start or go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AnnealError {
     /// Even the richest design misses a requirement: no design is feasible.
@@ -44,6 +70,12 @@ pub enum AnnealError {
         /// The richest design's worst ratio per baseline (> 1 means missed).
         worst_ratio: Vec<f64>,
     },
+    /// A chain (or a start-up sample) panicked; the run is over.
+    #[error("chain {} panicked: {message}", .chain + 1)]
+    ChainPanicked { chain: usize, message: String },
+    /// The thread pool could not be built.
+    #[error("cannot start the optimizer's threads: {0}")]
+    Threads(String),
 }
 
 fn fmt_ratios(r: &[f64]) -> String {
@@ -54,37 +86,149 @@ fn fmt_ratios(r: &[f64]) -> String {
         .join(", ")
 }
 
-/// Counters of a run.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Stats {
-    /// Every evaluation, start-up included.
-    pub evaluations: u64,
-    /// Candidates of the annealing loop.
+/// How to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AnnealOptions {
+    pub seed: u64,
+    pub neighbourhood: Neighbourhood,
+    /// Worker threads (0: every core). Never changes the result.
+    pub threads: usize,
+    /// Multi-chain runs: analyse the covariance only when the step's outcome depends on it
+    /// (default). `false` analyses every candidate (the store then holds every candidate);
+    /// the archive is the same either way.
+    pub lazy: bool,
+}
+
+impl AnnealOptions {
+    /// Seed and operator; every core, lazy constraint.
+    pub fn new(seed: u64, neighbourhood: Neighbourhood) -> Self {
+        Self {
+            seed,
+            neighbourhood,
+            threads: 0,
+            lazy: true,
+        }
+    }
+}
+
+/// Where a run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Drawing and repairing the start-up samples.
+    Sampling,
+    /// The temperature schedule.
+    Annealing,
+    /// The schedule has ended (or a chain failed).
+    Finished,
+}
+
+/// Progress of a run, for displays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub phase: Phase,
+    /// Feasible start-up samples found, of `samples_wanted`.
+    pub samples_found: usize,
+    pub samples_wanted: usize,
+    /// Temperature levels completed, of `total_levels`.
+    pub level: usize,
+    pub total_levels: usize,
+    pub temperature: f64,
+    /// Candidates so far, of `total_candidates`.
     pub candidates: u64,
-    /// Feasible candidates.
-    pub feasible: u64,
-    /// Accepted candidates (entered the archive, or passed the Metropolis test).
-    pub accepted: u64,
-    /// Candidates that entered the archive.
-    pub insertions: u64,
-    /// Candidates whose decoded design equals the current one.
-    pub unchanged: u64,
+    pub total_candidates: u64,
+    /// Covariance analyses so far (start-up included).
+    pub evaluations: u64,
+    /// Archive members.
+    pub archive: usize,
 }
 
-impl Stats {
-    /// Feasible candidates / candidates (0 before the first).
-    pub fn feasible_rate(&self) -> f64 {
-        ratio(self.feasible, self.candidates)
-    }
-
-    /// Accepted candidates / candidates (0 before the first).
-    pub fn acceptance_rate(&self) -> f64 {
-        ratio(self.accepted, self.candidates)
-    }
+/// Which archive member a chain restarts from at the end of a level (several chains).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Restart {
+    /// A uniformly random member (the paper's rule).
+    Random,
+    /// The member of lowest energy for the chain's own weighting.
+    Best,
 }
 
-fn ratio(a: u64, b: u64) -> f64 {
-    if b == 0 { 0.0 } else { a as f64 / b as f64 }
+/// The energy direction of chain `c` of `count`: chain 0 weighs the three normalised
+/// objectives equally (the paper's energy); the others are spread over the simplex by the
+/// R2 low-discrepancy sequence, with every weight at least `FLOOR` of the total. The
+/// components sum to 3.
+pub fn direction(c: usize, count: usize) -> [f64; 3] {
+    const FLOOR: f64 = 0.05;
+    if c == 0 || count <= 1 {
+        return [1.0; 3];
+    }
+    // R2 sequence (plastic number), mapped to the simplex by the square-root rule.
+    let u1 = (0.5 + c as f64 * 0.754_877_666_246_692_7).fract();
+    let u2 = (0.5 + c as f64 * 0.569_840_290_998_053_3).fract();
+    let s = u1.sqrt();
+    let x = [1.0 - s, s * (1.0 - u2), s * u2];
+    let mut d = [0.0; 3];
+    for k in 0..3 {
+        d[k] = 3.0 * (FLOOR + (1.0 - 3.0 * FLOOR) * x[k]);
+    }
+    d
+}
+
+/// A start-up slot: draws random genomes and repairs them until it has `wanted` feasible ones.
+#[derive(Debug, Clone, PartialEq)]
+struct Slot {
+    rng: ChaCha8Rng,
+    wanted: usize,
+    /// The raw genome being repaired.
+    genome: Option<Vec<u8>>,
+    found: Vec<(Vec<u8>, Evaluation)>,
+}
+
+impl Slot {
+    fn done(&self) -> bool {
+        self.found.len() >= self.wanted
+    }
+
+    /// One evaluation of the repair (two when the repair runs out of enrichments); returns
+    /// what was evaluated, for the store.
+    fn repair_step(
+        &mut self,
+        scenario: &Scenario,
+        encoding: &Encoding,
+        evaluate: &mut dyn FnMut(&Design) -> Evaluation,
+    ) -> Vec<(Vec<u8>, Evaluation)> {
+        let mut genome = match self.genome.take() {
+            Some(g) => g,
+            None => encoding.random(&mut self.rng),
+        };
+        let design = encoding.decode(&genome);
+        let evaluation = evaluate(&design);
+        let canonical = encoding.encode(&design);
+        let mut out = vec![(canonical.clone(), evaluation.clone())];
+        if evaluation.feasible() {
+            self.found.push((canonical, evaluation));
+            return out;
+        }
+        // Enrich the raw genome (not the canonical one): a UWB presence bit set while the
+        // common level is still 0 must survive until the level is raised.
+        let mut moves = enrichments(encoding, &genome);
+        if moves.is_empty() {
+            // Everything on and one filter per baseline: the richest design's covariance,
+            // which was checked feasible; reached only if the evaluator disagrees.
+            let design = Design::richest(scenario);
+            let evaluation = evaluate(&design);
+            let canonical = encoding.encode(&design);
+            out.push((canonical.clone(), evaluation.clone()));
+            self.found.push((canonical, evaluation));
+            return out;
+        }
+        let rounds = 1 + moves.len() / 10;
+        for _ in 0..rounds.min(moves.len()) {
+            let k = self.rng.random_range(0..moves.len());
+            let m = moves.swap_remove(k);
+            apply_enrichment(encoding, &mut genome, m);
+        }
+        self.genome = Some(genome);
+        out
+    }
 }
 
 /// One run of the annealer.
@@ -92,35 +236,82 @@ fn ratio(a: u64, b: u64) -> f64 {
 pub struct Annealer {
     scenario: Scenario,
     encoding: Encoding,
-    evaluator: SplitEvaluator,
-    rng: ChaCha8Rng,
+    weights: Vec<f64>,
     neighbourhood: Neighbourhood,
+    order: StepOrder,
+    restart: Restart,
+    pool: rayon::ThreadPool,
+    /// The evaluator of a one-chain run (baselines in parallel).
+    single: SplitEvaluator,
+    /// One evaluator per pool thread (several chains).
+    per_thread: Vec<Mutex<Evaluator>>,
     store: Store,
     archive: Archive<Solution>,
-    current: Vec<u8>,
-    current_canonical: Vec<u8>,
-    current_energy: f64,
+    seed: u64,
+    chain_count: usize,
+    slots: Vec<Slot>,
+    warm: Vec<(Vec<u8>, Evaluation)>,
+    warm_given: bool,
+    chains: Vec<Chain>,
     energy_weights: [f64; 3],
     temperature: f64,
     level: usize,
     total_levels: usize,
-    inner: usize,
-    finished: bool,
+    round: usize,
+    phase: Phase,
     stats: Stats,
     reference_point: [f64; 3],
 }
 
+/// Runs `f` on every item in parallel; a panic becomes `Err((index, message))` of the first
+/// item (in item order) that panicked, after every item has run.
+fn par_guarded<T: Send, R: Send>(
+    pool: &rayon::ThreadPool,
+    items: &mut [T],
+    f: impl Fn(usize, &mut T) -> R + Sync,
+) -> Result<Vec<R>, (usize, String)> {
+    let results: Vec<Result<R, String>> = pool.install(|| {
+        items
+            .par_iter_mut()
+            .enumerate()
+            .map(|(k, t)| catch_unwind(AssertUnwindSafe(|| f(k, t))).map_err(panic_message))
+            .collect()
+    });
+    let mut out = Vec::with_capacity(results.len());
+    for (k, r) in results.into_iter().enumerate() {
+        out.push(r.map_err(|m| (k, m))?);
+    }
+    Ok(out)
+}
+
+/// The text of a panic payload.
+pub fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// Evaluates on the evaluator of the current pool thread.
+fn evaluate_on_thread(evaluators: &[Mutex<Evaluator>], design: &Design) -> Evaluation {
+    let k = rayon::current_thread_index().unwrap_or(0) % evaluators.len().max(1);
+    // A poisoned evaluator only means an earlier step panicked; its caches are exact.
+    let mut e = match evaluators[k].lock() {
+        Ok(g) => g,
+        Err(p) => p.into_inner(),
+    };
+    e.evaluate(design)
+}
+
 impl Annealer {
-    /// Starts a run (start-up steps 1 to 4 of the module documentation).
-    pub fn new(
-        scenario: &Scenario,
-        seed: u64,
-        neighbourhood: Neighbourhood,
-    ) -> Result<Self, AnnealError> {
+    /// Starts a run (start-up step 1; the samples are drawn by the first steps).
+    pub fn new(scenario: &Scenario, options: AnnealOptions) -> Result<Self, AnnealError> {
         Self::warm_started(
             scenario,
-            seed,
-            neighbourhood,
+            options,
             &[],
             Store::new(scenario, DEFAULT_STORE_BYTES),
         )
@@ -130,80 +321,238 @@ impl Annealer {
     /// `scenario`) and which records into `store` (retargeted to `scenario` by the caller).
     pub fn warm_started(
         scenario: &Scenario,
-        seed: u64,
-        neighbourhood: Neighbourhood,
+        options: AnnealOptions,
         warm_start: &[Design],
         store: Store,
     ) -> Result<Self, AnnealError> {
         check_satisfiable(scenario)?;
-        let evaluator = SplitEvaluator::new(scenario);
         let settings = &scenario.optimizer;
         let total_levels = count_levels(
             settings.initial_temperature,
             settings.min_temperature,
             settings.cooling,
         );
-        let encoding = Encoding::new(scenario);
+        let threads = if options.threads == 0 {
+            std::thread::available_parallelism().map_or(1, usize::from)
+        } else {
+            options.threads
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|k| format!("coopnav-anneal-{k}"))
+            .build()
+            .map_err(|e| AnnealError::Threads(e.to_string()))?;
+        let chain_count = settings.chains.max(1);
+        let count = settings.normalization_samples.max(1);
+        let seed = options.seed;
+        let slots = if chain_count == 1 {
+            vec![Slot {
+                rng: stream(seed, 0),
+                wanted: count,
+                genome: None,
+                found: Vec::new(),
+            }]
+        } else {
+            (0..count)
+                .map(|k| Slot {
+                    rng: stream(seed, SAMPLE_STREAMS + k as u64),
+                    wanted: 1,
+                    genome: None,
+                    found: Vec::new(),
+                })
+                .collect()
+        };
+        let per_thread = if chain_count == 1 {
+            Vec::new()
+        } else {
+            (0..pool.current_num_threads())
+                .map(|_| Mutex::new(Evaluator::new(scenario)))
+                .collect()
+        };
         let mut a = Self {
             scenario: scenario.clone(),
-            encoding,
-            evaluator,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            neighbourhood,
+            encoding: Encoding::new(scenario),
+            weights: scenario.normalized_weights(),
+            neighbourhood: options.neighbourhood,
+            order: if chain_count == 1 {
+                StepOrder::Paper
+            } else {
+                StepOrder::DrawFirst { lazy: options.lazy }
+            },
+            restart: Restart::Best,
+            pool,
+            single: SplitEvaluator::new(scenario),
+            per_thread,
             store,
             archive: Archive::new(),
-            current: Vec::new(),
-            current_canonical: Vec::new(),
-            current_energy: 0.0,
+            seed,
+            chain_count,
+            slots,
+            warm: Vec::new(),
+            warm_given: !warm_start.is_empty(),
+            chains: Vec::new(),
             energy_weights: [1.0; 3],
             temperature: settings.initial_temperature,
             level: 0,
             total_levels,
-            inner: 0,
-            finished: total_levels == 0,
+            round: 0,
+            phase: Phase::Sampling,
             stats: Stats {
                 evaluations: 1,
                 ..Stats::default()
             },
             reference_point: reference_point(scenario),
         };
-        let mut warm = Vec::new();
         for d in warm_start {
             if d.sc.n() != scenario.n() || d.topologies.len() != scenario.baselines.len() {
                 continue;
             }
             let genome = a.encoding.encode(d);
-            let (canonical, evaluation) = a.evaluate(&genome);
-            warm.push((canonical, evaluation));
+            let design = a.encoding.decode(&genome);
+            let single = &mut a.single;
+            let evaluation = a.pool.install(|| single.evaluate(&design));
+            let canonical = a.encoding.encode(&design);
+            a.record(&canonical, &evaluation);
+            a.warm.push((canonical, evaluation));
         }
-        let count = settings.normalization_samples.max(1);
-        let mut samples = Vec::with_capacity(count);
-        for _ in 0..count {
-            samples.push(a.random_feasible());
-        }
-        a.energy_weights = energy_weights(&samples);
-        for (g, e) in warm.into_iter().chain(samples.iter().cloned()) {
-            a.offer(g, e);
-        }
-        let (genome, evaluation) = if !warm_start.is_empty() && !a.archive.is_empty() {
-            let k = a.rng.random_range(0..a.archive.len());
-            let m = &a.archive.members()[k].item;
-            (m.genome.clone(), m.evaluation.clone())
-        } else {
-            samples.swap_remove(0)
-        };
-        a.set_current(genome, &evaluation);
         Ok(a)
     }
 
-    /// Evaluates a genome, records it in the store; returns the canonical genome.
-    fn evaluate(&mut self, genome: &[u8]) -> (Vec<u8>, Evaluation) {
-        let design = self.encoding.decode(genome);
-        let evaluation = self.evaluator.evaluate(&design);
+    /// Chooses the restart rule of a multi-chain run (default [`Restart::Best`]).
+    pub fn set_restart(&mut self, restart: Restart) {
+        self.restart = restart;
+    }
+
+    fn record(&mut self, canonical: &[u8], evaluation: &Evaluation) {
         self.stats.evaluations += 1;
-        let canonical = self.encoding.encode(&design);
-        self.store.record(&canonical, &evaluation);
-        (canonical, evaluation)
+        self.store.record(canonical, evaluation);
+    }
+
+    /// One step: one repair evaluation of every pending start-up sample, or one candidate of
+    /// every chain that still has candidates in this level. `Ok(false)` once the schedule has
+    /// ended; an error when a chain panicked (the run is then over).
+    pub fn step(&mut self) -> Result<bool, AnnealError> {
+        match self.phase {
+            Phase::Finished => Ok(false),
+            Phase::Sampling => {
+                self.sample_step()?;
+                Ok(true)
+            }
+            Phase::Annealing => {
+                self.anneal_step()?;
+                Ok(true)
+            }
+        }
+    }
+
+    /// Runs the schedule to its end.
+    pub fn run(&mut self) -> Result<(), AnnealError> {
+        while self.step()? {}
+        Ok(())
+    }
+
+    fn fail(&mut self, chain: usize, message: String) -> AnnealError {
+        self.phase = Phase::Finished;
+        AnnealError::ChainPanicked { chain, message }
+    }
+
+    fn sample_step(&mut self) -> Result<(), AnnealError> {
+        let (scenario, encoding) = (&self.scenario, &self.encoding);
+        let results = if self.chain_count == 1 {
+            let (single, slots) = (&mut self.single, &mut self.slots);
+            let r = self.pool.install(|| {
+                catch_unwind(AssertUnwindSafe(|| {
+                    slots[0].repair_step(scenario, encoding, &mut |d| single.evaluate(d))
+                }))
+            });
+            match r {
+                Ok(v) => vec![v],
+                Err(p) => return Err(self.fail(0, panic_message(p))),
+            }
+        } else {
+            let per_thread = &self.per_thread;
+            let r = par_guarded(&self.pool, &mut self.slots, |_, slot| {
+                if slot.done() {
+                    Vec::new()
+                } else {
+                    slot.repair_step(scenario, encoding, &mut |d| {
+                        evaluate_on_thread(per_thread, d)
+                    })
+                }
+            });
+            match r {
+                Ok(v) => v,
+                Err((k, m)) => return Err(self.fail(k, m)),
+            }
+        };
+        for (canonical, evaluation) in results.iter().flatten() {
+            self.record(canonical, evaluation);
+        }
+        if self.slots.iter().all(Slot::done) {
+            self.finish_startup();
+        }
+        Ok(())
+    }
+
+    /// Start-up steps 3 and 4: energy weights, archive, chains.
+    fn finish_startup(&mut self) {
+        let mut samples: Vec<(Vec<u8>, Evaluation)> = Vec::new();
+        for s in &mut self.slots {
+            samples.append(&mut s.found);
+        }
+        self.energy_weights = energy_weights(&samples);
+        let warm = std::mem::take(&mut self.warm);
+        for (g, e) in warm.into_iter().chain(samples.iter().cloned()) {
+            self.offer(g, e);
+        }
+        let w = self.energy_weights;
+        if self.chain_count == 1 {
+            let mut rng = self.slots.swap_remove(0).rng;
+            let (genome, obj) = if self.warm_given && !self.archive.is_empty() {
+                let k = rng.random_range(0..self.archive.len());
+                let m = &self.archive.members()[k];
+                (m.item.genome.clone(), m.objectives)
+            } else {
+                let (g, e) = samples.swap_remove(0);
+                (g, e.objectives())
+            };
+            let mut chain = Chain {
+                index: 0,
+                factors: w,
+                genome: Vec::new(),
+                canonical: Vec::new(),
+                energy: 0.0,
+                rng,
+                stats: Stats::default(),
+            };
+            chain.set_current(&self.encoding, genome, obj);
+            self.chains = vec![chain];
+        } else {
+            let first = &samples[0];
+            self.chains = (0..self.chain_count)
+                .map(|c| {
+                    let d = direction(c, self.chain_count);
+                    let mut chain = Chain {
+                        index: c,
+                        factors: [d[0] * w[0], d[1] * w[1], d[2] * w[2]],
+                        genome: Vec::new(),
+                        canonical: Vec::new(),
+                        energy: 0.0,
+                        rng: stream(self.seed, 1 + c as u64),
+                        stats: Stats::default(),
+                    };
+                    chain.set_current(&self.encoding, first.0.clone(), first.1.objectives());
+                    chain
+                })
+                .collect();
+            self.restart_chains();
+        }
+        self.slots.clear();
+        self.phase = if self.total_levels == 0 {
+            Phase::Finished
+        } else {
+            Phase::Annealing
+        };
     }
 
     /// Offers an evaluated (canonical) genome to the archive.
@@ -224,126 +573,138 @@ impl Annealer {
             .entered()
     }
 
-    fn set_current(&mut self, genome: Vec<u8>, evaluation: &Evaluation) {
-        self.current_canonical = self.encoding.canonical(&genome);
-        self.current = genome;
-        self.current_energy = self.energy(evaluation.objectives());
+    /// Candidates chain `c` does per level.
+    fn quota(&self, c: usize) -> usize {
+        let inner = self.scenario.optimizer.inner_iterations.max(1);
+        inner / self.chain_count + usize::from(c < inner % self.chain_count)
     }
 
-    fn energy(&self, obj: [f64; 3]) -> f64 {
-        (0..3).map(|k| self.energy_weights[k] * obj[k]).sum()
-    }
-
-    /// A random feasible design by random draw and repair.
-    fn random_feasible(&mut self) -> (Vec<u8>, Evaluation) {
-        let mut genome = self.encoding.random(&mut self.rng);
-        loop {
-            let (canonical, evaluation) = self.evaluate(&genome);
-            if evaluation.feasible() {
-                return (canonical, evaluation);
+    fn anneal_step(&mut self) -> Result<(), AnnealError> {
+        let round = self.round;
+        let quotas: Vec<usize> = (0..self.chain_count).map(|c| self.quota(c)).collect();
+        let ctx = StepContext {
+            scenario: &self.scenario,
+            encoding: &self.encoding,
+            weights: &self.weights,
+            archive: &self.archive,
+            temperature: self.temperature,
+            neighbourhood: self.neighbourhood,
+            order: self.order,
+        };
+        let outcomes: Vec<Option<Outcome>> = if self.chain_count == 1 {
+            let (single, chain) = (&mut self.single, &mut self.chains[0]);
+            let r = self.pool.install(|| {
+                catch_unwind(AssertUnwindSafe(|| {
+                    chain.propose(&ctx, &mut |d| single.evaluate(d))
+                }))
+            });
+            match r {
+                Ok(o) => vec![Some(o)],
+                Err(p) => return Err(self.fail(0, panic_message(p))),
             }
-            // Enrich the raw genome (not the canonical one): a UWB presence bit set while the
-            // common level is still 0 must survive until the level is raised.
-            let moves = enrichments(&self.encoding, &genome);
-            if moves.is_empty() {
-                // Everything on and one filter per baseline: the richest design's covariance,
-                // which was checked feasible; reached only if the evaluator disagrees.
-                let design = Design::richest(&self.scenario);
-                let g = self.encoding.encode(&design);
-                return self.evaluate(&g);
+        } else {
+            let per_thread = &self.per_thread;
+            let r = par_guarded(&self.pool, &mut self.chains, |c, chain| {
+                (round < quotas[c])
+                    .then(|| chain.propose(&ctx, &mut |d| evaluate_on_thread(per_thread, d)))
+            });
+            match r {
+                Ok(v) => v,
+                Err((k, m)) => return Err(self.fail(k, m)),
             }
-            let rounds = 1 + moves.len() / 10;
-            let mut moves = moves;
-            for _ in 0..rounds.min(moves.len()) {
-                let k = self.rng.random_range(0..moves.len());
-                let m = moves.swap_remove(k);
-                apply_enrichment(&self.encoding, &mut genome, m);
+        };
+        for (c, o) in outcomes.into_iter().enumerate() {
+            let Some(o) = o else { continue };
+            self.stats.add(&o.stats);
+            if let Some((canonical, evaluation)) = &o.evaluated {
+                self.store.record(canonical, evaluation);
             }
-        }
-    }
-
-    /// One candidate of the annealing loop; false once the schedule has ended.
-    pub fn step(&mut self) -> bool {
-        if self.finished {
-            return false;
-        }
-        let candidate = neighbour(
-            self.neighbourhood,
-            &self.encoding,
-            &self.current,
-            self.scenario.optimizer.p_nbhd,
-            &mut self.rng,
-        );
-        let design = self.encoding.decode(&candidate);
-        let evaluation = self.evaluator.evaluate(&design);
-        self.stats.evaluations += 1;
-        self.stats.candidates += 1;
-        let canonical = self.encoding.encode(&design);
-        self.store.record(&canonical, &evaluation);
-        if canonical == self.current_canonical {
-            self.stats.unchanged += 1;
-        }
-        if evaluation.feasible() {
-            self.stats.feasible += 1;
-            let obj = evaluation.objectives();
-            let e_new = self.energy(obj);
-            let entered = self
-                .archive
-                .insert(
-                    obj,
-                    true,
-                    Solution {
-                        genome: candidate.clone(),
-                        design,
-                        evaluation,
-                    },
-                )
-                .entered();
-            let accept = if entered {
-                self.stats.insertions += 1;
-                true
-            } else {
-                let delta: f64 = self.rng.random();
-                delta < (-(e_new - self.current_energy) / self.temperature).exp()
-            };
-            if accept {
-                self.stats.accepted += 1;
-                self.current = candidate;
-                self.current_canonical = canonical;
-                self.current_energy = e_new;
+            if let Some(sol) = o.offer {
+                let obj = sol.evaluation.objectives();
+                if self.archive.insert(obj, true, sol).entered() {
+                    self.stats.insertions += 1;
+                    self.chains[c].stats.insertions += 1;
+                }
             }
         }
-        self.inner += 1;
-        if self.inner >= self.scenario.optimizer.inner_iterations.max(1) {
+        self.round += 1;
+        if self.round >= quotas[0] {
             self.cool();
         }
-        true
+        Ok(())
     }
 
     fn cool(&mut self) {
-        self.inner = 0;
+        self.round = 0;
         self.level += 1;
         self.temperature *= self.scenario.optimizer.cooling;
         if self.level >= self.total_levels {
-            self.finished = true;
+            self.phase = Phase::Finished;
             return;
         }
-        if !self.archive.is_empty() {
-            let k = self.rng.random_range(0..self.archive.len());
-            let m = &self.archive.members()[k].item;
-            let (g, e) = (m.genome.clone(), m.evaluation.clone());
-            self.set_current(g, &e);
+        self.restart_chains();
+    }
+
+    /// Every chain restarts from an archive member, in chain order, each with its own stream.
+    fn restart_chains(&mut self) {
+        if self.archive.is_empty() {
+            return;
+        }
+        let rule = if self.chain_count == 1 {
+            Restart::Random
+        } else {
+            self.restart
+        };
+        for chain in &mut self.chains {
+            let members = self.archive.members();
+            let k = match rule {
+                Restart::Random => chain.rng.random_range(0..members.len()),
+                Restart::Best => {
+                    let mut best = 0;
+                    for (j, m) in members.iter().enumerate() {
+                        if chain.energy_of(m.objectives) < chain.energy_of(members[best].objectives)
+                        {
+                            best = j;
+                        }
+                    }
+                    best
+                }
+            };
+            let m = &members[k];
+            chain.set_current(&self.encoding, m.item.genome.clone(), m.objectives);
         }
     }
 
-    /// Runs the schedule to its end.
-    pub fn run(&mut self) {
-        while self.step() {}
+    /// The schedule has ended (T < min_temperature), or a chain failed.
+    pub fn finished(&self) -> bool {
+        self.phase == Phase::Finished
     }
 
-    /// The schedule has ended (T < min_temperature).
-    pub fn finished(&self) -> bool {
-        self.finished
+    /// Where the run is.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Progress for displays.
+    pub fn progress(&self) -> Progress {
+        let found = self.slots.iter().map(|s| s.found.len()).sum::<usize>();
+        let wanted = self.scenario.optimizer.normalization_samples.max(1);
+        Progress {
+            phase: self.phase,
+            samples_found: if self.phase == Phase::Sampling {
+                found
+            } else {
+                wanted
+            },
+            samples_wanted: wanted,
+            level: self.level,
+            total_levels: self.total_levels,
+            temperature: self.temperature,
+            candidates: self.stats.candidates,
+            total_candidates: self.total_candidates(),
+            evaluations: self.stats.evaluations,
+            archive: self.archive.len(),
+        }
     }
 
     /// The current temperature.
@@ -366,9 +727,24 @@ impl Annealer {
         (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64
     }
 
-    /// The counters.
+    /// The counters (all chains).
     pub fn stats(&self) -> Stats {
         self.stats
+    }
+
+    /// The chains (empty during start-up).
+    pub fn chains(&self) -> &[Chain] {
+        &self.chains
+    }
+
+    /// Number of chains of the run.
+    pub fn chain_count(&self) -> usize {
+        self.chain_count
+    }
+
+    /// Threads of the run's pool.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
     }
 
     /// The archive.
@@ -544,10 +920,15 @@ mod tests {
         s2.optimizer.initial_temperature = 1.0;
         s2.optimizer.min_temperature = 1.0;
         s2.optimizer.inner_iterations = 5;
-        let mut a = match Annealer::new(&s2, 7, Neighbourhood::Adaptive) {
+        let mut a = match Annealer::new(&s2, AnnealOptions::new(7, Neighbourhood::Adaptive)) {
             Ok(a) => a,
             Err(e) => panic!("{e}"),
         };
+        assert_eq!(a.phase(), Phase::Sampling);
+        assert!(a.archive().is_empty());
+        while a.phase() == Phase::Sampling {
+            assert_eq!(a.step(), Ok(true));
+        }
         assert!(!a.archive().is_empty());
         assert!(
             a.archive()
@@ -555,16 +936,48 @@ mod tests {
                 .iter()
                 .all(|m| m.item.evaluation.feasible())
         );
-        a.run();
+        assert_eq!(a.run(), Ok(()));
         assert!(a.finished());
         assert_eq!(a.stats().candidates, 5);
+    }
+
+    #[test]
+    fn a_panicking_item_is_reported_after_all_items_ran() {
+        let pool = match rayon::ThreadPoolBuilder::new().num_threads(2).build() {
+            Ok(p) => p,
+            Err(e) => panic!("{e}"),
+        };
+        let mut items = vec![0u32; 6];
+        let r = par_guarded(&pool, &mut items, |k, x| {
+            *x += 1;
+            assert!(k != 3 && k != 4, "item {k} fails");
+            k
+        });
+        assert_eq!(r, Err((3, "item 3 fails".to_string())));
+        assert_eq!(items, vec![1; 6]);
+        let ok = par_guarded(&pool, &mut items, |k, _| 2 * k);
+        assert_eq!(ok, Ok(vec![0, 2, 4, 6, 8, 10]));
+    }
+
+    #[test]
+    fn directions_are_spread_and_sum_to_three() {
+        assert_eq!(direction(0, 8), [1.0; 3]);
+        let ds: Vec<[f64; 3]> = (0..8).map(|c| direction(c, 8)).collect();
+        for d in &ds {
+            assert!((d.iter().sum::<f64>() - 3.0).abs() < 1e-12);
+            assert!(d.iter().all(|&x| x >= 3.0 * 0.05 - 1e-12));
+        }
+        // Every objective is the heaviest of some chain.
+        for k in 0..3 {
+            assert!(ds.iter().any(|d| (0..3).all(|j| j == k || d[k] > d[j])));
+        }
     }
 
     #[test]
     fn impossible_requirement_is_reported() {
         let mut s = Scenario::paper();
         s.baselines[1].requirement = [1e-6; 6];
-        match Annealer::new(&s, 1, Neighbourhood::Paper) {
+        match Annealer::new(&s, AnnealOptions::new(1, Neighbourhood::Paper)) {
             Err(AnnealError::Infeasible { worst_ratio }) => {
                 assert_eq!(worst_ratio.len(), 2);
                 assert!(worst_ratio[1] > 1.0);

@@ -92,6 +92,16 @@ impl<T> Archive<T> {
         Insertion::Entered { removed }
     }
 
+    /// Whether a feasible candidate with these objectives would enter: finite, not dominated
+    /// by a member and not equal to one. Exactly the test [`Archive::insert`] applies.
+    pub fn would_enter(&self, objectives: [f64; 3]) -> bool {
+        objectives.iter().all(|x| x.is_finite())
+            && self.members.iter().all(|m| {
+                !same_objectives(&m.objectives, &objectives)
+                    && !dominates(&m.objectives, &objectives)
+            })
+    }
+
     /// The members.
     pub fn members(&self) -> &[Member<T>] {
         &self.members
@@ -133,6 +143,11 @@ mod tests {
         );
         assert!(a.insert([5.0, 0.5, 2.0], true, 5).entered());
         assert_eq!(a.len(), 2);
+        assert!(!a.would_enter([5.0, 0.5, 2.0]));
+        assert!(!a.would_enter([6.0, 0.5, 2.0]));
+        assert!(!a.would_enter([0.0, f64::NAN, 0.0]));
+        assert!(a.would_enter([4.0, 0.5, 2.0]));
+        assert!(a.would_enter([9.0, 0.1, 9.0]));
     }
 
     #[test]

@@ -4,11 +4,13 @@
 //! - [`neighbourhood`]: the paper's operator and coopnav's default `Adaptive` one;
 //! - [`archive`]: the Pareto archive (feasible, non-dominated, one per objective vector);
 //! - [`hypervolume`]: exact 3-objective hypervolume; [`reference`]: the reference point;
-//! - [`annealer`]: Algorithm 1, one candidate per step; [`evaluation`]: baselines in parallel;
+//! - [`annealer`]: Algorithm 1 with one or several chains; [`chain`]: one chain as a value;
+//! - [`evaluation`]: baselines in parallel (one-chain runs);
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
 pub mod annealer;
 pub mod archive;
+pub mod chain;
 pub mod encoding;
 pub mod evaluation;
 pub mod hypervolume;
@@ -16,8 +18,11 @@ pub mod neighbourhood;
 pub mod reference;
 pub mod store;
 
-pub use annealer::{AnnealError, Annealer, Stats, check_satisfiable};
+pub use annealer::{
+    AnnealError, AnnealOptions, Annealer, Phase, Progress, Restart, Stats, check_satisfiable,
+};
 pub use archive::{Archive, Insertion};
+pub use chain::Chain;
 pub use encoding::Encoding;
 pub use hypervolume::hypervolume;
 pub use reference::reference_point;

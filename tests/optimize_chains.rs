@@ -1,0 +1,185 @@
+//! Several annealing chains: the archive depends on the seed and the chain count only (not on
+//! the thread count), the lazy constraint changes the work but not the result, and one chain
+//! is exactly the single-chain annealer coopnav ran before chains existed.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
+
+mod common;
+
+use coopnav::model::{Design, Neighbourhood, Scenario};
+use coopnav::optimize::{AnnealOptions, Annealer, Chain, Encoding, Phase, Stats};
+use std::fmt::Write as _;
+
+struct Outcome {
+    archive: Vec<(Design, [f64; 3])>,
+    chains: Vec<Chain>,
+    stats: Stats,
+}
+
+fn anneal(s: &Scenario, seed: u64, nb: Neighbourhood, threads: usize, lazy: bool) -> Outcome {
+    let options = AnnealOptions {
+        threads,
+        lazy,
+        ..AnnealOptions::new(seed, nb)
+    };
+    let mut a = Annealer::new(s, options).unwrap();
+    assert_eq!(a.threads(), threads);
+    a.run().unwrap();
+    assert!(a.finished());
+    Outcome {
+        archive: a
+            .archive()
+            .members()
+            .iter()
+            .map(|m| (m.item.design.clone(), m.objectives))
+            .collect(),
+        chains: a.chains().to_vec(),
+        stats: a.stats(),
+    }
+}
+
+fn with_chains(mut s: Scenario, chains: usize) -> Scenario {
+    s.optimizer.chains = chains;
+    s
+}
+
+#[test]
+fn the_thread_count_does_not_change_anything() {
+    for chains in [3, 8] {
+        let s = with_chains(common::small_scenario(), chains);
+        let one = anneal(&s, 5, Neighbourhood::Adaptive, 1, true);
+        assert!(!one.archive.is_empty());
+        assert_eq!(one.chains.len(), chains);
+        for threads in [2, 3] {
+            let other = anneal(&s, 5, Neighbourhood::Adaptive, threads, true);
+            assert_eq!(
+                other.archive, one.archive,
+                "{chains} chains, {threads} threads"
+            );
+            assert_eq!(other.chains, one.chains);
+            assert_eq!(other.stats, one.stats);
+        }
+    }
+}
+
+#[test]
+fn chains_spend_the_scenario_budget() {
+    let s = with_chains(common::small_scenario(), 3);
+    let o = anneal(&s, 2, Neighbourhood::Adaptive, 2, true);
+    // 11 levels of 20 candidates, shared 7 + 7 + 6 per level.
+    assert_eq!(o.stats.candidates, 11 * 20);
+    let per_chain: Vec<u64> = o.chains.iter().map(|c| c.stats.candidates).collect();
+    assert_eq!(per_chain, vec![77, 77, 66]);
+    // Each chain has its own stream: no two chains end in the same random state.
+    assert!(o.chains[0].rng != o.chains[1].rng && o.chains[1].rng != o.chains[2].rng);
+}
+
+#[test]
+fn the_lazy_constraint_changes_the_work_not_the_result() {
+    let mut paper = with_chains(Scenario::paper(), 4);
+    paper.optimizer.inner_iterations = 8;
+    for s in [with_chains(common::small_scenario(), 4), paper] {
+        let lazy = anneal(&s, 3, Neighbourhood::Adaptive, 2, true);
+        let full = anneal(&s, 3, Neighbourhood::Adaptive, 2, false);
+        assert_eq!(lazy.archive, full.archive);
+        let strip = |c: &[Chain]| -> Vec<Chain> {
+            c.iter()
+                .map(|c| {
+                    let mut c = c.clone();
+                    c.stats = Stats::default();
+                    c
+                })
+                .collect()
+        };
+        assert_eq!(strip(&lazy.chains), strip(&full.chains));
+        assert_eq!(full.stats.skipped, 0);
+        assert!(lazy.stats.skipped > 0, "nothing was skipped");
+        assert_eq!(
+            lazy.stats.evaluations + lazy.stats.skipped,
+            full.stats.evaluations
+        );
+        assert_eq!(lazy.stats.accepted, full.stats.accepted);
+        assert_eq!(lazy.stats.insertions, full.stats.insertions);
+    }
+}
+
+#[test]
+fn progress_goes_through_the_phases() {
+    let s = with_chains(common::small_scenario(), 4);
+    let mut a = Annealer::new(&s, AnnealOptions::new(1, Neighbourhood::Adaptive)).unwrap();
+    let p = a.progress();
+    assert_eq!(p.phase, Phase::Sampling);
+    assert_eq!((p.samples_found, p.samples_wanted), (0, 5));
+    assert_eq!((p.level, p.total_levels), (0, 11));
+    assert_eq!(p.total_candidates, 220);
+    let mut seen_levels = Vec::new();
+    while a.step().unwrap() {
+        let p = a.progress();
+        assert!(p.samples_found <= p.samples_wanted);
+        if p.phase == Phase::Annealing && seen_levels.last() != Some(&p.level) {
+            seen_levels.push(p.level);
+        }
+    }
+    assert_eq!(seen_levels, (0..11).collect::<Vec<_>>());
+    let p = a.progress();
+    assert_eq!(p.phase, Phase::Finished);
+    assert_eq!((p.level, p.candidates), (11, 220));
+    assert_eq!(p.samples_found, 5);
+}
+
+/// The archives of the one-chain annealer, recorded (`tests/data/one-chain-archives.txt`)
+/// with coopnav before chains existed (commit 4775fda).
+fn one_chain_record() -> String {
+    let mut out = String::new();
+    let mut paper = Scenario::paper();
+    paper.optimizer.inner_iterations = 10;
+    for (name, s) in [
+        ("small", common::small_scenario()),
+        ("paper-inner10", paper),
+    ] {
+        let s = with_chains(s, 1);
+        let enc = Encoding::new(&s);
+        for nb in [Neighbourhood::Adaptive, Neighbourhood::Paper] {
+            for seed in 1..=3u64 {
+                let options = AnnealOptions {
+                    threads: 2,
+                    ..AnnealOptions::new(seed, nb)
+                };
+                let mut a = Annealer::new(&s, options).unwrap();
+                a.run().unwrap();
+                writeln!(
+                    out,
+                    "run {name} {} {seed} evaluations {} store {}",
+                    nb.key(),
+                    a.stats().evaluations,
+                    a.store().len()
+                )
+                .unwrap();
+                for m in a.archive().members() {
+                    let g: String = enc
+                        .encode(&m.item.design)
+                        .iter()
+                        .map(|x| char::from(b'0' + x))
+                        .collect();
+                    writeln!(
+                        out,
+                        "{:?} {:?} {:?} {g}",
+                        m.objectives[0], m.objectives[1], m.objectives[2]
+                    )
+                    .unwrap();
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn one_chain_is_the_annealer_from_before_chains() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/one-chain-archives.txt"
+    );
+    let recorded = std::fs::read_to_string(path).unwrap();
+    assert!(recorded.lines().filter(|l| l.starts_with("run ")).count() == 12);
+    assert_eq!(one_chain_record(), recorded);
+}
