@@ -183,3 +183,20 @@ fn one_chain_is_the_annealer_from_before_chains() {
     assert!(recorded.lines().filter(|l| l.starts_with("run ")).count() == 12);
     assert_eq!(one_chain_record(), recorded);
 }
+
+#[test]
+fn the_chains_key_is_read_and_checked() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/opt-2uav.toml"
+    ))
+    .unwrap();
+    assert_eq!(common::small_scenario().optimizer.chains, 8);
+    let with = |v: &str| base.replace("[optimizer]", &format!("[optimizer]\nchains = {v}"));
+    let s = Scenario::from_toml_str(&with("3"), "x.toml").unwrap();
+    assert_eq!(s.optimizer.chains, 3);
+    for bad in ["0", "-1", "5000", "\"many\""] {
+        let e = Scenario::from_toml_str(&with(bad), "x.toml").unwrap_err();
+        assert!(e.to_string().contains("optimizer.chains"), "{bad}: {e}");
+    }
+}

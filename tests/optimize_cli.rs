@@ -176,3 +176,125 @@ fn plot_draws_the_projections() {
         }
     }
 }
+
+/// Hypervolume by brute force: the union of boxes on the grid of every coordinate.
+fn grid_hypervolume(points: &[[f64; 3]], r: [f64; 3]) -> f64 {
+    let pts: Vec<[f64; 3]> = points
+        .iter()
+        .copied()
+        .filter(|p| (0..3).all(|k| p[k] < r[k]))
+        .collect();
+    let axis = |k: usize| {
+        let mut v: Vec<f64> = pts.iter().map(|p| p[k]).chain([r[k]]).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let (xs, ys, zs) = (axis(0), axis(1), axis(2));
+    let mut total = 0.0;
+    for i in 0..xs.len() - 1 {
+        for j in 0..ys.len() - 1 {
+            for k in 0..zs.len() - 1 {
+                if pts
+                    .iter()
+                    .any(|p| p[0] <= xs[i] && p[1] <= ys[j] && p[2] <= zs[k])
+                {
+                    total += (xs[i + 1] - xs[i]) * (ys[j + 1] - ys[j]) * (zs[k + 1] - zs[k]);
+                }
+            }
+        }
+    }
+    total
+}
+
+fn archive_points(path: &Path) -> Vec<[f64; 3]> {
+    let v: toml::Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["solution"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let f = |k: &str| s[k].as_float().unwrap();
+            [
+                f("sensor_cost"),
+                f("communication_cost"),
+                f("computation_complexity"),
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn threads_do_not_change_the_file_and_the_reference_point_is_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario();
+    let mut texts = Vec::new();
+    let mut hvs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}.toml"));
+        let o = run(&[
+            "run",
+            "--scenario",
+            &sc,
+            "--threads",
+            threads,
+            "--chains",
+            "4",
+            "--reference-point",
+            "3000,10,900",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["chains"], 4);
+        assert_eq!(v["threads"].as_u64().unwrap().to_string(), threads);
+        assert_eq!(
+            v["reference_point"],
+            serde_json::json!([3000.0, 10.0, 900.0])
+        );
+        let expect = grid_hypervolume(&archive_points(&out), [3000.0, 10.0, 900.0]);
+        let hv = v["hypervolume"].as_f64().unwrap();
+        assert!(
+            expect > 0.0 && (hv - expect).abs() <= 1e-9 * expect,
+            "{hv} {expect}"
+        );
+        hvs.push(hv);
+        texts.push(
+            std::fs::read_to_string(&out)
+                .unwrap()
+                .lines()
+                .filter(|l| !l.starts_with("elapsed_s"))
+                .collect::<Vec<_>>()
+                .join("\n"),
+        );
+    }
+    assert_eq!(texts[0], texts[1]);
+    // plot prints the hypervolume at the same point.
+    let archive = dir.path().join("t1.toml");
+    let p = run(&[
+        "plot",
+        "--archive",
+        archive.to_str().unwrap(),
+        "--scenario",
+        &sc,
+        "--out",
+        dir.path().join("pics").to_str().unwrap(),
+        "--reference-point",
+        "3000,10,900",
+    ]);
+    assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+    let line = String::from_utf8_lossy(&p.stdout).to_string();
+    assert!(
+        line.contains(&format!("hypervolume {:.6e}", hvs[0])),
+        "{line}"
+    );
+    for bad in ["1,2", "a,b,c", "1,2,nan"] {
+        let o = run(&["run", "--scenario", &sc, "--reference-point", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--reference-point"));
+    }
+    let o = run(&["run", "--scenario", &sc, "--threads", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -13,8 +13,8 @@
 //! candidates are shared out over the chains (chain c does `inner / C`, one more when
 //! `c < inner % C`), in rounds of one candidate per chain. Within a round every chain reads
 //! the archive as it was at the start of the round; after the round their offers are inserted
-//! in chain order. At the end of a level every chain restarts from an archive member (see
-//! [`Restart`]) drawn with its own stream, in chain order. Chain c anneals its own weighting
+//! in chain order. At the end of a level every chain restarts from a uniformly random archive
+//! member drawn with its own stream, in chain order (the paper's rule). Chain c anneals its own weighting
 //! of the three normalised objectives ([`direction`]), so the chains pull towards different
 //! parts of the front. Its step draws the Metropolis number first and analyses the covariance
 //! only when the outcome depends on feasibility (*lazy constraint*, [`StepOrder::DrawFirst`]).
@@ -35,14 +35,15 @@
 //!    stream and they are repaired in parallel.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
-//! 4. The warm-start designs and the samples are offered to the archive. With one chain the
+//! 4. The warm-start designs (when the run is created) and the samples are offered to the
+//!    archive. With one chain the
 //!    current design is the first sample, or a random archive member when warm-started; with
 //!    several, each chain starts as after a level.
 
 use super::Solution;
 use super::archive::Archive;
 pub use super::chain::Stats;
-use super::chain::{Chain, Outcome, StepContext, StepOrder, stream};
+use super::chain::{Analyser, Chain, Outcome, StepContext, StepOrder, stream};
 use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::hypervolume::hypervolume;
@@ -142,15 +143,6 @@ pub struct Progress {
     pub archive: usize,
 }
 
-/// Which archive member a chain restarts from at the end of a level (several chains).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Restart {
-    /// A uniformly random member (the paper's rule).
-    Random,
-    /// The member of lowest energy for the chain's own weighting.
-    Best,
-}
-
 /// The energy direction of chain `c` of `count`: chain 0 weighs the three normalised
 /// objectives equally (the paper's energy); the others are spread over the simplex by the
 /// R2 low-discrepancy sequence, with every weight at least `FLOOR` of the total. The
@@ -239,7 +231,6 @@ pub struct Annealer {
     weights: Vec<f64>,
     neighbourhood: Neighbourhood,
     order: StepOrder,
-    restart: Restart,
     pool: rayon::ThreadPool,
     /// The evaluator of a one-chain run (baselines in parallel).
     single: SplitEvaluator,
@@ -250,7 +241,6 @@ pub struct Annealer {
     seed: u64,
     chain_count: usize,
     slots: Vec<Slot>,
-    warm: Vec<(Vec<u8>, Evaluation)>,
     warm_given: bool,
     chains: Vec<Chain>,
     energy_weights: [f64; 3],
@@ -295,15 +285,29 @@ pub fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
     }
 }
 
-/// Evaluates on the evaluator of the current pool thread.
-fn evaluate_on_thread(evaluators: &[Mutex<Evaluator>], design: &Design) -> Evaluation {
-    let k = rayon::current_thread_index().unwrap_or(0) % evaluators.len().max(1);
-    // A poisoned evaluator only means an earlier step panicked; its caches are exact.
-    let mut e = match evaluators[k].lock() {
-        Ok(g) => g,
-        Err(p) => p.into_inner(),
-    };
-    e.evaluate(design)
+/// The evaluators of a pool, one per thread; each call uses the current thread's.
+struct OnThread<'a>(&'a [Mutex<Evaluator>]);
+
+impl OnThread<'_> {
+    fn with<R>(&self, f: impl FnOnce(&mut Evaluator) -> R) -> R {
+        let k = rayon::current_thread_index().unwrap_or(0) % self.0.len().max(1);
+        // A poisoned evaluator only means an earlier step panicked; its caches are exact.
+        let mut e = match self.0[k].lock() {
+            Ok(g) => g,
+            Err(p) => p.into_inner(),
+        };
+        f(&mut e)
+    }
+}
+
+impl Analyser for OnThread<'_> {
+    fn evaluate(&mut self, design: &Design) -> Evaluation {
+        self.with(|e| e.evaluate(design))
+    }
+
+    fn if_feasible(&mut self, design: &Design) -> Option<Evaluation> {
+        self.with(|e| e.evaluate_if_feasible(design))
+    }
 }
 
 impl Annealer {
@@ -379,7 +383,6 @@ impl Annealer {
             } else {
                 StepOrder::DrawFirst { lazy: options.lazy }
             },
-            restart: Restart::Best,
             pool,
             single: SplitEvaluator::new(scenario),
             per_thread,
@@ -388,7 +391,6 @@ impl Annealer {
             seed,
             chain_count,
             slots,
-            warm: Vec::new(),
             warm_given: !warm_start.is_empty(),
             chains: Vec::new(),
             energy_weights: [1.0; 3],
@@ -413,14 +415,11 @@ impl Annealer {
             let evaluation = a.pool.install(|| single.evaluate(&design));
             let canonical = a.encoding.encode(&design);
             a.record(&canonical, &evaluation);
-            a.warm.push((canonical, evaluation));
+            // Offered now (before any sample, as always), so the archive shows them during
+            // start-up.
+            a.offer(canonical, evaluation);
         }
         Ok(a)
-    }
-
-    /// Chooses the restart rule of a multi-chain run (default [`Restart::Best`]).
-    pub fn set_restart(&mut self, restart: Restart) {
-        self.restart = restart;
     }
 
     fn record(&mut self, canonical: &[u8], evaluation: &Evaluation) {
@@ -476,7 +475,7 @@ impl Annealer {
                     Vec::new()
                 } else {
                     slot.repair_step(scenario, encoding, &mut |d| {
-                        evaluate_on_thread(per_thread, d)
+                        OnThread(per_thread).evaluate(d)
                     })
                 }
             });
@@ -501,8 +500,7 @@ impl Annealer {
             samples.append(&mut s.found);
         }
         self.energy_weights = energy_weights(&samples);
-        let warm = std::mem::take(&mut self.warm);
-        for (g, e) in warm.into_iter().chain(samples.iter().cloned()) {
+        for (g, e) in samples.iter().cloned() {
             self.offer(g, e);
         }
         let w = self.energy_weights;
@@ -593,11 +591,9 @@ impl Annealer {
         };
         let outcomes: Vec<Option<Outcome>> = if self.chain_count == 1 {
             let (single, chain) = (&mut self.single, &mut self.chains[0]);
-            let r = self.pool.install(|| {
-                catch_unwind(AssertUnwindSafe(|| {
-                    chain.propose(&ctx, &mut |d| single.evaluate(d))
-                }))
-            });
+            let r = self
+                .pool
+                .install(|| catch_unwind(AssertUnwindSafe(|| chain.propose(&ctx, single))));
             match r {
                 Ok(o) => vec![Some(o)],
                 Err(p) => return Err(self.fail(0, panic_message(p))),
@@ -605,8 +601,7 @@ impl Annealer {
         } else {
             let per_thread = &self.per_thread;
             let r = par_guarded(&self.pool, &mut self.chains, |c, chain| {
-                (round < quotas[c])
-                    .then(|| chain.propose(&ctx, &mut |d| evaluate_on_thread(per_thread, d)))
+                (round < quotas[c]).then(|| chain.propose(&ctx, &mut OnThread(per_thread)))
             });
             match r {
                 Ok(v) => v,
@@ -650,27 +645,9 @@ impl Annealer {
         if self.archive.is_empty() {
             return;
         }
-        let rule = if self.chain_count == 1 {
-            Restart::Random
-        } else {
-            self.restart
-        };
         for chain in &mut self.chains {
             let members = self.archive.members();
-            let k = match rule {
-                Restart::Random => chain.rng.random_range(0..members.len()),
-                Restart::Best => {
-                    let mut best = 0;
-                    for (j, m) in members.iter().enumerate() {
-                        if chain.energy_of(m.objectives) < chain.energy_of(members[best].objectives)
-                        {
-                            best = j;
-                        }
-                    }
-                    best
-                }
-            };
-            let m = &members[k];
+            let m = &members[chain.rng.random_range(0..members.len())];
             chain.set_current(&self.encoding, m.item.genome.clone(), m.objectives);
         }
     }

@@ -11,9 +11,10 @@
 use super::Solution;
 use super::archive::Archive;
 use super::encoding::Encoding;
+use super::evaluation::SplitEvaluator;
 use super::neighbourhood::neighbour;
-use crate::eval::{Evaluation, baseline_structure};
-use crate::model::{Neighbourhood, Scenario};
+use crate::eval::{Evaluation, Evaluator, baseline_structure};
+use crate::model::{Design, Neighbourhood, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -100,12 +101,43 @@ pub struct Chain {
 /// What the annealer needs from one chain step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// The analysed candidate (canonical genome and evaluation), for the store.
+    /// The analysed candidate (canonical genome and evaluation), for the store: every
+    /// analysed candidate in [`StepOrder::Paper`], the feasible ones in
+    /// [`StepOrder::DrawFirst`] (which stops the analysis of an infeasible one early).
     pub evaluated: Option<(Vec<u8>, Evaluation)>,
     /// An accepted candidate that was not dominated by the archive: offered to it.
     pub offer: Option<Solution>,
     /// The chain's counters for this step.
     pub stats: Stats,
+}
+
+/// The covariance analysis as a chain step uses it.
+pub trait Analyser {
+    /// The full evaluation.
+    fn evaluate(&mut self, design: &Design) -> Evaluation;
+    /// The full evaluation when the design is feasible, `None` when it is not (exactly
+    /// `Some(e)` for `e = evaluate(design)` if `e.feasible()`; may stop early otherwise).
+    fn if_feasible(&mut self, design: &Design) -> Option<Evaluation>;
+}
+
+impl Analyser for Evaluator {
+    fn evaluate(&mut self, design: &Design) -> Evaluation {
+        Evaluator::evaluate(self, design)
+    }
+
+    fn if_feasible(&mut self, design: &Design) -> Option<Evaluation> {
+        self.evaluate_if_feasible(design)
+    }
+}
+
+impl Analyser for SplitEvaluator {
+    fn evaluate(&mut self, design: &Design) -> Evaluation {
+        SplitEvaluator::evaluate(self, design)
+    }
+
+    fn if_feasible(&mut self, design: &Design) -> Option<Evaluation> {
+        Some(SplitEvaluator::evaluate(self, design)).filter(Evaluation::feasible)
+    }
 }
 
 /// Read-only context of a chain step.
@@ -132,11 +164,7 @@ pub fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
 /// The weighted objectives of a design without its covariance analysis: sensor cost, and the
 /// weight-averaged communication and computation of the baselines' structures, summed exactly
 /// as [`Evaluation::from_baselines`] sums them (so the values are bit-identical).
-pub fn cheap_objectives(
-    scenario: &Scenario,
-    weights: &[f64],
-    design: &crate::model::Design,
-) -> [f64; 3] {
+pub fn cheap_objectives(scenario: &Scenario, weights: &[f64], design: &Design) -> [f64; 3] {
     let structures: Vec<_> = design
         .topologies
         .iter()
@@ -168,12 +196,8 @@ impl Chain {
         self.energy = self.energy_of(obj);
     }
 
-    /// One candidate: move, decide, evaluate when needed. `evaluate` analyses a design.
-    pub fn propose(
-        &mut self,
-        ctx: &StepContext<'_>,
-        evaluate: &mut dyn FnMut(&crate::model::Design) -> Evaluation,
-    ) -> Outcome {
+    /// One candidate: move, decide, analyse the covariance when needed.
+    pub fn propose(&mut self, ctx: &StepContext<'_>, analyser: &mut dyn Analyser) -> Outcome {
         let candidate = neighbour(
             ctx.neighbourhood,
             ctx.encoding,
@@ -190,9 +214,11 @@ impl Chain {
         if canonical == self.canonical {
             st.unchanged = 1;
         }
-        let (evaluation, enter, accept, e_new) = match ctx.order {
+        // The analysed candidate (`Some(None)`: analysed and found infeasible, when only its
+        // feasibility was asked for), whether it enters the archive, whether it is accepted.
+        let (analysed, enter, accept, e_new) = match ctx.order {
             StepOrder::Paper => {
-                let evaluation = evaluate(&design);
+                let evaluation = analyser.evaluate(&design);
                 let obj = evaluation.objectives();
                 let e_new = self.energy_of(obj);
                 let feasible = evaluation.feasible();
@@ -202,7 +228,8 @@ impl Chain {
                         let delta: f64 = self.rng.random();
                         delta < (-(e_new - self.energy) / ctx.temperature).exp()
                     });
-                (Some(evaluation), enter, accept, e_new)
+                st.feasible = u64::from(feasible);
+                (Some(Some(evaluation)), enter, accept, e_new)
             }
             StepOrder::DrawFirst { lazy } => {
                 let delta: f64 = self.rng.random();
@@ -211,8 +238,9 @@ impl Chain {
                 let enter = ctx.archive.would_enter(obj);
                 let wanted = enter || delta < (-(e_new - self.energy) / ctx.temperature).exp();
                 if wanted || !lazy {
-                    let evaluation = evaluate(&design);
-                    let feasible = evaluation.feasible();
+                    let evaluation = analyser.if_feasible(&design);
+                    let feasible = evaluation.is_some();
+                    st.feasible = u64::from(feasible);
                     (
                         Some(evaluation),
                         enter && feasible,
@@ -225,10 +253,8 @@ impl Chain {
                 }
             }
         };
-        if let Some(e) = &evaluation {
-            st.evaluations = 1;
-            st.feasible = u64::from(e.feasible());
-        }
+        st.evaluations = u64::from(analysed.is_some());
+        let evaluation = analysed.flatten();
         let mut offer = None;
         if accept {
             st.accepted = 1;

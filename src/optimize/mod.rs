@@ -19,7 +19,7 @@ pub mod reference;
 pub mod store;
 
 pub use annealer::{
-    AnnealError, AnnealOptions, Annealer, Phase, Progress, Restart, Stats, check_satisfiable,
+    AnnealError, AnnealOptions, Annealer, Phase, Progress, Stats, check_satisfiable,
 };
 pub use archive::{Archive, Insertion};
 pub use chain::Chain;
