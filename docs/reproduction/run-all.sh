@@ -7,7 +7,7 @@ D=docs/reproduction
 for nb in adaptive paper; do
   for seed in 1 2 3 4 5; do
     /usr/bin/time -f "%e" -o $D/$nb-$seed.time \
-      $B run --scenario scenarios/paper-3uav.toml --seed $seed --neighbourhood $nb \
+      $B run --scenario scenarios/paper-3uav.toml --seed $seed --neighbourhood $nb --chains 1 \
         --out $D/$nb-$seed.toml --force --json > $D/$nb-$seed.json
   done
 done
