@@ -9,8 +9,9 @@
 use super::{CliError, CliResult, PlotArgs, load_scenario, output};
 use crate::eval::Evaluator;
 use crate::model::archive_file::{archive_from_toml_str, scenario_name_from_toml_str};
-use crate::model::text::{fixed, name};
+use crate::model::text::{fixed, name, number};
 use crate::model::{Scenario, read_text};
+use crate::optimize::{hypervolume, reference_point};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -95,10 +96,17 @@ pub fn run(args: PlotArgs) -> CliResult {
             written += 1;
         }
     }
+    let reference = args
+        .reference_point
+        .unwrap_or_else(|| reference_point(&scenario));
+    let hv = hypervolume(&sets[0].2, reference);
     output::print(&format!(
-        "wrote {written} SVG files for {} solutions to {}\n",
+        "wrote {written} SVG files for {} solutions to {}; hypervolume {hv:.6e} (reference point {}, {}, {})\n",
         archive.solutions.len(),
-        args.out.display()
+        args.out.display(),
+        number(reference[0]),
+        number(reference[1]),
+        number(reference[2])
     ))
 }
 
