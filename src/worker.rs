@@ -4,10 +4,13 @@
 //! the reader; snapshots are rate-limited to about 20 per second plus one on every state change;
 //! an error or panic inside the worker reaches the reader as `RunState::Failed`.
 
-use crate::eval::Evaluation;
+use crate::eval::{Evaluation, Evaluator};
 use crate::model::{Design, Neighbourhood, Scenario};
+use crate::optimize::archive::Archive;
 use crate::optimize::store::DEFAULT_STORE_BYTES;
-use crate::optimize::{Annealer, Solution, Store, check_satisfiable, hypervolume, reference_point};
+use crate::optimize::{
+    AnnealError, Annealer, Solution, Store, check_satisfiable, hypervolume, reference_point,
+};
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -57,6 +60,8 @@ pub struct Snapshot {
     pub hypervolume: f64,
     /// The hypervolume reference point (sensor cost, communication, computation).
     pub reference_point: [f64; 3],
+    /// Evaluations per second over the last 2 s of running; 0 while paused, finished or in
+    /// the first half second of work.
     pub evals_per_sec: f64,
     pub elapsed: Duration,
     pub state: RunState,
@@ -77,6 +82,12 @@ pub enum Command {
     Restart {
         scenario: Scenario,
         warm_start: Vec<Design>,
+    },
+    /// Restart from nothing with `seed` (and keep that seed for later runs): an empty store,
+    /// no warm start, so the run is the one `coopnav run --seed` makes on `scenario`.
+    ColdRestart {
+        scenario: Scenario,
+        seed: u64,
     },
 }
 
@@ -106,6 +117,21 @@ const SNAPSHOT_INTERVAL: Duration = Duration::from_millis(50);
 /// one, it is replaced by the newer one, so the worker never waits and the reader always finds
 /// the latest state. The random stream does not depend on timing or on how snapshots are read.
 pub fn spawn(scenario: Scenario, options: WorkerOptions) -> WorkerHandle {
+    start(scenario, options, None)
+}
+
+/// Starts the worker on an opened archive: the first snapshot is `Paused` and holds `designs`
+/// evaluated under `scenario` (their feasible, non-dominated part). `Resume` or `Restart`
+/// continues warm from them; `ColdRestart` starts afresh.
+pub fn spawn_paused(
+    scenario: Scenario,
+    options: WorkerOptions,
+    designs: Vec<Design>,
+) -> WorkerHandle {
+    start(scenario, options, Some(designs))
+}
+
+fn start(scenario: Scenario, options: WorkerOptions, opened: Option<Vec<Design>>) -> WorkerHandle {
     let (snap_tx, snapshots) = crossbeam_channel::bounded(1);
     let (commands, cmd_rx) = crossbeam_channel::unbounded();
     let spare_tx = snap_tx.clone();
@@ -119,12 +145,15 @@ pub fn spawn(scenario: Scenario, options: WorkerOptions) -> WorkerHandle {
         .name("coopnav-optimizer".to_string())
         .spawn(move || {
             guarded(&mut outbox, |out| {
-                Worker {
+                let worker = Worker {
                     out,
                     commands: cmd_rx,
                     options,
+                };
+                match opened {
+                    None => worker.main(scenario),
+                    Some(designs) => worker.explore(scenario, designs),
                 }
-                .main(scenario);
             });
         });
     let thread = match spawned {
@@ -207,6 +236,24 @@ impl Outbox {
 enum Next {
     Stop,
     Restart(Box<Scenario>, Vec<Design>),
+    Cold(Box<Scenario>),
+}
+
+impl Worker<'_> {
+    /// The next step a restart command asks for (the seed of a cold restart is kept).
+    fn restart(&mut self, command: Command) -> Option<Next> {
+        match command {
+            Command::Restart {
+                scenario,
+                warm_start,
+            } => Some(Next::Restart(Box::new(scenario), warm_start)),
+            Command::ColdRestart { scenario, seed } => {
+                self.options.seed = seed;
+                Some(Next::Cold(Box::new(scenario)))
+            }
+            _ => None,
+        }
+    }
 }
 
 /// The thread's state between runs.
@@ -216,8 +263,48 @@ struct Worker<'a> {
     options: WorkerOptions,
 }
 
+/// How far back the evaluation rate looks.
+const RATE_WINDOW: Duration = Duration::from_secs(2);
+/// The least stretch of work the rate is computed over (0 until then).
+const RATE_MIN_SPAN: Duration = Duration::from_millis(500);
+
+/// Evaluations per second over the last [`RATE_WINDOW`] of running (not paused) time: samples
+/// of the evaluation counter, dropped on pause so that start-up and warm-start evaluations and
+/// pauses never enter the rate.
+#[derive(Debug, Default)]
+struct RateWindow {
+    samples: std::collections::VecDeque<(Instant, u64)>,
+}
+
+impl RateWindow {
+    /// Records the counter at `at` (running) or forgets everything (paused, finished); the
+    /// rate, 0 until [`RATE_MIN_SPAN`] of work is covered.
+    fn sample(&mut self, at: Instant, evaluations: u64, running: bool) -> f64 {
+        if !running {
+            self.samples.clear();
+            return 0.0;
+        }
+        self.samples.push_back((at, evaluations));
+        while self.samples.len() > 2
+            && self
+                .samples
+                .get(1)
+                .is_some_and(|&(t, _)| at.duration_since(t) >= RATE_WINDOW)
+        {
+            self.samples.pop_front();
+        }
+        match (self.samples.front(), self.samples.back()) {
+            (Some(&(t0, e0)), Some(&(t1, e1))) if t1.duration_since(t0) >= RATE_MIN_SPAN => {
+                e1.saturating_sub(e0) as f64 / t1.duration_since(t0).as_secs_f64()
+            }
+            _ => 0.0,
+        }
+    }
+}
+
 /// One run's bookkeeping for snapshots.
 struct RunView {
+    rate: RateWindow,
     scenario: Arc<Scenario>,
     archive: Arc<Vec<ArchiveMember>>,
     archive_key: (u64, usize),
@@ -225,6 +312,43 @@ struct RunView {
     reference_point: [f64; 3],
     active: Duration,
     resumed: Instant,
+}
+
+/// Why a run cannot start, naming the baselines (the richest design's worst ratio in each).
+fn infeasible_message(scenario: &Scenario, e: &AnnealError) -> String {
+    let AnnealError::Infeasible { worst_ratio } = e;
+    let parts: Vec<String> = worst_ratio
+        .iter()
+        .enumerate()
+        .map(|(b, r)| {
+            let name = scenario.baselines.get(b).map_or("?", |x| x.name.as_str());
+            let verdict = if *r > 1.0 { "missed" } else { "met" };
+            format!("{name} {r:.3} ({verdict})")
+        })
+        .collect();
+    format!(
+        "no design can meet the requirements: the richest design's worst ratio is {}",
+        parts.join(", ")
+    )
+}
+
+/// The feasible, mutually non-dominated part of `designs` evaluated under `scenario`, in
+/// their order.
+fn front_of(scenario: &Scenario, designs: &[Design]) -> Vec<ArchiveMember> {
+    let mut evaluator = Evaluator::new(scenario);
+    let mut archive: Archive<usize> = Archive::new();
+    let evaluated: Vec<Evaluation> = designs.iter().map(|d| evaluator.evaluate(d)).collect();
+    for (k, e) in evaluated.iter().enumerate() {
+        archive.insert(e.objectives(), e.feasible(), k);
+    }
+    let mut kept: Vec<usize> = archive.members().iter().map(|m| m.item).collect();
+    kept.sort_unstable();
+    kept.into_iter()
+        .map(|k| ArchiveMember {
+            design: designs[k].clone(),
+            evaluation: evaluated[k].clone(),
+        })
+        .collect()
 }
 
 fn members_of(solutions: &[Solution]) -> Vec<ArchiveMember> {
@@ -240,6 +364,7 @@ fn members_of(solutions: &[Solution]) -> Vec<ArchiveMember> {
 impl RunView {
     fn new(scenario: Arc<Scenario>) -> Self {
         Self {
+            rate: RateWindow::default(),
             reference_point: reference_point(&scenario),
             scenario,
             archive: Arc::new(Vec::new()),
@@ -272,7 +397,9 @@ impl RunView {
             self.hypervolume = a.hypervolume();
             self.archive_key = key;
         }
-        let elapsed = self.elapsed(state == RunState::Running);
+        let running = state == RunState::Running;
+        let elapsed = self.elapsed(running);
+        let evals_per_sec = self.rate.sample(Instant::now(), stats.evaluations, running);
         Snapshot {
             scenario: Arc::clone(&self.scenario),
             archive: Arc::clone(&self.archive),
@@ -285,7 +412,7 @@ impl RunView {
             insertions: stats.insertions,
             hypervolume: self.hypervolume,
             reference_point: self.reference_point,
-            evals_per_sec: stats.evaluations as f64 / elapsed.as_secs_f64().max(1e-9),
+            evals_per_sec,
             elapsed,
             state,
         }
@@ -293,14 +420,23 @@ impl RunView {
 }
 
 impl Worker<'_> {
-    fn main(mut self, scenario: Scenario) {
-        let mut store = Store::new(&scenario, DEFAULT_STORE_BYTES);
-        let mut scenario = scenario;
-        let mut warm: Vec<Design> = Vec::new();
+    fn main(self, scenario: Scenario) {
+        let store = Store::new(&scenario, DEFAULT_STORE_BYTES);
+        self.serve(scenario, Vec::new(), store);
+    }
+
+    /// Runs, then serves restarts until Stop.
+    fn serve(mut self, scenario: Scenario, warm: Vec<Design>, store: Store) {
+        let (mut scenario, mut warm, mut store) = (scenario, warm, store);
         loop {
             let next = self.run_once(&scenario, &warm, &mut store);
             match next {
                 Next::Stop => return,
+                Next::Cold(fresh) => {
+                    store = Store::new(&fresh, DEFAULT_STORE_BYTES);
+                    warm = Vec::new();
+                    scenario = *fresh;
+                }
                 Next::Restart(edited, designs) => {
                     if store.retarget(&edited).is_err() {
                         store = Store::new(&edited, DEFAULT_STORE_BYTES);
@@ -325,16 +461,53 @@ impl Worker<'_> {
         }
     }
 
+    /// Shows `designs` (an opened archive) evaluated under `scenario`, paused; Resume or a
+    /// Restart continues warm from them, ColdRestart starts afresh.
+    fn explore(mut self, scenario: Scenario, designs: Vec<Design>) {
+        let shared = Arc::new(scenario.clone());
+        let members = front_of(&scenario, &designs);
+        let mut first = idle_snapshot(Arc::clone(&shared), RunState::Paused);
+        first.hypervolume = hypervolume(
+            &members
+                .iter()
+                .map(|m| m.evaluation.objectives())
+                .collect::<Vec<_>>(),
+            first.reference_point,
+        );
+        first.archive = Arc::new(members);
+        self.out.publish(first);
+        let store = Store::new(&scenario, DEFAULT_STORE_BYTES);
+        loop {
+            match self.commands.recv() {
+                Ok(Command::Stop) | Err(_) => return,
+                Ok(Command::Pause) => {}
+                Ok(Command::Resume) => return self.serve(scenario, designs, store),
+                Ok(c) => match self.restart(c) {
+                    Some(Next::Restart(edited, mut warm)) => {
+                        warm.extend(designs);
+                        return self.serve(*edited, warm, store);
+                    }
+                    Some(Next::Cold(fresh)) => {
+                        let store = Store::new(&fresh, DEFAULT_STORE_BYTES);
+                        return self.serve(*fresh, Vec::new(), store);
+                    }
+                    _ => {}
+                },
+            }
+        }
+    }
+
     /// Waits for a command that starts something new (after a finished or impossible run).
     fn wait_idle(&mut self) -> Next {
         loop {
             match self.commands.recv() {
                 Ok(Command::Stop) | Err(_) => return Next::Stop,
-                Ok(Command::Restart {
-                    scenario,
-                    warm_start,
-                }) => return Next::Restart(Box::new(scenario), warm_start),
                 Ok(Command::Pause | Command::Resume) => {}
+                Ok(c) => {
+                    if let Some(next) = self.restart(c) {
+                        return next;
+                    }
+                }
             }
         }
     }
@@ -349,7 +522,7 @@ impl Worker<'_> {
         if let Err(e) = check_satisfiable(scenario) {
             self.out.publish(idle_snapshot(
                 Arc::clone(&shared),
-                RunState::Infeasible(e.to_string()),
+                RunState::Infeasible(infeasible_message(scenario, &e)),
             ));
             return self.wait_idle();
         }
@@ -366,7 +539,7 @@ impl Worker<'_> {
                 *store = Store::new(scenario, DEFAULT_STORE_BYTES);
                 self.out.publish(idle_snapshot(
                     Arc::clone(&shared),
-                    RunState::Infeasible(e.to_string()),
+                    RunState::Infeasible(infeasible_message(scenario, &e)),
                 ));
                 return self.wait_idle();
             }
@@ -401,10 +574,11 @@ impl Worker<'_> {
                     self.out.publish(s);
                     break Next::Stop;
                 }
-                Ok(Command::Restart {
-                    scenario,
-                    warm_start,
-                }) => break Next::Restart(Box::new(scenario), warm_start),
+                Ok(c @ (Command::Restart { .. } | Command::ColdRestart { .. })) => {
+                    if let Some(next) = self.restart(c) {
+                        break next;
+                    }
+                }
                 Err(TryRecvError::Empty) => {}
             }
             if !annealer.step() {
@@ -432,10 +606,11 @@ impl Worker<'_> {
                 Ok(Command::Resume) => return None,
                 Ok(Command::Pause) => {}
                 Ok(Command::Stop) | Err(_) => return Some(Next::Stop),
-                Ok(Command::Restart {
-                    scenario,
-                    warm_start,
-                }) => return Some(Next::Restart(Box::new(scenario), warm_start)),
+                Ok(c) => {
+                    if let Some(next) = self.restart(c) {
+                        return Some(next);
+                    }
+                }
             }
         }
     }
@@ -461,6 +636,27 @@ mod tests {
             ),
             Err(e) => panic!("no snapshot: {e}"),
         }
+    }
+
+    #[test]
+    fn the_rate_covers_only_running_time_in_its_window() {
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        let mut w = RateWindow::default();
+        // Warm-start work before the first sample is not counted.
+        assert_eq!(w.sample(at(0), 50_000, true), 0.0);
+        assert_eq!(w.sample(at(250), 50_250, true), 0.0, "under half a second");
+        assert_eq!(w.sample(at(1000), 51_000, true), 1000.0);
+        // After 2 s the window slides: 3000 evaluations from 1.0 s to 4.0 s.
+        w.sample(at(3000), 53_000, true);
+        assert_eq!(w.sample(at(4000), 57_000, true), 6000.0 / 3.0);
+        assert_eq!(w.sample(at(4500), 57_000, false), 0.0, "paused");
+        assert_eq!(
+            w.sample(at(9000), 57_000, true),
+            0.0,
+            "the pause is forgotten"
+        );
+        assert_eq!(w.sample(at(10_000), 58_000, true), 1000.0);
     }
 
     #[test]

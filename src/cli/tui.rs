@@ -3,6 +3,7 @@
 use super::{CliError, CliResult, TuiArgs};
 use crate::model::Neighbourhood;
 use crate::tui::app::App;
+use crate::tui::{Exit, signal_name};
 use crate::worker::{WorkerOptions, spawn};
 use std::io::IsTerminal;
 
@@ -28,5 +29,12 @@ pub fn run(args: TuiArgs) -> CliResult {
     };
     let app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
     let worker = spawn(scenario, options);
-    crate::tui::run(app, worker).map_err(|e| CliError::failure(format!("terminal: {e}")))
+    match crate::tui::run(app, worker) {
+        Ok(Exit::Quit) => Ok(()),
+        Ok(Exit::Signal(sig)) => Err(CliError {
+            message: format!("stopped by {}", signal_name(sig)),
+            code: 128 + sig,
+        }),
+        Err(e) => Err(CliError::failure(format!("terminal: {e}"))),
+    }
 }

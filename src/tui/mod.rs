@@ -146,8 +146,63 @@ fn spawn_input(
     (rx, handle)
 }
 
-/// Runs the explorer on the terminal until the user quits; the worker is told to stop.
-pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
+/// How the explorer ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// The user quit (`q`, Ctrl+C).
+    Quit,
+    /// A signal (SIGTERM, SIGHUP, SIGINT, SIGQUIT) ended it, after the terminal was restored
+    /// and the worker stopped.
+    Signal(i32),
+}
+
+/// The signals that end the explorer cleanly (an SSH drop is a SIGHUP).
+const ENDING_SIGNALS: [i32; 4] = [
+    signal_hook::consts::SIGTERM,
+    signal_hook::consts::SIGHUP,
+    signal_hook::consts::SIGINT,
+    signal_hook::consts::SIGQUIT,
+];
+
+/// The name of a signal of [`ENDING_SIGNALS`].
+pub fn signal_name(signal: i32) -> &'static str {
+    match signal {
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGQUIT => "SIGQUIT",
+        _ => "a signal",
+    }
+}
+
+/// Forwards the ending signals to a channel from a thread of their own; the handle stops it.
+fn spawn_signals() -> std::io::Result<(Receiver<i32>, signal_hook::iterator::Handle)> {
+    let mut signals = signal_hook::iterator::Signals::new(ENDING_SIGNALS)?;
+    let handle = signals.handle();
+    let (tx, rx) = crossbeam_channel::unbounded();
+    std::thread::Builder::new()
+        .name("coopnav-signals".to_string())
+        .spawn(move || {
+            for signal in signals.forever() {
+                if tx.send(signal).is_err() {
+                    return;
+                }
+            }
+        })?;
+    Ok((rx, handle))
+}
+
+/// Runs the explorer on the terminal until the user quits or a signal ends it; the worker is
+/// told to stop and the terminal is restored in every case.
+pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
+    // Before the terminal changes: a signal from here on restores it.
+    let (signals, signal_handle) = match spawn_signals() {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = worker.commands.send(Command::Stop);
+            return Err(e);
+        }
+    };
     let mut terminal = match ratatui::try_init() {
         Ok(t) => t,
         Err(e) => {
@@ -161,7 +216,8 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<()> {
     quiet_simulation_panics();
     let stop = Arc::new(AtomicBool::new(false));
     let (input, input_thread) = spawn_input(Arc::clone(&stop));
-    let result = event_loop(&mut terminal, &mut app, &input, &worker);
+    let result = event_loop(&mut terminal, &mut app, &input, &signals, &worker);
+    signal_handle.close();
     // A blank alternate screen before leaving it: some multiplexers (tmux 3.3 after the
     // window grew) otherwise leak its last picture into the main screen.
     let _ = terminal.clear();
@@ -179,11 +235,13 @@ fn event_loop(
     terminal: &mut ratatui::DefaultTerminal,
     app: &mut App,
     input: &Receiver<std::io::Result<crossterm::event::Event>>,
+    signals: &Receiver<i32>,
     worker: &WorkerHandle,
-) -> std::io::Result<()> {
+) -> std::io::Result<Exit> {
     let never = crossbeam_channel::never();
     let mut snapshots = worker.snapshots.clone();
     let mut simulation = crossbeam_channel::never();
+    let mut signals = signals.clone();
     terminal.draw(|f| views::render(f, app))?;
     let mut last_draw = Instant::now();
     let mut dirty = false;
@@ -205,7 +263,11 @@ fn event_loop(
                 Ok(Ok(crossterm::event::Event::Resize(..))) => dirty = true,
                 Ok(Ok(_)) => {}
                 Ok(Err(e)) => return Err(e),
-                Err(_) => return Ok(()),
+                Err(_) => return Ok(Exit::Quit),
+            },
+            recv(signals) -> sig => match sig {
+                Ok(sig) => return Ok(Exit::Signal(sig)),
+                Err(_) => signals = crossbeam_channel::never(),
             },
             recv(snapshots) -> s => match s {
                 Ok(mut latest) => {
@@ -251,7 +313,7 @@ fn event_loop(
                 Effect::Simulate { design, scenario } => {
                     simulation = spawn_simulation(design, scenario);
                 }
-                Effect::Quit => return Ok(()),
+                Effect::Quit => return Ok(Exit::Quit),
             }
         }
     }
