@@ -102,6 +102,10 @@ pub struct TuiArgs {
     /// Draw points with plain characters instead of Braille dots.
     #[arg(long)]
     pub dot_marker: bool,
+    /// Open a finished or merged archive file for exploration (paused; space or r continues
+    /// optimizing warm from it).
+    #[arg(long)]
+    pub archive: Option<PathBuf>,
 }
 
 /// Arguments of `coopnav run`.

@@ -1,15 +1,22 @@
 //! `coopnav tui` (and `coopnav` with no command): the terminal explorer.
 
 use super::{CliError, CliResult, TuiArgs};
+use crate::model::Design;
 use crate::model::Neighbourhood;
+use crate::model::archive_file::archive_from_toml_str;
 use crate::tui::app::App;
 use crate::tui::{Exit, signal_name};
-use crate::worker::{WorkerOptions, spawn};
+use crate::worker::{WorkerOptions, spawn, spawn_paused};
 use std::io::IsTerminal;
+use std::path::Path;
 
 /// Runs the command.
 pub fn run(args: TuiArgs) -> CliResult {
     let scenario = super::load_scenario(args.scenario.as_deref())?;
+    let opened = match &args.archive {
+        Some(path) => Some(load_archive(path, &scenario)?),
+        None => None,
+    };
     if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
         return Err(CliError::input(
             "the explorer needs a terminal (stdin and stdout); `coopnav run` works without one",
@@ -27,8 +34,15 @@ pub fn run(args: TuiArgs) -> CliResult {
         seed: args.seed.unwrap_or(scenario.optimizer.seed),
         neighbourhood,
     };
-    let app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
-    let worker = spawn(scenario, options);
+    let mut app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
+    app.seed = options.seed;
+    let worker = match opened {
+        Some(designs) => {
+            app.opened = args.archive.clone();
+            spawn_paused(scenario, options, designs)
+        }
+        None => spawn(scenario, options),
+    };
     match crate::tui::run(app, worker) {
         Ok(Exit::Quit) => Ok(()),
         Ok(Exit::Signal(sig)) => Err(CliError {
@@ -37,4 +51,24 @@ pub fn run(args: TuiArgs) -> CliResult {
         }),
         Err(e) => Err(CliError::failure(format!("terminal: {e}"))),
     }
+}
+
+/// The designs of an archive file made for `scenario` (by name).
+fn load_archive(path: &Path, scenario: &crate::model::Scenario) -> Result<Vec<Design>, CliError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("--archive {shown}: {e}")))?;
+    let file = archive_from_toml_str(&text, &shown, scenario)?;
+    if file.scenario != scenario.name {
+        return Err(CliError::input(format!(
+            "{shown}: scenario: the archive was made for scenario `{}`, not `{}`; pass its file with --scenario",
+            file.scenario, scenario.name
+        )));
+    }
+    if file.solutions.is_empty() {
+        return Err(CliError::input(format!(
+            "{shown}: solution: the archive holds no design"
+        )));
+    }
+    Ok(file.solutions.into_iter().map(|s| s.design).collect())
 }

@@ -2,7 +2,8 @@
 
 use super::editor::Editor;
 use super::export::{ExportPrompt, PromptOutcome};
-use super::keys::{Action, Direction, action_for};
+use super::front::{Numbering, TableFilter, knee};
+use super::keys::{Action, Direction, action_for, is_ctrl_c, typed_char};
 use crate::model::{Design, Scenario};
 use crate::simulate::SimulationReport;
 use crate::worker::{ArchiveMember, Command, RunState, Snapshot};
@@ -79,11 +80,14 @@ pub fn worst_ratio(m: &ArchiveMember) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The detail pane shown beside the Pareto plot on small terminals.
+/// The detail pane: beside the Pareto plot below 120×36 (every pane), under [Details] from
+/// 120×36 on (SC+MT, FT, Topology; the table and details are always shown there).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pane {
     /// The archive table.
     Archive,
+    /// The selected design's objectives and margins, or its comparison with the pinned one.
+    Details,
     /// The SC and MT panels.
     Design,
     /// The FT panel with the baseline's class, costs and ratios.
@@ -94,15 +98,24 @@ pub enum Pane {
 
 impl Pane {
     /// Every pane, in Tab order.
-    pub const ALL: [Pane; 4] = [Pane::Archive, Pane::Design, Pane::Baseline, Pane::Topology];
+    pub const ALL: [Pane; 5] = [
+        Pane::Archive,
+        Pane::Details,
+        Pane::Design,
+        Pane::Baseline,
+        Pane::Topology,
+    ];
+    /// The panes of the wide layout's switched area, in Tab order.
+    pub const WIDE: [Pane; 3] = [Pane::Design, Pane::Baseline, Pane::Topology];
 
     /// The tab title.
     pub fn title(self) -> &'static str {
         match self {
             Pane::Archive => "Archive",
+            Pane::Details => "Details",
             Pane::Design => "SC+MT",
             Pane::Baseline => "FT",
-            Pane::Topology => "Topology",
+            Pane::Topology => "Topo",
         }
     }
 }
@@ -120,7 +133,49 @@ pub enum Popup {
     Export(ExportPrompt),
     /// The [Monte Carlo] panel: the state of [`App::simulation`].
     Simulation,
+    /// The table filter prompt: the text typed and the last error.
+    Filter(String, Option<String>),
+    /// The restart question: the seed text typed for a cold restart and the last error.
+    Restart(String, Option<String>),
 }
+
+/// What [Topology] draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TopologyView {
+    /// Every measurement.
+    All,
+    /// UWB ranges only.
+    Uwb,
+    /// Vision bearings only.
+    Vision,
+    /// A list of filters and measurements instead of the drawing.
+    List,
+}
+
+impl TopologyView {
+    /// The next view in the cycle.
+    pub fn next(self) -> Self {
+        match self {
+            TopologyView::All => TopologyView::Uwb,
+            TopologyView::Uwb => TopologyView::Vision,
+            TopologyView::Vision => TopologyView::List,
+            TopologyView::List => TopologyView::All,
+        }
+    }
+
+    /// Its name, for the panel title.
+    pub fn name(self) -> &'static str {
+        match self {
+            TopologyView::All => "all",
+            TopologyView::Uwb => "UWB",
+            TopologyView::Vision => "vision",
+            TopologyView::List => "list",
+        }
+    }
+}
+
+/// How many hypervolume values the header's sparkline keeps.
+pub const HV_HISTORY: usize = 64;
 
 /// The design a Monte Carlo simulation is for.
 #[derive(Debug, Clone, PartialEq)]
@@ -248,11 +303,35 @@ pub struct App {
     pub pause_requested: bool,
     /// The Monte Carlo validation started with `m`.
     pub simulation: Simulation,
+    /// The stable design number of each archive member (same order as `archive`).
+    pub ids: Vec<u64>,
+    numbering: Numbering,
+    /// The pinned design A: its number and a copy (kept when it leaves the archive).
+    pub pinned: Option<(u64, ArchiveMember)>,
+    /// The table filter (the plot still shows every design).
+    pub filter: Option<TableFilter>,
+    /// The knee of the front (archive index).
+    pub knee: Option<usize>,
+    /// The seed of the run and of the next cold restart.
+    pub seed: u64,
+    /// The hypervolume after each change (latest last, at most [`HV_HISTORY`]).
+    pub hv_history: Vec<f64>,
+    /// The terminal is at least 120×36 (set by the event loop from the frame size).
+    pub wide: bool,
+    /// Scroll offset (rows) of the help and Monte Carlo popups.
+    pub scroll: u16,
+    /// What [Topology] draws.
+    pub topology_view: TopologyView,
+    /// The one filter (host UAV index) [Topology] shows, or every filter.
+    pub topology_filter: Option<usize>,
+    /// The archive file the explorer was opened on (`--archive`).
+    pub opened: Option<PathBuf>,
 }
 
 impl App {
     /// A fresh explorer for `scenario`, before any snapshot.
     pub fn new(scenario: Scenario, export_dir: PathBuf, dot_marker: bool) -> Self {
+        let scenario_seed = scenario.optimizer.seed;
         App {
             scenario: Arc::new(scenario),
             snapshot: None,
@@ -269,7 +348,30 @@ impl App {
             dot_marker,
             pause_requested: false,
             simulation: Simulation::None,
+            ids: Vec::new(),
+            numbering: Numbering::default(),
+            pinned: None,
+            filter: None,
+            knee: None,
+            seed: scenario_seed,
+            hv_history: Vec::new(),
+            wide: false,
+            scroll: 0,
+            topology_view: TopologyView::All,
+            topology_filter: None,
+            opened: None,
         }
+    }
+
+    /// The stable number of archive member `k`.
+    pub fn number(&self, k: usize) -> u64 {
+        self.ids.get(k).copied().unwrap_or(0)
+    }
+
+    /// The pinned design's archive index, when it is still in the archive.
+    pub fn pinned_index(&self) -> Option<usize> {
+        let (_, p) = self.pinned.as_ref()?;
+        self.archive.iter().position(|m| m.design == p.design)
     }
 
     /// The selected member.
@@ -377,8 +479,20 @@ impl App {
 
     fn apply_snapshot(&mut self, s: Snapshot) {
         let previous = self.selected_member().cloned();
+        let previous_number = self.selected.map(|k| self.number(k));
         self.scenario = Arc::clone(&s.scenario);
-        self.archive = Arc::clone(&s.archive);
+        if !Arc::ptr_eq(&self.archive, &s.archive) {
+            self.archive = Arc::clone(&s.archive);
+            let numbering = &mut self.numbering;
+            self.ids = self.archive.iter().map(|m| numbering.number(m)).collect();
+            self.knee = knee(&self.archive);
+        }
+        if self.hv_history.last() != Some(&s.hypervolume) && s.hypervolume > 0.0 {
+            self.hv_history.push(s.hypervolume);
+            if self.hv_history.len() > HV_HISTORY {
+                self.hv_history.remove(0);
+            }
+        }
         if !matches!(s.state, RunState::Running) {
             self.pause_requested = false;
         }
@@ -389,12 +503,23 @@ impl App {
         self.sort_order();
         self.selected = match previous {
             _ if self.archive.is_empty() => None,
-            None => self.order.first().copied(),
-            Some(p) => self
-                .archive
-                .iter()
-                .position(|m| m.design == p.design)
-                .or_else(|| self.nearest_to(&p.evaluation.objectives())),
+            None => self.order.first().copied().or(Some(0)),
+            Some(p) => match self.archive.iter().position(|m| m.design == p.design) {
+                Some(k) => Some(k),
+                None => {
+                    let k = self.nearest_to(&p.evaluation.objectives());
+                    if let (Some(k), Some(n)) = (k, previous_number) {
+                        self.message = Some((
+                            format!(
+                                "design #{n} left the archive (dominated); selected #{}, the nearest",
+                                self.number(k)
+                            ),
+                            false,
+                        ));
+                    }
+                    k
+                }
+            },
         };
     }
 
@@ -433,7 +558,10 @@ impl App {
     fn sort_order(&mut self) {
         let key = self.sort;
         let archive = &self.archive;
-        let mut order: Vec<usize> = (0..archive.len()).collect();
+        let filter = self.filter.as_ref();
+        let mut order: Vec<usize> = (0..archive.len())
+            .filter(|&k| filter.is_none_or(|f| f.accepts(&archive[k])))
+            .collect();
         order.sort_by(|&a, &b| {
             let (ma, mb) = (&archive[a], &archive[b]);
             key.value(ma)
@@ -450,13 +578,14 @@ impl App {
     }
 
     fn key(&mut self, key: KeyEvent) -> Vec<Effect> {
+        if is_ctrl_c(&key) {
+            return vec![Effect::Send(Command::Stop), Effect::Quit];
+        }
         match std::mem::replace(&mut self.popup, Popup::None) {
             Popup::None => self.main_key(key),
             Popup::Help => {
-                if !matches!(
-                    key.code,
-                    KeyCode::Esc | KeyCode::Char('?') | KeyCode::Char('q')
-                ) {
+                self.scroll_key(&key);
+                if !matches!(key.code, KeyCode::Esc | KeyCode::Char('?' | 'q')) {
                     self.popup = Popup::Help;
                 }
                 Vec::new()
@@ -467,12 +596,114 @@ impl App {
                 Vec::new()
             }
             Popup::Simulation => {
+                self.scroll_key(&key);
                 if !matches!(key.code, KeyCode::Esc | KeyCode::Char('q')) {
                     self.popup = Popup::Simulation;
                 }
                 Vec::new()
             }
+            Popup::Filter(text, error) => {
+                self.filter_key(text, error, key);
+                Vec::new()
+            }
+            Popup::Restart(seed, error) => self.restart_key(seed, error, key),
         }
+    }
+
+    /// Scrolls a popup on ↑ ↓ PgUp PgDn; true when the key was one of them.
+    fn scroll_key(&mut self, key: &KeyEvent) -> bool {
+        let delta: i32 = match key.code {
+            KeyCode::Up | KeyCode::Char('k') => -1,
+            KeyCode::Down | KeyCode::Char('j') => 1,
+            KeyCode::PageUp => -10,
+            KeyCode::PageDown => 10,
+            _ => return false,
+        };
+        // The view clamps the offset to the text.
+        self.scroll = u16::try_from((i32::from(self.scroll) + delta).max(0)).unwrap_or(0);
+        true
+    }
+
+    fn filter_key(&mut self, mut text: String, mut error: Option<String>, key: KeyEvent) {
+        match key.code {
+            KeyCode::Esc => return,
+            KeyCode::Enter => match TableFilter::parse(&text, self.baseline) {
+                Ok(filter) => {
+                    self.message = Some(match &filter {
+                        Some(f) => (format!("table filter: {}", f.text), false),
+                        None => ("table filter cleared".to_string(), false),
+                    });
+                    self.filter = filter;
+                    self.sort_order();
+                    return;
+                }
+                Err(e) => error = Some(e),
+            },
+            KeyCode::Backspace => {
+                text.pop();
+                error = None;
+            }
+            _ => {
+                if let Some(c) = typed_char(&key) {
+                    text.push(c);
+                    error = None;
+                }
+            }
+        }
+        self.popup = Popup::Filter(text, error);
+    }
+
+    fn restart_key(
+        &mut self,
+        mut seed: String,
+        mut error: Option<String>,
+        key: KeyEvent,
+    ) -> Vec<Effect> {
+        match key.code {
+            KeyCode::Esc => return Vec::new(),
+            KeyCode::Char('c') => match seed.trim().parse::<u64>() {
+                Ok(n) => {
+                    self.seed = n;
+                    self.pause_requested = false;
+                    self.hv_history.clear();
+                    self.message = Some((
+                        format!("cold restart, seed {n}: the run `coopnav run --seed {n}` makes"),
+                        false,
+                    ));
+                    return vec![Effect::Send(Command::ColdRestart {
+                        scenario: (*self.scenario).clone(),
+                        seed: n,
+                    })];
+                }
+                Err(_) => error = Some("the seed must be a whole number ≥ 0".to_string()),
+            },
+            KeyCode::Char('w') => {
+                self.pause_requested = false;
+                self.message = Some((
+                    format!(
+                        "warm continue from the {} archived designs and every design evaluated (seed {})",
+                        self.archive.len(),
+                        self.seed
+                    ),
+                    false,
+                ));
+                return vec![Effect::Send(Command::Restart {
+                    scenario: (*self.scenario).clone(),
+                    warm_start: self.archive.iter().map(|m| m.design.clone()).collect(),
+                })];
+            }
+            KeyCode::Backspace => {
+                seed.pop();
+                error = None;
+            }
+            KeyCode::Char(c) if c.is_ascii_digit() && seed.len() < 20 => {
+                seed.push(c);
+                error = None;
+            }
+            _ => {}
+        }
+        self.popup = Popup::Restart(seed, error);
+        Vec::new()
     }
 
     fn main_key(&mut self, key: KeyEvent) -> Vec<Effect> {
@@ -492,16 +723,16 @@ impl App {
                     self.pause_requested = true;
                     return vec![Effect::Send(Command::Pause)];
                 }
-                self.message = Some(("the run is not running".to_string(), false));
+                self.message = Some((
+                    "the run is not running: r restarts (cold or warm)".to_string(),
+                    false,
+                ));
             }
-            Action::Restart => {
-                self.message = Some(("restarted".to_string(), false));
-                return vec![Effect::Send(Command::Restart {
-                    scenario: (*self.scenario).clone(),
-                    warm_start: Vec::new(),
-                })];
+            Action::Restart => self.popup = Popup::Restart(self.seed.to_string(), None),
+            Action::Help => {
+                self.scroll = 0;
+                self.popup = Popup::Help;
             }
-            Action::Help => self.popup = Popup::Help,
             Action::EditRequirements => self.popup = Popup::Editor(Editor::new(&self.scenario)),
             Action::Export => match self.selected_member() {
                 Some(m) => {
@@ -510,7 +741,27 @@ impl App {
                 }
                 None => self.message = Some(("nothing to export yet".to_string(), true)),
             },
-            Action::Simulate => return self.start_simulation(),
+            Action::ExportFront => {
+                if self.archive.is_empty() {
+                    self.message = Some(("nothing to export yet".to_string(), true));
+                } else {
+                    let info = self
+                        .snapshot
+                        .as_ref()
+                        .map(|s| (s.evaluated, s.elapsed, s.hypervolume, s.reference_point));
+                    self.popup = Popup::Export(ExportPrompt::front(
+                        &self.archive,
+                        &self.scenario,
+                        &self.export_dir,
+                        self.seed,
+                        info,
+                    ));
+                }
+            }
+            Action::Simulate => {
+                self.scroll = 0;
+                return self.start_simulation();
+            }
             Action::Projection(p) => self.projection = p.min(PROJECTIONS.len() - 1),
             Action::Move(d) => self.move_selection(d),
             Action::NextRow => self.step_row(1),
@@ -522,13 +773,82 @@ impl App {
             Action::CycleBaseline => {
                 let nb = self.scenario.baselines.len().max(1);
                 self.baseline = (self.baseline + 1) % nb;
+                // A class filter follows the baseline shown.
+                if let Some(f) = &self.filter
+                    && let Ok(next) = TableFilter::parse(&f.text, self.baseline)
+                {
+                    self.filter = next;
+                    self.sort_order();
+                }
             }
             Action::CyclePane => {
-                let k = Pane::ALL.iter().position(|&p| p == self.pane).unwrap_or(0);
-                self.pane = Pane::ALL[(k + 1) % Pane::ALL.len()];
+                let panes: &[Pane] = if self.wide { &Pane::WIDE } else { &Pane::ALL };
+                self.pane = match panes.iter().position(|&p| p == self.pane) {
+                    Some(k) => panes[(k + 1) % panes.len()],
+                    None => panes[0],
+                };
+            }
+            Action::Pin => self.toggle_pin(),
+            Action::Knee => match self.knee {
+                Some(k) => {
+                    self.selected = Some(k);
+                    self.message = Some((format!("selected the knee, #{}", self.number(k)), false));
+                }
+                None => self.message = Some(("no front yet".to_string(), true)),
+            },
+            Action::Filter => {
+                let text = self
+                    .filter
+                    .as_ref()
+                    .map_or_else(String::new, |f| f.text.clone());
+                self.popup = Popup::Filter(text, None);
+            }
+            Action::TopologyView => self.topology_view = self.topology_view.next(),
+            Action::TopologyFilter => {
+                let hosts = self.filter_hosts();
+                self.topology_filter = match self.topology_filter {
+                    None => hosts.first().copied(),
+                    Some(h) => hosts
+                        .iter()
+                        .position(|&x| x == h)
+                        .and_then(|k| hosts.get(k + 1).copied()),
+                };
             }
         }
         Vec::new()
+    }
+
+    /// The filter hosts of the selected design in the baseline shown.
+    pub fn filter_hosts(&self) -> Vec<usize> {
+        let Some(t) = self
+            .selected_member()
+            .and_then(|m| m.design.topologies.get(self.baseline))
+        else {
+            return Vec::new();
+        };
+        let mut hosts = t.host.clone();
+        hosts.sort_unstable();
+        hosts.dedup();
+        hosts
+    }
+
+    /// `a`: pins the selected design as A, or unpins it when it is A.
+    fn toggle_pin(&mut self) {
+        let Some(k) = self.selected else {
+            self.message = Some(("nothing to pin yet".to_string(), true));
+            return;
+        };
+        if self.pinned_index() == Some(k) {
+            self.pinned = None;
+            self.message = Some(("unpinned".to_string(), false));
+            return;
+        }
+        let n = self.number(k);
+        self.pinned = Some((n, self.archive[k].clone()));
+        self.message = Some((
+            format!("pinned #{n} as A: select another design to compare (a again unpins)"),
+            false,
+        ));
     }
 
     fn editor_key(&mut self, mut editor: Editor, key: KeyEvent) -> Vec<Effect> {
@@ -551,8 +871,11 @@ impl App {
             KeyCode::Down | KeyCode::Tab => editor.next_field(),
             KeyCode::Up => editor.prev_field(),
             KeyCode::Backspace => editor.backspace(),
-            KeyCode::Char(c) => editor.type_char(c),
-            _ => {}
+            _ => {
+                if let Some(c) = typed_char(&key) {
+                    editor.type_char(c);
+                }
+            }
         }
         self.popup = Popup::Editor(editor);
         Vec::new()
@@ -576,12 +899,13 @@ impl App {
                     prompt.error = None;
                     PromptOutcome::Open
                 }
-                KeyCode::Char(c) if !c.is_control() => {
-                    prompt.name.push(c);
-                    prompt.error = None;
+                _ => {
+                    if let Some(c) = typed_char(&key) {
+                        prompt.name.push(c);
+                        prompt.error = None;
+                    }
                     PromptOutcome::Open
                 }
-                _ => PromptOutcome::Open,
             }
         };
         match outcome {
@@ -806,12 +1130,23 @@ pub(crate) mod tests {
     fn tab_cycles_panes_and_b_cycles_baselines() {
         let mut a = app();
         let mut seen = vec![a.pane];
+        for _ in 0..5 {
+            a.update(press(KeyCode::Tab));
+            seen.push(a.pane);
+        }
+        assert_eq!(&seen[..5], &Pane::ALL);
+        assert_eq!(seen[5], Pane::Archive);
+        // From 120×36 on, Tab cycles the three panes under [Details].
+        a.wide = true;
+        let mut seen = Vec::new();
         for _ in 0..4 {
             a.update(press(KeyCode::Tab));
             seen.push(a.pane);
         }
-        assert_eq!(&seen[..4], &Pane::ALL);
-        assert_eq!(seen[4], Pane::Archive);
+        assert_eq!(
+            seen,
+            vec![Pane::Design, Pane::Baseline, Pane::Topology, Pane::Design]
+        );
         a.update(press(KeyCode::Char('b')));
         assert_eq!(a.baseline, 1);
         a.update(press(KeyCode::Char('b')));
@@ -819,12 +1154,157 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn restart_sends_the_current_scenario() {
+    fn restart_asks_cold_or_warm_and_takes_a_seed() {
         let mut a = app();
-        let fx = a.update(press(KeyCode::Char('r')));
+        a.seed = 7;
+        assert!(a.update(press(KeyCode::Char('r'))).is_empty());
+        assert_eq!(a.popup, Popup::Restart("7".to_string(), None));
+        let fx = a.update(press(KeyCode::Char('c')));
         assert!(
-            matches!(&fx[..], [Effect::Send(Command::Restart { warm_start, .. })] if warm_start.is_empty())
+            matches!(&fx[..], [Effect::Send(Command::ColdRestart { seed: 7, scenario })] if scenario.name == a.scenario.name),
+            "{fx:?}"
         );
+        assert_eq!(a.popup, Popup::None);
+        // A new seed, typed.
+        a.update(press(KeyCode::Char('r')));
+        a.update(press(KeyCode::Backspace));
+        for c in "42".chars() {
+            a.update(press(KeyCode::Char(c)));
+        }
+        a.update(press(KeyCode::Char('x'))); // ignored
+        let fx = a.update(press(KeyCode::Char('c')));
+        assert!(matches!(
+            &fx[..],
+            [Effect::Send(Command::ColdRestart { seed: 42, .. })]
+        ));
+        assert_eq!(a.seed, 42);
+        // An empty seed is refused with a message.
+        a.update(press(KeyCode::Char('r')));
+        a.update(press(KeyCode::Backspace));
+        a.update(press(KeyCode::Backspace));
+        assert!(a.update(press(KeyCode::Char('c'))).is_empty());
+        assert!(
+            matches!(&a.popup, Popup::Restart(s, Some(e)) if s.is_empty() && e.contains("whole number"))
+        );
+        // Warm continue: from the archive's designs.
+        let fx = a.update(press(KeyCode::Char('w')));
+        match &fx[..] {
+            [Effect::Send(Command::Restart { warm_start, .. })] => {
+                assert_eq!(warm_start.len(), archive().len())
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    fn ctrl_c() -> Event {
+        Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL))
+    }
+
+    #[test]
+    fn ctrl_c_quits_from_every_popup_and_types_nothing() {
+        for open in ['?', 'w', 'e', 'm', 'f', 'r', 'E'] {
+            let mut a = app();
+            a.update(press(KeyCode::Char(open)));
+            assert_ne!(a.popup, Popup::None, "{open}");
+            let fx = a.update(ctrl_c());
+            assert!(
+                matches!(fx[..], [Effect::Send(Command::Stop), Effect::Quit]),
+                "{open}: {fx:?}"
+            );
+        }
+        // In the export prompt, Ctrl+other types nothing.
+        let mut a = app();
+        a.update(press(KeyCode::Char('e')));
+        let Popup::Export(before) = a.popup.clone() else {
+            panic!()
+        };
+        a.update(Event::Key(KeyEvent::new(
+            KeyCode::Char('x'),
+            KeyModifiers::CONTROL,
+        )));
+        let Popup::Export(after) = &a.popup else {
+            panic!()
+        };
+        assert_eq!(before.name, after.name);
+    }
+
+    #[test]
+    fn pin_compare_and_the_knee() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('a')));
+        let (n, pinned) = a.pinned.clone().unwrap();
+        assert_eq!(n, a.number(a.selected.unwrap()));
+        assert_eq!(pinned.evaluation.objectives(), [850.0, 12.0, 1900.0]);
+        a.update(press(KeyCode::Char('K')));
+        // The knee by hand (front.rs): 1200 / 7.1 / 1058.4.
+        assert_eq!(cost(&a), [1200.0, 7.1, 1058.4]);
+        assert_eq!(a.selected, a.knee);
+        assert_eq!(a.pinned_index().map(|k| a.number(k)), Some(n));
+        // a on another design pins that one; a on the pinned design unpins.
+        a.update(press(KeyCode::Char('a')));
+        assert_eq!(
+            a.pinned.as_ref().map(|p| p.1.evaluation.objectives()),
+            Some(cost(&a))
+        );
+        a.update(press(KeyCode::Char('a')));
+        assert!(a.pinned.is_none());
+    }
+
+    #[test]
+    fn numbers_stay_and_a_leaving_design_is_announced() {
+        let mut a = app();
+        let numbers: Vec<(u64, [f64; 3])> = (0..a.archive.len())
+            .map(|k| (a.number(k), a.archive[k].evaluation.objectives()))
+            .collect();
+        a.update(press(KeyCode::Char('n')));
+        let chosen = a.number(a.selected.unwrap());
+        assert_eq!(cost(&a), [1000.0, 9.5, 1500.0]);
+        // The next snapshot drops the selected design and reorders the rest.
+        let mut s = snapshot();
+        let mut members = (*s.archive).clone();
+        members.remove(1);
+        members.reverse();
+        s.archive = Arc::new(members);
+        a.update(Event::Snapshot(Box::new(s)));
+        for k in 0..a.archive.len() {
+            let o = a.archive[k].evaluation.objectives();
+            let (n, _) = numbers.iter().find(|(_, p)| *p == o).unwrap();
+            assert_eq!(a.number(k), *n, "design {o:?} kept its number");
+        }
+        let (m, _) = a.message.clone().unwrap();
+        assert!(
+            m.starts_with(&format!("design #{chosen} left the archive")),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn the_filter_limits_the_table_rows() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('f')));
+        for c in "cost<=1200".chars() {
+            a.update(press(KeyCode::Char(c)));
+        }
+        a.update(press(KeyCode::Enter));
+        assert_eq!(a.popup, Popup::None);
+        assert_eq!(a.order.len(), 4);
+        assert!(
+            a.order
+                .iter()
+                .all(|&k| a.archive[k].evaluation.sensor_cost <= 1200.0)
+        );
+        // A bad filter keeps the prompt open with the message; an empty one clears.
+        a.update(press(KeyCode::Char('f')));
+        a.update(press(KeyCode::Char('x')));
+        a.update(press(KeyCode::Enter));
+        assert!(matches!(&a.popup, Popup::Filter(_, Some(_))));
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('f')));
+        for _ in 0..12 {
+            a.update(press(KeyCode::Backspace));
+        }
+        a.update(press(KeyCode::Enter));
+        assert_eq!(a.order.len(), archive().len());
     }
 
     #[test]
@@ -944,6 +1424,19 @@ pub(crate) mod tests {
                 .unwrap()
                 .starts_with("scenario")
         );
+        // A name with a path separator is refused: nothing leaves the export directory.
+        a.update(press(KeyCode::Char('e')));
+        for _ in 0..40 {
+            a.update(press(KeyCode::Backspace));
+        }
+        for c in "../x/y.toml".chars() {
+            a.update(press(KeyCode::Char(c)));
+        }
+        a.update(press(KeyCode::Enter));
+        let Popup::Export(p) = &a.popup else { panic!() };
+        assert!(p.error.as_deref().unwrap().contains("file name only"));
+        assert!(!dir.path().join("x").exists());
+        a.update(press(KeyCode::Esc));
         // Esc cancels.
         a.update(press(KeyCode::Char('e')));
         a.update(press(KeyCode::Esc));

@@ -27,9 +27,15 @@ pub struct Editor {
     pub error: Option<String>,
 }
 
-/// A number as the editor shows it (shortest form that reads back exactly).
+/// A number as the editor shows it: the shortest form that reads back exactly, in exponent
+/// form outside [1e-4, 1e6) so that `1e-300` stays 6 characters.
 pub fn show_number(x: f64) -> String {
-    format!("{x}")
+    let a = x.abs();
+    if a != 0.0 && !(1e-4..1e6).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 impl Editor {
@@ -205,6 +211,19 @@ mod tests {
             [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
         );
         assert_eq!(edited.baselines[0].requirement, [0.23; 6]);
+    }
+
+    #[test]
+    fn numbers_are_shown_compactly_and_read_back() {
+        for (x, shown) in [
+            (1e-300, "1e-300"),
+            (0.23, "0.23"),
+            (2.5e7, "2.5e7"),
+            (1e-5, "1e-5"),
+        ] {
+            assert_eq!(show_number(x), shown);
+            assert_eq!(shown.parse::<f64>(), Ok(x));
+        }
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! overwriting, and the design file with its objective values and requirements.
 
 use crate::model::Scenario;
+use crate::model::archive_file::{ArchiveFile, ArchivedSolution, RunInfo};
 use crate::model::archive_file::{fmt_f64, write_objectives};
 use crate::model::design::toml_string;
 use crate::worker::ArchiveMember;
@@ -11,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// The prompt's state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExportPrompt {
-    /// The file name typed so far (relative to the export directory, or absolute).
+    /// The file name typed so far (in the export directory; path separators are refused).
     pub name: String,
     /// Waiting for y/n: the file exists.
     pub confirm_overwrite: bool,
@@ -19,6 +20,8 @@ pub struct ExportPrompt {
     pub error: Option<String>,
     /// The file's text, fixed when the prompt opened (the archive may move on meanwhile).
     pub text: String,
+    /// What is exported, for the title ("selected design #4", "whole front: 12 designs").
+    pub what: String,
 }
 
 /// What a key did to the prompt.
@@ -41,6 +44,55 @@ impl ExportPrompt {
             confirm_overwrite: false,
             error: None,
             text: design_file(member, scenario),
+            what: "selected design".to_string(),
+        }
+    }
+
+    /// A prompt for the whole front as an archive file (MODEL.md §7, readable by `coopnav
+    /// evaluate --index`, `plot` and `tui --archive`), with a `[run]` table when `run` gives
+    /// (evaluations, elapsed, hypervolume, reference point).
+    pub fn front(
+        archive: &[ArchiveMember],
+        scenario: &Scenario,
+        dir: &Path,
+        seed: u64,
+        run: Option<(u64, std::time::Duration, f64, [f64; 3])>,
+    ) -> Self {
+        let file = ArchiveFile {
+            scenario: scenario.name.clone(),
+            solutions: archive
+                .iter()
+                .map(|m| ArchivedSolution {
+                    design: m.design.clone(),
+                    sensor_cost: m.evaluation.sensor_cost,
+                    communication_cost: m.evaluation.communication_cost,
+                    computation_complexity: m.evaluation.computation_complexity,
+                })
+                .collect(),
+            run: run.map(
+                |(evaluations, elapsed, hypervolume, reference_point)| RunInfo {
+                    seed,
+                    evaluations,
+                    elapsed_s: elapsed.as_secs_f64(),
+                    hypervolume,
+                    reference_point,
+                    neighbourhood: scenario.optimizer.neighbourhood.key().to_string(),
+                },
+            ),
+        };
+        let stem = format!("front-{}", archive.len());
+        let mut name = format!("{stem}.toml");
+        let mut k = 2;
+        while dir.join(&name).exists() {
+            name = format!("{stem}-{k}.toml");
+            k += 1;
+        }
+        ExportPrompt {
+            name,
+            confirm_overwrite: false,
+            error: None,
+            text: file.to_toml(scenario),
+            what: format!("whole front: {} designs", archive.len()),
         }
     }
 
@@ -51,8 +103,16 @@ impl ExportPrompt {
 
     /// Enter: writes the file, or asks for confirmation when it exists.
     pub fn submit(&mut self, dir: &Path) -> PromptOutcome {
-        if self.name.trim().is_empty() {
+        let name = self.name.trim();
+        if name.is_empty() {
             self.error = Some("type a file name".to_string());
+            return PromptOutcome::Open;
+        }
+        if name.contains(['/', '\\']) || name == "." || name == ".." {
+            self.error = Some(format!(
+                "a file name only (no / or \\): files go to {}; --export-dir picks another",
+                dir.display()
+            ));
             return PromptOutcome::Open;
         }
         let path = self.path(dir);
@@ -75,6 +135,8 @@ impl ExportPrompt {
         }
     }
 
+    /// Writes atomically; the export directory itself is created when missing (the name
+    /// holds no separator, so nothing else is).
     fn write(&mut self, path: &Path, overwrite: bool) -> PromptOutcome {
         if let Some(parent) = path.parent()
             && !parent.as_os_str().is_empty()

@@ -45,8 +45,20 @@ pub enum Action {
     CycleSort,
     /// Cycle the baseline shown.
     CycleBaseline,
-    /// Switch the detail pane (small terminals).
+    /// Switch the detail pane.
     CyclePane,
+    /// Pin the selected design as A for comparison (again: unpin).
+    Pin,
+    /// Select the knee of the front.
+    Knee,
+    /// Filter the table by class or objective limits.
+    Filter,
+    /// Export the whole front as an archive file.
+    ExportFront,
+    /// Cycle the topology view: all measurements, UWB only, vision only, list.
+    TopologyView,
+    /// Cycle the filter shown in the topology: all, then one at a time.
+    TopologyFilter,
 }
 
 /// One binding: the keys, the action and the help text.
@@ -108,6 +120,21 @@ pub const BINDINGS: &[Binding] = &[
         help: "previous row of the archive table",
     },
     Binding {
+        codes: &[KeyCode::Char('K')],
+        action: Action::Knee,
+        help: "select the knee of the front (K on the plot)",
+    },
+    Binding {
+        codes: &[KeyCode::Char('a')],
+        action: Action::Pin,
+        help: "pin selected design as A / unpin; compare",
+    },
+    Binding {
+        codes: &[KeyCode::Char('f')],
+        action: Action::Filter,
+        help: "filter the table: FD, cost<=2000, …",
+    },
+    Binding {
         codes: &[KeyCode::Char('s')],
         action: Action::CycleSort,
         help: "cycle the table's sort key",
@@ -120,7 +147,17 @@ pub const BINDINGS: &[Binding] = &[
     Binding {
         codes: &[KeyCode::Tab],
         action: Action::CyclePane,
-        help: "switch the detail pane (below 120×36)",
+        help: "switch the detail pane",
+    },
+    Binding {
+        codes: &[KeyCode::Char('t')],
+        action: Action::TopologyView,
+        help: "topology: all / UWB / vision / list",
+    },
+    Binding {
+        codes: &[KeyCode::Char('g')],
+        action: Action::TopologyFilter,
+        help: "topology: all filters / one at a time",
     },
     Binding {
         codes: &[KeyCode::Char(' ')],
@@ -130,7 +167,7 @@ pub const BINDINGS: &[Binding] = &[
     Binding {
         codes: &[KeyCode::Char('r')],
         action: Action::Restart,
-        help: "restart the optimizer",
+        help: "restart: cold (seed) or warm continue",
     },
     Binding {
         codes: &[KeyCode::Char('w')],
@@ -141,6 +178,11 @@ pub const BINDINGS: &[Binding] = &[
         codes: &[KeyCode::Char('e')],
         action: Action::Export,
         help: "export the selected design",
+    },
+    Binding {
+        codes: &[KeyCode::Char('E')],
+        action: Action::ExportFront,
+        help: "export the whole front as an archive",
     },
     Binding {
         codes: &[KeyCode::Char('m')],
@@ -155,7 +197,7 @@ pub const BINDINGS: &[Binding] = &[
     Binding {
         codes: &[KeyCode::Char('q')],
         action: Action::Quit,
-        help: "quit (also Ctrl+C)",
+        help: "quit (Ctrl+C quits from anywhere)",
     },
 ];
 
@@ -164,8 +206,31 @@ pub const POPUP_KEYS: &[(&str, &str)] = &[
     ("Esc", "close / cancel"),
     ("Enter", "apply / write file"),
     ("↑ ↓ Tab", "editor: next field"),
+    ("↑ ↓ PgUp PgDn", "help, Monte Carlo: scroll"),
     ("y / n", "overwrite: yes / no"),
+    ("c / w", "restart: cold / warm"),
+    ("Ctrl+C", "quit"),
 ];
+
+/// Ctrl+C: quits from anywhere, popups included.
+pub fn is_ctrl_c(key: &KeyEvent) -> bool {
+    key.modifiers.contains(KeyModifiers::CONTROL) && key.code == KeyCode::Char('c')
+}
+
+/// A key typed as text (no Ctrl or Alt).
+pub fn typed_char(key: &KeyEvent) -> Option<char> {
+    match key.code {
+        KeyCode::Char(c)
+            if !c.is_control()
+                && !key
+                    .modifiers
+                    .intersects(KeyModifiers::CONTROL | KeyModifiers::ALT) =>
+        {
+            Some(c)
+        }
+        _ => None,
+    }
+}
 
 /// The action bound to a key press in the main view (Ctrl+C also quits).
 pub fn action_for(key: &KeyEvent) -> Option<Action> {

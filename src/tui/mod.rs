@@ -9,6 +9,7 @@
 pub mod app;
 pub mod editor;
 pub mod export;
+pub mod front;
 pub mod keys;
 #[cfg(test)]
 pub(crate) mod testdata;
@@ -242,7 +243,8 @@ fn event_loop(
     let mut snapshots = worker.snapshots.clone();
     let mut simulation = crossbeam_channel::never();
     let mut signals = signals.clone();
-    terminal.draw(|f| views::render(f, app))?;
+    let size = terminal.draw(|f| views::render(f, app))?.area;
+    app.wide = views::is_wide(size);
     let mut last_draw = Instant::now();
     let mut dirty = false;
     loop {
@@ -300,7 +302,8 @@ fn event_loop(
                 dirty = true;
             },
             recv(frame) -> _ => {
-                terminal.draw(|f| views::render(f, app))?;
+                let size = terminal.draw(|f| views::render(f, app))?.area;
+                app.wide = views::is_wide(size);
                 last_draw = Instant::now();
                 dirty = false;
             },

@@ -1,7 +1,7 @@
 //! The selected design: [SC] the level matrix, [MT] the three measurement layers and [FT] the
 //! fusion matrix with the shown baseline's class, costs and per-UAV worst ratios.
 
-use super::{compact, panel};
+use super::{accent, compact, muted, panel};
 use crate::tui::app::App;
 use crate::worker::ArchiveMember;
 use ratatui::Frame;
@@ -11,7 +11,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 fn head() -> Style {
-    Style::default().fg(Color::Yellow)
+    accent()
 }
 
 fn cell(on: bool, text: String) -> Span<'static> {
@@ -23,7 +23,7 @@ fn cell(on: bool, text: String) -> Span<'static> {
                 .add_modifier(Modifier::BOLD),
         )
     } else {
-        Span::styled(text, Style::default().fg(Color::DarkGray))
+        Span::styled(text, muted())
     }
 }
 
@@ -112,7 +112,7 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
                 spans.push(cell(on, if on { one.into() } else { zero.into() }));
             }
             if layer < 2 {
-                spans.push(Span::styled(sep, Style::default().fg(Color::DarkGray)));
+                spans.push(Span::styled(sep, muted()));
             }
         }
         lines.push(Line::from(spans));
@@ -150,39 +150,58 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
         lines.push(Line::from(spans));
     }
     if let Some(be) = m.evaluation.baselines.get(b) {
-        lines.push(Line::from(Span::styled(
-            be.architecture.name(),
-            Style::default()
-                .fg(Color::Cyan)
-                .add_modifier(Modifier::BOLD),
-        )));
-        lines.push(Line::from(format!(
-            "comm {}  comp {}",
-            be.communication_cost, be.computation_complexity
-        )));
+        lines.push(Line::from(vec![
+            Span::styled(
+                format!("{} ", crate::tui::views::arch_tag(be.architecture)),
+                Style::default().add_modifier(Modifier::BOLD),
+            ),
+            Span::raw(be.architecture.name()),
+        ]));
+        lines.push(Line::from(vec![
+            Span::styled("comm ", muted()),
+            Span::raw(be.communication_cost.to_string()),
+            Span::styled("  comp ", muted()),
+            Span::raw(be.computation_complexity.to_string()),
+            Span::styled(" (this baseline)", muted()),
+        ]));
         let inner = area.width.saturating_sub(2) as usize;
-        let bar_width = inner.saturating_sub(12).max(4);
+        let bar_width = inner.saturating_sub(11).max(6);
         for (i, &r) in be.uav_ratio.iter().enumerate() {
-            let filled = ((r.min(1.0) * bar_width as f64).floor() as usize).min(bar_width);
-            let colour = if r <= 1.0 { Color::Green } else { Color::Red };
-            lines.push(Line::from(vec![
-                Span::styled(format!("U{:<2}", i + 1), head()),
-                Span::styled("█".repeat(filled), Style::default().fg(colour)),
-                Span::styled(
-                    "░".repeat(bar_width - filled),
-                    Style::default().fg(Color::DarkGray),
-                ),
-                Span::raw(format!(" {r:.3}")),
-                Span::styled(
-                    if r > 1.0 { "!" } else { "" },
-                    Style::default().fg(Color::Red),
-                ),
-            ]));
+            lines.push(ratio_bar(i, r, bar_width));
         }
         lines.push(Line::from(Span::styled(
-            "bar: ratio to requirement",
-            Style::default().fg(Color::DarkGray),
+            format!("bar: ratio, │ = 1, full = {BAR_SCALE}"),
+            muted(),
         )));
     }
     f.render_widget(Paragraph::new(lines).block(panel(title)), area);
+}
+
+/// The ratio a full bar stands for.
+const BAR_SCALE: f64 = 1.5;
+
+/// One UAV's ratio as a bar with the requirement (ratio 1) marked `│`: green up to 1, red
+/// beyond (and `!`).
+fn ratio_bar(i: usize, r: f64, width: usize) -> Line<'static> {
+    let at = |x: f64| ((x / BAR_SCALE * width as f64).round() as usize).min(width);
+    let filled = at(r.max(0.0));
+    let line = at(1.0).min(width.saturating_sub(1));
+    let colour = if r <= 1.0 { Color::Green } else { Color::Red };
+    let mut spans = vec![Span::styled(format!("U{:<2}", i + 1), head())];
+    for c in 0..width {
+        let span = if c == line {
+            Span::styled("│", Style::default().add_modifier(Modifier::BOLD))
+        } else if c < filled {
+            Span::styled("█", Style::default().fg(colour))
+        } else {
+            Span::styled("░", muted())
+        };
+        spans.push(span);
+    }
+    spans.push(Span::raw(format!(" {r:.3}")));
+    spans.push(Span::styled(
+        if r > 1.0 { "!" } else { "" },
+        Style::default().fg(Color::Red),
+    ));
+    Line::from(spans)
 }

@@ -1,6 +1,8 @@
 //! Views: render functions of the [`App`] state, no state of their own.
 
 mod design;
+mod details;
+mod header;
 mod pareto;
 mod popups;
 mod status;
@@ -19,29 +21,44 @@ pub const MIN_SIZE: (u16, u16) = (80, 24);
 /// From this size on every panel is visible at once.
 pub const WIDE_SIZE: (u16, u16) = (120, 36);
 
-/// Colours for filter groups (named ANSI colours only).
-pub(crate) const GROUP_COLOURS: [Color; 6] = [
-    Color::Cyan,
+/// Colours for filter groups: named ANSI colours that read on dark and light backgrounds.
+pub(crate) const GROUP_COLOURS: [Color; 5] = [
+    Color::Blue,
     Color::Magenta,
-    Color::LightBlue,
-    Color::LightRed,
-    Color::LightGreen,
-    Color::White,
+    Color::Green,
+    Color::Red,
+    Color::Cyan,
 ];
 
-/// A bordered panel with a bracketed title.
-pub(crate) fn panel(title: String) -> Block<'static> {
-    Block::bordered()
-        .border_style(Style::default().fg(Color::DarkGray))
-        .title(Span::styled(
-            title,
-            Style::default()
-                .fg(Color::White)
-                .add_modifier(Modifier::BOLD),
-        ))
+pub(crate) use table::arch_tag;
+
+/// The layout with every panel applies to `area`.
+pub fn is_wide(area: Rect) -> bool {
+    area.width >= WIDE_SIZE.0 && area.height >= WIDE_SIZE.1
 }
 
-/// A compact number for axes and tables.
+/// Keys, column heads and labels: magenta reads on dark and light backgrounds.
+pub(crate) fn accent() -> Style {
+    Style::default()
+        .fg(Color::Magenta)
+        .add_modifier(Modifier::BOLD)
+}
+
+/// Secondary text: the terminal's own foreground, dimmed (no grey that vanishes on white).
+pub(crate) fn muted() -> Style {
+    Style::default().add_modifier(Modifier::DIM)
+}
+
+/// A bordered panel with a bracketed title, in the terminal's own colours (bold title).
+pub(crate) fn panel(title: String) -> Block<'static> {
+    Block::bordered().title(Span::styled(
+        title,
+        Style::default().add_modifier(Modifier::BOLD),
+    ))
+}
+
+/// A compact number for axes and plot labels: at most 3 significant digits after the
+/// integer part, exponent form from 10⁶ on.
 pub(crate) fn compact(x: f64) -> String {
     let a = x.abs();
     if a >= 1e6 {
@@ -55,17 +72,25 @@ pub(crate) fn compact(x: f64) -> String {
     }
 }
 
+/// A number for table columns: one format per column (`decimals` places), `k` thousands from
+/// 10⁵ on so that it fits `width`.
+pub(crate) fn column(x: f64, decimals: usize, width: usize) -> String {
+    let plain = format!("{x:.decimals$}");
+    if plain.len() <= width {
+        plain
+    } else if x.abs() < 1e6 {
+        format!("{:.0}k", x / 1e3)
+    } else {
+        format!("{:.0e}", x)
+    }
+}
+
 /// Draws the whole screen.
 pub fn render(f: &mut Frame, app: &App) {
     let area = f.area();
     if area.width < MIN_SIZE.0 || area.height < MIN_SIZE.1 {
         let text = vec![
-            Line::from(Span::styled(
-                "Terminal too small",
-                Style::default()
-                    .fg(Color::Yellow)
-                    .add_modifier(Modifier::BOLD),
-            )),
+            Line::from(Span::styled("Terminal too small", accent())),
             Line::from(format!(
                 "{}×{}; the explorer needs at least {}×{}.",
                 area.width, area.height, MIN_SIZE.0, MIN_SIZE.1
@@ -75,12 +100,14 @@ pub fn render(f: &mut Frame, app: &App) {
         f.render_widget(Paragraph::new(text).wrap(Wrap { trim: true }), area);
         return;
     }
-    let [body, status_area, hint_area] = area.layout(&Layout::vertical([
+    let [header_area, body, status_area, hint_area] = area.layout(&Layout::vertical([
+        Constraint::Length(1),
         Constraint::Min(0),
         Constraint::Length(1),
         Constraint::Length(1),
     ]));
-    if area.width >= WIDE_SIZE.0 && area.height >= WIDE_SIZE.1 {
+    header::render(f, header_area, app);
+    if is_wide(area) {
         wide(f, body, app);
     } else {
         narrow(f, body, app);
@@ -95,32 +122,64 @@ fn wide(f: &mut Frame, body: Rect, app: &App) {
         Constraint::Percentage(45),
     ]));
     let [pareto_area, table_area] = left.layout(&Layout::vertical([
-        Constraint::Percentage(58),
+        Constraint::Percentage(55),
         Constraint::Min(0),
     ]));
-    let [topo_area, bottom] = right.layout(&Layout::vertical([
-        Constraint::Percentage(50),
-        Constraint::Min(0),
-    ]));
-    let [c1, c2] = bottom.layout(&Layout::horizontal([
-        Constraint::Percentage(50),
-        Constraint::Percentage(50),
-    ]));
-    let [sc_area, mt_area] = c1.layout(&Layout::vertical([
-        Constraint::Length(7),
+    let details_rows = details::rows(app, right.width);
+    let [details_area, tabs_area, pane_area] = right.layout(&Layout::vertical([
+        Constraint::Length(details_rows),
+        Constraint::Length(1),
         Constraint::Min(0),
     ]));
     pareto::render(f, pareto_area, app);
     table::render(f, table_area, app);
-    topology::render(f, topo_area, app);
-    design::render_sc(f, sc_area, app);
-    design::render_mt(f, mt_area, app);
-    design::render_ft(f, c2, app);
+    details::render(f, details_area, app);
+    let pane = if Pane::WIDE.contains(&app.pane) {
+        app.pane
+    } else {
+        Pane::Design
+    };
+    tabs(f, tabs_area, &Pane::WIDE, pane);
+    render_pane(f, pane_area, app, pane);
+}
+
+/// The pane tabs; the active one reversed and in brackets (marked without colour too).
+fn tabs(f: &mut Frame, area: Rect, panes: &[Pane], active: Pane) {
+    let mut spans = vec![Span::styled("Tab", accent())];
+    for &p in panes {
+        if p == active {
+            spans.push(Span::styled(
+                format!("[{}]", p.title()),
+                Style::default().add_modifier(Modifier::REVERSED | Modifier::BOLD),
+            ));
+        } else {
+            spans.push(Span::raw(format!(" {} ", p.title())));
+        }
+    }
+    f.render_widget(Paragraph::new(Line::from(spans)), area);
+}
+
+fn render_pane(f: &mut Frame, area: Rect, app: &App, pane: Pane) {
+    match pane {
+        Pane::Archive => table::render(f, area, app),
+        Pane::Details => details::render(f, area, app),
+        Pane::Design => {
+            let sc_rows = 6.min(area.height);
+            let [sc_area, mt_area] = area.layout(&Layout::vertical([
+                Constraint::Length(sc_rows),
+                Constraint::Min(0),
+            ]));
+            design::render_sc(f, sc_area, app);
+            design::render_mt(f, mt_area, app);
+        }
+        Pane::Baseline => design::render_ft(f, area, app),
+        Pane::Topology => topology::render(f, area, app),
+    }
 }
 
 fn narrow(f: &mut Frame, body: Rect, app: &App) {
     let [left, right] = body.layout(&Layout::horizontal([
-        Constraint::Percentage(55),
+        Constraint::Percentage(50),
         Constraint::Min(0),
     ]));
     pareto::render(f, left, app);
@@ -128,29 +187,8 @@ fn narrow(f: &mut Frame, body: Rect, app: &App) {
         Constraint::Length(1),
         Constraint::Min(0),
     ]));
-    let mut spans = vec![Span::styled("Tab ", Style::default().fg(Color::DarkGray))];
-    for p in Pane::ALL {
-        let style = if p == app.pane {
-            Style::default().fg(Color::Black).bg(Color::Cyan)
-        } else {
-            Style::default().fg(Color::Gray)
-        };
-        spans.push(Span::styled(format!(" {} ", p.title()), style));
-    }
-    f.render_widget(Paragraph::new(Line::from(spans)), tabs_area);
-    match app.pane {
-        Pane::Archive => table::render(f, pane_area, app),
-        Pane::Design => {
-            let [sc_area, mt_area] = pane_area.layout(&Layout::vertical([
-                Constraint::Length(7),
-                Constraint::Min(0),
-            ]));
-            design::render_sc(f, sc_area, app);
-            design::render_mt(f, mt_area, app);
-        }
-        Pane::Baseline => design::render_ft(f, pane_area, app),
-        Pane::Topology => topology::render(f, pane_area, app),
-    }
+    tabs(f, tabs_area, &Pane::ALL, app.pane);
+    render_pane(f, pane_area, app, app.pane);
 }
 
 #[cfg(test)]
@@ -193,10 +231,12 @@ mod tests {
         for title in [
             "[Pareto]",
             "[Archive]",
+            "[Details]",
             "[SC]",
             "[MT]",
-            "[FT]",
-            "[Topology]",
+            "[SC+MT]",
+            " FT ",
+            " Topo ",
         ] {
             assert!(s.contains(title), "{title} missing:\n{s}");
         }
@@ -208,7 +248,15 @@ mod tests {
         let mut a = app();
         insta::assert_snapshot!("narrow_80x24_archive", screen(&a, 80, 24));
         a.update(press(KeyCode::Tab));
+        insta::assert_snapshot!("narrow_80x24_details", screen(&a, 80, 24));
+        a.update(press(KeyCode::Char('a')));
+        a.update(press(KeyCode::Char('K')));
+        let s = screen(&a, 80, 24);
+        assert!(s.contains("[Compare] A #1") && s.contains("B #3"), "{s}");
+        insta::assert_snapshot!("narrow_80x24_compare", s);
+        a.update(press(KeyCode::Tab));
         insta::assert_snapshot!("narrow_80x24_design", screen(&a, 80, 24));
+        a.update(press(KeyCode::Tab));
         a.update(press(KeyCode::Tab));
         a.update(press(KeyCode::Char('b')));
         insta::assert_snapshot!("narrow_80x24_ft_second_baseline", screen(&a, 80, 24));
@@ -265,7 +313,7 @@ mod tests {
             "filters consistent: no",
             "requirement in simulation: met (predicted: met)",
             "requirement in simulation: NOT met (predicted: met)",
-            "9.84  [5.35, 6.73]",
+            "9.84   [5.35, 6.73]",
             "1.31 / 0.79",
         ] {
             assert!(s.contains(text), "{text} missing:\n{s}");

@@ -1,10 +1,11 @@
 //! [Pareto]: the archive in one of three 2-D projections of the objective space.
 
-use super::{compact, panel};
+use super::{compact, muted, panel};
 use crate::tui::app::{App, OBJECTIVE_NAMES, PROJECTIONS};
+use crate::worker::RunState;
 use ratatui::Frame;
 use ratatui::layout::Rect;
-use ratatui::style::{Color, Style};
+use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph};
@@ -32,27 +33,66 @@ fn labels(b: [f64; 2]) -> Vec<Line<'static>> {
         .collect()
 }
 
+/// Colours of the third objective's low, middle and high thirds.
+pub(crate) const THIRD_COLOURS: [Color; 3] = [Color::Green, Color::Blue, Color::Magenta];
+
+/// Short objective names, for titles.
+const SHORT: [&str; 3] = ["sensor", "comm", "comp"];
+
+/// The empty panel's text: why there is nothing to show yet.
+fn empty_text(app: &App) -> String {
+    match app.state() {
+        Some(RunState::Infeasible(_)) => {
+            "no feasible design: the requirements cannot be met (see below); w edits them"
+                .to_string()
+        }
+        Some(RunState::Failed(_)) => "the optimizer failed (see below)".to_string(),
+        Some(RunState::Finished) => "the run ended without a feasible design".to_string(),
+        _ => "waiting for the first feasible design…".to_string(),
+    }
+}
+
 /// Draws the panel.
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let (xi, yi) = PROJECTIONS[app.projection];
+    let zi = 3 - xi - yi;
     let title = format!("[Pareto] {}/3 (1 2 3)", app.projection + 1);
     let marker = if app.dot_marker {
-        Marker::Dot
+        Marker::Custom('o')
     } else {
         Marker::Braille
     };
-    let front_symbol = if app.dot_marker { "•" } else { "⠿" };
+    let mut colour_key = vec![Span::styled(format!("{}: ", SHORT[zi]), muted())];
+    for (name, c) in ["lo ", "mid ", "hi"].iter().zip(THIRD_COLOURS) {
+        colour_key.push(Span::styled(*name, Style::default().fg(c)));
+    }
+    let cursor = match app.selected {
+        Some(k) => {
+            let o = app.archive[k].evaluation.objectives();
+            format!(
+                " █#{} {}/{}/{} ",
+                app.number(k),
+                compact(o[0]),
+                compact(o[1]),
+                compact(o[2])
+            )
+        }
+        None => " ".to_string(),
+    };
     let legend = Line::from(vec![
-        Span::styled(
-            format!(" {front_symbol} front "),
-            Style::default().fg(Color::Cyan),
-        ),
-        Span::styled("· dominated here ", Style::default().fg(Color::DarkGray)),
-        Span::styled("█ selected ", Style::default().fg(Color::Yellow)),
+        Span::raw(cursor),
+        Span::styled("K", knee_style()),
+        Span::raw(" knee "),
+        Span::styled("A", knee_style()),
+        Span::raw(" pin "),
     ]);
-    let block = panel(title).title_bottom(legend);
+    let block = panel(title)
+        .title_top(Line::from(colour_key).right_aligned())
+        .title_bottom(legend);
     if app.archive.is_empty() {
-        let p = Paragraph::new("waiting for the first feasible design…").block(block);
+        let p = Paragraph::new(empty_text(app))
+            .wrap(ratatui::widgets::Wrap { trim: true })
+            .block(block);
         f.render_widget(p, area);
         return;
     }
@@ -61,15 +101,21 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         let o = app.archive[k].evaluation.objectives();
         (o[xi], o[yi])
     };
-    let front: Vec<(f64, f64)> = (0..app.archive.len())
-        .filter(|&k| !dominated[k] && Some(k) != app.selected)
-        .map(point)
-        .collect();
-    let behind: Vec<(f64, f64)> = (0..app.archive.len())
-        .filter(|&k| dominated[k] && Some(k) != app.selected)
-        .map(point)
-        .collect();
-    let selected: Vec<(f64, f64)> = app.selected.map(point).into_iter().collect();
+    let (zlo, zhi) = app
+        .archive
+        .iter()
+        .map(|m| m.evaluation.objectives()[zi])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| {
+            (lo.min(z), hi.max(z))
+        });
+    let third = |k: usize| -> usize {
+        let z = app.archive[k].evaluation.objectives()[zi];
+        if zhi > zlo {
+            (((z - zlo) / (zhi - zlo) * 3.0) as usize).min(2)
+        } else {
+            0
+        }
+    };
     // The axis titles take the top and bottom rows of the plot: keep the points off them.
     let xb = bounds(
         app.archive.iter().map(|m| m.evaluation.objectives()[xi]),
@@ -81,54 +127,84 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         0.15,
         0.15,
     );
-    let front = if app.dot_marker {
-        front
-    } else {
-        // One Braille dot is hard to see: draw each design as a small cross of dots. The
-        // plot is about the panel less its borders, the y labels and the x axis rows.
-        let w = f64::from(area.width.saturating_sub(8).max(1));
-        let h = f64::from(area.height.saturating_sub(5).max(1));
-        let dx = (xb[1] - xb[0]) / (2.0 * w);
-        let dy = (yb[1] - yb[0]) / (4.0 * h);
-        front
-            .iter()
-            .flat_map(|&(x, y)| [(x, y), (x - dx, y), (x + dx, y), (x, y - dy), (x, y + dy)])
-            .collect()
+    // One Braille dot is hard to see: draw each design as a small cross of dots. The plot is
+    // about the panel less its borders, the y labels and the x axis rows.
+    let w = f64::from(area.width.saturating_sub(8).max(1));
+    let h = f64::from(area.height.saturating_sub(5).max(1));
+    let dx = (xb[1] - xb[0]) / (2.0 * w);
+    let dy = (yb[1] - yb[0]) / (4.0 * h);
+    let cross = |(x, y): (f64, f64)| -> Vec<(f64, f64)> {
+        if app.dot_marker {
+            vec![(x, y)]
+        } else {
+            vec![(x, y), (x - dx, y), (x + dx, y), (x, y - dy), (x, y + dy)]
+        }
     };
-    let datasets = vec![
+    let mut fronts: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut behind = Vec::new();
+    for k in 0..app.archive.len() {
+        if Some(k) == app.selected {
+            continue;
+        }
+        if dominated[k] {
+            behind.push(point(k));
+        } else {
+            fronts[third(k)].extend(cross(point(k)));
+        }
+    }
+    let knee: Vec<(f64, f64)> = app.knee.map(point).into_iter().collect();
+    let pinned: Vec<(f64, f64)> = app.pinned_index().map(point).into_iter().collect();
+    let selected: Vec<(f64, f64)> = app.selected.map(point).into_iter().collect();
+    let mut datasets = vec![
         Dataset::default()
             .marker(Marker::Custom('·'))
             .graph_type(GraphType::Scatter)
-            .style(Style::default().fg(Color::DarkGray))
+            .style(muted())
             .data(&behind),
-        Dataset::default()
-            .marker(marker)
-            .graph_type(GraphType::Scatter)
-            .style(Style::default().fg(Color::Cyan))
-            .data(&front),
+    ];
+    for (pts, c) in fronts.iter().zip(THIRD_COLOURS) {
+        datasets.push(
+            Dataset::default()
+                .marker(marker)
+                .graph_type(GraphType::Scatter)
+                .style(Style::default().fg(c))
+                .data(pts),
+        );
+    }
+    for (pts, m) in [(&knee, 'K'), (&pinned, 'A')] {
+        datasets.push(
+            Dataset::default()
+                .marker(Marker::Custom(m))
+                .graph_type(GraphType::Scatter)
+                .style(knee_style())
+                .data(pts),
+        );
+    }
+    datasets.push(
         Dataset::default()
             .marker(Marker::Block)
             .graph_type(GraphType::Scatter)
-            .style(Style::default().fg(Color::Yellow))
+            .style(Style::default().add_modifier(Modifier::BOLD))
             .data(&selected),
-    ];
-    let axis_style = Style::default().fg(Color::Gray);
+    );
     let chart = Chart::new(datasets)
         .block(block)
         .legend_position(None)
         .x_axis(
             Axis::default()
                 .title(OBJECTIVE_NAMES[xi])
-                .style(axis_style)
                 .bounds(xb)
                 .labels(labels(xb)),
         )
         .y_axis(
             Axis::default()
                 .title(OBJECTIVE_NAMES[yi])
-                .style(axis_style)
                 .bounds(yb)
                 .labels(labels(yb)),
         );
     f.render_widget(chart, area);
+}
+
+fn knee_style() -> Style {
+    Style::default().fg(Color::Red).add_modifier(Modifier::BOLD)
 }

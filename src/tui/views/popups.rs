@@ -1,13 +1,13 @@
 //! Popups: [Help] (generated from the bindings), [Requirements], [Export] and [Monte Carlo].
 
-use super::{compact, panel};
+use super::{accent, compact, muted, panel};
 use crate::simulate::{BaselineValidation, SimulationReport};
 use crate::tui::app::{App, Popup, SIMULATION_RUNS, SIMULATION_SEED, Simulation};
 use crate::tui::editor::{Editor, Field};
 use crate::tui::export::ExportPrompt;
 use crate::tui::keys::{BINDINGS, POPUP_KEYS, binding_keys};
 use ratatui::Frame;
-use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::layout::Rect;
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Clear, Paragraph, Wrap};
@@ -25,68 +25,161 @@ fn centred(area: Rect, w: u16, h: u16) -> Rect {
 }
 
 fn key_style() -> Style {
-    Style::default()
-        .fg(Color::Yellow)
-        .add_modifier(Modifier::BOLD)
+    accent()
 }
 
 /// Draws the open popup, if any.
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
+    // Popups keep the status and hint lines visible.
+    let area = Rect {
+        height: area.height.saturating_sub(2),
+        ..area
+    };
     match &app.popup {
         Popup::None => {}
-        Popup::Help => help(f, area),
+        Popup::Help => help(f, area, app),
         Popup::Editor(e) => editor(f, area, e),
         Popup::Export(p) => export(f, area, app, p),
         Popup::Simulation => simulation(f, area, app),
+        Popup::Filter(text, error) => filter(f, area, app, text, error.as_deref()),
+        Popup::Restart(seed, error) => restart(f, area, app, seed, error.as_deref()),
     }
 }
 
-fn help(f: &mut Frame, area: Rect) {
-    let rows = BINDINGS.len().max(POPUP_KEYS.len() + 2) as u16;
-    let r = centred(area, 80, rows + 2);
+/// The glossary shown in the help: classes, the MT layers, the table's columns.
+pub(crate) const GLOSSARY: &[(&str, &str)] = &[
+    ("FC", "fully centralized: one filter estimates every UAV"),
+    (
+        "LC",
+        "locally centralized: several filters, none uses an interaction measurement",
+    ),
+    (
+        "LD",
+        "locally decentralized: several filters, some fuse interaction measurements",
+    ),
+    ("FD", "fully decentralized: every UAV is its own filter"),
+    (
+        "interaction",
+        "a measurement of a UAV outside the filter (its estimate is borrowed)",
+    ),
+    (
+        "SC",
+        "sensor levels per UAV (rows GNSS, UWB, vision; 0 = not fitted)",
+    ),
+    (
+        "MT L1",
+        "row i, column j: GNSS of i (i = j) or the UWB range i–j, used for UAV j",
+    ),
+    (
+        "MT L2",
+        "pair a<b: bearing taken by a of b; (a,b) used for b, (b,a) used for a",
+    ),
+    (
+        "MT L3",
+        "pair a<b: bearing taken by b of a; (a,b) used for b, (b,a) used for a",
+    ),
+    (
+        "FT",
+        "row i has one 1, in column k: UAV i is estimated by the filter on UAV k",
+    ),
+    (
+        "comm comp",
+        "communication and computation weighted over the baselines",
+    ),
+    (
+        "arch",
+        "the table's class column follows the baseline shown (b)",
+    ),
+    (
+        "ratio",
+        "worst ratio to the requirement over the baselines (≤ 1 passes)",
+    ),
+    (
+        "#",
+        "stable design number; A = pinned, K = knee of the front",
+    ),
+    (
+        "knee",
+        "smallest sum of the objectives scaled to [0, 1] over the archive",
+    ),
+];
+
+/// Lines of a scrolled popup: draws `lines` into a centred box of at most `w`×`h` with the
+/// offset clamped so that the last line can reach the bottom; "↑↓ more" in the title when
+/// the text does not fit.
+fn scrolled(
+    f: &mut Frame,
+    area: Rect,
+    title: &str,
+    lines: Vec<Line<'static>>,
+    w: u16,
+    scroll: u16,
+) {
+    let wanted = u16::try_from(lines.len() + 2).unwrap_or(u16::MAX);
+    let r = centred(area, w, wanted);
+    let visible = r.height.saturating_sub(2);
+    let total = u16::try_from(lines.len()).unwrap_or(u16::MAX);
+    let max = total.saturating_sub(visible);
+    let offset = scroll.min(max);
+    let more = if max > 0 {
+        format!(
+            " ↑↓ {}–{} of {}",
+            offset + 1,
+            (offset + visible).min(total),
+            total
+        )
+    } else {
+        String::new()
+    };
     f.render_widget(Clear, r);
-    let block = panel("[Help] Esc closes".to_string());
-    let inner = block.inner(r);
-    f.render_widget(block, r);
-    let [left, right] = inner.layout(&Layout::horizontal([
-        Constraint::Length(48),
-        Constraint::Min(0),
-    ]));
-    let main: Vec<Line> = BINDINGS
+    let block = panel(format!("{title}{more}"));
+    f.render_widget(Paragraph::new(lines).block(block).scroll((offset, 0)), r);
+}
+
+fn help(f: &mut Frame, area: Rect, app: &App) {
+    let mut lines: Vec<Line> = BINDINGS
         .iter()
         .map(|b| {
             Line::from(vec![
-                Span::styled(format!("{:<9}", binding_keys(b)), key_style()),
+                Span::styled(format!("{:<10}", binding_keys(b)), key_style()),
                 Span::raw(b.help),
             ])
         })
         .collect();
-    f.render_widget(Paragraph::new(main), left);
-    let mut popup = vec![Line::from(Span::styled(
-        "in popups",
-        Style::default().fg(Color::Gray),
-    ))];
-    popup.extend(POPUP_KEYS.iter().map(|(k, h)| {
+    lines.push(Line::from(Span::styled("in popups", muted())));
+    lines.extend(POPUP_KEYS.iter().map(|(k, h)| {
         Line::from(vec![
-            Span::styled(format!("{k:<8}"), key_style()),
+            Span::styled(format!("{k:<14}"), key_style()),
             Span::raw(*h),
         ])
     }));
-    f.render_widget(Paragraph::new(popup).wrap(Wrap { trim: false }), right);
+    lines.push(Line::from(Span::styled("glossary", muted())));
+    lines.extend(GLOSSARY.iter().map(|(k, h)| {
+        Line::from(vec![
+            Span::styled(format!("{k:<12}"), key_style()),
+            Span::raw(*h),
+        ])
+    }));
+    scrolled(f, area, "[Help] Esc closes", lines, 92, app.scroll);
 }
 
+/// What a field shows: numbers in a compact form, the tail kept (with the cursor) when the
+/// text is wider than the field.
 fn field(text: &str, focused: bool, width: usize) -> Span<'static> {
-    let shown = if focused {
+    let mut shown = if focused {
         format!("{text}_")
     } else {
         text.to_string()
     };
+    let chars = shown.chars().count();
+    if width > 1 && chars > width {
+        let tail: String = shown.chars().skip(chars - (width - 1)).collect();
+        shown = format!("…{tail}");
+    }
     let style = if focused {
-        Style::default().fg(Color::Black).bg(Color::Cyan)
+        Style::default().add_modifier(Modifier::REVERSED)
     } else {
-        Style::default()
-            .fg(Color::White)
-            .add_modifier(Modifier::UNDERLINED)
+        Style::default().add_modifier(Modifier::UNDERLINED)
     };
     Span::styled(format!("{shown:<width$}"), style)
 }
@@ -97,15 +190,16 @@ fn editor(f: &mut Frame, area: Rect, e: &Editor) {
     f.render_widget(Clear, r);
     let mut lines = vec![Line::from(Span::styled(
         "requirement: one number r (Req = r·I6) or six (px vx ax py vy ay)",
-        Style::default().fg(Color::Gray),
+        muted(),
     ))];
     for (b, name) in e.names.iter().enumerate() {
+        let name: String = name.chars().take(10).collect();
         lines.push(Line::from(vec![
             Span::styled(format!("{name:<10} "), key_style()),
             Span::raw("req "),
             field(&e.requirements[b], e.focus == (b, Field::Requirement), 36),
             Span::raw(" weight "),
-            field(&e.weights[b], e.focus == (b, Field::Weight), 8),
+            field(&e.weights[b], e.focus == (b, Field::Weight), 10),
         ]));
     }
     lines.push(Line::from(""));
@@ -121,7 +215,9 @@ fn editor(f: &mut Frame, area: Rect, e: &Editor) {
         Span::styled("Esc", key_style()),
         Span::raw(" cancel"),
     ]));
-    let p = Paragraph::new(lines).block(panel("[Requirements] and weights".to_string()));
+    let p = Paragraph::new(lines)
+        .wrap(Wrap { trim: false })
+        .block(panel("[Requirements] and weights".to_string()));
     f.render_widget(p, r);
 }
 
@@ -130,26 +226,19 @@ fn export(f: &mut Frame, area: Rect, app: &App, p: &ExportPrompt) {
     f.render_widget(Clear, r);
     let mut lines = vec![
         Line::from(vec![
-            Span::styled("directory ", Style::default().fg(Color::Gray)),
+            Span::styled("directory ", muted()),
             Span::raw(app.export_dir.display().to_string()),
         ]),
         Line::from(vec![
-            Span::styled("file      ", Style::default().fg(Color::Gray)),
-            field(&p.name, !p.confirm_overwrite, 0),
+            Span::styled("file      ", muted()),
+            field(&p.name, !p.confirm_overwrite, 60),
         ]),
     ];
     if p.confirm_overwrite {
-        lines.push(Line::from(vec![
-            Span::styled(
-                "The file exists. Overwrite it? ",
-                Style::default()
-                    .fg(Color::Yellow)
-                    .add_modifier(Modifier::BOLD),
-            ),
-            Span::styled("y", key_style()),
-            Span::raw("/"),
-            Span::styled("n", key_style()),
-        ]));
+        lines.push(Line::from(Span::styled(
+            "The file exists. Overwrite it?",
+            Style::default().fg(Color::Red).add_modifier(Modifier::BOLD),
+        )));
     } else {
         lines.push(Line::from(""));
     }
@@ -157,18 +246,117 @@ fn export(f: &mut Frame, area: Rect, app: &App, p: &ExportPrompt) {
         Some(err) => Line::from(Span::styled(err.clone(), Style::default().fg(Color::Red))),
         None => Line::from(""),
     });
-    lines.push(Line::from(vec![
-        Span::styled("Enter", key_style()),
-        Span::raw(" write  "),
-        Span::styled("Esc", key_style()),
-        Span::raw(" cancel"),
-    ]));
-    let block = panel("[Export] selected design".to_string());
-    f.render_widget(Paragraph::new(lines).block(block), r);
+    lines.push(if p.confirm_overwrite {
+        Line::from(vec![
+            Span::styled("y", key_style()),
+            Span::raw(" overwrite  "),
+            Span::styled("n", key_style()),
+            Span::raw(" keep the file  "),
+            Span::styled("Esc", key_style()),
+            Span::raw(" cancel"),
+        ])
+    } else {
+        Line::from(vec![
+            Span::styled("Enter", key_style()),
+            Span::raw(" write  "),
+            Span::styled("Esc", key_style()),
+            Span::raw(" cancel"),
+        ])
+    });
+    let block = panel(format!("[Export] {}", p.what));
+    f.render_widget(
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: false })
+            .block(block),
+        r,
+    );
+}
+
+fn filter(f: &mut Frame, area: Rect, app: &App, text: &str, error: Option<&str>) {
+    let r = centred(area, 76, 8);
+    f.render_widget(Clear, r);
+    let base = app
+        .scenario
+        .baselines
+        .get(app.baseline)
+        .map_or("?", |b| b.name.as_str());
+    let lines = vec![
+        Line::from(Span::styled(
+            format!("class FC LC LD FD (in {base}) or limits cost<= comm<= comp<= ratio<="),
+            muted(),
+        )),
+        Line::from(Span::styled(
+            "comma-separated, all must hold; empty clears",
+            muted(),
+        )),
+        Line::from(vec![
+            Span::styled("filter ", muted()),
+            field(text, true, 60),
+        ]),
+        match error {
+            Some(e) => Line::from(Span::styled(e.to_string(), Style::default().fg(Color::Red))),
+            None => Line::from(""),
+        },
+        Line::from(vec![
+            Span::styled("Enter", key_style()),
+            Span::raw(" apply  "),
+            Span::styled("Esc", key_style()),
+            Span::raw(" cancel"),
+        ]),
+    ];
+    f.render_widget(
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: false })
+            .block(panel("[Filter] the archive table".to_string())),
+        r,
+    );
+}
+
+fn restart(f: &mut Frame, area: Rect, app: &App, seed: &str, error: Option<&str>) {
+    let r = centred(area, 76, 9);
+    f.render_widget(Clear, r);
+    let lines = vec![
+        Line::from(vec![
+            Span::styled("c", key_style()),
+            Span::raw(" cold restart: from nothing, with seed "),
+            field(seed, true, 12),
+        ]),
+        Line::from(Span::styled(
+            "  the archive `coopnav run --seed N` gives on this scenario",
+            muted(),
+        )),
+        Line::from(vec![
+            Span::styled("w", key_style()),
+            Span::raw(format!(
+                " warm continue: from the {} archived designs and every design",
+                app.archive.len()
+            )),
+        ]),
+        Line::from(Span::styled(
+            "  evaluated so far (the archive only improves; seed unchanged)",
+            muted(),
+        )),
+        match error {
+            Some(e) => Line::from(Span::styled(e.to_string(), Style::default().fg(Color::Red))),
+            None => Line::from(""),
+        },
+        Line::from(vec![
+            Span::styled("0-9", key_style()),
+            Span::raw(" seed  "),
+            Span::styled("Esc", key_style()),
+            Span::raw(" cancel"),
+        ]),
+    ];
+    f.render_widget(
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: false })
+            .block(panel("[Restart] the optimizer".to_string())),
+        r,
+    );
 }
 
 fn gray(text: String) -> Span<'static> {
-    Span::styled(text, Style::default().fg(Color::Gray))
+    Span::styled(text, muted())
 }
 
 fn verdict(text: &'static str, good: bool) -> Span<'static> {
@@ -216,8 +404,8 @@ fn simulation(f: &mut Frame, area: Rect, app: &App) {
             let full = (done * bar).checked_div(*total).unwrap_or(0).min(bar);
             lines.push(Line::from(vec![
                 Span::raw("running  "),
-                Span::styled("█".repeat(full), Style::default().fg(Color::Cyan)),
-                Span::styled("░".repeat(bar - full), Style::default().fg(Color::DarkGray)),
+                Span::styled("█".repeat(full), accent()),
+                Span::styled("░".repeat(bar - full), muted()),
                 Span::raw(format!("  {done}/{total} runs")),
             ]));
         }
@@ -230,18 +418,7 @@ fn simulation(f: &mut Frame, area: Rect, app: &App) {
             )));
         }
     }
-    // Rows after wrapping (by characters: close enough for these short lines).
-    let width = area.width.min(78).saturating_sub(2).max(1) as usize;
-    let rows: usize = lines.iter().map(|l| l.width().max(1).div_ceil(width)).sum();
-    let r = centred(area, 78, u16::try_from(rows + 2).unwrap_or(u16::MAX));
-    f.render_widget(Clear, r);
-    let block = panel("[Monte Carlo] Esc closes".to_string());
-    f.render_widget(
-        Paragraph::new(lines)
-            .block(block)
-            .wrap(Wrap { trim: false }),
-        r,
-    );
+    scrolled(f, area, "[Monte Carlo] Esc closes", lines, 78, app.scroll);
 }
 
 fn report_lines(lines: &mut Vec<Line<'static>>, app: &App, report: &SimulationReport) {
@@ -268,9 +445,7 @@ fn baseline_lines(
     lines.push(Line::from(vec![
         Span::styled(
             format!("{}  ", b.name),
-            Style::default()
-                .fg(Color::White)
-                .add_modifier(Modifier::BOLD),
+            Style::default().add_modifier(Modifier::BOLD),
         ),
         Span::raw(format!("{}  ", b.architecture.name())),
         gray("filters consistent: ".to_string()),
@@ -295,7 +470,7 @@ fn baseline_lines(
             "  {:<8}{:<22}{:<24}{}",
             "UAV", "RMS pos / pred σ (m)", "NEES mean [95% bounds]", "ratio sim / pred"
         ),
-        Style::default().fg(Color::DarkGray),
+        muted(),
     )));
     for (i, u) in b.uavs.iter().enumerate() {
         let name = app
@@ -310,7 +485,7 @@ fn baseline_lines(
                 "{:<22}",
                 format!("{:.3} / {:.3}", u.rms_position, u.predicted_position_std)
             )),
-            Span::styled(format!("{:<6.2}", u.nees_mean), ok(u.consistent)),
+            Span::styled(format!("{:<7}", nees(u.nees_mean)), ok(u.consistent)),
             Span::raw(format!(
                 "{:<18}",
                 format!("[{:.2}, {:.2}]", report.nees_lower, report.nees_upper)
@@ -318,5 +493,14 @@ fn baseline_lines(
             Span::styled(format!("{:.2}", u.sample_ratio), ok(u.sample_ratio <= 1.0)),
             Span::raw(format!(" / {:.2}", u.predicted_ratio)),
         ]));
+    }
+}
+
+/// A NEES value in at most 6 characters (exponent form from 1000 on).
+fn nees(x: f64) -> String {
+    if x.abs() < 1000.0 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.1e}")
     }
 }
