@@ -186,3 +186,82 @@ pub fn simulation_report() -> SimulationReport {
         ],
     }
 }
+
+/// The paper scenario grown to 12 UAVs on a 4×3 grid (10 m apart, the first three at their
+/// paper positions' spacing), for layout tests at many UAVs.
+pub fn twelve_uav_scenario() -> Scenario {
+    let mut sc = Scenario::paper();
+    let template = sc.agents[0].clone();
+    sc.agents.clear();
+    for k in 0..12 {
+        let mut a = template.clone();
+        a.name = format!("UAV{}", k + 1);
+        a.state[0] = 10.0 * (k % 4) as f64;
+        a.state[3] = 10.0 * (k / 4) as f64;
+        a.estimate = a.state;
+        sc.agents.push(a);
+    }
+    sc
+}
+
+/// A snapshot of three hand-made 12-UAV designs: the richest with filters in four groups of
+/// three, the same with every UAV its own filter, and GNSS only on every UAV.
+pub fn twelve_uav_snapshot() -> Snapshot {
+    let sc = twelve_uav_scenario();
+    let rich = Design::richest(&sc);
+    let mut grouped = rich.clone();
+    for t in &mut grouped.topologies {
+        t.host = (0..12).map(|i| i / 3 * 3).collect();
+    }
+    let mut own = rich.clone();
+    for t in &mut own.topologies {
+        t.host = (0..12).collect();
+    }
+    let mut gnss = rich;
+    gnss.sc.uwb = vec![0; 12];
+    gnss.sc.vision = vec![0; 12];
+    for t in &mut gnss.topologies {
+        t.host = (0..12).collect();
+    }
+    gnss.apply_hardware_mask();
+    let members = [
+        (grouped, [9000.0, 60.0, 250_000.0], 0.55),
+        (own, [9000.0, 40.0, 12_345.0], 0.8),
+        (gnss, [4000.0, 0.0, 432.0], 0.97),
+    ]
+    .into_iter()
+    .map(|(design, o, worst)| {
+        let baselines = design
+            .topologies
+            .iter()
+            .map(|t| {
+                let s = baseline_structure(&sc, &design.sc, t);
+                let uav_ratio: Vec<f64> = (0..12)
+                    .map(|i| worst * (0.6 + 0.4 * i as f64 / 11.0))
+                    .collect();
+                BaselineEvaluation {
+                    architecture: s.architecture,
+                    communication_cost: s.communication_cost,
+                    computation_complexity: s.computation_complexity,
+                    worst_ratio: worst,
+                    worst_variance: uav_ratio.iter().map(|r| [r * 0.01; 6]).collect(),
+                    uav_ratio,
+                }
+            })
+            .collect();
+        ArchiveMember {
+            design,
+            evaluation: Evaluation {
+                sensor_cost: o[0],
+                communication_cost: o[1],
+                computation_complexity: o[2],
+                baselines,
+            },
+        }
+    })
+    .collect();
+    let mut s = snapshot();
+    s.scenario = Arc::new(sc);
+    s.archive = Arc::new(members);
+    s
+}

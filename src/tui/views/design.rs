@@ -133,19 +133,30 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
     };
     let t = &m.design.topologies[b];
     let n = t.n();
-    let mut header = vec![Span::styled("FT ", head())];
-    for j in 0..n {
-        header.push(Span::styled(
-            format!("{:>3}", format!("F{}", j + 1)),
-            head(),
-        ));
-    }
-    let mut lines = vec![Line::from(header)];
-    for i in 0..n {
-        let mut spans = vec![Span::styled(format!("U{:<2}", i + 1), head())];
+    let mut lines = Vec::new();
+    // The matrix while it fits with the bars; otherwise its rows as "UAV→filter" (each row
+    // of FT has one 1: the same information).
+    if 2 * n + 5 <= usize::from(area.height.saturating_sub(2)) {
+        let mut header = vec![Span::styled("FT ", head())];
         for j in 0..n {
-            let on = t.ft(i, j);
-            spans.push(cell(on, if on { "  1".into() } else { "  ·".into() }));
+            header.push(Span::styled(
+                format!("{:>3}", format!("F{}", j + 1)),
+                head(),
+            ));
+        }
+        lines.push(Line::from(header));
+        for i in 0..n {
+            let mut spans = vec![Span::styled(format!("U{:<2}", i + 1), head())];
+            for j in 0..n {
+                let on = t.ft(i, j);
+                spans.push(cell(on, if on { "  1".into() } else { "  ·".into() }));
+            }
+            lines.push(Line::from(spans));
+        }
+    } else {
+        let mut spans = vec![Span::styled("FT UAV→filter ", head())];
+        for (i, h) in t.host.iter().enumerate() {
+            spans.push(Span::raw(format!("{}→F{} ", i + 1, h + 1)));
         }
         lines.push(Line::from(spans));
     }
@@ -165,7 +176,7 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
             Span::styled(" (this baseline)", muted()),
         ]));
         let inner = area.width.saturating_sub(2) as usize;
-        let bar_width = inner.saturating_sub(11).max(6);
+        let bar_width = inner.saturating_sub(12).max(6);
         for (i, &r) in be.uav_ratio.iter().enumerate() {
             lines.push(ratio_bar(i, r, bar_width));
         }
@@ -174,7 +185,12 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
             muted(),
         )));
     }
-    f.render_widget(Paragraph::new(lines).block(panel(title)), area);
+    f.render_widget(
+        Paragraph::new(lines)
+            .wrap(ratatui::widgets::Wrap { trim: false })
+            .block(panel(title)),
+        area,
+    );
 }
 
 /// The ratio a full bar stands for.
@@ -187,7 +203,7 @@ fn ratio_bar(i: usize, r: f64, width: usize) -> Line<'static> {
     let filled = at(r.max(0.0));
     let line = at(1.0).min(width.saturating_sub(1));
     let colour = if r <= 1.0 { Color::Green } else { Color::Red };
-    let mut spans = vec![Span::styled(format!("U{:<2}", i + 1), head())];
+    let mut spans = vec![Span::styled(format!("U{:<3}", i + 1), head())];
     for c in 0..width {
         let span = if c == line {
             Span::styled("│", Style::default().add_modifier(Modifier::BOLD))

@@ -447,6 +447,89 @@ mod tests {
         }
     }
 
+    /// The label tokens (`n` or `nG`) of UAVs found on the screen's rows.
+    fn labels_on(screen: &str) -> std::collections::BTreeSet<String> {
+        screen
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .filter(|t| {
+                let digits = t.trim_end_matches('G');
+                !digits.is_empty()
+                    && digits.len() <= 2
+                    && digits.chars().all(|c| c.is_ascii_digit())
+            })
+            .map(str::to_string)
+            .collect()
+    }
+
+    #[test]
+    fn twelve_uavs_render_with_every_label_clear() {
+        use crate::tui::testdata::{twelve_uav_scenario, twelve_uav_snapshot};
+        let mut a = App::new(twelve_uav_scenario(), PathBuf::from("designs"), true);
+        a.update(crate::tui::app::Event::Snapshot(Box::new(
+            twelve_uav_snapshot(),
+        )));
+        // The grouped design (third by sensor cost), every measurement drawn.
+        a.update(press(KeyCode::Char('n')));
+        a.update(press(KeyCode::Char('n')));
+        assert_eq!(
+            a.selected_member().unwrap().evaluation.communication_cost,
+            60.0
+        );
+        let wanted: std::collections::BTreeSet<String> =
+            (1..=12).map(|i| format!("{i}G")).collect();
+        a.wide = true;
+        a.pane = Pane::Topology;
+        let wide = screen(&a, 120, 36);
+        // Only the topology pane: the lower part of the right column.
+        let pane: String = wide
+            .lines()
+            .skip(12)
+            .map(|l| l.chars().skip(66).collect::<String>() + "\n")
+            .collect();
+        assert!(
+            labels_on(&pane).is_superset(&wanted),
+            "{:?}\n{wide}",
+            labels_on(&pane)
+        );
+        insta::assert_snapshot!("twelve_uav_topology_120x36", wide);
+        a.wide = false;
+        let narrow = screen(&a, 80, 24);
+        let pane: String = narrow
+            .lines()
+            .skip(3)
+            .take(16)
+            .map(|l| l.chars().skip(41).collect::<String>() + "\n")
+            .collect();
+        assert!(
+            labels_on(&pane).is_superset(&wanted),
+            "{:?}\n{narrow}",
+            labels_on(&pane)
+        );
+        insta::assert_snapshot!("twelve_uav_topology_80x24", narrow);
+        // The other panes fit too: SC and MT of 12 UAVs, FT with 12 bars, the list.
+        a.pane = Pane::Design;
+        insta::assert_snapshot!("twelve_uav_design_80x24", screen(&a, 80, 24));
+        a.wide = true;
+        a.pane = Pane::Baseline;
+        let ft = screen(&a, 120, 36);
+        assert!(ft.contains("U12") && ft.contains("│ = 1"), "{ft}");
+        insta::assert_snapshot!("twelve_uav_ft_120x36", ft);
+        a.pane = Pane::Topology;
+        a.update(press(KeyCode::Char('t')));
+        a.update(press(KeyCode::Char('t')));
+        a.update(press(KeyCode::Char('t')));
+        // g: one filter at a time (F1, F4, F7, F10).
+        for _ in 0..4 {
+            a.update(press(KeyCode::Char('g')));
+        }
+        let list = screen(&a, 120, 36);
+        assert!(
+            list.contains("g F10") && list.contains("F10 estimates UAV 10,11,12"),
+            "{list}"
+        );
+        assert!(!list.contains("F1 estimates"), "{list}");
+    }
+
     #[test]
     fn too_small_and_empty() {
         let a = app();

@@ -183,9 +183,9 @@ fn legend(f: &mut Frame, area: Rect, s: &BaselineStructure) {
     }
     let lines = vec![
         Line::from(vec![
-            Span::styled("─ local ", Style::default().fg(LOCAL)),
-            Span::styled("─ interaction ", Style::default().fg(INTERACTION)),
-            Span::styled("→ bearing  nG: UAV n, GNSS fused; colour = filter", muted()),
+            Span::styled("─local ", Style::default().fg(LOCAL)),
+            Span::styled("─interaction ", Style::default().fg(INTERACTION)),
+            Span::styled("→bearing nG: GNSS", muted()),
         ]),
         Line::from(groups),
     ];
