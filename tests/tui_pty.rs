@@ -1,7 +1,8 @@
-//! End to end: the real binary in a pseudo-terminal (portable-pty + vt100). Waits until the
-//! archive is shown, opens the help, exports a design into a temporary directory, checks that
-//! `coopnav evaluate` accepts it, simulates it with `m` until the [Monte Carlo] panel shows the
-//! result, quits with `q` and checks that the terminal was restored.
+//! End to end: the real binary in a pseudo-terminal (portable-pty + vt100): explore, help,
+//! export and `coopnav evaluate` of the export, Monte Carlo, quit; SIGTERM and Ctrl+C in a
+//! popup restore the terminal; a cold restart gives the archive of `coopnav run` with the same
+//! seed and the exported front reopens with `--archive`; pin, compare and the knee key on the
+//! paper scenario.
 // The helpers below are test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
@@ -95,9 +96,16 @@ impl Session {
         }
     }
 
-    /// Presses `q`; checks the process exits 0 and the alternate screen is left.
+    /// Presses `q`; checks the process exits 0 and the terminal is restored.
     fn quit(mut self) {
         self.press(b"q");
+        let status = self.wait_exit();
+        assert!(status.success(), "exit status {status:?}");
+        self.assert_restored();
+    }
+
+    /// Waits for the process to exit.
+    fn wait_exit(&mut self) -> portable_pty::ExitStatus {
         let start = Instant::now();
         let status = loop {
             if let Some(status) = self.child.try_wait().unwrap() {
@@ -110,16 +118,26 @@ impl Session {
             );
             std::thread::sleep(Duration::from_millis(50));
         };
-        assert!(status.success(), "exit status {status:?}");
+        status
+    }
+
+    /// The alternate screen was left and the cursor shown again.
+    fn assert_restored(&mut self) {
         // Let the reader thread deliver the last bytes (the restore sequence).
         let start = Instant::now();
-        while self.parser.screen().alternate_screen() && start.elapsed() < TIMEOUT {
+        while (self.parser.screen().alternate_screen() || self.parser.screen().hide_cursor())
+            && start.elapsed() < TIMEOUT
+        {
             self.pump();
             std::thread::sleep(Duration::from_millis(50));
         }
         assert!(
             !self.parser.screen().alternate_screen(),
             "the alternate screen was not left"
+        );
+        assert!(
+            !self.parser.screen().hide_cursor(),
+            "the cursor is still hidden"
         );
     }
 }
@@ -147,7 +165,10 @@ fn explore_export_and_quit_at_80x24() {
     assert!(s.parser.screen().alternate_screen(), "{text}");
 
     s.press(b"?");
-    s.wait_for("the help", |t| t.contains("[Help]") && t.contains("quit"));
+    s.wait_for("the help", |t| t.contains("[Help]") && t.contains("Pareto"));
+    // It scrolls to the glossary.
+    s.press(b"\x1b[6~\x1b[6~\x1b[6~");
+    s.wait_for("the glossary", |t| t.contains("fully decentralized"));
     s.press(b"\x1b");
     s.wait_for("the help to close", |t| !t.contains("[Help]"));
 
@@ -213,11 +234,218 @@ fn every_panel_at_120x36_with_no_arguments() {
     let mut s = Session::start(36, 120, &[], tmp.path());
     s.wait_for("every panel", |t| {
         archive_shown(t)
-            && ["[Archive]", "[SC]", "[MT]", "[FT]", "[Topology]"]
-                .iter()
-                .all(|p| t.contains(p))
+            && [
+                "[Archive]",
+                "[Details]",
+                "[SC]",
+                "[MT]",
+                "[SC+MT]",
+                " FT ",
+                " Topo ",
+            ]
+            .iter()
+            .all(|p| t.contains(p))
     });
     s.press(b" ");
     s.wait_for("the paused state", |t| t.contains("PAUSED"));
+    s.quit();
+}
+
+#[test]
+fn sigterm_restores_the_terminal_and_exits_143() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut s = Session::start(24, 80, &[], tmp.path());
+    s.wait_for("a non-empty archive", archive_shown);
+    assert!(
+        s.parser.screen().hide_cursor(),
+        "the explorer hides the cursor"
+    );
+    let pid = s.child.process_id().unwrap();
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = s.wait_exit();
+    assert_eq!(status.exit_code(), 143, "{status:?}");
+    s.assert_restored();
+}
+
+#[test]
+fn ctrl_c_quits_from_a_popup() {
+    let tmp = tempfile::tempdir().unwrap();
+    let export_dir = tmp.path().join("out");
+    let args = [
+        "tui".as_ref(),
+        "--export-dir".as_ref(),
+        export_dir.as_os_str(),
+    ];
+    let mut s = Session::start(24, 80, &args, tmp.path());
+    s.wait_for("a non-empty archive", archive_shown);
+    s.press(b"e");
+    s.wait_for("the export prompt", |t| t.contains("[Export]"));
+    s.press(b"\x03");
+    let status = s.wait_exit();
+    assert!(status.success(), "{status:?}");
+    s.assert_restored();
+    assert!(!export_dir.exists(), "nothing was written");
+}
+
+/// The `(sensor cost, communication, computation)` of an archive file's solutions, sorted.
+fn objectives_of(path: &Path) -> Vec<[String; 3]> {
+    let table: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    let mut v: Vec<[String; 3]> = table["solution"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            [
+                "sensor_cost",
+                "communication_cost",
+                "computation_complexity",
+            ]
+            .map(|k| s[k].as_float().unwrap().to_string())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn cold_restart_gives_the_headless_archive_and_a_study_reopens() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/opt-2uav.toml");
+    let headless = tmp.path().join("headless.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coopnav"))
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--seed", "5", "--out"])
+        .arg(&headless)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let want = objectives_of(&headless);
+
+    let export_dir = tmp.path().join("out");
+    let args = [
+        "tui".as_ref(),
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--seed".as_ref(),
+        "3".as_ref(),
+        "--export-dir".as_ref(),
+        export_dir.as_os_str(),
+    ];
+    let mut s = Session::start(24, 80, &args, tmp.path());
+    s.wait_for("the first run to finish", |t| t.contains("FINISHED"));
+    // Warm continue first (the archive may change), then a cold restart with seed 5.
+    s.press(b"r");
+    s.wait_for("the restart question", |t| t.contains("[Restart]"));
+    s.press(b"w");
+    s.wait_for("the warm continue", |t| t.contains("warm continue from"));
+    s.press(b"r");
+    s.wait_for("the restart question", |t| t.contains("[Restart]"));
+    s.press(b"\x7f5c");
+    s.wait_for("the cold restart", |t| t.contains("cold restart, seed 5"));
+    // The run takes a fraction of a second: export the front until it matches (a wrong
+    // restart never does, and the test times out).
+    let start = Instant::now();
+    let mut exports = 0;
+    loop {
+        s.wait_for("a finished run", |t| {
+            t.contains("FINISHED") && t.contains("seed 5")
+        });
+        s.press(b"E");
+        s.wait_for("the front export prompt", |t| {
+            t.contains("[Export] whole front")
+        });
+        s.press(b"\r");
+        s.wait_for("the export message", |t| t.contains("wrote "));
+        exports += 1;
+        let mut files: Vec<_> = std::fs::read_dir(&export_dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort_by_key(|p| std::fs::metadata(p).unwrap().modified().unwrap());
+        let got = objectives_of(files.last().unwrap());
+        if got == want {
+            break;
+        }
+        assert!(
+            start.elapsed() < TIMEOUT,
+            "after {exports} exports the front is {got:?}, headless {want:?}"
+        );
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    s.quit();
+
+    // The exported front opens paused for exploration.
+    let front = std::fs::read_dir(&export_dir)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let args = [
+        "tui".as_ref(),
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--archive".as_ref(),
+        headless.as_os_str(),
+    ];
+    let mut s = Session::start(24, 80, &args, tmp.path());
+    let text = s.wait_for("the opened archive", |t| {
+        t.contains("PAUSED") && t.contains("▶")
+    });
+    assert!(
+        text.contains(&format!("archive {}", want.len())) && text.contains("headless.toml"),
+        "{text}"
+    );
+    // Space continues optimizing warm from it.
+    s.press(b" ");
+    s.wait_for("the continued run", |t| {
+        t.contains("FINISHED") || t.contains("RUNNING")
+    });
+    s.quit();
+    assert!(front.exists());
+}
+
+#[test]
+fn pin_compare_and_the_knee_on_the_paper_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut s = Session::start(36, 120, &[], tmp.path());
+    s.wait_for("two designs", |t| {
+        archive_shown(t) && !t.contains("archive 1 ") && !t.contains("archive 0")
+    });
+    s.press(b" ");
+    s.wait_for("the paused state", |t| t.contains("PAUSED"));
+    s.press(b"K");
+    let text = s.wait_for("the knee", |t| t.contains("selected the knee, #"));
+    let knee: String = text
+        .split("selected the knee, #")
+        .nth(1)
+        .unwrap()
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    assert!(text.contains(&format!("#{knee} knee")), "{text}");
+    s.press(b"a");
+    s.wait_for("the pin", |t| t.contains(&format!("pinned #{knee} as A")));
+    // Another design: the next row, or the previous one when the knee is the last.
+    s.press(b"n");
+    std::thread::sleep(Duration::from_millis(300));
+    if !s.text().contains("[Compare]") {
+        s.press(b"pp");
+    }
+    let text = s.wait_for("the comparison", |t| t.contains("[Compare]"));
+    assert!(
+        text.contains(&format!("A #{knee}")) && text.contains("B − A") && text.contains("MT"),
+        "{text}"
+    );
     s.quit();
 }
