@@ -107,9 +107,9 @@ impl Session {
     /// Waits for the process to exit.
     fn wait_exit(&mut self) -> portable_pty::ExitStatus {
         let start = Instant::now();
-        let status = loop {
+        loop {
             if let Some(status) = self.child.try_wait().unwrap() {
-                break status;
+                return status;
             }
             assert!(
                 start.elapsed() < TIMEOUT,
@@ -117,8 +117,7 @@ impl Session {
                 self.text()
             );
             std::thread::sleep(Duration::from_millis(50));
-        };
-        status
+        }
     }
 
     /// The alternate screen was left and the cursor shown again.

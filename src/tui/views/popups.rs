@@ -49,59 +49,21 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
 /// The glossary shown in the help: classes, the MT layers, the table's columns.
 pub(crate) const GLOSSARY: &[(&str, &str)] = &[
     ("FC", "fully centralized: one filter estimates every UAV"),
-    (
-        "LC",
-        "locally centralized: several filters, none uses an interaction measurement",
-    ),
-    (
-        "LD",
-        "locally decentralized: several filters, some fuse interaction measurements",
-    ),
+    ("LC", "locally centralized: several filters, no interaction measurement"),
+    ("LD", "locally decentralized: several filters, some with interaction"),
     ("FD", "fully decentralized: every UAV is its own filter"),
-    (
-        "interaction",
-        "a measurement of a UAV outside the filter (its estimate is borrowed)",
-    ),
-    (
-        "SC",
-        "sensor levels per UAV (rows GNSS, UWB, vision; 0 = not fitted)",
-    ),
-    (
-        "MT L1",
-        "row i, column j: GNSS of i (i = j) or the UWB range i–j, used for UAV j",
-    ),
-    (
-        "MT L2",
-        "pair a<b: bearing taken by a of b; (a,b) used for b, (b,a) used for a",
-    ),
-    (
-        "MT L3",
-        "pair a<b: bearing taken by b of a; (a,b) used for b, (b,a) used for a",
-    ),
-    (
-        "FT",
-        "row i has one 1, in column k: UAV i is estimated by the filter on UAV k",
-    ),
-    (
-        "comm comp",
-        "communication and computation weighted over the baselines",
-    ),
-    (
-        "arch",
-        "the table's class column follows the baseline shown (b)",
-    ),
-    (
-        "ratio",
-        "worst ratio to the requirement over the baselines (≤ 1 passes)",
-    ),
-    (
-        "#",
-        "stable design number; A = pinned, K = knee of the front",
-    ),
-    (
-        "knee",
-        "smallest sum of the objectives scaled to [0, 1] over the archive",
-    ),
+    ("interaction", "a measurement involving a UAV the filter does not estimate"),
+    ("SC", "sensor levels per UAV (GNSS, UWB, vision rows; 0 = not fitted)"),
+    ("MT L1", "row i col j: GNSS of i (i = j) or UWB range i–j, used for j"),
+    ("MT L2", "a<b: bearing by a of b; (a,b) used for b, (b,a) used for a"),
+    ("MT L3", "a<b: bearing by b of a; (a,b) used for b, (b,a) used for a"),
+    ("FT", "row i has one 1, in column k: UAV i is in the filter on UAV k"),
+    ("comm comp", "communication, computation: weighted over the baselines"),
+    ("arch", "the table's class column is the baseline shown's (b)"),
+    ("ratio", "worst ratio to the requirement over baselines (≤ 1 passes)"),
+    ("#", "stable design number; A = pinned, K = knee"),
+    ("knee", "least sum of the objectives scaled to [0, 1] over the archive"),
+    ("·", "on the plot: dominated within the projection shown"),
 ];
 
 /// Lines of a scrolled popup: draws `lines` into a centred box of at most `w`×`h` with the
