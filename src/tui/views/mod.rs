@@ -313,7 +313,7 @@ mod tests {
             "filters consistent: no",
             "requirement in simulation: met (predicted: met)",
             "requirement in simulation: NOT met (predicted: met)",
-            "9.84   [5.35, 6.73]",
+            "9.84    [5.35, 6.73]",
             "1.31 / 0.79",
         ] {
             assert!(s.contains(text), "{text} missing:\n{s}");
@@ -341,6 +341,31 @@ mod tests {
             s.contains("(no longer selected)") && s.contains("UAV3"),
             "{s}"
         );
+    }
+
+    #[test]
+    fn monte_carlo_scrolls_at_80x24_with_three_baselines() {
+        use crate::tui::app::Event;
+        let mut report = crate::tui::testdata::simulation_report();
+        let mut third = report.baselines[1].clone();
+        third.name = "landing".to_string();
+        third.uavs[2].nees_mean = 123.456;
+        report.baselines.push(third);
+        let mut a = app();
+        a.update(press(KeyCode::Char('m')));
+        a.update(Event::SimulationDone(Box::new(report)));
+        let s = screen(&a, 80, 24);
+        assert!(s.contains("[Monte Carlo] Esc closes ↑↓ 1–20 of"), "{s}");
+        assert!(!s.contains("123.46"), "the last rows need scrolling:\n{s}");
+        // The status and hint lines stay visible under the popup.
+        assert!(s.lines().nth(22).unwrap().starts_with("T 123"), "{s}");
+        for _ in 0..3 {
+            a.update(press(KeyCode::PageDown));
+        }
+        let s = screen(&a, 80, 24);
+        assert!(s.contains("↑↓ 4–23 of 23"), "scrolled to the end:\n{s}");
+        // A NEES of 123.46 keeps a space before the bounds column.
+        assert!(s.contains("123.46  [5.35, 6.73]"), "{s}");
     }
 
     #[test]

@@ -49,20 +49,56 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
 /// The glossary shown in the help: classes, the MT layers, the table's columns.
 pub(crate) const GLOSSARY: &[(&str, &str)] = &[
     ("FC", "fully centralized: one filter estimates every UAV"),
-    ("LC", "locally centralized: several filters, no interaction measurement"),
-    ("LD", "locally decentralized: several filters, some with interaction"),
+    (
+        "LC",
+        "locally centralized: several filters, no interaction measurement",
+    ),
+    (
+        "LD",
+        "locally decentralized: several filters, some with interaction",
+    ),
     ("FD", "fully decentralized: every UAV is its own filter"),
-    ("interaction", "a measurement involving a UAV the filter does not estimate"),
-    ("SC", "sensor levels per UAV (GNSS, UWB, vision rows; 0 = not fitted)"),
-    ("MT L1", "row i col j: GNSS of i (i = j) or UWB range i–j, used for j"),
-    ("MT L2", "a<b: bearing by a of b; (a,b) used for b, (b,a) used for a"),
-    ("MT L3", "a<b: bearing by b of a; (a,b) used for b, (b,a) used for a"),
-    ("FT", "row i has one 1, in column k: UAV i is in the filter on UAV k"),
-    ("comm comp", "communication, computation: weighted over the baselines"),
-    ("arch", "the table's class column is the baseline shown's (b)"),
-    ("ratio", "worst ratio to the requirement over baselines (≤ 1 passes)"),
+    (
+        "interaction",
+        "a measurement involving a UAV the filter does not estimate",
+    ),
+    (
+        "SC",
+        "sensor levels per UAV (GNSS, UWB, vision rows; 0 = not fitted)",
+    ),
+    (
+        "MT L1",
+        "row i col j: GNSS of i (i = j) or UWB range i–j, used for j",
+    ),
+    (
+        "MT L2",
+        "a<b: bearing by a of b; (a,b) used for b, (b,a) used for a",
+    ),
+    (
+        "MT L3",
+        "a<b: bearing by b of a; (a,b) used for b, (b,a) used for a",
+    ),
+    (
+        "FT",
+        "row i has one 1, in column k: UAV i is in the filter on UAV k",
+    ),
+    (
+        "comm comp",
+        "communication, computation: weighted over the baselines",
+    ),
+    (
+        "arch",
+        "the table's class column is the baseline shown's (b)",
+    ),
+    (
+        "ratio",
+        "worst ratio to the requirement over baselines (≤ 1 passes)",
+    ),
     ("#", "stable design number; A = pinned, K = knee"),
-    ("knee", "least sum of the objectives scaled to [0, 1] over the archive"),
+    (
+        "knee",
+        "least sum of the objectives scaled to [0, 1] over the archive",
+    ),
     ("·", "on the plot: dominated within the projection shown"),
 ];
 
@@ -447,7 +483,7 @@ fn baseline_lines(
                 "{:<22}",
                 format!("{:.3} / {:.3}", u.rms_position, u.predicted_position_std)
             )),
-            Span::styled(format!("{:<7}", nees(u.nees_mean)), ok(u.consistent)),
+            Span::styled(format!("{:<8}", nees(u.nees_mean)), ok(u.consistent)),
             Span::raw(format!(
                 "{:<18}",
                 format!("[{:.2}, {:.2}]", report.nees_lower, report.nees_upper)
