@@ -659,6 +659,111 @@ mod tests {
         assert_eq!(w.sample(at(10_000), 58_000, true), 1000.0);
     }
 
+    fn opt_2uav() -> Scenario {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/opt-2uav.toml");
+        Scenario::load(&path).unwrap()
+    }
+
+    /// Snapshots until one in a state `done` accepts (within a minute).
+    fn until(h: &WorkerHandle, done: impl Fn(&RunState) -> bool) -> Snapshot {
+        loop {
+            let s = h
+                .snapshots
+                .recv_timeout(Duration::from_secs(60))
+                .expect("a snapshot within a minute");
+            if done(&s.state) {
+                return s;
+            }
+        }
+    }
+
+    fn objectives(archive: &[ArchiveMember]) -> Vec<[u64; 3]> {
+        let mut v: Vec<[u64; 3]> = archive
+            .iter()
+            .map(|m| m.evaluation.objectives().map(f64::to_bits))
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn a_cold_restart_is_the_headless_run_with_its_seed() {
+        let sc = opt_2uav();
+        let mut headless = Annealer::new(&sc, 5, Neighbourhood::Adaptive).unwrap();
+        while headless.step() {}
+        let items: Vec<Solution> = headless
+            .archive()
+            .members()
+            .iter()
+            .map(|m| m.item.clone())
+            .collect();
+        let want = objectives(&members_of(&items));
+        let options = WorkerOptions {
+            seed: 3,
+            neighbourhood: Neighbourhood::Adaptive,
+        };
+        let h = spawn(sc.clone(), options);
+        until(&h, |s| *s == RunState::Finished);
+        // Warm continue twice, then cold with seed 5, twice: the same archive both times.
+        for _ in 0..2 {
+            h.commands
+                .send(Command::Restart {
+                    scenario: sc.clone(),
+                    warm_start: Vec::new(),
+                })
+                .unwrap();
+            // The previous Finished was taken and the idle worker sends nothing: the next
+            // Finished is the new run's.
+            until(&h, |s| *s == RunState::Finished);
+        }
+        for _ in 0..2 {
+            h.commands
+                .send(Command::ColdRestart {
+                    scenario: sc.clone(),
+                    seed: 5,
+                })
+                .unwrap();
+            let s = until(&h, |s| *s == RunState::Finished);
+            assert_eq!(objectives(&s.archive), want);
+        }
+        h.commands.send(Command::Stop).unwrap();
+        h.thread.unwrap().join().unwrap();
+    }
+
+    #[test]
+    fn an_opened_archive_waits_paused_then_continues_warm() {
+        let sc = opt_2uav();
+        let rich = Design::richest(&sc);
+        let mut poor = rich.clone();
+        poor.sc.gnss = vec![0; sc.n()];
+        poor.apply_hardware_mask();
+        let options = WorkerOptions {
+            seed: 3,
+            neighbourhood: Neighbourhood::Adaptive,
+        };
+        let h = spawn_paused(sc.clone(), options, vec![rich.clone(), poor]);
+        let first = h.snapshots.recv_timeout(Duration::from_secs(60)).unwrap();
+        assert_eq!(first.state, RunState::Paused);
+        // Only the feasible design is kept, evaluated under the scenario.
+        let mut evaluator = Evaluator::new(&sc);
+        let e = evaluator.evaluate(&rich);
+        assert!(e.feasible());
+        assert!(
+            first
+                .archive
+                .iter()
+                .any(|m| m.design == rich && m.evaluation == e)
+        );
+        assert!(first.archive.iter().all(|m| m.evaluation.feasible()));
+        assert!(first.hypervolume > 0.0 || first.archive.len() == 1);
+        h.commands.send(Command::Resume).unwrap();
+        let s = until(&h, |s| *s == RunState::Finished);
+        assert!(!s.archive.is_empty());
+        h.commands.send(Command::Stop).unwrap();
+        h.thread.unwrap().join().unwrap();
+    }
+
     #[test]
     fn a_full_channel_keeps_the_latest_snapshot() {
         let (tx, rx) = crossbeam_channel::bounded(1);
