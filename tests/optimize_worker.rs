@@ -127,10 +127,15 @@ fn restart_takes_the_edited_scenario() {
 fn impossible_requirements_are_reported_not_looped() {
     let mut s = common::small_scenario();
     s.baselines[1].requirement = [1e-7; 6];
+    let missed = format!("{} ", s.baselines[1].name);
     let h = spawn(s, opts());
     let snap = until(&h, |s| matches!(s.state, RunState::Infeasible(_)));
     match snap.state {
-        RunState::Infeasible(m) => assert!(m.contains("baseline 2"), "{m}"),
+        // The message names the baseline, not its position.
+        RunState::Infeasible(m) => {
+            assert!(m.contains(&missed) && m.contains("(missed)"), "{m}");
+            assert!(!m.contains("baseline 2"), "{m}");
+        }
         _ => unreachable!(),
     }
     // It can still be restarted with a feasible scenario.

@@ -448,3 +448,36 @@ fn pin_compare_and_the_knee_on_the_paper_scenario() {
     );
     s.quit();
 }
+
+#[test]
+fn a_bad_archive_is_refused_before_the_terminal_changes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |args: &[&std::ffi::OsStr]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_coopnav"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let missing = tmp.path().join("missing.toml");
+    let out = run(&["tui".as_ref(), "--archive".as_ref(), missing.as_os_str()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing.toml"));
+    // An archive of another scenario names both.
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/opt-2uav.toml");
+    let archive = tmp.path().join("a.toml");
+    let made = run(&[
+        "run".as_ref(),
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--out".as_ref(),
+        archive.as_os_str(),
+    ]);
+    assert!(made.status.success());
+    let out = run(&["tui".as_ref(), "--archive".as_ref(), archive.as_os_str()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("made for scenario `opt-2uav`, not `paper-3uav`"),
+        "{err}"
+    );
+}

@@ -58,13 +58,17 @@ fn load_archive(path: &Path, scenario: &crate::model::Scenario) -> Result<Vec<De
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::input(format!("--archive {shown}: {e}")))?;
-    let file = archive_from_toml_str(&text, &shown, scenario)?;
-    if file.scenario != scenario.name {
+    // The scenario's name first: designs of another scenario fail on their shape otherwise.
+    if let Ok(table) = text.parse::<toml::Table>()
+        && let Some(name) = table.get("scenario").and_then(|v| v.as_str())
+        && name != scenario.name
+    {
         return Err(CliError::input(format!(
-            "{shown}: scenario: the archive was made for scenario `{}`, not `{}`; pass its file with --scenario",
-            file.scenario, scenario.name
+            "{shown}: scenario: the archive was made for scenario `{name}`, not `{}`; pass its file with --scenario",
+            scenario.name
         )));
     }
+    let file = archive_from_toml_str(&text, &shown, scenario)?;
     if file.solutions.is_empty() {
         return Err(CliError::input(format!(
             "{shown}: solution: the archive holds no design"
