@@ -346,11 +346,14 @@ fn cold_restart_gives_the_headless_archive_and_a_study_reopens() {
     s.press(b"r");
     s.wait_for("the restart question", |t| t.contains("[Restart]"));
     s.press(b"w");
-    s.wait_for("the warm continue", |t| t.contains("warm continue from"));
+    // (Its message may give way at once to "design #n left the archive".)
+    s.wait_for("the warm continue", |t| !t.contains("[Restart]"));
     s.press(b"r");
     s.wait_for("the restart question", |t| t.contains("[Restart]"));
     s.press(b"\x7f5c");
-    s.wait_for("the cold restart", |t| t.contains("cold restart, seed 5"));
+    s.wait_for("the cold restart", |t| {
+        !t.contains("[Restart]") && t.contains("seed 5")
+    });
     // The run takes a fraction of a second: export the front until it matches (a wrong
     // restart never does, and the test times out).
     let start = Instant::now();
