@@ -508,7 +508,8 @@ impl App {
                 Some(k) => Some(k),
                 None => {
                     let k = self.nearest_to(&p.evaluation.objectives());
-                    if let (Some(k), Some(n)) = (k, previous_number) {
+                    // Said unless another message is showing (the user's action comes first).
+                    if let (Some(k), Some(n), None) = (k, previous_number, &self.message) {
                         self.message = Some((
                             format!(
                                 "design #{n} left the archive (dominated); selected #{}, the nearest",
