@@ -56,19 +56,27 @@ pub fn render_sc(f: &mut Frame, area: Rect, app: &App) {
     };
     let sc = &m.design.sc;
     let n = sc.n();
+    // Three cells per UAV while they fit, else two (the UAV number alone above its level).
+    let w = if 7 + 3 * n <= usize::from(area.width.saturating_sub(2)) {
+        3
+    } else {
+        2
+    };
     let mut lines = Vec::new();
     let mut header = vec![Span::raw("       ")];
     for i in 0..n {
-        header.push(Span::styled(
-            format!("{:>3}", format!("U{}", i + 1)),
-            head(),
-        ));
+        let label = if w == 3 {
+            format!("U{}", i + 1)
+        } else {
+            (i + 1).to_string()
+        };
+        header.push(Span::styled(format!("{label:>w$}"), head()));
     }
     lines.push(Line::from(header));
     for (name, row) in [("GNSS", &sc.gnss), ("UWB", &sc.uwb), ("vision", &sc.vision)] {
         let mut spans = vec![Span::styled(format!("{name:<7}"), head())];
         for &level in row.iter() {
-            spans.push(cell(level > 0, format!("{level:>3}")));
+            spans.push(cell(level > 0, format!("{level:>w$}")));
         }
         lines.push(Line::from(spans));
     }
@@ -89,13 +97,13 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
     let t = &m.design.topologies[b];
     let n = t.n();
     // Spaced bits when they fit, packed bits otherwise.
-    let spaced = 2 + 3 * 2 * n + 2 * 2 <= area.width.saturating_sub(2) as usize;
+    let spaced = 3 + 3 * 2 * n + 2 * 2 <= area.width.saturating_sub(2) as usize;
     let (one, zero, sep) = if spaced {
         ("1 ", "· ", "│ ")
     } else {
         ("1", "·", "│")
     };
-    let mut header = vec![Span::raw("  ")];
+    let mut header = vec![Span::raw("   ")];
     for layer in 0..3 {
         let w = if spaced { 2 * n + 2 } else { n + 1 };
         header.push(Span::styled(
@@ -105,7 +113,7 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
     }
     let mut lines = vec![Line::from(header)];
     for i in 0..n {
-        let mut spans = vec![Span::styled(format!("{:<2}", i + 1), head())];
+        let mut spans = vec![Span::styled(format!("{:<3}", i + 1), head())];
         for layer in 0..3 {
             for j in 0..n {
                 let on = t.mt(layer, i, j);
