@@ -1,7 +1,7 @@
 //! The selected design: [SC] the level matrix, [MT] the three measurement layers and [FT] the
 //! fusion matrix with the shown baseline's class, costs and per-UAV worst ratios.
 
-use super::{compact, panel};
+use super::{accent, compact, muted, panel};
 use crate::tui::app::App;
 use crate::worker::ArchiveMember;
 use ratatui::Frame;
@@ -11,7 +11,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 fn head() -> Style {
-    Style::default().fg(Color::Yellow)
+    accent()
 }
 
 fn cell(on: bool, text: String) -> Span<'static> {
@@ -23,7 +23,7 @@ fn cell(on: bool, text: String) -> Span<'static> {
                 .add_modifier(Modifier::BOLD),
         )
     } else {
-        Span::styled(text, Style::default().fg(Color::DarkGray))
+        Span::styled(text, muted())
     }
 }
 
@@ -56,19 +56,27 @@ pub fn render_sc(f: &mut Frame, area: Rect, app: &App) {
     };
     let sc = &m.design.sc;
     let n = sc.n();
+    // Three cells per UAV while they fit, else two (the UAV number alone above its level).
+    let w = if 7 + 3 * n <= usize::from(area.width.saturating_sub(2)) {
+        3
+    } else {
+        2
+    };
     let mut lines = Vec::new();
     let mut header = vec![Span::raw("       ")];
     for i in 0..n {
-        header.push(Span::styled(
-            format!("{:>3}", format!("U{}", i + 1)),
-            head(),
-        ));
+        let label = if w == 3 {
+            format!("U{}", i + 1)
+        } else {
+            (i + 1).to_string()
+        };
+        header.push(Span::styled(format!("{label:>w$}"), head()));
     }
     lines.push(Line::from(header));
     for (name, row) in [("GNSS", &sc.gnss), ("UWB", &sc.uwb), ("vision", &sc.vision)] {
         let mut spans = vec![Span::styled(format!("{name:<7}"), head())];
         for &level in row.iter() {
-            spans.push(cell(level > 0, format!("{level:>3}")));
+            spans.push(cell(level > 0, format!("{level:>w$}")));
         }
         lines.push(Line::from(spans));
     }
@@ -89,13 +97,13 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
     let t = &m.design.topologies[b];
     let n = t.n();
     // Spaced bits when they fit, packed bits otherwise.
-    let spaced = 2 + 3 * 2 * n + 2 * 2 <= area.width.saturating_sub(2) as usize;
+    let spaced = 3 + 3 * 2 * n + 2 * 2 <= area.width.saturating_sub(2) as usize;
     let (one, zero, sep) = if spaced {
         ("1 ", "· ", "│ ")
     } else {
         ("1", "·", "│")
     };
-    let mut header = vec![Span::raw("  ")];
+    let mut header = vec![Span::raw("   ")];
     for layer in 0..3 {
         let w = if spaced { 2 * n + 2 } else { n + 1 };
         header.push(Span::styled(
@@ -105,14 +113,14 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
     }
     let mut lines = vec![Line::from(header)];
     for i in 0..n {
-        let mut spans = vec![Span::styled(format!("{:<2}", i + 1), head())];
+        let mut spans = vec![Span::styled(format!("{:<3}", i + 1), head())];
         for layer in 0..3 {
             for j in 0..n {
                 let on = t.mt(layer, i, j);
                 spans.push(cell(on, if on { one.into() } else { zero.into() }));
             }
             if layer < 2 {
-                spans.push(Span::styled(sep, Style::default().fg(Color::DarkGray)));
+                spans.push(Span::styled(sep, muted()));
             }
         }
         lines.push(Line::from(spans));
@@ -133,56 +141,91 @@ pub fn render_ft(f: &mut Frame, area: Rect, app: &App) {
     };
     let t = &m.design.topologies[b];
     let n = t.n();
-    let mut header = vec![Span::styled("FT ", head())];
-    for j in 0..n {
-        header.push(Span::styled(
-            format!("{:>3}", format!("F{}", j + 1)),
-            head(),
-        ));
-    }
-    let mut lines = vec![Line::from(header)];
-    for i in 0..n {
-        let mut spans = vec![Span::styled(format!("U{:<2}", i + 1), head())];
+    let mut lines = Vec::new();
+    // The matrix while it fits with the bars; otherwise its rows as "UAV→filter" (each row
+    // of FT has one 1: the same information).
+    if 2 * n + 5 <= usize::from(area.height.saturating_sub(2)) {
+        let mut header = vec![Span::styled("FT ", head())];
         for j in 0..n {
-            let on = t.ft(i, j);
-            spans.push(cell(on, if on { "  1".into() } else { "  ·".into() }));
+            header.push(Span::styled(
+                format!("{:>3}", format!("F{}", j + 1)),
+                head(),
+            ));
+        }
+        lines.push(Line::from(header));
+        for i in 0..n {
+            let mut spans = vec![Span::styled(format!("U{:<2}", i + 1), head())];
+            for j in 0..n {
+                let on = t.ft(i, j);
+                spans.push(cell(on, if on { "  1".into() } else { "  ·".into() }));
+            }
+            lines.push(Line::from(spans));
+        }
+    } else {
+        let mut spans = vec![Span::styled("FT UAV→filter ", head())];
+        for (i, h) in t.host.iter().enumerate() {
+            spans.push(Span::raw(format!("{}→F{} ", i + 1, h + 1)));
         }
         lines.push(Line::from(spans));
     }
     if let Some(be) = m.evaluation.baselines.get(b) {
-        lines.push(Line::from(Span::styled(
-            be.architecture.name(),
-            Style::default()
-                .fg(Color::Cyan)
-                .add_modifier(Modifier::BOLD),
-        )));
-        lines.push(Line::from(format!(
-            "comm {}  comp {}",
-            be.communication_cost, be.computation_complexity
-        )));
+        lines.push(Line::from(vec![
+            Span::styled(
+                format!("{} ", crate::tui::views::arch_tag(be.architecture)),
+                Style::default().add_modifier(Modifier::BOLD),
+            ),
+            Span::raw(be.architecture.name()),
+        ]));
+        lines.push(Line::from(vec![
+            Span::styled("comm ", muted()),
+            Span::raw(be.communication_cost.to_string()),
+            Span::styled("  comp ", muted()),
+            Span::raw(be.computation_complexity.to_string()),
+            Span::styled(" (this baseline)", muted()),
+        ]));
         let inner = area.width.saturating_sub(2) as usize;
-        let bar_width = inner.saturating_sub(12).max(4);
+        let bar_width = inner.saturating_sub(12).max(6);
         for (i, &r) in be.uav_ratio.iter().enumerate() {
-            let filled = ((r.min(1.0) * bar_width as f64).floor() as usize).min(bar_width);
-            let colour = if r <= 1.0 { Color::Green } else { Color::Red };
-            lines.push(Line::from(vec![
-                Span::styled(format!("U{:<2}", i + 1), head()),
-                Span::styled("█".repeat(filled), Style::default().fg(colour)),
-                Span::styled(
-                    "░".repeat(bar_width - filled),
-                    Style::default().fg(Color::DarkGray),
-                ),
-                Span::raw(format!(" {r:.3}")),
-                Span::styled(
-                    if r > 1.0 { "!" } else { "" },
-                    Style::default().fg(Color::Red),
-                ),
-            ]));
+            lines.push(ratio_bar(i, r, bar_width));
         }
         lines.push(Line::from(Span::styled(
-            "bar: ratio to requirement",
-            Style::default().fg(Color::DarkGray),
+            format!("bar: ratio, │ = 1, full = {BAR_SCALE}"),
+            muted(),
         )));
     }
-    f.render_widget(Paragraph::new(lines).block(panel(title)), area);
+    f.render_widget(
+        Paragraph::new(lines)
+            .wrap(ratatui::widgets::Wrap { trim: false })
+            .block(panel(title)),
+        area,
+    );
+}
+
+/// The ratio a full bar stands for.
+const BAR_SCALE: f64 = 1.5;
+
+/// One UAV's ratio as a bar with the requirement (ratio 1) marked `│`: green up to 1, red
+/// beyond (and `!`).
+fn ratio_bar(i: usize, r: f64, width: usize) -> Line<'static> {
+    let at = |x: f64| ((x / BAR_SCALE * width as f64).round() as usize).min(width);
+    let filled = at(r.max(0.0));
+    let line = at(1.0).min(width.saturating_sub(1));
+    let colour = if r <= 1.0 { Color::Green } else { Color::Red };
+    let mut spans = vec![Span::styled(format!("U{:<3}", i + 1), head())];
+    for c in 0..width {
+        let span = if c == line {
+            Span::styled("│", Style::default().add_modifier(Modifier::BOLD))
+        } else if c < filled {
+            Span::styled("█", Style::default().fg(colour))
+        } else {
+            Span::styled("░", muted())
+        };
+        spans.push(span);
+    }
+    spans.push(Span::raw(format!(" {r:.3}")));
+    spans.push(Span::styled(
+        if r > 1.0 { "!" } else { "" },
+        Style::default().fg(Color::Red),
+    ));
+    Line::from(spans)
 }
