@@ -3,6 +3,7 @@
 mod bench;
 mod evaluate;
 mod files;
+mod interrupt;
 mod plot;
 mod run;
 mod simulate;

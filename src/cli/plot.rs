@@ -11,7 +11,6 @@ use crate::eval::Evaluator;
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::read_text;
 use plotters::prelude::*;
-use std::path::Path;
 
 /// Axis names of the three objectives.
 const NAMES: [&str; 3] = [
@@ -82,8 +81,10 @@ pub fn run(args: PlotArgs) -> CliResult {
             let path = args
                 .out
                 .join(format!("{slug}-{}-{}.svg", SHORT[x], SHORT[y]));
-            draw(&path, title, points, [x, y, c])
+            let svg = draw(title, points, [x, y, c])
                 .map_err(|e| CliError::failure(format!("cannot draw {}: {e}", path.display())))?;
+            // Drawn in memory, then written atomically: a full disk leaves no empty SVG.
+            crate::files::write_atomic(&path, &svg, true)?;
             written += 1;
         }
     }
@@ -119,14 +120,25 @@ fn padded(v: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The SVG text of one projection.
 fn draw(
-    path: &Path,
+    title: &str,
+    points: &[[f64; 3]],
+    axes: [usize; 3],
+) -> Result<String, Box<dyn std::error::Error>> {
+    let mut svg = String::new();
+    draw_into(&mut svg, title, points, axes)?;
+    Ok(svg)
+}
+
+fn draw_into(
+    svg: &mut String,
     title: &str,
     points: &[[f64; 3]],
     axes: [usize; 3],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let [x, y, c] = axes;
-    let root = SVGBackend::new(path, (720, 560)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (720, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     // The chart above, the colour legend in its own strip below the x axis label.
     let (upper, lower) = root.split_vertically(530);

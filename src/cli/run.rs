@@ -1,20 +1,24 @@
 //! `coopnav run`: the optimizer headless; writes the archive (MODEL.md §7 plus a `[run]` table).
 
+use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, RunArgs, load_scenario};
 use crate::eval::Architecture;
-use crate::files::write_atomic;
+use crate::files::{Destination, WriteError, write_fallback};
+use crate::model::fingerprint::fingerprint;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
 use crate::optimize::{Annealer, Solution};
+use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
 use std::time::{Duration, Instant};
 
-/// Seconds between progress lines on a terminal.
+/// Seconds between progress updates on a terminal.
 const PROGRESS_EVERY: Duration = Duration::from_millis(200);
 
 /// Runs the command.
 pub fn run(args: RunArgs) -> CliResult {
+    let interrupt = Interrupt::install()?;
     let scenario = load_scenario(Some(&args.scenario))?;
     let seed = args.seed.unwrap_or(scenario.optimizer.seed);
     let neighbourhood = match args.neighbourhood.as_deref() {
@@ -25,46 +29,33 @@ pub fn run(args: RunArgs) -> CliResult {
             ))
         })?,
     };
-    if let Some(out) = &args.out
-        && out.exists()
-        && !args.force
-    {
-        return Err(CliError::input(format!(
-            "{} exists; pass --force to overwrite it",
-            out.display()
-        )));
-    }
-    if let Some(out) = &args.out {
-        let dir = match out.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => std::path::Path::new("."),
-        };
-        if !dir.is_dir() {
-            return Err(CliError::input(format!(
-                "{}: the directory {} does not exist",
-                out.display(),
-                dir.display()
-            )));
-        }
-    }
+    // Claimed before any work: an unwritable or busy destination is refused now, not after
+    // hours of annealing.
+    let mut out = match &args.out {
+        Some(p) => Some(Destination::claim(p, args.force).map_err(write_error)?),
+        None => None,
+    };
     let start = Instant::now();
     let mut annealer = Annealer::new(&scenario, seed, neighbourhood)
         .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
-    let progress = std::io::stderr().is_terminal();
-    let mut last = Instant::now();
+    let mut progress = Progress::new(&annealer);
+    let mut stopped = None;
     let mut count: u64 = 0;
-    while annealer.step() {
+    loop {
+        if let Some(sig) = interrupt.received() {
+            stopped = Some(sig);
+            break;
+        }
+        if !annealer.step() {
+            break;
+        }
         count += 1;
-        if progress && count.is_multiple_of(64) && last.elapsed() >= PROGRESS_EVERY {
-            last = Instant::now();
-            print_progress(&annealer, start.elapsed());
+        if count.is_multiple_of(64) {
+            progress.update(&annealer, false);
         }
     }
+    progress.update(&annealer, true);
     let elapsed = start.elapsed();
-    if progress {
-        print_progress(&annealer, elapsed);
-        eprintln!();
-    }
     let stats = annealer.stats();
     let mut members: Vec<&Solution> = annealer
         .archive()
@@ -79,6 +70,7 @@ pub fn run(args: RunArgs) -> CliResult {
             .then(x[2].total_cmp(&y[2]))
     });
     let hv = annealer.hypervolume();
+    let complete = annealer.finished();
     let file = ArchiveFile {
         scenario: scenario.name.clone(),
         solutions: members
@@ -91,16 +83,19 @@ pub fn run(args: RunArgs) -> CliResult {
             })
             .collect(),
         run: Some(RunInfo {
-            seed,
+            fingerprint: fingerprint(&scenario),
+            complete,
+            seed: Some(seed),
             evaluations: stats.evaluations,
             elapsed_s: elapsed.as_secs_f64(),
             hypervolume: hv,
             reference_point: annealer.reference_point(),
             neighbourhood: neighbourhood.key().to_string(),
+            merged_from: Vec::new(),
         }),
     };
-    if let Some(out) = &args.out {
-        write_atomic(out, &file.to_toml(&scenario), args.force)?;
+    if let Some(dest) = &mut out {
+        save(dest, &file.to_toml(&scenario), "archive")?;
     }
     let summary = Summary {
         scenario: &scenario,
@@ -109,6 +104,7 @@ pub fn run(args: RunArgs) -> CliResult {
         seed,
         neighbourhood,
         elapsed,
+        complete,
     };
     if args.json {
         println!("{}", summary.json(args.out.as_deref()));
@@ -118,24 +114,92 @@ pub fn run(args: RunArgs) -> CliResult {
             println!("wrote {} solutions to {}", members.len(), out.display());
         }
     }
-    Ok(())
+    match stopped {
+        None => Ok(()),
+        Some(sig) => Err(CliError {
+            message: format!(
+                "interrupted by {} at level {} of {}{}",
+                signal_name(sig),
+                annealer.level(),
+                annealer.total_levels(),
+                match &args.out {
+                    Some(p) => format!(
+                        "; the archive so far ({} solutions, marked incomplete) is in {}",
+                        members.len(),
+                        p.display()
+                    ),
+                    None => String::new(),
+                }
+            ),
+            code: exit_code(sig),
+        }),
+    }
 }
 
-fn print_progress(a: &Annealer, elapsed: Duration) {
-    let s = a.stats();
-    let rate = s.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
-    let mut err = std::io::stderr();
-    let _ = write!(
-        err,
-        "\rT {:>9.3}  level {:>4}/{}  archive {:>4}  HV {:.6e}  {:>8.0} eval/s ",
-        a.temperature(),
-        a.level(),
-        a.total_levels(),
-        a.archive().len(),
-        a.hypervolume(),
-        rate
-    );
-    let _ = err.flush();
+/// Every problem with an output file is the user's to fix (exit 2): a busy, unwritable or
+/// non-regular destination, a full disk.
+fn write_error(e: WriteError) -> CliError {
+    CliError::input(e.to_string())
+}
+
+/// Writes `text` to a claimed destination; when that fails, saves it under a fallback path
+/// and says where in the error.
+fn save(dest: &mut Destination, text: &str, what: &str) -> CliResult {
+    let Err(e) = dest.write(text) else {
+        return Ok(());
+    };
+    let rescued = match write_fallback(std::path::Path::new(dest.shown()), text) {
+        Some(p) => format!("; the {what} was saved to {} instead", p.display()),
+        None => format!("; the {what} could not be saved anywhere else either"),
+    };
+    Err(CliError::input(format!("{e}{rescued}")))
+}
+
+/// The progress bar of a headless run on a terminal (nothing otherwise).
+struct Progress {
+    bar: Option<ProgressBar>,
+    last: Instant,
+}
+
+impl Progress {
+    fn new(a: &Annealer) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(a.total_candidates());
+            let style =
+                ProgressStyle::with_template("{elapsed_precise} [{bar:24}] {msg} ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> ");
+            bar.set_style(style);
+            bar
+        });
+        Self {
+            bar,
+            last: Instant::now(),
+        }
+    }
+
+    /// Shows the state (at most every [`PROGRESS_EVERY`] unless `last`); clears the bar at the end.
+    fn update(&mut self, a: &Annealer, last: bool) {
+        let Some(bar) = &self.bar else {
+            return;
+        };
+        if !last && self.last.elapsed() < PROGRESS_EVERY {
+            return;
+        }
+        self.last = Instant::now();
+        bar.set_position(a.stats().candidates);
+        bar.set_message(format!(
+            "level {}/{}  {} evals  archive {}  HV {:.4e}",
+            a.level(),
+            a.total_levels(),
+            a.stats().evaluations,
+            a.archive().len(),
+            a.hypervolume()
+        ));
+        if last {
+            bar.finish_and_clear();
+        }
+    }
 }
 
 /// What the summary shows.
@@ -146,6 +210,7 @@ struct Summary<'a> {
     seed: u64,
     neighbourhood: Neighbourhood,
     elapsed: Duration,
+    complete: bool,
 }
 
 impl Summary<'_> {
@@ -200,6 +265,8 @@ impl Summary<'_> {
             "scenario": self.scenario.name,
             "seed": self.seed,
             "neighbourhood": self.neighbourhood.key(),
+            "complete": self.complete,
+            "fingerprint": fingerprint(self.scenario),
             "archive_size": self.members.len(),
             "evaluations": s.evaluations,
             "candidates": s.candidates,

@@ -20,13 +20,20 @@ pub struct ArchivedSolution {
 /// Facts about the run that produced an archive (the `[run]` table).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RunInfo {
-    pub seed: u64,
+    /// The scenario's fingerprint ([`super::fingerprint`]).
+    pub fingerprint: String,
+    /// False when the run was interrupted before its schedule ended.
+    pub complete: bool,
+    /// The seed; `None` for a merge of several runs.
+    pub seed: Option<u64>,
     pub evaluations: u64,
     pub elapsed_s: f64,
     pub hypervolume: f64,
     pub reference_point: [f64; 3],
-    /// The neighbourhood operator's name.
+    /// The neighbourhood operator's name (empty for a merge).
     pub neighbourhood: String,
+    /// For a merge: the archive files merged.
+    pub merged_from: Vec<String>,
 }
 
 /// The contents of an archive file.
@@ -49,7 +56,18 @@ impl ArchiveFile {
         let _ = writeln!(out, "scenario = {}", toml_string(&self.scenario));
         if let Some(run) = &self.run {
             let _ = writeln!(out, "\n[run]");
-            let _ = writeln!(out, "seed = {}", run.seed);
+            let _ = writeln!(out, "fingerprint = {}", toml_string(&run.fingerprint));
+            if run.complete {
+                let _ = writeln!(out, "complete = true");
+            } else {
+                let _ = writeln!(
+                    out,
+                    "complete = false  # interrupted: the schedule did not finish"
+                );
+            }
+            if let Some(seed) = run.seed {
+                let _ = writeln!(out, "seed = {seed}");
+            }
             let _ = writeln!(out, "evaluations = {}", run.evaluations);
             let _ = writeln!(out, "elapsed_s = {}", fmt_f64(run.elapsed_s));
             let _ = writeln!(out, "hypervolume = {}", fmt_f64(run.hypervolume));
@@ -59,7 +77,13 @@ impl ArchiveFile {
                 "reference_point = [{}]  # sensor cost, communication, computation",
                 rp.join(", ")
             );
-            let _ = writeln!(out, "neighbourhood = {}", toml_string(&run.neighbourhood));
+            if !run.neighbourhood.is_empty() {
+                let _ = writeln!(out, "neighbourhood = {}", toml_string(&run.neighbourhood));
+            }
+            if !run.merged_from.is_empty() {
+                let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();
+                let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
+            }
         }
         for (k, s) in self.solutions.iter().enumerate() {
             let _ = writeln!(out, "\n[[solution]]  # {}", k + 1);

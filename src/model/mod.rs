@@ -3,6 +3,7 @@
 
 pub mod archive_file;
 pub mod design;
+pub mod fingerprint;
 pub mod location;
 pub mod scenario;
 

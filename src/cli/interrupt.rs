@@ -1,0 +1,47 @@
+//! SIGINT and SIGTERM as a flag the long loops poll (signal-hook): the first signal asks the
+//! command to stop at the next candidate and save what it has; the process then exits with
+//! 128 + the signal number (130 for SIGINT, 143 for SIGTERM).
+
+use super::CliError;
+use signal_hook::consts::{SIGINT, SIGTERM};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The signal received so far, if any.
+#[derive(Debug, Clone)]
+pub struct Interrupt(Arc<AtomicUsize>);
+
+impl Interrupt {
+    /// Installs the handlers for SIGINT and SIGTERM.
+    pub fn install() -> Result<Self, CliError> {
+        let flag = Arc::new(AtomicUsize::new(0));
+        for sig in [SIGINT, SIGTERM] {
+            signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize).map_err(
+                |e| CliError::failure(format!("cannot install the signal handlers: {e}")),
+            )?;
+        }
+        Ok(Self(flag))
+    }
+
+    /// The signal number received, if any.
+    pub fn received(&self) -> Option<i32> {
+        match self.0.load(Ordering::Relaxed) {
+            0 => None,
+            s => i32::try_from(s).ok(),
+        }
+    }
+}
+
+/// The signal's name (`SIGINT`, `SIGTERM`).
+pub fn signal_name(sig: i32) -> &'static str {
+    match sig {
+        SIGINT => "SIGINT",
+        SIGTERM => "SIGTERM",
+        _ => "a signal",
+    }
+}
+
+/// The exit status of a command stopped by `sig`: 128 + its number.
+pub fn exit_code(sig: i32) -> i32 {
+    128 + sig
+}

@@ -1,0 +1,198 @@
+//! The scenario fingerprint: a stable hash of what a design's objectives and feasibility depend
+//! on, stored in every archive's `[run]` table so archives of different problems are never
+//! merged, and the list of differences between two scenarios (why a checkpoint cannot resume).
+//!
+//! Covered: the dynamics (`dt`, `accel_noise`, `horizon_steps`, `settle_steps`), every agent's
+//! true initial `state`, `initial_variance` and `heading` (number and order of agents
+//! included), the sensor catalogue (costs and reference variances), and every baseline's
+//! `weight`, `requirement` and `criterion` (number and order included). Not covered: names and
+//! the description (labels only), the agents' `estimate` (Monte Carlo only) and the
+//! `[optimizer]` table (how the front is searched, not what it is), so runs of the same problem
+//! with different schedules merge.
+//!
+//! The hash is 64-bit FNV-1a over the lines `key = value` of the covered entries, each number
+//! written in Rust's shortest round-trip form: the same values give the same fingerprint on
+//! every platform and in every version of coopnav that keeps this list.
+
+use super::scenario::Scenario;
+
+/// One scenario value: its dotted key, its value as text, and whether the fingerprint covers it.
+struct Entry {
+    key: String,
+    value: String,
+    covered: bool,
+}
+
+fn list(xs: impl IntoIterator<Item = f64>) -> String {
+    let parts: Vec<String> = xs.into_iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// Every value of the scenario, in file order.
+fn entries(s: &Scenario) -> Vec<Entry> {
+    let mut out = Vec::new();
+    let mut push = |key: String, value: String, covered: bool| {
+        out.push(Entry {
+            key,
+            value,
+            covered,
+        })
+    };
+    push("name".into(), format!("{:?}", s.name), false);
+    let d = &s.dynamics;
+    push("dynamics.dt".into(), format!("{:?}", d.dt), true);
+    push(
+        "dynamics.accel_noise".into(),
+        format!("{:?}", d.accel_noise),
+        true,
+    );
+    push(
+        "dynamics.horizon_steps".into(),
+        d.horizon_steps.to_string(),
+        true,
+    );
+    push(
+        "dynamics.settle_steps".into(),
+        d.settle_steps.to_string(),
+        true,
+    );
+    push("agents".into(), s.agents.len().to_string(), true);
+    for (k, a) in s.agents.iter().enumerate() {
+        let at = format!("agent[{}]", k + 1);
+        push(format!("{at}.name"), format!("{:?}", a.name), false);
+        push(format!("{at}.state"), list(a.state), true);
+        push(format!("{at}.estimate"), list(a.estimate), false);
+        push(
+            format!("{at}.initial_variance"),
+            format!("{:?}", a.initial_variance),
+            true,
+        );
+        push(format!("{at}.heading"), format!("{:?}", a.heading), true);
+    }
+    for kind in super::SensorKind::ALL {
+        let t = s.sensors.get(kind);
+        let at = format!("sensors.{}", kind.key());
+        push(format!("{at}.cost"), list(t.cost.iter().copied()), true);
+        push(
+            format!("{at}.reference_variance"),
+            format!("{:?}", t.reference_variance),
+            true,
+        );
+    }
+    push("baselines".into(), s.baselines.len().to_string(), true);
+    for (k, b) in s.baselines.iter().enumerate() {
+        let at = format!("baseline[{}]", k + 1);
+        push(format!("{at}.name"), format!("{:?}", b.name), false);
+        push(format!("{at}.weight"), format!("{:?}", b.weight), true);
+        push(format!("{at}.requirement"), list(b.requirement), true);
+        push(
+            format!("{at}.criterion"),
+            b.criterion.key().to_string(),
+            true,
+        );
+    }
+    let o = &s.optimizer;
+    for (key, value) in [
+        ("p_nbhd", format!("{:?}", o.p_nbhd)),
+        (
+            "initial_temperature",
+            format!("{:?}", o.initial_temperature),
+        ),
+        ("min_temperature", format!("{:?}", o.min_temperature)),
+        ("cooling", format!("{:?}", o.cooling)),
+        ("inner_iterations", o.inner_iterations.to_string()),
+        ("normalization_samples", o.normalization_samples.to_string()),
+        ("seed", o.seed.to_string()),
+        ("neighbourhood", o.neighbourhood.key().to_string()),
+    ] {
+        push(format!("optimizer.{key}"), value, false);
+    }
+    out
+}
+
+/// The scenario's fingerprint: 16 hexadecimal digits (module documentation).
+pub fn fingerprint(s: &Scenario) -> String {
+    let text: String = entries(s)
+        .iter()
+        .filter(|e| e.covered)
+        .map(|e| format!("{} = {}\n", e.key, e.value))
+        .collect();
+    format!("{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// 64-bit FNV-1a.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The values that differ between `a` and `b` (description aside), as
+/// `key: A → B` lines; a different number of agents or baselines is one line.
+pub fn differences(a: &Scenario, b: &Scenario) -> Vec<String> {
+    let (ea, eb) = (entries(a), entries(b));
+    let count = |e: &[Entry], key: &str| {
+        e.iter()
+            .find(|x| x.key == key)
+            .map(|x| x.value.clone())
+            .unwrap_or_default()
+    };
+    let mut out = Vec::new();
+    for key in ["agents", "baselines"] {
+        let (x, y) = (count(&ea, key), count(&eb, key));
+        if x != y {
+            out.push(format!("number of {key}: {x} → {y}"));
+        }
+    }
+    if !out.is_empty() {
+        return out;
+    }
+    for (x, y) in ea.iter().zip(&eb) {
+        if x.value != y.value {
+            out.push(format!("{}: {} → {}", x.key, x.value, y.value));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_and_schedule_do_not_change_the_fingerprint_but_the_problem_does() {
+        let s = Scenario::paper();
+        let f = fingerprint(&s);
+        assert_eq!(f.len(), 16);
+        let mut relabelled = s.clone();
+        relabelled.name = "other".into();
+        relabelled.description = "x".into();
+        relabelled.agents[0].name = "Z".into();
+        relabelled.optimizer.cooling = 0.9;
+        relabelled.agents[1].estimate[0] += 1.0;
+        assert_eq!(fingerprint(&relabelled), f);
+        // The description is not compared; the other four edits are listed.
+        assert_eq!(differences(&s, &relabelled).len(), 4);
+        let mut edited = s.clone();
+        edited.baselines[1].requirement[3] *= 1.0 + f64::EPSILON;
+        assert_ne!(fingerprint(&edited), f);
+        let d = differences(&s, &edited);
+        assert_eq!(d.len(), 1);
+        assert!(d[0].starts_with("baseline[2].requirement: "), "{d:?}");
+        let mut fewer = s.clone();
+        fewer.agents.pop();
+        assert_ne!(fingerprint(&fewer), f);
+        assert_eq!(differences(&s, &fewer), vec!["number of agents: 3 → 2"]);
+    }
+
+    #[test]
+    fn the_fingerprint_is_stable() {
+        // Pinned: a change of this value breaks the merging of existing archives, and must be
+        // deliberate (and documented).
+        assert_eq!(fingerprint(&Scenario::paper()), "6c10275bf2eca7c1");
+        // The published FNV-1a test vectors.
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+}
