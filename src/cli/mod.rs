@@ -4,6 +4,7 @@ mod bench;
 mod evaluate;
 mod files;
 mod interrupt;
+mod merge;
 mod plot;
 mod run;
 mod simulate;
@@ -83,6 +84,8 @@ enum Command {
     Plot(PlotArgs),
     /// Monte Carlo validation: fly the scenario and run the design's real filters.
     Simulate(SimulateArgs),
+    /// Merge archives of one scenario into their non-dominated union (re-evaluated).
+    Merge(MergeArgs),
 }
 
 /// Arguments of `coopnav tui`.
@@ -193,6 +196,29 @@ pub struct PlotArgs {
     pub out: PathBuf,
 }
 
+/// Arguments of `coopnav merge`.
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Archive files written by `coopnav run` (or by an earlier merge).
+    #[arg(required = true, num_args = 1..)]
+    pub archives: Vec<PathBuf>,
+    /// The merged archive to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Scenario file of the archives (default: the embedded paper scenario).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Take the stored objective values as they are instead of re-evaluating every solution.
+    #[arg(long)]
+    pub trust: bool,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Arguments of `coopnav simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
@@ -230,6 +256,7 @@ pub fn main() -> i32 {
         Some(Command::Bench(a)) => bench::run(a),
         Some(Command::Plot(a)) => plot::run(a),
         Some(Command::Simulate(a)) => simulate::run(a),
+        Some(Command::Merge(a)) => merge::run(a),
     };
     match result {
         Ok(()) => 0,
