@@ -4,7 +4,7 @@
 //! ([`Destination::claim`]): the path is checked (an existing file is replaced only when asked;
 //! directories, devices and other non-regular files are refused even then; a symlink is
 //! followed and the file it points to is written, a dangling one is refused), a temporary file
-//! is created and removed beside it to prove the directory writable, and the target is held
+//! (16 KiB) is written and removed beside it to prove the directory writable and not full, and the target is held
 //! under an exclusive advisory lock (`flock`) until the process ends, so a second coopnav
 //! writing the same file is refused before it starts. When the target did not exist, claiming
 //! creates it empty; that placeholder is removed again if nothing is written.
@@ -16,6 +16,9 @@
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+
+/// Bytes written (and removed) beside a claimed target to prove the disk has room.
+const PROBE_BYTES: usize = 16 * 1024;
 
 /// Why a file could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -128,10 +131,16 @@ impl Destination {
             path: shown.clone(),
             source,
         };
-        // Prove that a temporary can be created beside the target (the rename needs it).
+        // Prove that a temporary can be created beside the target (the rename needs it) and
+        // that the disk has room for a few blocks.
         let probe = claimed.temporary();
-        File::create(&probe).map_err(io)?;
+        let probed = (|| -> std::io::Result<()> {
+            let mut f = File::create(&probe)?;
+            f.write_all(&[b'\n'; PROBE_BYTES])?;
+            f.sync_all()
+        })();
         let _ = std::fs::remove_file(&probe);
+        probed.map_err(io)?;
         Ok(claimed)
     }
 

@@ -361,3 +361,25 @@ impl Summary<'_> {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn a_failed_final_write_saves_the_archive_elsewhere_and_says_where() {
+        let dir = tempfile::tempdir().unwrap();
+        let sub = dir.path().join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        let mut dest = Destination::claim(&sub.join("a.toml"), false).unwrap();
+        // The directory disappears during the run: the final write fails.
+        std::fs::remove_dir_all(&sub).unwrap();
+        let e = save(&mut dest, "archive text", "archive").unwrap_err();
+        assert_eq!(e.code, 2);
+        let (_, rescued) = e.message.split_once("was saved to ").unwrap();
+        let rescued = std::path::PathBuf::from(rescued.trim_end_matches(" instead"));
+        assert_eq!(std::fs::read_to_string(&rescued).unwrap(), "archive text");
+        std::fs::remove_file(rescued).unwrap();
+    }
+}
