@@ -6,7 +6,7 @@ use crate::eval::Architecture;
 use crate::files::{Destination, WriteError, write_fallback};
 use crate::model::fingerprint::fingerprint;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
-use crate::optimize::{Annealer, Solution};
+use crate::optimize::{AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -35,27 +35,46 @@ pub fn run(args: RunArgs) -> CliResult {
         Some(p) => Some(Destination::claim(p, args.force).map_err(write_error)?),
         None => None,
     };
+    let mut scenario = scenario;
+    if let Some(c) = args.chains {
+        scenario.optimizer.chains = c as usize;
+    }
+    let options = AnnealOptions {
+        threads: args.threads.map_or(0, |t| t as usize),
+        ..AnnealOptions::new(seed, neighbourhood)
+    };
     let start = Instant::now();
-    let mut annealer = Annealer::new(&scenario, seed, neighbourhood)
+    let mut bar = Bar::new();
+    bar.note(&format!(
+        "scenario `{}`: checking that the richest design meets the requirements",
+        scenario.name
+    ));
+    let mut annealer = Annealer::new(&scenario, options)
         .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
-    let mut progress = Progress::new(&annealer);
+    let reference = args
+        .reference_point
+        .unwrap_or_else(|| annealer.reference_point());
     let mut stopped = None;
-    let mut count: u64 = 0;
     loop {
+        bar.update(&annealer, reference, start.elapsed(), false);
         if let Some(sig) = interrupt.received() {
             stopped = Some(sig);
             break;
         }
-        if !annealer.step() {
-            break;
-        }
-        count += 1;
-        if count.is_multiple_of(64) {
-            progress.update(&annealer, false);
+        match annealer.step() {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                bar.clear();
+                return Err(CliError::failure(format!(
+                    "scenario `{}`: {e}",
+                    scenario.name
+                )));
+            }
         }
     }
-    progress.update(&annealer, true);
     let elapsed = start.elapsed();
+    bar.update(&annealer, reference, elapsed, true);
     let stats = annealer.stats();
     let mut members: Vec<&Solution> = annealer
         .archive()
@@ -69,7 +88,7 @@ pub fn run(args: RunArgs) -> CliResult {
             .then(x[1].total_cmp(&y[1]))
             .then(x[2].total_cmp(&y[2]))
     });
-    let hv = annealer.hypervolume();
+    let hv = hypervolume(&annealer.archive().points(), reference);
     let complete = annealer.finished();
     let file = ArchiveFile {
         scenario: scenario.name.clone(),
@@ -89,7 +108,7 @@ pub fn run(args: RunArgs) -> CliResult {
             evaluations: stats.evaluations,
             elapsed_s: elapsed.as_secs_f64(),
             hypervolume: hv,
-            reference_point: annealer.reference_point(),
+            reference_point: reference,
             neighbourhood: neighbourhood.key().to_string(),
             merged_from: Vec::new(),
         }),
@@ -104,6 +123,8 @@ pub fn run(args: RunArgs) -> CliResult {
         seed,
         neighbourhood,
         elapsed,
+        reference,
+        hypervolume: hv,
         complete,
     };
     if args.json {
@@ -116,23 +137,29 @@ pub fn run(args: RunArgs) -> CliResult {
     }
     match stopped {
         None => Ok(()),
-        Some(sig) => Err(CliError {
-            message: format!(
-                "interrupted by {} at level {} of {}{}",
-                signal_name(sig),
-                annealer.level(),
-                annealer.total_levels(),
-                match &args.out {
-                    Some(p) => format!(
-                        "; the archive so far ({} solutions, marked incomplete) is in {}",
-                        members.len(),
-                        p.display()
-                    ),
-                    None => String::new(),
-                }
-            ),
-            code: exit_code(sig),
-        }),
+        Some(sig) => Err(interrupted(sig, &annealer, members.len(), &args)),
+    }
+}
+
+/// The error of a run stopped by signal `sig` (exit 128 + sig).
+fn interrupted(sig: i32, a: &Annealer, saved: usize, args: &RunArgs) -> CliError {
+    let p = a.progress();
+    let mut message = format!(
+        "interrupted by {} at level {} of {}",
+        signal_name(sig),
+        p.level,
+        p.total_levels
+    );
+    if let Some(out) = &args.out {
+        let _ = write!(
+            message,
+            "; the archive so far ({saved} solutions, marked incomplete) is in {}",
+            out.display()
+        );
+    }
+    CliError {
+        message,
+        code: exit_code(sig),
     }
 }
 
@@ -155,50 +182,88 @@ fn save(dest: &mut Destination, text: &str, what: &str) -> CliResult {
     Err(CliError::input(format!("{e}{rescued}")))
 }
 
-/// The progress bar of a headless run on a terminal (nothing otherwise).
-struct Progress {
+/// The progress bar of a headless run on a terminal (indicatif: elapsed time, candidates of
+/// the schedule, the status text, estimated time left); nothing when stderr is not a terminal.
+struct Bar {
     bar: Option<ProgressBar>,
-    last: Instant,
+    last: Option<Instant>,
 }
 
-impl Progress {
-    fn new(a: &Annealer) -> Self {
+impl Bar {
+    fn new() -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(a.total_candidates());
+            let bar = ProgressBar::new(0);
             let style =
-                ProgressStyle::with_template("{elapsed_precise} [{bar:24}] {msg} ETA {eta}")
+                ProgressStyle::with_template("{elapsed_precise} [{bar:20}] {msg}  ETA {eta}")
                     .unwrap_or_else(|_| ProgressStyle::default_bar())
                     .progress_chars("=> ");
             bar.set_style(style);
             bar
         });
-        Self {
-            bar,
-            last: Instant::now(),
+        Self { bar, last: None }
+    }
+
+    /// A message before the run starts.
+    fn note(&self, text: &str) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(text.to_string());
+            bar.tick();
         }
     }
 
-    /// Shows the state (at most every [`PROGRESS_EVERY`] unless `last`); clears the bar at the end.
-    fn update(&mut self, a: &Annealer, last: bool) {
+    /// Shows the state (at most every [`PROGRESS_EVERY`] unless `last`); removes the bar at
+    /// the end.
+    fn update(&mut self, a: &Annealer, reference: [f64; 3], elapsed: Duration, last: bool) {
         let Some(bar) = &self.bar else {
             return;
         };
-        if !last && self.last.elapsed() < PROGRESS_EVERY {
+        if !last && self.last.is_some_and(|t| t.elapsed() < PROGRESS_EVERY) {
             return;
         }
-        self.last = Instant::now();
-        bar.set_position(a.stats().candidates);
-        bar.set_message(format!(
-            "level {}/{}  {} evals  archive {}  HV {:.4e}",
-            a.level(),
-            a.total_levels(),
-            a.stats().evaluations,
-            a.archive().len(),
-            a.hypervolume()
-        ));
+        self.last = Some(Instant::now());
+        let p = a.progress();
+        let hv = hypervolume(&a.archive().points(), reference);
+        bar.set_length(p.total_candidates);
+        bar.set_position(p.candidates);
+        bar.set_message(progress_text(&p, hv, a.chain_count(), a.threads(), elapsed));
         if last {
             bar.finish_and_clear();
         }
+    }
+
+    fn clear(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// The status text of a run (pure: the text only).
+fn progress_text(
+    p: &Progress,
+    hv: f64,
+    chains: usize,
+    threads: usize,
+    elapsed: Duration,
+) -> String {
+    let rate = p.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
+    match p.phase {
+        Phase::Sampling => format!(
+            "start-up: {}/{} feasible samples, {} evaluations",
+            p.samples_found, p.samples_wanted, p.evaluations
+        ),
+        Phase::Annealing | Phase::Finished => format!(
+            "level {}/{}  T {:.3}  {} evals ({:.0}/s, {} chains, {} threads)  archive {}  HV {:.6e}",
+            p.level,
+            p.total_levels,
+            p.temperature,
+            p.evaluations,
+            rate,
+            chains,
+            threads,
+            p.archive,
+            hv
+        ),
     }
 }
 
@@ -210,6 +275,8 @@ struct Summary<'a> {
     seed: u64,
     neighbourhood: Neighbourhood,
     elapsed: Duration,
+    reference: [f64; 3],
+    hypervolume: f64,
     complete: bool,
 }
 
@@ -272,8 +339,11 @@ impl Summary<'_> {
             "candidates": s.candidates,
             "elapsed_s": secs,
             "evaluations_per_s": s.evaluations as f64 / secs.max(1e-9),
-            "hypervolume": self.annealer.hypervolume(),
-            "reference_point": self.annealer.reference_point(),
+            "hypervolume": self.hypervolume,
+            "reference_point": self.reference,
+            "chains": self.annealer.chain_count(),
+            "threads": self.annealer.threads(),
+            "skipped_candidates": s.skipped,
             "feasible_rate": s.feasible_rate(),
             "acceptance_rate": s.acceptance_rate(),
             "insertions": s.insertions,
@@ -296,26 +366,29 @@ impl Summary<'_> {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "Scenario `{}`, seed {}, {} neighbourhood",
+            "Scenario `{}`, seed {}, {} neighbourhood, {} chains on {} threads",
             self.scenario.name,
             self.seed,
-            self.neighbourhood.key()
+            self.neighbourhood.key(),
+            self.annealer.chain_count(),
+            self.annealer.threads()
         );
         let _ = writeln!(
             out,
-            "  {} evaluations ({} candidates) in {secs:.2} s ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
+            "  {} evaluations ({} candidates, {} rejected without covariance) in {secs:.2} s ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
             s.evaluations,
             s.candidates,
+            s.skipped,
             s.evaluations as f64 / secs.max(1e-9),
             100.0 * s.feasible_rate(),
             100.0 * s.acceptance_rate()
         );
-        let rp = self.annealer.reference_point();
+        let rp = self.reference;
         let _ = writeln!(
             out,
             "  {} Pareto solutions; hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
             self.members.len(),
-            self.annealer.hypervolume(),
+            self.hypervolume,
             rp[0],
             rp[1],
             rp[2]
