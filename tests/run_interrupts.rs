@@ -162,11 +162,10 @@ fn a_second_run_on_the_same_destination_is_refused_before_it_runs() {
     signal(&first, "TERM");
     let o = finish(first);
     assert_eq!(o.status.code(), Some(143));
-    assert!(
-        std::fs::read_to_string(&out)
-            .unwrap()
-            .contains("[[solution]]")
-    );
+    // The first run's archive is whole (it may have no solutions yet: stopped in start-up).
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.parse::<toml::Table>().is_ok(), "{text}");
+    assert!(text.contains("complete = false"), "{text}");
     assert_eq!(names(dir.path()), vec!["a.toml", "long.toml"]);
 }
 
