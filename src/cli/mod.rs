@@ -111,9 +111,20 @@ pub struct TuiArgs {
 /// Arguments of `coopnav run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// Scenario file.
-    #[arg(long)]
-    pub scenario: PathBuf,
+    /// Scenario file (with --resume: optional, checked against the checkpoint's copy).
+    #[arg(long, required_unless_present = "resume")]
+    pub scenario: Option<PathBuf>,
+    /// Write the whole optimizer state to FILE (atomically) every --checkpoint-every seconds,
+    /// on SIGINT/SIGTERM and at the end, so the run can be resumed with --resume.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Seconds between two checkpoints.
+    #[arg(long, value_name = "SECONDS", default_value_t = 300.0, value_parser = parse_seconds)]
+    pub checkpoint_every: f64,
+    /// Continue the run saved in checkpoint FILE (and keep checkpointing to it, unless
+    /// --checkpoint names another file); --out defaults to the run's own.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
     /// Random seed (default: the scenario's optimizer.seed).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -139,6 +150,14 @@ pub struct RunArgs {
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
+}
+
+/// Parses a positive, finite number of seconds.
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a positive number of seconds, got `{s}`")),
+    }
 }
 
 /// Parses `x,y,z` (three finite numbers).

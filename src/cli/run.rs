@@ -1,44 +1,63 @@
 //! `coopnav run`: the optimizer headless; writes the archive (MODEL.md §7 plus a `[run]` table).
 
 use super::interrupt::{Interrupt, exit_code, signal_name};
-use super::{CliError, CliResult, RunArgs, load_scenario};
+use super::{CliError, CliResult, RunArgs};
 use crate::eval::Architecture;
 use crate::files::{Destination, WriteError, write_fallback};
-use crate::model::fingerprint::fingerprint;
+use crate::model::fingerprint::{differences, fingerprint};
+use crate::model::read_text;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
+use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
 use crate::optimize::{AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// Seconds between progress updates on a terminal.
 const PROGRESS_EVERY: Duration = Duration::from_millis(200);
 
+/// What a run starts from: a scenario file, or a checkpoint.
+struct Plan {
+    scenario: Scenario,
+    scenario_path: String,
+    scenario_text: String,
+    seed: u64,
+    neighbourhood: Neighbourhood,
+    reference_point: Option<[f64; 3]>,
+    out: Option<PathBuf>,
+    /// The out file belongs to the run being resumed (it may hold its incomplete archive).
+    own_out: bool,
+    checkpoint: Option<PathBuf>,
+    /// The checkpoint file is the one being resumed.
+    own_checkpoint: bool,
+    prior_elapsed: Duration,
+    state: Option<AnnealerState>,
+}
+
 /// Runs the command.
 pub fn run(args: RunArgs) -> CliResult {
     let interrupt = Interrupt::install()?;
-    let scenario = load_scenario(Some(&args.scenario))?;
-    let seed = args.seed.unwrap_or(scenario.optimizer.seed);
-    let neighbourhood = match args.neighbourhood.as_deref() {
-        None => scenario.optimizer.neighbourhood,
-        Some(s) => Neighbourhood::parse(s).ok_or_else(|| {
-            CliError::input(format!(
-                "--neighbourhood must be `paper` or `adaptive`, got `{s}`"
-            ))
-        })?,
+    let plan = match &args.resume {
+        Some(path) => resume_plan(path, &args)?,
+        None => fresh_plan(&args)?,
     };
     // Claimed before any work: an unwritable or busy destination is refused now, not after
     // hours of annealing.
-    let mut out = match &args.out {
-        Some(p) => Some(Destination::claim(p, args.force).map_err(write_error)?),
+    let mut out = match &plan.out {
+        Some(p) => Some(Destination::claim(p, args.force || plan.own_out).map_err(write_error)?),
         None => None,
     };
-    let mut scenario = scenario;
-    if let Some(c) = args.chains {
-        scenario.optimizer.chains = c as usize;
-    }
+    let mut checkpoint = match &plan.checkpoint {
+        Some(p) => {
+            Some(Destination::claim(p, args.force || plan.own_checkpoint).map_err(write_error)?)
+        }
+        None => None,
+    };
+    let scenario = &plan.scenario;
+    let (seed, neighbourhood) = (plan.seed, plan.neighbourhood);
     let options = AnnealOptions {
         threads: args.threads.map_or(0, |t| t as usize),
         ..AnnealOptions::new(seed, neighbourhood)
@@ -49,17 +68,38 @@ pub fn run(args: RunArgs) -> CliResult {
         "scenario `{}`: checking that the richest design meets the requirements",
         scenario.name
     ));
-    let mut annealer = Annealer::new(&scenario, options)
-        .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
-    let reference = args
+    let mut annealer = match &plan.state {
+        None => Annealer::new(scenario, options)
+            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?,
+        Some(state) => Annealer::resume(scenario, options, state).map_err(|e| {
+            CliError::input(format!(
+                "{}: cannot resume: {e}",
+                args.resume.as_deref().unwrap_or(Path::new("")).display()
+            ))
+        })?,
+    };
+    let reference = plan
         .reference_point
         .unwrap_or_else(|| annealer.reference_point());
+    let every = Duration::from_secs_f64(args.checkpoint_every);
+    let mut last_checkpoint = Instant::now();
     let mut stopped = None;
     loop {
         bar.update(&annealer, reference, start.elapsed(), false);
         if let Some(sig) = interrupt.received() {
             stopped = Some(sig);
             break;
+        }
+        if let Some(dest) = &mut checkpoint
+            && last_checkpoint.elapsed() >= every
+        {
+            let elapsed = plan.prior_elapsed + start.elapsed();
+            save(
+                dest,
+                &checkpoint_text(&plan, &annealer, elapsed),
+                "checkpoint",
+            )?;
+            last_checkpoint = Instant::now();
         }
         match annealer.step() {
             Ok(true) => {}
@@ -73,8 +113,15 @@ pub fn run(args: RunArgs) -> CliResult {
             }
         }
     }
-    let elapsed = start.elapsed();
+    let elapsed = plan.prior_elapsed + start.elapsed();
     bar.update(&annealer, reference, elapsed, true);
+    if let Some(dest) = &mut checkpoint {
+        save(
+            dest,
+            &checkpoint_text(&plan, &annealer, elapsed),
+            "checkpoint",
+        )?;
+    }
     let stats = annealer.stats();
     let mut members: Vec<&Solution> = annealer
         .archive()
@@ -102,7 +149,7 @@ pub fn run(args: RunArgs) -> CliResult {
             })
             .collect(),
         run: Some(RunInfo {
-            fingerprint: fingerprint(&scenario),
+            fingerprint: fingerprint(scenario),
             complete,
             seed: Some(seed),
             evaluations: stats.evaluations,
@@ -114,10 +161,10 @@ pub fn run(args: RunArgs) -> CliResult {
         }),
     };
     if let Some(dest) = &mut out {
-        save(dest, &file.to_toml(&scenario), "archive")?;
+        save(dest, &file.to_toml(scenario), "archive")?;
     }
     let summary = Summary {
-        scenario: &scenario,
+        scenario,
         annealer: &annealer,
         members: &members,
         seed,
@@ -128,21 +175,21 @@ pub fn run(args: RunArgs) -> CliResult {
         complete,
     };
     if args.json {
-        println!("{}", summary.json(args.out.as_deref()));
+        println!("{}", summary.json(plan.out.as_deref()));
     } else {
         print!("{}", summary.text());
-        if let Some(out) = &args.out {
+        if let Some(out) = &plan.out {
             println!("wrote {} solutions to {}", members.len(), out.display());
         }
     }
     match stopped {
         None => Ok(()),
-        Some(sig) => Err(interrupted(sig, &annealer, members.len(), &args)),
+        Some(sig) => Err(interrupted(sig, &annealer, members.len(), &plan)),
     }
 }
 
 /// The error of a run stopped by signal `sig` (exit 128 + sig).
-fn interrupted(sig: i32, a: &Annealer, saved: usize, args: &RunArgs) -> CliError {
+fn interrupted(sig: i32, a: &Annealer, saved: usize, plan: &Plan) -> CliError {
     let p = a.progress();
     let mut message = format!(
         "interrupted by {} at level {} of {}",
@@ -150,17 +197,168 @@ fn interrupted(sig: i32, a: &Annealer, saved: usize, args: &RunArgs) -> CliError
         p.level,
         p.total_levels
     );
-    if let Some(out) = &args.out {
+    if let Some(out) = &plan.out {
         let _ = write!(
             message,
             "; the archive so far ({saved} solutions, marked incomplete) is in {}",
             out.display()
         );
     }
+    if let Some(c) = &plan.checkpoint {
+        let _ = write!(
+            message,
+            "; continue with `coopnav run --resume {}`",
+            c.display()
+        );
+    }
     CliError {
         message,
         code: exit_code(sig),
     }
+}
+
+/// A run from a scenario file.
+fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
+    let path = args.scenario.clone().unwrap_or_default();
+    let shown = path.display().to_string();
+    let text = read_text(&path)?;
+    let mut scenario = Scenario::from_toml_str(&text, &shown)?;
+    let seed = args.seed.unwrap_or(scenario.optimizer.seed);
+    let neighbourhood = match args.neighbourhood.as_deref() {
+        None => scenario.optimizer.neighbourhood,
+        Some(s) => parse_neighbourhood(s)?,
+    };
+    if let Some(c) = args.chains {
+        scenario.optimizer.chains = c as usize;
+    }
+    Ok(Plan {
+        scenario,
+        scenario_path: shown,
+        scenario_text: text,
+        seed,
+        neighbourhood,
+        reference_point: args.reference_point,
+        out: args.out.clone(),
+        own_out: false,
+        checkpoint: args.checkpoint.clone(),
+        own_checkpoint: false,
+        prior_elapsed: Duration::ZERO,
+        state: None,
+    })
+}
+
+fn parse_neighbourhood(s: &str) -> Result<Neighbourhood, CliError> {
+    Neighbourhood::parse(s).ok_or_else(|| {
+        CliError::input(format!(
+            "--neighbourhood must be `paper` or `adaptive`, got `{s}`"
+        ))
+    })
+}
+
+/// A run continued from checkpoint `path`: the scenario is the checkpoint's copy, refused
+/// when the scenario file (given, or where the run found it) now says something else.
+fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
+    let shown = path.display().to_string();
+    let text = read_text(path)?;
+    let ck = Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    let mut scenario = Scenario::from_toml_str(
+        &ck.scenario_text,
+        &format!("{shown} (its copy of {})", ck.scenario_path),
+    )?;
+    if fingerprint(&scenario) != ck.fingerprint {
+        return Err(CliError::input(format!(
+            "{shown}: the checkpoint is damaged (its scenario does not match its fingerprint)"
+        )));
+    }
+    let (file, given) = match &args.scenario {
+        Some(p) => (p.clone(), true),
+        None => (PathBuf::from(&ck.scenario_path), false),
+    };
+    if given || file.exists() {
+        let now = Scenario::load(&file)?;
+        let diff = differences(&scenario, &now);
+        if !diff.is_empty() {
+            return Err(CliError::input(format!(
+                "{shown}: the run was made with another scenario than {} ({}); resume without edits or start a new run",
+                file.display(),
+                diff.join("; ")
+            )));
+        }
+    } else {
+        eprintln!(
+            "coopnav: {} is gone; resuming with the checkpoint's copy of it",
+            ck.scenario_path
+        );
+    }
+    let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
+        .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
+    let conflicts = [
+        (
+            "--seed",
+            args.seed.is_some_and(|s| s != ck.seed),
+            ck.seed.to_string(),
+        ),
+        (
+            "--chains",
+            args.chains.is_some_and(|c| c as usize != ck.chains),
+            ck.chains.to_string(),
+        ),
+        (
+            "--neighbourhood",
+            args.neighbourhood
+                .as_deref()
+                .is_some_and(|n| n != ck.neighbourhood),
+            ck.neighbourhood.clone(),
+        ),
+    ];
+    for (flag, differs, value) in conflicts {
+        if differs {
+            return Err(CliError::input(format!(
+                "{flag} differs from the resumed run's ({value} in {shown})"
+            )));
+        }
+    }
+    scenario.optimizer.chains = ck.chains;
+    let own_out = args.out.is_none()
+        || args.out.as_deref().map(Path::new) == ck.out.as_deref().map(Path::new);
+    Ok(Plan {
+        scenario,
+        scenario_path: ck.scenario_path.clone(),
+        scenario_text: ck.scenario_text.clone(),
+        seed: ck.seed,
+        neighbourhood,
+        reference_point: args.reference_point.or(ck.reference_point),
+        out: args.out.clone().or(ck.out.as_ref().map(PathBuf::from)),
+        own_out,
+        own_checkpoint: args.checkpoint.is_none(),
+        checkpoint: Some(
+            args.checkpoint
+                .clone()
+                .unwrap_or_else(|| path.to_path_buf()),
+        ),
+        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s.max(0.0)),
+        state: ck.state,
+    })
+}
+
+/// The checkpoint file's text for the run's present state.
+fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
+    Checkpoint {
+        format: checkpoint::FORMAT.to_string(),
+        version: checkpoint::VERSION,
+        fingerprint: fingerprint(&plan.scenario),
+        scenario_path: plan.scenario_path.clone(),
+        scenario_text: plan.scenario_text.clone(),
+        seed: plan.seed,
+        neighbourhood: plan.neighbourhood.key().to_string(),
+        chains: a.chain_count(),
+        lazy: true,
+        reference_point: plan.reference_point,
+        out: plan.out.as_ref().map(|p| p.display().to_string()),
+        elapsed_s: elapsed.as_secs_f64(),
+        state: a.checkpoint_state(),
+    }
+    .to_json()
 }
 
 /// Every problem with an output file is the user's to fix (exit 2): a busy, unwritable or

@@ -43,6 +43,7 @@ use super::Solution;
 use super::archive::Archive;
 pub use super::chain::Stats;
 use super::chain::{Chain, Outcome, StepContext, StepOrder, stream};
+use super::checkpoint::AnnealerState;
 use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::hypervolume::hypervolume;
@@ -780,6 +781,97 @@ impl Annealer {
     /// Ends the run, giving back its store.
     pub fn into_store(self) -> Store {
         self.store
+    }
+}
+
+/// Checkpoints (see [`super::checkpoint`]).
+impl Annealer {
+    /// The state a checkpoint needs; `None` during start-up (a resumed run redoes it).
+    pub fn checkpoint_state(&self) -> Option<AnnealerState> {
+        if self.phase == Phase::Sampling {
+            return None;
+        }
+        Some(AnnealerState {
+            level: self.level,
+            round: self.round,
+            finished: self.phase == Phase::Finished,
+            temperature: self.temperature,
+            energy_weights: self.energy_weights,
+            restart_best: self.restart == Restart::Best,
+            stats: self.stats,
+            chains: self.chains.clone(),
+            archive: self
+                .archive
+                .members()
+                .iter()
+                .map(|m| m.item.genome.clone())
+                .collect(),
+        })
+    }
+
+    /// Continues a run of `scenario` and `options` from a checkpoint's `state`: the archive
+    /// members are re-evaluated (same bits) and re-inserted in order. The error says what in
+    /// the state does not fit the scenario.
+    pub fn resume(
+        scenario: &Scenario,
+        options: AnnealOptions,
+        state: &AnnealerState,
+    ) -> Result<Self, String> {
+        let mut a = Self::new(scenario, options).map_err(|e| e.to_string())?;
+        let encoding = a.encoding.clone();
+        let valid = |g: &[u8]| {
+            g.len() == encoding.len()
+                && g.iter()
+                    .enumerate()
+                    .all(|(k, &x)| x < encoding.cardinality(k))
+        };
+        if state.chains.len() != a.chain_count {
+            return Err(format!(
+                "it has {} chains, the run {}",
+                state.chains.len(),
+                a.chain_count
+            ));
+        }
+        for (k, c) in state.chains.iter().enumerate() {
+            if c.index != k || !valid(&c.genome) || !valid(&c.canonical) {
+                return Err(format!("chain {} does not fit the scenario", k + 1));
+            }
+        }
+        for (k, genome) in state.archive.iter().enumerate() {
+            if !valid(genome) {
+                return Err(format!(
+                    "archive member {} does not fit the scenario",
+                    k + 1
+                ));
+            }
+            let design = a.encoding.decode(genome);
+            let single = &mut a.single;
+            let evaluation = a.pool.install(|| single.evaluate(&design));
+            if !a.offer(genome.clone(), evaluation) {
+                return Err(format!(
+                    "archive member {} is not a feasible, non-dominated design",
+                    k + 1
+                ));
+            }
+        }
+        a.slots.clear();
+        a.chains = state.chains.clone();
+        a.level = state.level;
+        a.round = state.round;
+        a.temperature = state.temperature;
+        a.energy_weights = state.energy_weights;
+        a.stats = state.stats;
+        a.restart = if state.restart_best {
+            Restart::Best
+        } else {
+            Restart::Random
+        };
+        a.phase = if state.finished {
+            Phase::Finished
+        } else {
+            Phase::Annealing
+        };
+        Ok(a)
     }
 }
 

@@ -6,11 +6,13 @@
 //! - [`hypervolume`]: exact 3-objective hypervolume; [`reference`]: the reference point;
 //! - [`annealer`]: Algorithm 1 with one or several chains; [`chain`]: one chain as a value;
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
+//! - [`checkpoint`]: a run's resumable state as data;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
 pub mod annealer;
 pub mod archive;
 pub mod chain;
+pub mod checkpoint;
 pub mod encoding;
 pub mod evaluation;
 pub mod hypervolume;
