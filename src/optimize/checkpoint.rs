@@ -182,8 +182,12 @@ mod tests {
                 .unwrap_err()
                 .contains("damaged")
         );
-        for e in [&text[..10]] {
-            assert_eq!(Checkpoint::from_json(e).unwrap_err().lines().count(), 1);
-        }
+        assert_eq!(
+            Checkpoint::from_json(&text[..10])
+                .unwrap_err()
+                .lines()
+                .count(),
+            1
+        );
     }
 }
