@@ -128,13 +128,13 @@ pub struct RunArgs {
     /// Random seed (default: the scenario's optimizer.seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Archive file to write.
+    /// Archive file to write (claimed before the run starts; a symlink is followed).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Overwrite an existing --out file.
+    /// Overwrite an existing --out or --checkpoint file (never a directory or a device).
     #[arg(long)]
     pub force: bool,
     /// Neighbourhood operator: adaptive (default) or paper.

@@ -44,6 +44,14 @@ pub fn run(args: RunArgs) -> CliResult {
         Some(path) => resume_plan(path, &args)?,
         None => fresh_plan(&args)?,
     };
+    if let (Some(o), Some(c)) = (&plan.out, &plan.checkpoint)
+        && o == c
+    {
+        return Err(CliError::input(format!(
+            "--out and --checkpoint both name {}; give them different files",
+            o.display()
+        )));
+    }
     // Claimed before any work: an unwritable or busy destination is refused now, not after
     // hours of annealing.
     let mut out = match &plan.out {
