@@ -28,8 +28,6 @@ pub struct AnnealerState {
     pub finished: bool,
     pub temperature: f64,
     pub energy_weights: [f64; 3],
-    /// Restart rule of a multi-chain run: true for the best member, false for a random one.
-    pub restart_best: bool,
     pub stats: Stats,
     pub chains: Vec<Chain>,
     /// The archive members' genomes, in member order.
@@ -125,7 +123,6 @@ mod tests {
                 finished: false,
                 temperature: 1000.0 * 0.95f64.powi(3),
                 energy_weights: [1.0 / 7.0, std::f64::consts::PI, 5e-324],
-                restart_best: true,
                 stats: Stats::default(),
                 chains: vec![Chain {
                     index: 0,
