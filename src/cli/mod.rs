@@ -3,6 +3,8 @@
 mod bench;
 mod evaluate;
 mod files;
+mod interrupt;
+mod merge;
 pub mod output;
 mod plot;
 mod run;
@@ -114,6 +116,8 @@ enum Command {
     /// Method and interpretation: docs/validation.md.
     #[command(verbatim_doc_comment)]
     Simulate(SimulateArgs),
+    /// Merge archives of one scenario into their non-dominated union (re-evaluated).
+    Merge(MergeArgs),
 }
 
 /// Arguments of `coopnav tui`.
@@ -143,19 +147,30 @@ pub struct TuiArgs {
 /// Arguments of `coopnav run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// Scenario file.
-    #[arg(long)]
-    pub scenario: PathBuf,
+    /// Scenario file (with --resume: optional, checked against the checkpoint's copy).
+    #[arg(long, required_unless_present = "resume")]
+    pub scenario: Option<PathBuf>,
+    /// Write the whole optimizer state to FILE (atomically) every --checkpoint-every seconds,
+    /// on SIGINT/SIGTERM and at the end, so the run can be resumed with --resume.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Seconds between two checkpoints.
+    #[arg(long, value_name = "SECONDS", default_value_t = 300.0, value_parser = parse_seconds)]
+    pub checkpoint_every: f64,
+    /// Continue the run saved in checkpoint FILE (and keep checkpointing to it, unless
+    /// --checkpoint names another file); --out defaults to the run's own.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
     /// Random seed (default: the scenario's optimizer.seed).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Archive file to write.
+    /// Archive file to write (claimed before the run starts; a symlink is followed).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Overwrite an existing --out file.
+    /// Overwrite an existing --out or --checkpoint file (never a directory or a device).
     #[arg(long)]
     pub force: bool,
     /// Neighbourhood operator: adaptive (default) or paper.
@@ -171,6 +186,14 @@ pub struct RunArgs {
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
+}
+
+/// Parses a positive, finite number of seconds.
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a positive number of seconds, got `{s}`")),
+    }
 }
 
 /// Parses `x,y,z` (three finite numbers).
@@ -272,6 +295,29 @@ pub struct PlotArgs {
     pub reference_point: Option<[f64; 3]>,
 }
 
+/// Arguments of `coopnav merge`.
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Archive files written by `coopnav run` (or by an earlier merge).
+    #[arg(required = true, num_args = 1..)]
+    pub archives: Vec<PathBuf>,
+    /// The merged archive to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Scenario file of the archives (default: the embedded paper scenario).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Take the stored objective values as they are instead of re-evaluating every solution.
+    #[arg(long)]
+    pub trust: bool,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
@@ -293,6 +339,7 @@ pub fn main() -> i32 {
         Some(Command::Bench(a)) => bench::run(a),
         Some(Command::Plot(a)) => plot::run(a),
         Some(Command::Simulate(a)) => simulate::run(a),
+        Some(Command::Merge(a)) => merge::run(a),
     };
     match result {
         Ok(()) => 0,

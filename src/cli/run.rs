@@ -1,86 +1,119 @@
 //! `coopnav run`: the optimizer headless; writes the archive (MODEL.md §7 plus a `[run]` table).
 
-use super::{CliError, CliResult, RunArgs, load_scenario, output};
+use super::interrupt::{Interrupt, exit_code, signal_name};
+use super::{CliError, CliResult, RunArgs, output};
 use crate::eval::Architecture;
-use crate::files::write_atomic;
+use crate::files::{Destination, WriteError, write_fallback};
+use crate::model::fingerprint::{differences, fingerprint};
+use crate::model::read_text;
 use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
+use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
 use crate::optimize::{AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume};
+use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
-use std::io::{IsTerminal, Write as _};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// Seconds between progress lines on a terminal.
+/// Seconds between progress updates on a terminal.
 const PROGRESS_EVERY: Duration = Duration::from_millis(200);
+
+/// What a run starts from: a scenario file, or a checkpoint.
+struct Plan {
+    scenario: Scenario,
+    scenario_path: String,
+    scenario_text: String,
+    seed: u64,
+    neighbourhood: Neighbourhood,
+    reference_point: Option<[f64; 3]>,
+    out: Option<PathBuf>,
+    /// The out file belongs to the run being resumed (it may hold its incomplete archive).
+    own_out: bool,
+    checkpoint: Option<PathBuf>,
+    /// The checkpoint file is the one being resumed.
+    own_checkpoint: bool,
+    prior_elapsed: Duration,
+    state: Option<AnnealerState>,
+}
 
 /// Runs the command.
 pub fn run(args: RunArgs) -> CliResult {
-    let scenario = load_scenario(Some(&args.scenario))?;
-    let seed = args.seed.unwrap_or(scenario.optimizer.seed);
-    let neighbourhood = match args.neighbourhood.as_deref() {
-        None => scenario.optimizer.neighbourhood,
-        Some(s) => Neighbourhood::parse(s).ok_or_else(|| {
-            CliError::input(format!(
-                "--neighbourhood must be `paper` or `adaptive`, got `{s}`"
-            ))
-        })?,
+    let interrupt = Interrupt::install()?;
+    let plan = match &args.resume {
+        Some(path) => resume_plan(path, &args)?,
+        None => fresh_plan(&args)?,
     };
-    if let Some(out) = &args.out
-        && out.exists()
-        && !args.force
+    if let (Some(o), Some(c)) = (&plan.out, &plan.checkpoint)
+        && o == c
     {
         return Err(CliError::input(format!(
-            "{} exists; pass --force to overwrite it",
-            out.display()
+            "--out and --checkpoint both name {}; give them different files",
+            o.display()
         )));
     }
-    if let Some(out) = &args.out {
-        let dir = match out.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => std::path::Path::new("."),
-        };
-        if !dir.is_dir() {
-            return Err(CliError::input(format!(
-                "{}: the directory {} does not exist",
-                out.display(),
-                dir.display()
-            )));
+    // Claimed before any work: an unwritable or busy destination is refused now, not after
+    // hours of annealing.
+    let mut out = match &plan.out {
+        Some(p) => Some(Destination::claim(p, args.force || plan.own_out).map_err(write_error)?),
+        None => None,
+    };
+    let mut checkpoint = match &plan.checkpoint {
+        Some(p) => {
+            Some(Destination::claim(p, args.force || plan.own_checkpoint).map_err(write_error)?)
         }
-    }
-    let mut scenario = scenario;
-    if let Some(c) = args.chains {
-        scenario.optimizer.chains = c as usize;
-    }
+        None => None,
+    };
+    let scenario = &plan.scenario;
+    let (seed, neighbourhood) = (plan.seed, plan.neighbourhood);
     let options = AnnealOptions {
         threads: args.threads.map_or(0, |t| t as usize),
         ..AnnealOptions::new(seed, neighbourhood)
     };
     let start = Instant::now();
-    let progress = std::io::stderr().is_terminal();
-    if progress {
-        status_line(&format!(
-            "scenario `{}`: checking that the richest design meets the requirements",
-            scenario.name
-        ));
-    }
-    let mut annealer = Annealer::new(&scenario, options)
-        .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?;
-    let reference = args
+    let mut bar = Bar::new();
+    bar.note(&format!(
+        "scenario `{}`: checking that the richest design meets the requirements",
+        scenario.name
+    ));
+    let mut annealer = match &plan.state {
+        None => Annealer::new(scenario, options)
+            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?,
+        Some(state) => Annealer::resume(scenario, options, state).map_err(|e| {
+            CliError::input(format!(
+                "{}: cannot resume: {e}",
+                args.resume.as_deref().unwrap_or(Path::new("")).display()
+            ))
+        })?,
+    };
+    let reference = plan
         .reference_point
         .unwrap_or_else(|| annealer.reference_point());
-    let mut last: Option<Instant> = None;
+    let every = Duration::from_secs_f64(args.checkpoint_every);
+    let mut last_checkpoint = Instant::now();
+    let mut stopped = None;
     loop {
-        if progress && last.is_none_or(|t| t.elapsed() >= PROGRESS_EVERY) {
-            last = Some(Instant::now());
-            print_progress(&annealer, reference, start.elapsed());
+        bar.update(&annealer, reference, start.elapsed(), false);
+        if let Some(sig) = interrupt.received() {
+            stopped = Some(sig);
+            break;
+        }
+        if let Some(dest) = &mut checkpoint
+            && last_checkpoint.elapsed() >= every
+        {
+            let elapsed = plan.prior_elapsed + start.elapsed();
+            save(
+                dest,
+                &checkpoint_text(&plan, &annealer, elapsed),
+                "checkpoint",
+            )?;
+            last_checkpoint = Instant::now();
         }
         match annealer.step() {
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => {
-                if progress {
-                    eprintln!();
-                }
+                bar.clear();
                 return Err(CliError::failure(format!(
                     "scenario `{}`: {e}",
                     scenario.name
@@ -88,10 +121,14 @@ pub fn run(args: RunArgs) -> CliResult {
             }
         }
     }
-    let elapsed = start.elapsed();
-    if progress {
-        print_progress(&annealer, reference, elapsed);
-        eprintln!();
+    let elapsed = plan.prior_elapsed + start.elapsed();
+    bar.update(&annealer, reference, elapsed, true);
+    if let Some(dest) = &mut checkpoint {
+        save(
+            dest,
+            &checkpoint_text(&plan, &annealer, elapsed),
+            "checkpoint",
+        )?;
     }
     let stats = annealer.stats();
     let mut members: Vec<&Solution> = annealer
@@ -107,6 +144,7 @@ pub fn run(args: RunArgs) -> CliResult {
             .then(x[2].total_cmp(&y[2]))
     });
     let hv = hypervolume(&annealer.archive().points(), reference);
+    let complete = annealer.finished();
     let file = ArchiveFile {
         scenario: scenario.name.clone(),
         solutions: members
@@ -119,19 +157,22 @@ pub fn run(args: RunArgs) -> CliResult {
             })
             .collect(),
         run: Some(RunInfo {
-            seed,
+            fingerprint: fingerprint(scenario),
+            complete,
+            seed: Some(seed),
             evaluations: stats.evaluations,
             elapsed_s: elapsed.as_secs_f64(),
             hypervolume: hv,
             reference_point: reference,
             neighbourhood: neighbourhood.key().to_string(),
+            merged_from: Vec::new(),
         }),
     };
-    if let Some(out) = &args.out {
-        write_atomic(out, &file.to_toml(&scenario), args.force)?;
+    if let Some(dest) = &mut out {
+        save(dest, &file.to_toml(scenario), "archive")?;
     }
     let summary = Summary {
-        scenario: &scenario,
+        scenario,
         annealer: &annealer,
         members: &members,
         seed,
@@ -139,15 +180,16 @@ pub fn run(args: RunArgs) -> CliResult {
         elapsed,
         reference,
         hypervolume: hv,
+        complete,
     };
-    if args.out.is_none() {
+    if plan.out.is_none() {
         eprintln!("coopnav: note: nothing was saved; pass --out FILE to write the archive");
     }
     if args.json {
-        output::print(&format!("{}\n", summary.json(args.out.as_deref())))
+        output::print(&format!("{}\n", summary.json(plan.out.as_deref())))?;
     } else {
         let mut text = summary.text();
-        if let Some(out) = &args.out {
+        if let Some(out) = &plan.out {
             let _ = writeln!(
                 text,
                 "wrote {} solutions to {}",
@@ -155,11 +197,263 @@ pub fn run(args: RunArgs) -> CliResult {
                 out.display()
             );
         }
-        output::print(&text)
+        output::print(&text)?;
+    }
+    match stopped {
+        None => Ok(()),
+        Some(sig) => Err(interrupted(sig, &annealer, members.len(), &plan)),
     }
 }
 
-/// The status line of a run (pure: the text only).
+/// The error of a run stopped by signal `sig` (exit 128 + sig).
+fn interrupted(sig: i32, a: &Annealer, saved: usize, plan: &Plan) -> CliError {
+    let p = a.progress();
+    let mut message = format!(
+        "interrupted by {} at level {} of {}",
+        signal_name(sig),
+        p.level,
+        p.total_levels
+    );
+    if let Some(out) = &plan.out {
+        let _ = write!(
+            message,
+            "; the archive so far ({saved} solutions, marked incomplete) is in {}",
+            out.display()
+        );
+    }
+    if let Some(c) = &plan.checkpoint {
+        let _ = write!(
+            message,
+            "; continue with `coopnav run --resume {}`",
+            c.display()
+        );
+    }
+    CliError {
+        message,
+        code: exit_code(sig),
+    }
+}
+
+/// A run from a scenario file.
+fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
+    let path = args.scenario.clone().unwrap_or_default();
+    let shown = path.display().to_string();
+    let text = read_text(&path)?;
+    let mut scenario = Scenario::from_toml_str(&text, &shown)?;
+    let seed = args.seed.unwrap_or(scenario.optimizer.seed);
+    let neighbourhood = match args.neighbourhood.as_deref() {
+        None => scenario.optimizer.neighbourhood,
+        Some(s) => parse_neighbourhood(s)?,
+    };
+    if let Some(c) = args.chains {
+        scenario.optimizer.chains = c as usize;
+    }
+    Ok(Plan {
+        scenario,
+        scenario_path: shown,
+        scenario_text: text,
+        seed,
+        neighbourhood,
+        reference_point: args.reference_point,
+        out: args.out.clone(),
+        own_out: false,
+        checkpoint: args.checkpoint.clone(),
+        own_checkpoint: false,
+        prior_elapsed: Duration::ZERO,
+        state: None,
+    })
+}
+
+fn parse_neighbourhood(s: &str) -> Result<Neighbourhood, CliError> {
+    Neighbourhood::parse(s).ok_or_else(|| {
+        CliError::input(format!(
+            "--neighbourhood must be `paper` or `adaptive`, got `{s}`"
+        ))
+    })
+}
+
+/// A run continued from checkpoint `path`: the scenario is the checkpoint's copy, refused
+/// when the scenario file (given, or where the run found it) now says something else.
+fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
+    let shown = path.display().to_string();
+    let text = read_text(path)?;
+    let ck = Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    let mut scenario = Scenario::from_toml_str(
+        &ck.scenario_text,
+        &format!("{shown} (its copy of {})", ck.scenario_path),
+    )?;
+    if fingerprint(&scenario) != ck.fingerprint {
+        return Err(CliError::input(format!(
+            "{shown}: the checkpoint is damaged (its scenario does not match its fingerprint)"
+        )));
+    }
+    let (file, given) = match &args.scenario {
+        Some(p) => (p.clone(), true),
+        None => (PathBuf::from(&ck.scenario_path), false),
+    };
+    if given || file.exists() {
+        let now = Scenario::load(&file)?;
+        let diff = differences(&scenario, &now);
+        if !diff.is_empty() {
+            return Err(CliError::input(format!(
+                "{shown}: the run was made with another scenario than {} ({}); resume without edits or start a new run",
+                file.display(),
+                diff.join("; ")
+            )));
+        }
+    } else {
+        eprintln!(
+            "coopnav: {} is gone; resuming with the checkpoint's copy of it",
+            ck.scenario_path
+        );
+    }
+    let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
+        .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
+    let conflicts = [
+        (
+            "--seed",
+            args.seed.is_some_and(|s| s != ck.seed),
+            ck.seed.to_string(),
+        ),
+        (
+            "--chains",
+            args.chains.is_some_and(|c| c as usize != ck.chains),
+            ck.chains.to_string(),
+        ),
+        (
+            "--neighbourhood",
+            args.neighbourhood
+                .as_deref()
+                .is_some_and(|n| n != ck.neighbourhood),
+            ck.neighbourhood.clone(),
+        ),
+    ];
+    for (flag, differs, value) in conflicts {
+        if differs {
+            return Err(CliError::input(format!(
+                "{flag} differs from the resumed run's ({value} in {shown})"
+            )));
+        }
+    }
+    scenario.optimizer.chains = ck.chains;
+    let own_out = args.out.is_none()
+        || args.out.as_deref().map(Path::new) == ck.out.as_deref().map(Path::new);
+    Ok(Plan {
+        scenario,
+        scenario_path: ck.scenario_path.clone(),
+        scenario_text: ck.scenario_text.clone(),
+        seed: ck.seed,
+        neighbourhood,
+        reference_point: args.reference_point.or(ck.reference_point),
+        out: args.out.clone().or(ck.out.as_ref().map(PathBuf::from)),
+        own_out,
+        own_checkpoint: args.checkpoint.is_none(),
+        checkpoint: Some(
+            args.checkpoint
+                .clone()
+                .unwrap_or_else(|| path.to_path_buf()),
+        ),
+        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s.max(0.0)),
+        state: ck.state,
+    })
+}
+
+/// The checkpoint file's text for the run's present state.
+fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
+    Checkpoint {
+        format: checkpoint::FORMAT.to_string(),
+        version: checkpoint::VERSION,
+        fingerprint: fingerprint(&plan.scenario),
+        scenario_path: plan.scenario_path.clone(),
+        scenario_text: plan.scenario_text.clone(),
+        seed: plan.seed,
+        neighbourhood: plan.neighbourhood.key().to_string(),
+        chains: a.chain_count(),
+        lazy: true,
+        reference_point: plan.reference_point,
+        out: plan.out.as_ref().map(|p| p.display().to_string()),
+        elapsed_s: elapsed.as_secs_f64(),
+        state: a.checkpoint_state(),
+    }
+    .to_json()
+}
+
+/// Every problem with an output file is the user's to fix (exit 2): a busy, unwritable or
+/// non-regular destination, a full disk.
+fn write_error(e: WriteError) -> CliError {
+    CliError::input(e.to_string())
+}
+
+/// Writes `text` to a claimed destination; when that fails, saves it under a fallback path
+/// and says where in the error.
+fn save(dest: &mut Destination, text: &str, what: &str) -> CliResult {
+    let Err(e) = dest.write(text) else {
+        return Ok(());
+    };
+    let rescued = match write_fallback(std::path::Path::new(dest.shown()), text) {
+        Some(p) => format!("; the {what} was saved to {} instead", p.display()),
+        None => format!("; the {what} could not be saved anywhere else either"),
+    };
+    Err(CliError::input(format!("{e}{rescued}")))
+}
+
+/// The progress bar of a headless run on a terminal (indicatif: elapsed time, candidates of
+/// the schedule, the status text, estimated time left); nothing when stderr is not a terminal.
+struct Bar {
+    bar: Option<ProgressBar>,
+    last: Option<Instant>,
+}
+
+impl Bar {
+    fn new() -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(0);
+            let style =
+                ProgressStyle::with_template("{elapsed_precise} [{bar:20}] {msg}  ETA {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> ");
+            bar.set_style(style);
+            bar
+        });
+        Self { bar, last: None }
+    }
+
+    /// A message before the run starts.
+    fn note(&self, text: &str) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(text.to_string());
+            bar.tick();
+        }
+    }
+
+    /// Shows the state (at most every [`PROGRESS_EVERY`] unless `last`); removes the bar at
+    /// the end.
+    fn update(&mut self, a: &Annealer, reference: [f64; 3], elapsed: Duration, last: bool) {
+        let Some(bar) = &self.bar else {
+            return;
+        };
+        if !last && self.last.is_some_and(|t| t.elapsed() < PROGRESS_EVERY) {
+            return;
+        }
+        self.last = Some(Instant::now());
+        let p = a.progress();
+        let hv = hypervolume(&a.archive().points(), reference);
+        bar.set_length(p.total_candidates);
+        bar.set_position(p.candidates);
+        bar.set_message(progress_text(&p, hv, a.chain_count(), a.threads(), elapsed));
+        if last {
+            bar.finish_and_clear();
+        }
+    }
+
+    fn clear(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// The status text of a run (pure: the text only).
 fn progress_text(
     p: &Progress,
     hv: f64,
@@ -168,35 +462,24 @@ fn progress_text(
     elapsed: Duration,
 ) -> String {
     let rate = p.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
-    let secs = elapsed.as_secs_f64();
     match p.phase {
         Phase::Sampling => format!(
-            "start-up: {}/{} feasible samples, {} evaluations, {secs:.1} s",
+            "start-up: {}/{} feasible samples, {} evaluations",
             p.samples_found, p.samples_wanted, p.evaluations
         ),
         Phase::Annealing | Phase::Finished => format!(
-            "level {}/{}  T {:.3}  archive {}  HV {:.6e}  {:.0} eval/s ({} chains, {} threads)  {secs:.1} s",
-            p.level, p.total_levels, p.temperature, p.archive, hv, rate, chains, threads
+            "level {}/{}  T {:.3}  {} evals ({:.0}/s, {} chains, {} threads)  archive {}  HV {:.6e}",
+            p.level,
+            p.total_levels,
+            p.temperature,
+            p.evaluations,
+            rate,
+            chains,
+            threads,
+            p.archive,
+            hv
         ),
     }
-}
-
-/// Replaces the status line on stderr.
-fn status_line(text: &str) {
-    let mut err = std::io::stderr();
-    let _ = write!(err, "\r\x1b[2K{text}");
-    let _ = err.flush();
-}
-
-fn print_progress(a: &Annealer, reference: [f64; 3], elapsed: Duration) {
-    let hv = hypervolume(&a.archive().points(), reference);
-    status_line(&progress_text(
-        &a.progress(),
-        hv,
-        a.chain_count(),
-        a.threads(),
-        elapsed,
-    ));
 }
 
 /// What the summary shows.
@@ -209,6 +492,7 @@ struct Summary<'a> {
     elapsed: Duration,
     reference: [f64; 3],
     hypervolume: f64,
+    complete: bool,
 }
 
 impl Summary<'_> {
@@ -263,6 +547,8 @@ impl Summary<'_> {
             "scenario": self.scenario.name,
             "seed": self.seed,
             "neighbourhood": self.neighbourhood.key(),
+            "complete": self.complete,
+            "fingerprint": fingerprint(self.scenario),
             "archive_size": self.members.len(),
             "evaluations": s.evaluations,
             "candidates": s.candidates,
@@ -361,5 +647,27 @@ impl Summary<'_> {
             let _ = writeln!(out, "    {name}: {}", parts.join(", "));
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn a_failed_final_write_saves_the_archive_elsewhere_and_says_where() {
+        let dir = tempfile::tempdir().unwrap();
+        let sub = dir.path().join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        let mut dest = Destination::claim(&sub.join("a.toml"), false).unwrap();
+        // The directory disappears during the run: the final write fails.
+        std::fs::remove_dir_all(&sub).unwrap();
+        let e = save(&mut dest, "archive text", "archive").unwrap_err();
+        assert_eq!(e.code, 2);
+        let (_, rescued) = e.message.split_once("was saved to ").unwrap();
+        let rescued = std::path::PathBuf::from(rescued.trim_end_matches(" instead"));
+        assert_eq!(std::fs::read_to_string(&rescued).unwrap(), "archive text");
+        std::fs::remove_file(rescued).unwrap();
     }
 }

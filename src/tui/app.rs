@@ -746,10 +746,15 @@ impl App {
                 if self.archive.is_empty() {
                     self.message = Some(("nothing to export yet".to_string(), true));
                 } else {
-                    let info = self
-                        .snapshot
-                        .as_ref()
-                        .map(|s| (s.evaluated, s.elapsed, s.hypervolume, s.reference_point));
+                    let info = self.snapshot.as_ref().map(|s| {
+                        (
+                            s.evaluated,
+                            s.elapsed,
+                            s.hypervolume,
+                            s.reference_point,
+                            s.state == RunState::Finished,
+                        )
+                    });
                     self.popup = Popup::Export(ExportPrompt::front(
                         &self.archive,
                         &self.scenario,

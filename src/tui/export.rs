@@ -5,6 +5,7 @@ use crate::model::Scenario;
 use crate::model::archive_file::{ArchiveFile, ArchivedSolution, RunInfo};
 use crate::model::archive_file::{fmt_f64, write_objectives};
 use crate::model::design::toml_string;
+use crate::model::fingerprint::fingerprint;
 use crate::worker::ArchiveMember;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -56,7 +57,7 @@ impl ExportPrompt {
         scenario: &Scenario,
         dir: &Path,
         seed: u64,
-        run: Option<(u64, std::time::Duration, f64, [f64; 3])>,
+        run: Option<(u64, std::time::Duration, f64, [f64; 3], bool)>,
     ) -> Self {
         let file = ArchiveFile {
             scenario: scenario.name.clone(),
@@ -70,13 +71,16 @@ impl ExportPrompt {
                 })
                 .collect(),
             run: run.map(
-                |(evaluations, elapsed, hypervolume, reference_point)| RunInfo {
-                    seed,
+                |(evaluations, elapsed, hypervolume, reference_point, complete)| RunInfo {
+                    fingerprint: fingerprint(scenario),
+                    complete,
+                    seed: Some(seed),
                     evaluations,
                     elapsed_s: elapsed.as_secs_f64(),
                     hypervolume,
                     reference_point,
                     neighbourhood: scenario.optimizer.neighbourhood.key().to_string(),
+                    merged_from: Vec::new(),
                 },
             ),
         };
