@@ -2,7 +2,7 @@
 //! solution of an archive (one row per solution).
 
 use super::evaluate::load_design;
-use super::{CliError, CliResult};
+use super::{CliError, CliResult, output};
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
@@ -13,6 +13,9 @@ use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+
+/// The largest `--runs` of `coopnav simulate`.
+pub const MAX_RUNS: u64 = 10_000;
 
 /// Arguments of `coopnav simulate`.
 #[derive(Args, Debug)]
@@ -29,8 +32,9 @@ pub struct SimulateArgs {
     /// 1-based solution number of an archive.
     #[arg(long)]
     pub index: Option<usize>,
-    /// Number of Monte Carlo runs per baseline.
-    #[arg(long, default_value_t = 100)]
+    /// Number of Monte Carlo runs per baseline, 1 to 10000 (time grows with it).
+    #[arg(long, default_value_t = 100,
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=MAX_RUNS))]
     pub runs: usize,
     /// Random seed.
     #[arg(long, default_value_t = 1)]
@@ -92,9 +96,9 @@ pub fn run(args: SimulateArgs) -> CliResult {
             })
             .map_err(|e| CliError::failure(e.to_string()))?;
             if args.json {
-                println!("{}", to_json(&validation)?);
+                output::print(&format!("{}\n", to_json(&validation)?))
             } else {
-                print!("{}", table(&scenario, &validation));
+                output::print(&table(&scenario, &validation))
             }
         }
         (None, Some(path)) => {
@@ -138,14 +142,13 @@ pub fn run(args: SimulateArgs) -> CliResult {
                 })
                 .collect();
             if args.json {
-                println!("{}", front_json(&settings, &rows)?);
+                output::print(&format!("{}\n", front_json(&settings, &rows)?))
             } else {
-                print!("{}", front_table(&scenario, &settings, &rows));
+                output::print(&front_table(&scenario, &settings, &rows))
             }
         }
-        (None, None) => return Err(CliError::input("give --design D or --archive F")),
+        (None, None) => Err(CliError::input("give --design D or --archive F")),
     }
-    Ok(())
 }
 
 /// The truth model of `--truth` and `--gains`; gains that are malformed, not finite or
