@@ -113,6 +113,11 @@ enum Command {
     ///                       95% chi-square bounds (about 0.95 for a consistent filter)
     ///   above               fraction of window epochs above the upper bound (overconfidence)
     ///   ratio sim, pred     the requirement's ratio of C and of P (<= 1 meets it)
+    /// Then, per baseline, how far the flight left the nominal trajectory: per UAV the RMS and
+    /// largest position deviation, per pair the distance and bearing deviations.
+    /// The UAVs keep formation by feedback on their own estimates (--truth open-loop: they
+    /// drift). --archive F: one row per solution (predicted / simulated worst ratio per
+    /// baseline, met, consistent).
     /// Method and interpretation: docs/validation.md.
     #[command(verbatim_doc_comment)]
     Simulate(SimulateArgs),

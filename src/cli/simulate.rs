@@ -32,7 +32,7 @@ pub struct SimulateArgs {
     /// 1-based solution number of an archive.
     #[arg(long)]
     pub index: Option<usize>,
-    /// Number of Monte Carlo runs per baseline, 1 to 10000.
+    /// Number of Monte Carlo runs per baseline, 1 to 10000 (time grows with it).
     #[arg(long, default_value_t = 100,
           value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=MAX_RUNS))]
     pub runs: usize,
