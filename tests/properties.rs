@@ -5,6 +5,7 @@ mod common;
 
 use coopnav::eval::Evaluator;
 use coopnav::model::design::missing_hardware;
+use coopnav::model::scenario::MEASUREMENT_VARIANCE_RANGE;
 use coopnav::model::{Design, Scenario, Topology};
 use proptest::prelude::*;
 
@@ -101,9 +102,10 @@ proptest! {
     fn a_smaller_measurement_variance_never_raises_a_ratio(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -5.0f64..1.0, drop in 0.5f64..7.0, density in 0.1f64..0.8) {
         // Smaller noise gives a smaller posterior in the Loewner order at every step of the
         // analysis (local and interaction updates, propagation), so no ratio may rise. Down
-        // to 1e-12 here, beside covariances of unobservable states up to 1e5 m^2: below, the
-        // spread exceeds what doubles resolve (docs/model.md, "Precision"); the richest design,
-        // fully observable, is checked down to 1e-18 in tests/evaluate_model.rs.
+        // to 1e-9, the smallest variance a scenario file may give: beside covariances of
+        // unobservable states up to 1e5 m^2, smaller ones exceed what doubles resolve
+        // (docs/model.md, "Precision"); the richest design, fully observable, is checked down
+        // to 1e-18 in tests/evaluate_model.rs.
         let s = &scenarios()[which];
         let mut rng = common::rng(seed);
         let d = common::random_design(s, &mut rng, density);
@@ -117,8 +119,13 @@ proptest! {
             kind.reference_variance = v;
             Evaluator::new(&s2).evaluate(&d)
         };
-        let v = 10f64.powf(exponent);
-        let (before, after) = (with(v), with(v * 10f64.powf(-drop)));
+        // Down to the smallest reference variance a scenario file may give
+        // (MEASUREMENT_VARIANCE_RANGE).
+        let floor = MEASUREMENT_VARIANCE_RANGE.min;
+        let v = 10f64.powf(exponent).max(floor);
+        let smaller = (v * 10f64.powf(-drop)).max(floor);
+        prop_assume!(smaller < v);
+        let (before, after) = (with(v), with(smaller));
         for (b, (x, y)) in before.baselines.iter().zip(&after.baselines).enumerate() {
             for i in 0..s.n() {
                 let (rx, ry) = (x.uav_ratio[i], y.uav_ratio[i]);

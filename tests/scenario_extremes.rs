@@ -167,7 +167,7 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
     for dt in corners("1e-6", "1e3") {
         for q in corners("1e-12", "1e6") {
             for p0 in corners("1e-12", "1e12") {
-                for rv in corners("1e-12", "1e12") {
+                for rv in corners("1e-9", "1e12") {
                     for req in corners("1e-12", "1e12") {
                         let mut v = vec![dt.clone(), q.clone()];
                         v.extend([p0.clone(), p0.clone(), p0.clone()]);

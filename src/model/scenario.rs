@@ -48,8 +48,12 @@ impl Range {
 pub const DT_RANGE: Range = Range::new(1e-6, 1e3);
 /// `dynamics.accel_noise`.
 pub const ACCEL_NOISE_RANGE: Range = Range::new(1e-12, 1e6);
-/// Every variance: `initial_variance`, `reference_variance`, requirement entries.
+/// The variances of the state: `initial_variance` and requirement entries.
 pub const VARIANCE_RANGE: Range = Range::new(1e-12, 1e12);
+/// A sensor's `reference_variance`: its lower bound keeps the spread between the covariance of a
+/// state no measurement observes (up to about 1e5) and the smallest measurement variance within
+/// what the evaluator resolves in float64 (docs/model.md, "Precision").
+pub const MEASUREMENT_VARIANCE_RANGE: Range = Range::new(1e-9, 1e12);
 /// Every entry of `state` and `estimate` (m, m/s, m/s^2), in magnitude.
 pub const STATE_RANGE: Range = Range::new(-1e7, 1e7);
 /// `heading`, in rad.
@@ -830,7 +834,7 @@ impl RawSensorType {
             site,
             &format!("{key}.reference_variance"),
             &self.reference_variance,
-            VARIANCE_RANGE,
+            MEASUREMENT_VARIANCE_RANGE,
         )?;
         Ok(SensorType {
             cost,
