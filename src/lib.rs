@@ -1,6 +1,6 @@
 //! coopnav: offline design of the sensor configuration and integration architecture of a
 //! multi-UAV cooperative navigation system. The model, file formats and JSON are specified in
-//! `docs/spec.md` (cited in comments as "MODEL.md §N", its sections 1 to 7); coopnav's own
+//! `docs/spec.md` (cited in comments as "docs/spec.md §N", its sections 1 to 7); coopnav's own
 //! choices are in `docs/model.md`.
 //!
 //! Layers, each depending only on those above it: [`model`] (the problem as data, file forms),

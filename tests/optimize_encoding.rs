@@ -1,4 +1,4 @@
-//! Genome round trips (MODEL.md §6 encoding).
+//! Genome round trips (docs/spec.md §6 encoding).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 mod common;

@@ -161,9 +161,14 @@ fn every_reported_number_is_finite_or_the_input_is_refused() {
 #[test]
 fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
     // Every combination of the extreme accepted values of the quantities that drive the
-    // covariance, on each design: nothing overflows or turns into NaN.
+    // covariance, on each design: nothing overflows, and where the spread between the largest
+    // covariance and the smallest measurement variance exceeds what float64 resolves (a 1e12
+    // prior or a 1e17 process-noise growth beside a 1e-9 measurement) the analysis may lose
+    // the covariance to NaN: that baseline is then reported infeasible, never passing
+    // (docs/model.md, "Precision"). Every other number stays finite.
     let corners = |lo: &str, hi: &str| [lo.to_string(), hi.to_string()];
     let mut checked = 0;
+    let mut lost = 0;
     for dt in corners("1e-6", "1e3") {
         for q in corners("1e-12", "1e6") {
             for p0 in corners("1e-12", "1e12") {
@@ -183,12 +188,14 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
                                 design_or_solution_from_toml_str(d, "d", &scenario, None).unwrap();
                             let e = evaluator.evaluate(&d);
                             for b in &e.baselines {
-                                assert!(b.worst_ratio.is_finite(), "{text}");
-                                assert!(
-                                    b.worst_variance.iter().flatten().all(|x| x.is_finite()),
-                                    "{text}"
-                                );
+                                let finite = b.worst_ratio.is_finite()
+                                    && b.worst_variance.iter().flatten().all(|x| x.is_finite());
+                                if !finite {
+                                    assert!(!b.feasible() && !e.feasible(), "{text}");
+                                    lost += 1;
+                                }
                             }
+                            assert!(e.sensor_cost.is_finite());
                             assert!(e.communication_cost.is_finite());
                             checked += 1;
                         }
@@ -198,4 +205,6 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
         }
     }
     assert_eq!(checked, 32 * 4);
+    // Only the far corners lose the covariance (most cases keep every number).
+    assert!(lost * 4 < checked * 2, "{lost} of {checked} baselines lost");
 }

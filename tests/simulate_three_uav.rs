@@ -102,7 +102,7 @@ fn progress_reaches_the_total() {
 /// With every noise scaled down by 1e-6 the estimates stay within millimetres of the nominal
 /// trajectory, so the filters' own covariances (linearised at their estimates) must reproduce
 /// the covariance analysis (linearised on the nominal trajectory): a check of the local and
-/// interaction updates against MODEL.md §4 for every architecture class.
+/// interaction updates against docs/spec.md §4 for every architecture class.
 #[test]
 fn filters_reproduce_the_covariance_analysis_when_noise_is_small() {
     let mut s = scenario();

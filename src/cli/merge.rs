@@ -5,7 +5,7 @@
 //! is dropped, wrong objective values are replaced by the evaluator's.
 
 use super::interrupt::{Interrupt, exit_code, signal_name};
-use super::{CliError, CliResult, MergeArgs, load_scenario};
+use super::{CliError, CliResult, MergeArgs, load_scenario, output};
 use crate::eval::Evaluator;
 use crate::files::Destination;
 use crate::model::archive_file::archive_from_toml_str;
@@ -14,6 +14,7 @@ use crate::model::{ArchiveFile, ArchivedSolution, RunInfo, Scenario, read_text};
 use crate::optimize::archive::same_objectives;
 use crate::optimize::{Archive, hypervolume, reference_point};
 use serde_json::json;
+use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -137,8 +138,8 @@ pub fn run(args: MergeArgs) -> CliResult {
                 })
             })
             .collect();
-        println!(
-            "{}",
+        output::print(&format!(
+            "{}\n",
             json!({
                 "scenario": scenario.name,
                 "fingerprint": print,
@@ -149,9 +150,11 @@ pub fn run(args: MergeArgs) -> CliResult {
                 "inputs": inputs,
                 "out": args.out.display().to_string(),
             })
-        );
+        ))
     } else {
-        println!(
+        let mut text = String::new();
+        let _ = writeln!(
+            text,
             "merged {} archives of `{}`: {} Pareto solutions, hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
             reports.len(),
             scenario.name,
@@ -180,18 +183,20 @@ pub fn run(args: MergeArgs) -> CliResult {
             } else {
                 format!(" ({})", notes.join(", "))
             };
-            println!(
+            let _ = writeln!(
+                text,
                 "  {}: {} solutions, {} contributed{notes}",
                 r.file, r.solutions, r.contributed
             );
         }
-        println!(
+        let _ = writeln!(
+            text,
             "wrote {} solutions to {}",
             members.len(),
             args.out.display()
         );
+        output::print(&text)
     }
-    Ok(())
 }
 
 /// Reads one input archive after checking its fingerprint; returns it and whether its run

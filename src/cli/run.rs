@@ -1,4 +1,4 @@
-//! `coopnav run`: the optimizer headless; writes the archive (MODEL.md §7 plus a `[run]` table).
+//! `coopnav run`: the optimizer headless; writes the archive (docs/spec.md §7 plus a `[run]` table).
 
 use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, RunArgs, output};

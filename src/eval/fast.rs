@@ -129,7 +129,7 @@ impl Evaluator {
         self.stats
     }
 
-    /// Evaluates a design (MODEL.md §4 and §5).
+    /// Evaluates a design (docs/spec.md §4 and §5).
     pub fn evaluate(&mut self, design: &Design) -> Evaluation {
         self.stats.evaluations += 1;
         let baselines = design
@@ -618,7 +618,7 @@ struct Scratch {
 }
 
 impl InteractionPlan {
-    /// P_f^+ (MODEL.md §4 step 3) at window offset `offset` into `scratch.out`: the short form
+    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out`: the short form
     /// `P - P H^T S^-1 H P` when S is well conditioned, else the Joseph form
     /// `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T + R`,
     /// equal to it but first-order insensitive to errors in K: S is ill-conditioned when two

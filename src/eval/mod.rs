@@ -102,7 +102,7 @@ pub fn checked_variance(v: f64) -> f64 {
     if v < 0.0 { f64::NAN } else { v }
 }
 
-/// The ratio of a covariance block to the requirement (MODEL.md §4). NaN when the block holds
+/// The ratio of a covariance block to the requirement (docs/spec.md §4). NaN when the block holds
 /// a NaN or a negative variance, +inf when it holds an infinity: none ever meets a requirement.
 pub fn ratio(p: &Matrix6<f64>, requirement: &[f64; 6], criterion: Criterion) -> f64 {
     let diagonal = (0..6)

@@ -1,4 +1,4 @@
-//! The plain covariance analysis of MODEL.md §4: dense matrices, stacked updates, every epoch.
+//! The plain covariance analysis of docs/spec.md §4: dense matrices, stacked updates, every epoch.
 //! It is the yardstick the fast evaluator is tested against, and gives the per-epoch
 //! covariances that the Monte Carlo validation compares with.
 

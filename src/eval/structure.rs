@@ -1,5 +1,5 @@
 //! Per baseline: the physical measurements a design switches on, the filters, the split of each
-//! filter's measurements into local and interaction ones (MODEL.md §3), the communication and
+//! filter's measurements into local and interaction ones (docs/spec.md §3), the communication and
 //! computation counts (§5) and the architecture class.
 
 use crate::model::design::{LAYER_LOWER, LAYER_RANGE, LAYER_UPPER};
@@ -77,7 +77,7 @@ pub fn members(mask: u64) -> Vec<usize> {
     (0..64).filter(|&i| mask & bit(i) != 0).collect()
 }
 
-/// The physical measurements a baseline's topology switches on (MODEL.md §3). Bits whose
+/// The physical measurements a baseline's topology switches on (docs/spec.md §3). Bits whose
 /// hardware is missing are ignored, as the optimizer's decoding mask would clear them.
 pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec<Measurement> {
     let n = scenario.n();
@@ -161,7 +161,7 @@ impl Filter {
     }
 }
 
-/// The architecture class of a baseline (MODEL.md §5).
+/// The architecture class of a baseline (docs/spec.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Architecture {
     FullyCentralized,
@@ -277,7 +277,7 @@ pub fn baseline_structure(
     }
 }
 
-/// Sensor cost of a design (MODEL.md §5).
+/// Sensor cost of a design (docs/spec.md §5).
 pub fn sensor_cost(scenario: &Scenario, design: &Design) -> f64 {
     design.sc.cost(scenario)
 }

@@ -1,4 +1,4 @@
-//! Archive files (MODEL.md §7): one `[[solution]]` per design with its objective values, and
+//! Archive files (docs/spec.md §7): one `[[solution]]` per design with its objective values, and
 //! design-or-archive loading for `coopnav evaluate`.
 
 use super::design::{Design, RawDesign, check_scenario_key, name_other_scenario, toml_string};

@@ -1,5 +1,5 @@
 //! One solution: the sensor configuration and, per baseline, the measurement and fusion
-//! topologies (MODEL.md §2), with the reading, validation and writing of design files.
+//! topologies (docs/spec.md §2), with the reading, validation and writing of design files.
 
 use super::location::{ErrorSite, FileError};
 use super::scenario::Scenario;
@@ -28,7 +28,7 @@ impl SensorConfig {
         self.uwb.iter().copied().find(|&l| l > 0).unwrap_or(0)
     }
 
-    /// Sensor cost (MODEL.md §5).
+    /// Sensor cost (docs/spec.md §5).
     pub fn cost(&self, scenario: &Scenario) -> f64 {
         let s = &scenario.sensors;
         (0..self.n())
@@ -177,7 +177,7 @@ impl Design {
         raw.validate_file(&site, scenario)
     }
 
-    /// The design as a MODEL.md §2 design file; `extra` lines (already TOML) go after `scenario`.
+    /// The design as a docs/spec.md §2 design file; `extra` lines (already TOML) go after `scenario`.
     pub fn to_toml(&self, scenario: &Scenario, extra: &str) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "scenario = {}", toml_string(&scenario.name));

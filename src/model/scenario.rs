@@ -1,5 +1,5 @@
 //! The problem as data: dynamics, agents, the sensor catalogue, baselines and optimizer options
-//! (MODEL.md §1), with the reading and validation of scenario files.
+//! (docs/spec.md §1), with the reading and validation of scenario files.
 
 use super::location::{ErrorSite, FileError};
 use super::text;
@@ -175,7 +175,7 @@ impl SensorCatalogue {
     }
 }
 
-/// How a UAV's covariance is compared with its requirement (MODEL.md §4).
+/// How a UAV's covariance is compared with its requirement (docs/spec.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Criterion {
     /// P <= Req in the Loewner order: lambda_max(W P W) <= 1.
@@ -235,7 +235,7 @@ impl Neighbourhood {
     }
 }
 
-/// The `[optimizer]` table (MODEL.md §1 and §6).
+/// The `[optimizer]` table (docs/spec.md §1 and §6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizerSettings {
     pub p_nbhd: f64,

@@ -1,4 +1,4 @@
-//! The annealer (MODEL.md §6): one or several chains ([`Chain`]) that together spend the
+//! The annealer (docs/spec.md §6): one or several chains ([`Chain`]) that together spend the
 //! scenario's budget (`total_levels × inner_iterations` candidates) and feed one shared
 //! archive. Each [`Annealer::step`] does a bounded amount of work (one start-up evaluation per
 //! pending sample, or one candidate per chain), so a caller can pause, snapshot or stop

@@ -1,4 +1,4 @@
-//! The Pareto archive (MODEL.md §6): feasible, mutually non-dominated members, one per
+//! The Pareto archive (docs/spec.md §6): feasible, mutually non-dominated members, one per
 //! objective vector. Objective values within [`REL_TOL`] relative of each other count as equal.
 
 /// Relative tolerance under which two objective values are equal.

@@ -1,4 +1,4 @@
-//! The genome of MODEL.md §6: a flat sequence of small integers.
+//! The genome of docs/spec.md §6: a flat sequence of small integers.
 //!
 //! Layout for N UAVs and B baselines:
 //! - `3N + 1` SC genes: per UAV i, GNSS level, UWB presence (0/1), vision level; then the

@@ -39,7 +39,7 @@ impl SplitEvaluator {
         &self.scenario
     }
 
-    /// Evaluates a design (MODEL.md §4 and §5), baselines in parallel.
+    /// Evaluates a design (docs/spec.md §4 and §5), baselines in parallel.
     pub fn evaluate(&mut self, design: &Design) -> Evaluation {
         let sc = &design.sc;
         let baselines: Vec<BaselineEvaluation> = self

@@ -1,4 +1,4 @@
-//! Encoding, neighbourhood, archive, hypervolume and the annealer (MODEL.md §6). No I/O.
+//! Encoding, neighbourhood, archive, hypervolume and the annealer (docs/spec.md §6). No I/O.
 //!
 //! - [`encoding`]: the genome and its decoding (with the hardware mask);
 //! - [`neighbourhood`]: the paper's operator and coopnav's default `Adaptive` one;

@@ -1,4 +1,4 @@
-//! Neighbourhood operators: the paper's (MODEL.md §6) and coopnav's default `Adaptive`.
+//! Neighbourhood operators: the paper's (docs/spec.md §6) and coopnav's default `Adaptive`.
 //!
 //! **Paper**: every gene changes independently with probability `p_nbhd`; a bit flips, a
 //! multi-valued gene takes one of its other values uniformly. With 58 genes (the paper's

@@ -1,6 +1,6 @@
 //! Monte Carlo validation of a design (issue 5): fly the scenario many times with process and
 //! sensor noise, run each baseline's real filters, and compare what they achieve with what the
-//! covariance analysis (MODEL.md §4) predicts.
+//! covariance analysis (docs/spec.md §4) predicts.
 //!
 //! Per run and baseline, the true state of every UAV starts at its `state` and follows
 //! x_k = F x_{k-1} + g (u_{k-1} + w) per axis, w ~ N(0, q), where the command u is the
@@ -88,7 +88,7 @@ pub struct Settings {
     /// The truth model.
     pub truth: Truth,
     /// Opt-in gate (m): the filters fuse no relative measurement between UAVs whose
-    /// estimates are closer than this. 0 (the default) keeps MODEL.md's filters, which skip
+    /// estimates are closer than this. 0 (the default) keeps the analysed filters (docs/spec.md §3), which skip
     /// only below [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION).
     pub min_separation: f64,
 }

@@ -1,5 +1,5 @@
 //! One Monte Carlo run of one baseline: the true flight, the sensor readings and the design's
-//! filters (EKFs with the local / interaction split of MODEL.md §4).
+//! filters (EKFs with the local / interaction split of docs/spec.md §4).
 
 use super::control::Truth;
 use crate::eval::BaselineStructure;

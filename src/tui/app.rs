@@ -80,7 +80,7 @@ pub fn worst_ratio(m: &ArchiveMember) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The detail pane: beside the Pareto plot below 120×36 (every pane), under [Details] from
+/// The detail pane: beside the Pareto plot below 120×36 (every pane), under \[Details\] from
 /// 120×36 on (SC+MT, FT, Topology; the table and details are always shown there).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pane {
@@ -139,7 +139,7 @@ pub enum Popup {
     Restart(String, Option<String>),
 }
 
-/// What [Topology] draws.
+/// What \[Topology\] draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TopologyView {
     /// Every measurement.
@@ -320,9 +320,9 @@ pub struct App {
     pub wide: bool,
     /// Scroll offset (rows) of the help and Monte Carlo popups.
     pub scroll: u16,
-    /// What [Topology] draws.
+    /// What \[Topology\] draws.
     pub topology_view: TopologyView,
-    /// The one filter (host UAV index) [Topology] shows, or every filter.
+    /// The one filter (host UAV index) \[Topology\] shows, or every filter.
     pub topology_filter: Option<usize>,
     /// The archive file the explorer was opened on (`--archive`).
     pub opened: Option<PathBuf>,

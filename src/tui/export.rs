@@ -49,7 +49,7 @@ impl ExportPrompt {
         }
     }
 
-    /// A prompt for the whole front as an archive file (MODEL.md §7, readable by `coopnav
+    /// A prompt for the whole front as an archive file (docs/spec.md §7, readable by `coopnav
     /// evaluate --index`, `plot` and `tui --archive`), with a `[run]` table when `run` gives
     /// (evaluations, elapsed, hypervolume, reference point).
     pub fn front(
@@ -176,7 +176,7 @@ pub fn default_name(member: &ArchiveMember, dir: &Path) -> String {
     name
 }
 
-/// The MODEL.md §2 design file of `member`, with its objective values as keys and the
+/// The docs/spec.md §2 design file of `member`, with its objective values as keys and the
 /// requirements and weights it was found for as keys and comments.
 pub fn design_file(member: &ArchiveMember, scenario: &Scenario) -> String {
     let e = &member.evaluation;

@@ -165,7 +165,7 @@ const ENDING_SIGNALS: [i32; 4] = [
     signal_hook::consts::SIGQUIT,
 ];
 
-/// The name of a signal of [`ENDING_SIGNALS`].
+/// The name of a signal that ends the explorer (SIGTERM, SIGHUP, SIGINT, SIGQUIT).
 pub fn signal_name(signal: i32) -> &'static str {
     match signal {
         signal_hook::consts::SIGTERM => "SIGTERM",

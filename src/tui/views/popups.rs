@@ -94,7 +94,10 @@ pub(crate) const GLOSSARY: &[(&str, &str)] = &[
         "ratio",
         "worst ratio to the requirement over baselines (≤ 1 passes)",
     ),
-    ("#", "stable design number; A = pinned, K = knee"),
+    (
+        "#",
+        "this session's number, not a file's --index; A pinned, K knee",
+    ),
     (
         "knee",
         "least sum of the objectives scaled to [0, 1] over the archive",
