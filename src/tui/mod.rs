@@ -224,7 +224,10 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     let _ = terminal.clear();
     let _ = worker.commands.send(Command::Stop);
     stop.store(true, Ordering::Relaxed);
-    let _ = input_thread.join();
+    // Not joined: when the terminal is gone (an SSH drop, a killed tmux) crossterm's read
+    // loops on end-of-file inside `poll` and never returns to look at `stop`; joining it
+    // hung the explorer at full CPU after SIGHUP. The thread ends with the process.
+    drop(input_thread);
     drop(guard);
     if let Some(t) = worker.thread {
         let _ = t.join();
