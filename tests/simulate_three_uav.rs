@@ -6,18 +6,8 @@ use coopnav::eval::Architecture;
 use coopnav::model::{Design, Scenario};
 use coopnav::simulate::{SimulationReport, simulate};
 
-fn scenario() -> Scenario {
-    let mut s = Scenario::paper();
-    s.dynamics.horizon_steps = 60;
-    s.dynamics.settle_steps = 30;
-    s
-}
-
-fn design(s: &Scenario, name: &str) -> Design {
-    let path = format!("{}/docs/designs/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).expect("design file");
-    Design::from_toml_str(&text, &path, s).expect("design")
-}
+mod common;
+use common::{paper_design as design, short_paper as scenario};
 
 fn run(s: &Scenario, d: &Design, runs: usize, seed: u64) -> SimulationReport {
     simulate(s, d, runs, seed, &|_, _| {})

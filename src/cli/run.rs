@@ -149,12 +149,7 @@ pub fn run(args: RunArgs) -> CliResult {
         scenario: scenario.name.clone(),
         solutions: members
             .iter()
-            .map(|m| ArchivedSolution {
-                design: m.design.clone(),
-                sensor_cost: m.evaluation.sensor_cost,
-                communication_cost: m.evaluation.communication_cost,
-                computation_complexity: m.evaluation.computation_complexity,
-            })
+            .map(|m| ArchivedSolution::new(m.design.clone(), m.evaluation.objectives()))
             .collect(),
         run: Some(RunInfo {
             fingerprint: fingerprint(scenario),

@@ -17,6 +17,19 @@ pub struct ArchivedSolution {
     pub computation_complexity: f64,
 }
 
+impl ArchivedSolution {
+    /// A design with its objectives (sensor cost, communication, computation).
+    pub fn new(design: Design, objectives: [f64; 3]) -> Self {
+        let [sensor_cost, communication_cost, computation_complexity] = objectives;
+        Self {
+            design,
+            sensor_cost,
+            communication_cost,
+            computation_complexity,
+        }
+    }
+}
+
 /// Facts about the run that produced an archive (the `[run]` table).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RunInfo {

@@ -63,12 +63,7 @@ impl ExportPrompt {
             scenario: scenario.name.clone(),
             solutions: archive
                 .iter()
-                .map(|m| ArchivedSolution {
-                    design: m.design.clone(),
-                    sensor_cost: m.evaluation.sensor_cost,
-                    communication_cost: m.evaluation.communication_cost,
-                    computation_complexity: m.evaluation.computation_complexity,
-                })
+                .map(|m| ArchivedSolution::new(m.design.clone(), m.evaluation.objectives()))
                 .collect(),
             run: run.map(
                 |(evaluations, elapsed, hypervolume, reference_point, complete)| RunInfo {

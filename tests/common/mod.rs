@@ -58,3 +58,18 @@ pub fn small_scenario() -> Scenario {
         Err(e) => panic!("{e}"),
     }
 }
+
+/// The paper scenario with a short horizon (60 epochs, window from 30), for Monte Carlo tests.
+pub fn short_paper() -> Scenario {
+    let mut s = Scenario::paper();
+    s.dynamics.horizon_steps = 60;
+    s.dynamics.settle_steps = 30;
+    s
+}
+
+/// A design of `docs/designs/` read against `s`.
+pub fn paper_design(s: &Scenario, name: &str) -> Design {
+    let path = format!("{}/docs/designs/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("design file");
+    Design::from_toml_str(&text, &path, s).expect("design")
+}
