@@ -113,6 +113,55 @@ fn values_that_cannot_give_finite_numbers_are_refused_up_front() {
 }
 
 #[test]
+fn numbers_whose_spread_float64_cannot_resolve_are_refused_naming_every_key() {
+    // Each value is inside its own accepted range; together they exceed the precision spread
+    // (docs/spec.md §1): 1e12 / (1e-9 / 3) = 3e21, and 1e3 * 100^4 / (0.001 / 3) = 3e14.
+    let dir = tempfile::tempdir().unwrap();
+    let prior = paper_with("initial_variance = 5.0", "initial_variance = 1e12").replacen(
+        "reference_variance = 0.05",
+        "reference_variance = 1e-9",
+        1,
+    );
+    let noise =
+        paper_with("dt = 0.1", "dt = 100").replacen("accel_noise = 0.01", "accel_noise = 1e3", 1);
+    for (text, at, key, others) in [
+        (
+            &prior,
+            "initial_variance = 1e12",
+            "agent[1].initial_variance",
+            [
+                "dynamics.dt = 0.1",
+                "sensors.uwb.reference_variance = 1e-9",
+                "is 3.0e21",
+            ],
+        ),
+        (
+            &noise,
+            "accel_noise = 1e3",
+            "dynamics.accel_noise",
+            [
+                "dynamics.dt = 100",
+                "sensors.vision.reference_variance = 0.001",
+                "is 3.0e14",
+            ],
+        ),
+    ] {
+        let s = write(&dir, "s.toml", text);
+        let o = evaluate(&s, "tests/data/paper-fc.toml", false);
+        assert_refused(&o, "s.toml", line_of(text, at), key);
+        let e = stderr(&o);
+        for part in others.iter().chain(&["float64", "docs/spec.md"]) {
+            assert!(e.contains(part), "{part}: {e}");
+        }
+    }
+    // Inside the limit it is accepted: 1e9 / (0.001 / 3) = 3e12 <= 1e13.
+    let inside = paper_with("initial_variance = 5.0", "initial_variance = 1e9");
+    let s = write(&dir, "s.toml", &inside);
+    let o = evaluate(&s, "tests/data/paper-fc.toml", true);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
 fn huge_equal_weights_normalise_to_halves() {
     let dir = tempfile::tempdir().unwrap();
     let text =

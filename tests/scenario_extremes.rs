@@ -3,7 +3,7 @@
 //! the file and the key. Nothing in between.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests panic on a broken invariant
 
-use coopnav::eval::Evaluator;
+use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};
 use coopnav::model::Scenario;
 use coopnav::model::archive_file::design_or_solution_from_toml_str;
 use proptest::prelude::*;
@@ -65,25 +65,27 @@ fn scenario_text(v: &[String], horizon: usize, settle: usize) -> String {
     };
     sub("dt = 0.1 ", format!("dt = {} ", next()));
     sub("accel_noise = 0.01", format!("accel_noise = {}", next()));
+    // Patterns are replaced whole (with the end of line or the blank after them), so that a
+    // number written earlier, e.g. 5.06e1 for 5.0, is never matched again.
     for _ in 0..3 {
         sub(
-            "initial_variance = 5.0",
-            format!("initial_variance = {} ", next()),
+            "initial_variance = 5.0\n",
+            format!("initial_variance = {}\n", next()),
         );
     }
     for from in [
-        "reference_variance = 1.0",
-        "reference_variance = 0.05",
-        "reference_variance = 0.001",
+        "reference_variance = 1.0 ",
+        "reference_variance = 0.05 ",
+        "reference_variance = 0.001 ",
     ] {
-        sub(from, format!("reference_variance = {}", next()));
+        sub(from, format!("reference_variance = {} ", next()));
     }
-    sub("weight = 0.7", format!("weight = {}", next()));
-    sub("weight = 0.3", format!("weight = {}", next()));
-    sub("requirement = 0.23", format!("requirement = {}", next()));
+    sub("weight = 0.7\n", format!("weight = {}\n", next()));
+    sub("weight = 0.3\n", format!("weight = {}\n", next()));
+    sub("requirement = 0.23 ", format!("requirement = {} ", next()));
     sub(
-        "requirement = 0.17",
-        format!("requirement = [0.17, {}, 0.17, 0.17, 0.17, 0.17]", next()),
+        "requirement = 0.17\n",
+        format!("requirement = [0.17, {}, 0.17, 0.17, 0.17, 0.17]\n", next()),
     );
     sub(
         "state = [1.0, 0.0, 1.0, 1.5, 1.0, 1.0]",
@@ -117,6 +119,12 @@ fn check(
         }
     };
     let d = design_or_solution_from_toml_str(DESIGNS[design], "d.toml", &scenario, None).unwrap();
+    let slow = evaluate_reference(&scenario, &d);
+    let numbers = reported_numbers(&slow);
+    prop_assert!(
+        numbers.iter().all(|x| x.is_finite()),
+        "reference {numbers:?}\n{text}"
+    );
     let e = Evaluator::new(&scenario).evaluate(&d);
     let mut numbers = vec![
         e.sensor_cost,
@@ -158,17 +166,27 @@ fn every_reported_number_is_finite_or_the_input_is_refused() {
     assert!(refused.get() >= 20, "refused {}", refused.get());
 }
 
+/// Every number of an evaluation, fast or reference: the objectives, and per baseline the worst
+/// ratio, the per-UAV ratios and the worst variances.
+fn reported_numbers(e: &Evaluation) -> Vec<f64> {
+    let mut numbers = e.objectives().to_vec();
+    for b in &e.baselines {
+        numbers.push(b.worst_ratio);
+        numbers.extend(&b.uav_ratio);
+        numbers.extend(b.worst_variance.iter().flatten());
+    }
+    numbers
+}
+
 #[test]
-fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
+fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
     // Every combination of the extreme accepted values of the quantities that drive the
-    // covariance, on each design: nothing overflows, and where the spread between the largest
-    // covariance and the smallest measurement variance exceeds what float64 resolves (a 1e12
-    // prior or a 1e17 process-noise growth beside a 1e-9 measurement) the analysis may lose
-    // the covariance to NaN: that baseline is then reported infeasible, never passing
-    // (docs/model.md, "Precision"). Every other number stays finite.
+    // covariance, on each design. A corner whose precision spread initial_variance *
+    // max(1, dt^4) / (smallest measurement variance) exceeds what float64 resolves is
+    // refused with a message naming the keys; every other corner gives finite numbers on both
+    // paths, and the two paths agree on feasibility (docs/model.md, "Precision").
     let corners = |lo: &str, hi: &str| [lo.to_string(), hi.to_string()];
-    let mut checked = 0;
-    let mut lost = 0;
+    let (mut checked, mut refused) = (0, 0);
     for dt in corners("1e-6", "1e3") {
         for q in corners("1e-12", "1e6") {
             for p0 in corners("1e-12", "1e12") {
@@ -181,22 +199,42 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
                         v.extend([req.clone(), req.clone()]);
                         v.extend(["1e7", "1e3", "1e12", "0"].map(str::to_string));
                         let text = scenario_text(&v, 40, 1);
-                        let scenario = Scenario::from_toml_str(&text, "c.toml").unwrap();
+                        // The spread, from the numbers as written: the top level is 3, and the
+                        // three reference variances are equal.
+                        let [dt_v, q_v, p0_v, rv_v] =
+                            [&dt, &q, &p0, &rv].map(|x| x.parse::<f64>().unwrap());
+                        let (spread, key) = spread_and_key(dt_v, q_v, p0_v, rv_v / 3.0);
+                        let scenario = match Scenario::from_toml_str(&text, "c.toml") {
+                            Ok(s) => s,
+                            Err(e) => {
+                                assert!(spread > 1e13, "{spread:e} refused: {e}");
+                                let m = e.to_string();
+                                assert!(m.starts_with("c.toml:"), "{m}");
+                                assert_eq!(e.key, key, "{m}");
+                                for part in ["dynamics.dt", "reference_variance", "float64"] {
+                                    assert!(m.contains(part), "{m}");
+                                }
+                                refused += 1;
+                                continue;
+                            }
+                        };
+                        assert!(spread <= 1e13, "{spread:e} accepted:\n{text}");
                         let mut evaluator = Evaluator::new(&scenario);
                         for d in DESIGNS {
                             let d =
                                 design_or_solution_from_toml_str(d, "d", &scenario, None).unwrap();
-                            let e = evaluator.evaluate(&d);
-                            for b in &e.baselines {
-                                let finite = b.worst_ratio.is_finite()
-                                    && b.worst_variance.iter().flatten().all(|x| x.is_finite());
-                                if !finite {
-                                    assert!(!b.feasible() && !e.feasible(), "{text}");
-                                    lost += 1;
-                                }
+                            let fast = evaluator.evaluate(&d);
+                            let slow = evaluate_reference(&scenario, &d);
+                            for e in [&fast, &slow] {
+                                let numbers = reported_numbers(e);
+                                assert!(
+                                    numbers.iter().all(|x| x.is_finite()),
+                                    "{numbers:?}\n{text}"
+                                );
                             }
-                            assert!(e.sensor_cost.is_finite());
-                            assert!(e.communication_cost.is_finite());
+                            for (f, r) in fast.baselines.iter().zip(&slow.baselines) {
+                                assert_eq!(f.feasible(), r.feasible(), "{f:?} {r:?}\n{text}");
+                            }
                             checked += 1;
                         }
                     }
@@ -204,7 +242,88 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers() {
             }
         }
     }
-    assert_eq!(checked, 32 * 4);
-    // Only the far corners lose the covariance (most cases keep every number).
-    assert!(lost * 4 < checked * 2, "{lost} of {checked} baselines lost");
+    // Refused (each for both requirements), with r = 1e-9 / 3: the prior 1e12 beside r at
+    // dt = 1e-6 (1e12 / r = 3e21, both q) and at dt = 1e3 (1e12 * 1e12 / r = 3e33, both q), and
+    // q = 1e6 beside r at dt = 1e3 with the prior 1e-12 (1e6 * 1e12 / r = 3e27). Accepted: e.g.
+    // the prior 1e12 beside the 1e12 sensor at dt = 1e3 (1e24 / 3.3e11 = 3e12).
+    assert_eq!(refused, 10);
+    assert_eq!(checked, 22 * 4);
+}
+
+/// The precision spread max(p0 max(1, dt^4), q dt^4) / r_min (docs/spec.md §1), and the key a
+/// refusal names: the larger term's.
+fn spread_and_key(dt: f64, q: f64, p0: f64, r_min: f64) -> (f64, &'static str) {
+    let prior = p0 * dt.powi(4).max(1.0) / r_min;
+    let noise = q * dt.powi(4) / r_min;
+    if prior >= noise {
+        (prior, "agent[1].initial_variance")
+    } else {
+        (noise, "dynamics.accel_noise")
+    }
+}
+
+/// A number log-uniform in [lo, hi], as TOML.
+fn within(lo: f64, hi: f64) -> impl Strategy<Value = String> {
+    (lo.log10()..=hi.log10()).prop_map(|e| format!("{:e}", 10f64.powf(e)))
+}
+
+#[test]
+fn numbers_anywhere_in_the_accepted_ranges_give_finite_numbers_or_are_refused() {
+    // dt, q, the three initial variances and reference variances and the two requirements
+    // drawn anywhere in their accepted ranges together (the other numbers ordinary): refused
+    // exactly when the precision spread exceeds its limit, otherwise finite on both paths.
+    let accepted = std::cell::Cell::new(0);
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(150));
+    let numbers = (
+        within(1e-6, 1e3),
+        within(1e-12, 1e6),
+        prop::collection::vec(within(1e-12, 1e12), 3),
+        prop::collection::vec(within(1e-9, 1e12), 3),
+        prop::collection::vec(within(1e-12, 1e12), 2),
+    )
+        .prop_map(|(dt, q, p0, rv, req)| {
+            let mut v = vec![dt, q];
+            v.extend(p0);
+            v.extend(rv);
+            v.extend(["0.7", "0.3"].map(str::to_string));
+            v.extend(req);
+            v.extend(["0", "0", "250", "450"].map(str::to_string));
+            v
+        });
+    let strategy = (numbers, 1usize..60, 0usize..4);
+    let result = runner.run(&strategy, |(v, horizon, design)| {
+        let text = scenario_text(&v, horizon, 1);
+        let dt: f64 = v[0].parse().unwrap();
+        let p0 = v[2..5]
+            .iter()
+            .map(|x| x.parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        let r_min = v[5..8]
+            .iter()
+            .map(|x| x.parse::<f64>().unwrap())
+            .fold(f64::INFINITY, f64::min)
+            / 3.0;
+        let q: f64 = v[1].parse().unwrap();
+        let (spread, key) = spread_and_key(dt, q, p0, r_min);
+        match Scenario::from_toml_str(&text, "x.toml") {
+            Err(e) => {
+                prop_assert!(spread > 1e13 * (1.0 - 1e-9), "{spread:e}: {e}");
+                if key == "dynamics.accel_noise" {
+                    prop_assert_eq!(&e.key, key);
+                } else {
+                    prop_assert!(e.key.ends_with(".initial_variance"), "{e}");
+                }
+            }
+            Ok(_) => {
+                prop_assert!(spread <= 1e13 * (1.0 + 1e-9), "{spread:e} accepted");
+                prop_assert!(check(&v, horizon, 1, design)?);
+                accepted.set(accepted.get() + 1);
+            }
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    assert!(accepted.get() >= 30, "accepted {}", accepted.get());
 }

@@ -21,6 +21,14 @@ use std::sync::{Arc, OnceLock};
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
 /// Cholesky pivot spread of S above which the interaction update uses the Joseph form.
 const JOSEPH_PIVOT_SPREAD: f64 = 1e4;
+/// Spread h^T P h / var above which a scalar local update uses the Joseph form (short form's
+/// relative error along h: about epsilon times the spread).
+const JOSEPH_SCALAR_SPREAD: f64 = 1e6;
+/// Largest h^T P h / var of a row at which the rows of [`compress_rows`] are fused instead of
+/// the measurement rows: the compressed rows mix every member's position states, and with
+/// priors this far above the measurement variance the rounding errors of the large variances
+/// would swamp the small ones already resolved (relative error about epsilon times this).
+const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 /// Largest ratio between the information scales of rows that [`compress_rows`] merges.
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
 /// Epochs between two looks for the fixed point.
@@ -478,7 +486,8 @@ impl Evaluator {
             }
         }
         let mut previous = p.clone();
-        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+        let mut rows: Vec<Row> = Vec::new();
+        let mut packed: Option<Vec<Row>> = None;
         let mut ph = vec![0.0; dim];
         let window = horizon + 1 - settle;
         let mut mats = Vec::with_capacity(if keep_window {
@@ -508,9 +517,16 @@ impl Evaluator {
                         );
                     }
                 }
-                compress_rows(&mut rows, order.len());
+                packed = compress_rows(&rows, order.len());
             }
-            for (h, var) in &rows {
+            // The compressed rows mix the states of every member; they are used only while the
+            // prior along every measured direction stays within COMPRESS_PRIOR_SPREAD of the
+            // measurement variance (docs/model.md, "Precision").
+            let fused = match &packed {
+                Some(c) if prior_spread(&p, dim, &rows) <= COMPRESS_PRIOR_SPREAD => c,
+                _ => &rows,
+            };
+            for (h, var) in fused {
                 scalar_update_upper(&mut p, dim, h, *var, &mut ph);
             }
             // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
@@ -976,8 +992,13 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
             *out += x * v;
         }
     }
-    let s: f64 = h.iter().map(|&(c, v)| ph[c] * v).sum::<f64>() + var;
+    let hph: f64 = h.iter().map(|&(c, v)| ph[c] * v).sum();
+    let s = hph + var;
     if s <= 0.0 || !s.is_finite() {
+        return;
+    }
+    if hph > JOSEPH_SCALAR_SPREAD * var {
+        joseph_scalar_upper(p, dim, h, var, ph, s);
         return;
     }
     for r in 0..dim {
@@ -992,7 +1013,65 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
     }
 }
 
-/// Replaces measurement rows by at most 2 n equivalent ones when there are more: the local
+/// The scalar update of [`scalar_update_upper`] in the Joseph form
+/// `(I - k h^T) P (I - k h^T)^T + var k k^T`, k = P h / s, on the upper triangle; `ph` holds P h.
+/// Used when the prior variance along h exceeds `var` by more than [`JOSEPH_SCALAR_SPREAD`]: the
+/// short form `P - P h h^T P / s` then computes the posterior variance along h, about `var`, as
+/// the difference of two numbers near h^T P h, and loses it (to 0 or a negative number) when the
+/// spread approaches 1 / epsilon. Here the rounding errors of `B = P - P h k^T` along h are
+/// removed again by the second factor (first-order insensitivity), and `var k k^T` carries the
+/// posterior along h.
+fn joseph_scalar_upper(
+    p: &mut [f64],
+    dim: usize,
+    h: &[(usize, f64)],
+    var: f64,
+    ph: &[f64],
+    s: f64,
+) {
+    let k: Vec<f64> = ph.iter().map(|x| x / s).collect();
+    // c = h^T B, B_cj = P_cj - ph_c k_j, with P_cj read from the upper triangle.
+    let upper = |p: &[f64], i: usize, j: usize| {
+        if i <= j {
+            p[i * dim + j]
+        } else {
+            p[j * dim + i]
+        }
+    };
+    let c: Vec<f64> = (0..dim)
+        .map(|j| {
+            h.iter()
+                .map(|&(r, v)| v * (upper(p, r, j) - ph[r] * k[j]))
+                .sum()
+        })
+        .collect();
+    for i in 0..dim {
+        for j in i..dim {
+            let b = p[i * dim + j] - ph[i] * k[j];
+            p[i * dim + j] = b - k[i] * c[j] + var * k[i] * k[j];
+        }
+    }
+}
+
+/// One scalar measurement row: sparse Jacobian entries (filter state index, value) and the
+/// noise variance.
+type Row = (Vec<(usize, f64)>, f64);
+
+/// The largest h^T P h / var over `rows` (P symmetric, read from its upper triangle): how many
+/// times the prior along a measured direction exceeds the measurement's variance.
+fn prior_spread(p: &[f64], dim: usize, rows: &[Row]) -> f64 {
+    rows.iter().fold(0.0f64, |m, (h, var)| {
+        let mut x = 0.0;
+        for &(a, va) in h {
+            for &(b, vb) in h {
+                x += va * vb * p[a.min(b) * dim + a.max(b)];
+            }
+        }
+        worst(m, x / var)
+    })
+}
+
+/// At most 2 n rows equivalent to `rows` when there are more (else `None`): the local
 /// update depends on the rows only through the information J = H^T R^-1 H, which lives on the
 /// 2 n position states of the n members. With J = V diag(l) V^T, the rows sqrt(l_i) v_i^T of
 /// unit variance carry the same information (directions with l_i below 1e-14 of the largest
@@ -1002,10 +1081,10 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
 /// compressed only when their information scales |h|^2 / var lie within
 /// [`COMPRESS_SCALE_SPREAD`] of each other; otherwise they are kept and fused one by one
 /// (a UWB variance of 1e-15 beside a GNSS one of 1 m^2 would lose the GNSS information).
-fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
+fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
     let npos = 2 * members;
     if rows.len() <= npos {
-        return;
+        return None;
     }
     let (lo, hi) = rows
         .iter()
@@ -1014,7 +1093,7 @@ fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
             (lo.min(scale), hi.max(scale))
         });
     if hi.is_nan() || hi > COMPRESS_SCALE_SPREAD * lo {
-        return;
+        return None;
     }
     // Position state of filter state index s: 6 u + 0 -> 2 u, 6 u + 3 -> 2 u + 1.
     let slot = |state: usize| 2 * (state / 6) + usize::from(state % 6 == 3);
@@ -1029,7 +1108,7 @@ fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
     let eig = j.symmetric_eigen();
     let largest = eig.eigenvalues.iter().fold(0.0f64, |m, &x| m.max(x));
     let state = |i: usize| 6 * (i / 2) + 3 * (i % 2);
-    rows.clear();
+    let mut out = Vec::with_capacity(npos);
     for (i, &l) in eig.eigenvalues.iter().enumerate() {
         if l <= 1e-14 * largest {
             continue;
@@ -1041,8 +1120,9 @@ fn compress_rows(rows: &mut Vec<(Vec<(usize, f64)>, f64)>, members: usize) {
                 (v != 0.0).then_some((state(r), v))
             })
             .collect();
-        rows.push((h, 1.0));
+        out.push((h, 1.0));
     }
+    Some(out)
 }
 
 /// Copies the upper triangle of P onto the lower one.

@@ -47,11 +47,16 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
             let (h, r) = stack(&filter.local, st, pos, &order[fi], &[]);
             local[fi] = if h.nrows() == 0 {
                 prior
+            } else if well_conditioned(&h, &prior, &r) {
+                joseph_update(&prior, &h, &r)
             } else {
-                let s = &h * &prior * h.transpose() + r;
-                let gain = &prior * h.transpose() * inverse(&s);
-                let post = &prior - &gain * &h * &prior;
-                (&post + post.transpose()) * 0.5
+                // The rows' noises are independent: fusing them one at a time is the same
+                // update, and keeps each S a well-defined scalar (docs/model.md, "Precision").
+                (0..h.nrows()).fold(prior, |p, row| {
+                    let hr = h.rows(row, 1).into_owned();
+                    let rr = r.view((row, row), (1, 1)).into_owned();
+                    joseph_update(&p, &hr, &rr)
+                })
             };
         }
         // 3. Interaction updates from the other filters' local posteriors.
@@ -81,14 +86,8 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
                     p_for.view_mut((6 * a, 6 * b), (6, 6)).copy_from(&blk);
                 }
             }
-            let pl = &local[fi];
             let noise = &h_for * &p_for * h_for.transpose() + r;
-            let s = &h_own * pl * h_own.transpose() + &noise;
-            let gain = pl * h_own.transpose() * inverse(&s);
-            let ikh = DMatrix::identity(own_dim, own_dim) - &gain * &h_own;
-            // The Joseph form of P - P H^T S^-1 H P (see docs/model.md for why).
-            let post = &ikh * pl * ikh.transpose() + &gain * &noise * gain.transpose();
-            full[fi] = (&post + post.transpose()) * 0.5;
+            full[fi] = joseph_update(&local[fi], &h_own, &noise);
         }
         history.push(
             (0..n)
@@ -107,17 +106,59 @@ fn slot(members: &[usize], uav: usize) -> usize {
     members.iter().position(|&m| m == uav).unwrap_or(0)
 }
 
-/// S^-1; zero (no update) when S is singular through rounding, NaN when S is not a number.
-fn inverse(s: &DMatrix<f64>) -> DMatrix<f64> {
-    let n = s.nrows();
+/// The update P+ = P - P H^T S^-1 H P with S = H P H^T + N, computed in the Joseph form
+/// `(I - K H) P (I - K H)^T + K N K^T`, K = P H^T S^-1, with K from a Cholesky solve (no
+/// explicit inverse), symmetrised. Both are for precision (docs/model.md, "Precision"): the
+/// Joseph form is first-order insensitive to errors in K and keeps the variance along a
+/// measured direction when the prior exceeds the measurement variance by more than float64
+/// resolves (the short form then gives 0 or a negative number). No update when S is singular
+/// through rounding; NaN when S is not a number.
+fn joseph_update(p: &DMatrix<f64>, h: &DMatrix<f64>, noise: &DMatrix<f64>) -> DMatrix<f64> {
+    let dim = p.nrows();
+    let hp = h * p;
+    let s = &hp * h.transpose() + noise;
+    let Some(kt) = solve(&s, &hp) else {
+        return if s.iter().all(|x| x.is_finite()) {
+            p.clone()
+        } else {
+            DMatrix::from_element(dim, dim, f64::NAN)
+        };
+    };
+    let gain = kt.transpose();
+    let ikh = DMatrix::identity(dim, dim) - &gain * h;
+    let post = &ikh * p * ikh.transpose() + &gain * noise * &kt;
+    (&post + post.transpose()) * 0.5
+}
+
+/// Whether S = H P H^T + R of a stacked local update is well enough conditioned for one
+/// stacked solve: the squared spread of its Cholesky pivots (a lower estimate of its condition
+/// number) below [`STACKED_CONDITION`].
+fn well_conditioned(h: &DMatrix<f64>, p: &DMatrix<f64>, r: &DMatrix<f64>) -> bool {
+    let s = h * p * h.transpose() + r;
+    let Some(c) = s.cholesky() else {
+        return false;
+    };
+    let l = c.l();
+    let pivots = (0..l.nrows()).map(|i| l[(i, i)]);
+    let (lo, hi) = pivots.fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    });
+    (hi / lo).powi(2) < STACKED_CONDITION
+}
+
+/// Condition of S above which the local update fuses its rows one at a time.
+const STACKED_CONDITION: f64 = 1e8;
+
+/// S^-1 B by a Cholesky solve (an LU solve when rounding made S indefinite); `None` when S is
+/// singular or not a number (the caller then skips the update, or gives NaN).
+fn solve(s: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if s.iter().any(|x| !x.is_finite()) {
-        return DMatrix::from_element(n, n, f64::NAN);
+        return None;
     }
-    s.clone()
-        .cholesky()
-        .map(|c| c.inverse())
-        .or_else(|| s.clone().try_inverse())
-        .unwrap_or_else(|| DMatrix::zeros(n, n))
+    if let Some(c) = s.clone().cholesky() {
+        return Some(c.solve(b));
+    }
+    s.clone().lu().solve(b)
 }
 
 /// Stacks the Jacobian rows of measurements `idx` over the states of `own` then `foreign`.

@@ -60,6 +60,8 @@ pub const STATE_RANGE: Range = Range::new(-1e7, 1e7);
 pub const HEADING_RANGE: Range = Range::new(-1e3, 1e3);
 /// Every cost entry.
 pub const COST_RANGE: Range = Range::new(0.0, 1e12);
+/// The largest accepted precision spread (see [`precision_spread`]).
+pub const PRECISION_SPREAD_LIMIT: f64 = 1e13;
 /// Names longer than this many characters are accepted with a warning.
 pub const LONG_NAME: usize = 64;
 
@@ -622,6 +624,7 @@ impl RawScenario {
                 .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
         )?;
         let sensors = self.sensors.validate(site, warnings)?;
+        precision_spread_within_limit(site, &self, &dynamics, &agents, &sensors)?;
         if self.baseline.is_empty() {
             return Err(site.nowhere("baseline", "at least one [[baseline]] is required"));
         }
@@ -653,6 +656,112 @@ impl RawScenario {
             optimizer,
         })
     }
+}
+
+/// The precision spread of a scenario: `max(initial_variance * max(1, dt^4), q dt^4) / r_min`,
+/// with `initial_variance` the largest agent's, q = `accel_noise` and r_min the smallest
+/// measurement variance (the top level of the most accurate sensor type). A measurement with
+/// variance r_min brings the variance of a position, velocity or acceleration down, within a
+/// few epochs, from its prior (about `initial_variance`, or the `q dt^4` the process noise adds
+/// to a position per epoch) to about `r_min`, `r_min / dt^2` or `r_min / dt^4`; the covariance
+/// analysis computes that fall as a difference of numbers near the prior, and float64 loses it
+/// (to a negative variance) when the spread nears 1e15. Scenarios above
+/// [`PRECISION_SPREAD_LIMIT`] are refused (docs/model.md, "Precision").
+pub fn precision_spread(
+    initial_variance: f64,
+    dynamics: &Dynamics,
+    sensors: &SensorCatalogue,
+) -> f64 {
+    let (from_prior, from_noise) = spread_terms(initial_variance, dynamics, sensors);
+    from_prior.max(from_noise)
+}
+
+/// The two terms of [`precision_spread`]: from the initial variance, from the process noise.
+fn spread_terms(
+    initial_variance: f64,
+    dynamics: &Dynamics,
+    sensors: &SensorCatalogue,
+) -> (f64, f64) {
+    let dt4 = dynamics.dt.powi(4);
+    let r_min = smallest_measurement_variance(sensors).1;
+    (
+        initial_variance * dt4.max(1.0) / r_min,
+        dynamics.accel_noise * dt4 / r_min,
+    )
+}
+
+/// The sensor type whose top level has the smallest variance, and that variance.
+fn smallest_measurement_variance(sensors: &SensorCatalogue) -> (SensorKind, f64) {
+    SensorKind::ALL
+        .into_iter()
+        .map(|k| {
+            let t = sensors.get(k);
+            (k, t.variance(t.max_level()))
+        })
+        .fold((SensorKind::Gnss, f64::INFINITY), |a, b| {
+            if b.1 < a.1 { b } else { a }
+        })
+}
+
+/// Refuses a scenario whose precision spread exceeds [`PRECISION_SPREAD_LIMIT`], naming the key
+/// of its larger term (the agent with the largest initial variance, or `dynamics.accel_noise`)
+/// and the keys it is weighed against.
+fn precision_spread_within_limit(
+    site: &ErrorSite,
+    raw: &RawScenario,
+    dynamics: &Dynamics,
+    agents: &[Agent],
+    sensors: &SensorCatalogue,
+) -> Result<(), FileError> {
+    // The first agent with the largest initial variance.
+    let Some((i, agent)) = agents.iter().enumerate().reduce(|best, x| {
+        if x.1.initial_variance > best.1.initial_variance {
+            x
+        } else {
+            best
+        }
+    }) else {
+        return Ok(());
+    };
+    let (from_prior, from_noise) = spread_terms(agent.initial_variance, dynamics, sensors);
+    let spread = from_prior.max(from_noise);
+    if spread <= PRECISION_SPREAD_LIMIT {
+        return Ok(());
+    }
+    let (kind, r_min) = smallest_measurement_variance(sensors);
+    let t = sensors.get(kind);
+    let (key, span, what, formula) = if from_prior >= from_noise {
+        (
+            format!("agent[{}].initial_variance", i + 1),
+            raw.agent[i].get_ref().initial_variance.span(),
+            text::number(agent.initial_variance),
+            "initial_variance * max(1, dt^4)",
+        )
+    } else {
+        (
+            "dynamics.accel_noise".to_string(),
+            raw.dynamics.accel_noise.span(),
+            text::number(dynamics.accel_noise),
+            "accel_noise * dt^4",
+        )
+    };
+    Err(site.at(
+        key,
+        span,
+        format!(
+            "{what} with dynamics.dt = {} and sensors.{}.reference_variance = {} ({} at level {}) \
+             is beyond what the covariance analysis resolves in float64: {formula} / smallest \
+             measurement variance is {}, at most {} is accepted (docs/spec.md §1; \
+             docs/model.md, \"Precision\"); lower it or dt, or raise the reference_variance",
+            text::number(dynamics.dt),
+            kind.key(),
+            text::number(t.reference_variance),
+            format!("{r_min:.2e}"),
+            t.max_level(),
+            format!("{spread:.1e}"),
+            text::number(PRECISION_SPREAD_LIMIT),
+        ),
+    ))
 }
 
 impl RawDynamics {
