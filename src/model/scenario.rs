@@ -749,16 +749,15 @@ fn precision_spread_within_limit(
         key,
         span,
         format!(
-            "{what} with dynamics.dt = {} and sensors.{}.reference_variance = {} ({} at level {}) \
-             is beyond what the covariance analysis resolves in float64: {formula} / smallest \
-             measurement variance is {}, at most {} is accepted (docs/spec.md §1; \
-             docs/model.md, \"Precision\"); lower it or dt, or raise the reference_variance",
+            "{what} with dynamics.dt = {} and sensors.{}.reference_variance = {} ({r_min:.2e} \
+             at level {}) is beyond what the covariance analysis resolves in float64: {formula} \
+             / smallest measurement variance is {spread:.1e}, at most {} is accepted \
+             (docs/spec.md §1; docs/model.md, \"Precision\"); lower it or dt, or raise the \
+             reference_variance",
             text::number(dynamics.dt),
             kind.key(),
             text::number(t.reference_variance),
-            format!("{r_min:.2e}"),
             t.max_level(),
-            format!("{spread:.1e}"),
             text::number(PRECISION_SPREAD_LIMIT),
         ),
     ))
