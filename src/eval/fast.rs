@@ -488,6 +488,8 @@ impl Evaluator {
         let mut previous = p.clone();
         let mut rows: Vec<Row> = Vec::new();
         let mut packed: Option<Vec<Row>> = None;
+        // The largest |h|_1^2 / var of the rows.
+        let mut l1_scale = 0.0;
         let mut ph = vec![0.0; dim];
         let window = horizon + 1 - settle;
         let mut mats = Vec::with_capacity(if keep_window {
@@ -518,12 +520,22 @@ impl Evaluator {
                     }
                 }
                 packed = compress_rows(&rows, order.len());
+                l1_scale = rows.iter().fold(0.0f64, |m, (h, var)| {
+                    let l1: f64 = h.iter().map(|&(_, v)| v.abs()).sum();
+                    worst(m, l1 * l1 / var)
+                });
             }
             // The compressed rows mix the states of every member; they are used only while the
             // prior along every measured direction stays within COMPRESS_PRIOR_SPREAD of the
-            // measurement variance (docs/model.md, "Precision").
+            // measurement variance (docs/model.md, "Precision"). h^T P h <= |h|_1^2 max_i P_ii
+            // settles it in O(dim) at most epochs.
             let fused = match &packed {
-                Some(c) if prior_spread(&p, dim, &rows) <= COMPRESS_PRIOR_SPREAD => c,
+                Some(c)
+                    if l1_scale * max_diagonal(&p, dim) <= COMPRESS_PRIOR_SPREAD
+                        || prior_spread(&p, dim, &rows) <= COMPRESS_PRIOR_SPREAD =>
+                {
+                    c
+                }
                 _ => &rows,
             };
             for (h, var) in fused {
@@ -1056,6 +1068,11 @@ fn joseph_scalar_upper(
 /// One scalar measurement row: sparse Jacobian entries (filter state index, value) and the
 /// noise variance.
 type Row = (Vec<(usize, f64)>, f64);
+
+/// The largest diagonal entry of P (NaN when one is NaN).
+fn max_diagonal(p: &[f64], dim: usize) -> f64 {
+    (0..dim).fold(0.0f64, |m, i| worst(m, p[i * dim + i]))
+}
 
 /// The largest h^T P h / var over `rows` (P symmetric, read from its upper triangle): how many
 /// times the prior along a measured direction exceeds the measurement's variance.
