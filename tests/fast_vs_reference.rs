@@ -114,3 +114,39 @@ fn rigid_twelve_uav_grid() {
 fn twenty_uavs_in_two_drifting_groups() {
     compare(&shortened(load("scenarios/split-20uav.toml"), 12, 6), 4, 20);
 }
+
+#[test]
+fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
+    // A paper design with UAV 2 unobservable (covariance ~1e11 m^2) and 1.8e-5 rad^2 bearings:
+    // at epochs 196, 198 and 200 the Cholesky of the interaction S fails through rounding. The
+    // fast path then skipped the update (ratio 1.02e12) while the reference inverted S (6.1e11);
+    // both now use S's pseudo-inverse with the Joseph form and agree.
+    let mut s = Scenario::paper();
+    let mut rng = common::rng(6261022422866092078);
+    let d = common::random_design(&s, &mut rng, 0.5647044866445825);
+    s.sensors.vision.reference_variance = 1.8063791648869095e-5;
+    for a in &mut s.agents {
+        a.initial_variance = 5.73533825899634e6;
+    }
+    s.dynamics.settle_steps = 196;
+    let (fast, slow) = (Evaluator::new(&s).evaluate(&d), evaluate_reference(&s, &d));
+    // Baseline 1 (cruise) is the one traced. (Baseline 2 of this design is ill-conditioned in
+    // another way, and its ratios agree to 3e-5 only: docs/model.md, "Precision".)
+    for (f, r) in fast.baselines.iter().zip(&slow.baselines).take(1) {
+        for (x, y) in f.uav_ratio.iter().zip(&r.uav_ratio) {
+            assert!(
+                common::rel(*x, *y) < 1e-9,
+                "{:?} vs {:?}",
+                f.uav_ratio,
+                r.uav_ratio
+            );
+        }
+        // The variances beside the unobservable UAV agree to about 1e-8 only (ill-conditioned
+        // in float64; docs/model.md, "Precision"); before the fix they differed by 70 %.
+        for (vf, vr) in f.worst_variance.iter().zip(&r.worst_variance) {
+            for (x, y) in vf.iter().zip(vr) {
+                assert!(common::rel(*x, *y) < 1e-7, "{vf:?} vs {vr:?}");
+            }
+        }
+    }
+}

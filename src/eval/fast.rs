@@ -697,31 +697,43 @@ impl InteractionPlan {
             }
         }
         // S = L L^T, then Y = L^-1 (PH^T)^T.
-        let Some(pivot_spread) = cholesky(&w.s_mat, m, &mut w.chol) else {
-            // As the reference: no update when S is not positive definite through rounding,
-            // and a NaN covariance when S is not a number (it then fails every requirement).
-            if w.s_mat.iter().any(|x| !x.is_finite()) {
-                w.out.fill(f64::NAN);
-            }
-            return;
-        };
-        w.kt.clear();
-        w.kt.extend_from_slice(&w.pht);
-        forward_substitute(&w.chol, m, &mut w.kt, dim);
-        if pivot_spread < JOSEPH_PIVOT_SPREAD {
-            // S is well conditioned: the short form P - Y^T Y is accurate to rounding (upper
-            // triangle, then mirrored).
-            for i in 0..dim {
-                for j in i..dim {
-                    let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.kt[q * dim + j]).sum();
-                    w.out[i * dim + j] -= x;
-                }
-            }
-            mirror_upper(&mut w.out, dim);
+        if w.s_mat.iter().any(|x| !x.is_finite()) {
+            // S is not a number: a NaN covariance, which fails every requirement.
+            w.out.fill(f64::NAN);
             return;
         }
-        // K^T = L^-T Y = S^-1 (PH^T)^T: row q = gain column q.
-        back_substitute(&w.chol, m, &mut w.kt, dim);
+        if let Some(pivot_spread) = cholesky(&w.s_mat, m, &mut w.chol) {
+            w.kt.clear();
+            w.kt.extend_from_slice(&w.pht);
+            forward_substitute(&w.chol, m, &mut w.kt, dim);
+            // How many times the prior along each measured direction exceeds its noise: the
+            // short form loses the posterior along it as the scalar local update does
+            // (JOSEPH_SCALAR_SPREAD).
+            let own_spread = (0..m).fold(0.0f64, |x, q| {
+                let n = w.noise[q * m + q];
+                worst(x, (w.s_mat[q * m + q] - n) / n)
+            });
+            if pivot_spread < JOSEPH_PIVOT_SPREAD && own_spread <= JOSEPH_SCALAR_SPREAD {
+                // S is well conditioned and no direction is measured far below its prior: the
+                // short form P - Y^T Y is accurate to rounding (upper triangle, then mirrored).
+                for i in 0..dim {
+                    for j in i..dim {
+                        let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.kt[q * dim + j]).sum();
+                        w.out[i * dim + j] -= x;
+                    }
+                }
+                mirror_upper(&mut w.out, dim);
+                return;
+            }
+            // K^T = L^-T Y = S^-1 (PH^T)^T: row q = gain column q.
+            back_substitute(&w.chol, m, &mut w.kt, dim);
+        } else {
+            // S is not positive definite through rounding (rows nearly dependent, beside a
+            // prior far above their noise): K^T = S^+ (PH^T)^T with the pseudo-inverse, as the
+            // reference does; the Joseph form below keeps the posterior positive semi-definite
+            // for any gain.
+            pseudo_solve(&w.s_mat, m, &w.pht, dim, &mut w.kt);
+        }
         // A = P - K (PH^T)^T, kept in `out`: the short form.
         for i in 0..dim {
             for j in 0..dim {
@@ -752,6 +764,27 @@ impl InteractionPlan {
             }
         }
         symmetrize(&mut w.out, dim);
+    }
+}
+
+/// X = S^+ B for a symmetric m x m S (row-major) and B given as m rows of length `width`, with
+/// the pseudo-inverse of [`crate::eval::pseudo_inverse`].
+fn pseudo_solve(s: &[f64], m: usize, b: &[f64], width: usize, x: &mut Vec<f64>) {
+    let inv = crate::eval::pseudo_inverse(&nalgebra::DMatrix::from_row_slice(m, m, s));
+    x.clear();
+    x.resize(m * width, 0.0);
+    for q in 0..m {
+        for t in 0..m {
+            let f = inv[(q, t)];
+            if f != 0.0 {
+                for (xi, bi) in x[q * width..(q + 1) * width]
+                    .iter_mut()
+                    .zip(&b[t * width..(t + 1) * width])
+                {
+                    *xi += f * bi;
+                }
+            }
+        }
     }
 }
 

@@ -138,6 +138,26 @@ pub fn loewner_ratio(m: &Matrix6<f64>) -> f64 {
     worst(lambda, diagonal)
 }
 
+/// The pseudo-inverse of a symmetric S that rounding left not positive definite: with
+/// S = V diag(l) V^T, the sum of v v^T / l over the eigenvalues l above `m * epsilon` times the
+/// largest (the others are rounding, and their directions carry no information that float64
+/// resolves). Both analysis paths use it for the interaction update when the Cholesky of S
+/// fails, so that they agree.
+pub fn pseudo_inverse(s: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+    let m = s.nrows();
+    let eig = s.clone().symmetric_eigen();
+    let largest = eig.eigenvalues.iter().fold(0.0f64, |a, &l| a.max(l));
+    let tol = m as f64 * f64::EPSILON * largest;
+    let mut out = nalgebra::DMatrix::zeros(m, m);
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l > tol {
+            let v = eig.eigenvectors.column(i);
+            out += v * v.transpose() / l;
+        }
+    }
+    out
+}
+
 /// Evaluates a design with the plain reference analysis (slow; for tests and checks).
 pub fn evaluate_reference(scenario: &Scenario, design: &Design) -> Evaluation {
     let settle = scenario.dynamics.settle_steps;

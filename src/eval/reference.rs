@@ -111,18 +111,13 @@ fn slot(members: &[usize], uav: usize) -> usize {
 /// explicit inverse), symmetrised. Both are for precision (docs/model.md, "Precision"): the
 /// Joseph form is first-order insensitive to errors in K and keeps the variance along a
 /// measured direction when the prior exceeds the measurement variance by more than float64
-/// resolves (the short form then gives 0 or a negative number). No update when S is singular
-/// through rounding; NaN when S is not a number.
+/// resolves (the short form then gives 0 or a negative number). NaN when S is not a number.
 fn joseph_update(p: &DMatrix<f64>, h: &DMatrix<f64>, noise: &DMatrix<f64>) -> DMatrix<f64> {
     let dim = p.nrows();
     let hp = h * p;
     let s = &hp * h.transpose() + noise;
     let Some(kt) = solve(&s, &hp) else {
-        return if s.iter().all(|x| x.is_finite()) {
-            p.clone()
-        } else {
-            DMatrix::from_element(dim, dim, f64::NAN)
-        };
+        return DMatrix::from_element(dim, dim, f64::NAN);
     };
     let gain = kt.transpose();
     let ikh = DMatrix::identity(dim, dim) - &gain * h;
@@ -149,16 +144,17 @@ fn well_conditioned(h: &DMatrix<f64>, p: &DMatrix<f64>, r: &DMatrix<f64>) -> boo
 /// Condition of S above which the local update fuses its rows one at a time.
 const STACKED_CONDITION: f64 = 1e8;
 
-/// S^-1 B by a Cholesky solve (an LU solve when rounding made S indefinite); `None` when S is
-/// singular or not a number (the caller then skips the update, or gives NaN).
+/// S^-1 B by a Cholesky solve (with the pseudo-inverse of [`super::pseudo_inverse`] when
+/// rounding left S not positive definite); `None` when S is not a number (the caller then
+/// gives NaN).
 fn solve(s: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     if s.iter().any(|x| !x.is_finite()) {
         return None;
     }
-    if let Some(c) = s.clone().cholesky() {
-        return Some(c.solve(b));
+    match s.clone().cholesky() {
+        Some(c) => Some(c.solve(b)),
+        None => Some(super::pseudo_inverse(s) * b),
     }
-    s.clone().lu().solve(b)
 }
 
 /// Stacks the Jacobian rows of measurements `idx` over the states of `own` then `foreign`.
