@@ -1248,12 +1248,44 @@ mod tests {
                 "agent[1].heading",
             ),
         ] {
-            assert!(
-                Scenario::from_toml_str(&with(from, ok), "s").is_ok(),
-                "{ok}"
-            );
-            assert_eq!(err(&with(from, bad)).key, key);
+            // Coarse sensors, so that the precision spread (tested below) admits the extremes.
+            let roomy = |t: String| {
+                t.replace("reference_variance = 1.0 ", "reference_variance = 1e3 ")
+                    .replace("reference_variance = 0.05 ", "reference_variance = 1e3 ")
+                    .replace("reference_variance = 0.001 ", "reference_variance = 1e3 ")
+            };
+            let text = roomy(with(from, ok));
+            assert!(Scenario::from_toml_str(&text, "s").is_ok(), "{ok}");
+            assert_eq!(err(&roomy(with(from, bad))).key, key);
         }
+    }
+
+    #[test]
+    fn the_precision_spread_is_bounded_and_its_bound_included() {
+        // Paper: r_min = 0.001 / 3 (vision, level 3), dt = 0.1, q = 0.01. The prior term
+        // P0 / r_min reaches 1e13 exactly at P0 = 1e13 * 0.001 / 3.
+        let p0 = 1e13 * (0.001 / 3.0);
+        let at = with(
+            "initial_variance = 5.0",
+            &format!("initial_variance = {p0:e}"),
+        );
+        let s = Scenario::from_toml_str(&at, "s").unwrap();
+        let spread = precision_spread(p0, &s.dynamics, &s.sensors);
+        assert!(
+            (spread / PRECISION_SPREAD_LIMIT - 1.0).abs() < 1e-12,
+            "{spread:e}"
+        );
+        let above = with(
+            "initial_variance = 5.0",
+            &format!("initial_variance = {:e}", p0 * 1.01),
+        );
+        assert_eq!(err(&above).key, "agent[1].initial_variance");
+        // The noise term q dt^4 / r_min: dt = 100, q = 1e3 gives 3e14.
+        let noisy =
+            with("dt = 0.1", "dt = 100").replacen("accel_noise = 0.01", "accel_noise = 1e3", 1);
+        let e = err(&noisy);
+        assert_eq!(e.key, "dynamics.accel_noise");
+        assert!(e.position.is_some());
     }
 
     #[test]
