@@ -459,6 +459,7 @@ fn a_nearly_perfect_uwb_never_loses_the_gnss_information() {
 fn shipped_scenarios_load_and_have_feasible_designs() {
     for path in [
         "scenarios/paper-3uav.toml",
+        "scenarios/square-4uav.toml",
         "scenarios/wedge-5uav.toml",
         "scenarios/relay-6uav.toml",
         "scenarios/grid-12uav.toml",

@@ -93,6 +93,11 @@ fn non_rigid_wedge_with_per_state_and_diagonal_requirements() {
 }
 
 #[test]
+fn four_uav_square_with_three_baselines() {
+    compare(&load("scenarios/square-4uav.toml"), 16, 4);
+}
+
+#[test]
 fn six_uavs_with_five_sensor_levels() {
     compare(&load("scenarios/relay-6uav.toml"), 8, 5);
 }

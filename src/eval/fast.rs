@@ -9,12 +9,12 @@
 //!
 //! Tests compare it with the reference on random designs and scenarios.
 
+use super::cache::BoundedCache;
 use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
 use nalgebra::Matrix6;
-use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
@@ -25,10 +25,12 @@ const JOSEPH_PIVOT_SPREAD: f64 = 1e4;
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
-/// Cache bounds: stored f64 of local recursions, and baseline results.
-const LOCAL_CACHE_DOUBLES: usize = 8 << 20;
-const BASELINE_CACHE_ENTRIES: usize = 1 << 18;
-const INTERACTION_CACHE_ENTRIES: usize = 1 << 18;
+/// Cache bounds in bytes (per evaluator, so per thread): local recursions, baseline results
+/// and interaction results. Keys are exact and grow with the swarm (a 12-UAV baseline's key is
+/// about 5 KB), so the bounds are on bytes, not entries.
+const LOCAL_CACHE_BYTES: usize = 64 << 20;
+const BASELINE_CACHE_BYTES: usize = 24 << 20;
+const INTERACTION_CACHE_BYTES: usize = 24 << 20;
 
 /// One filter's local posteriors over the settle window.
 #[derive(Debug)]
@@ -78,11 +80,10 @@ pub struct Evaluator {
     f3: [[f64; 3]; 3],
     q3: [[f64; 3]; 3],
     rigid: Vec<bool>,
-    local_cache: HashMap<Vec<u64>, Arc<LocalRun>>,
-    local_doubles: usize,
-    baseline_cache: HashMap<Vec<u64>, BaselineEvaluation>,
+    local_cache: BoundedCache<Arc<LocalRun>>,
+    baseline_cache: BoundedCache<BaselineEvaluation>,
     /// Window maxima of filters with interaction, by everything they depend on.
-    interaction_cache: HashMap<Vec<u64>, Vec<WindowMax>>,
+    interaction_cache: BoundedCache<Vec<WindowMax>>,
     stats: EvaluatorStats,
 }
 
@@ -103,10 +104,9 @@ impl Evaluator {
             q3: process_noise(scenario.dynamics.dt, scenario.dynamics.accel_noise),
             rigid,
             scenario: scenario.clone(),
-            local_cache: HashMap::new(),
-            local_doubles: 0,
-            baseline_cache: HashMap::new(),
-            interaction_cache: HashMap::new(),
+            local_cache: BoundedCache::new(LOCAL_CACHE_BYTES),
+            baseline_cache: BoundedCache::new(BASELINE_CACHE_BYTES),
+            interaction_cache: BoundedCache::new(INTERACTION_CACHE_BYTES),
             stats: EvaluatorStats::default(),
         }
     }
@@ -119,7 +119,6 @@ impl Evaluator {
     /// Forgets every cached filter recursion and baseline result.
     pub fn clear_caches(&mut self) {
         self.local_cache.clear();
-        self.local_doubles = 0;
         self.baseline_cache.clear();
         self.interaction_cache.clear();
     }
@@ -250,10 +249,10 @@ impl Evaluator {
         self.stats.baseline_misses += 1;
         let (result, complete) = self.analyse(b, st, stop_early);
         if complete {
-            if self.baseline_cache.len() >= BASELINE_CACHE_ENTRIES {
-                self.baseline_cache.clear();
-            }
-            self.baseline_cache.insert(key, result.clone());
+            let bytes = std::mem::size_of::<BaselineEvaluation>()
+                + result.uav_ratio.len() * std::mem::size_of::<f64>()
+                + result.worst_variance.len() * std::mem::size_of::<[f64; 6]>();
+            self.baseline_cache.insert(key, result.clone(), bytes);
         }
         (result, complete)
     }
@@ -385,10 +384,8 @@ impl Evaluator {
                     if stopped {
                         complete = false;
                     } else {
-                        if self.interaction_cache.len() >= INTERACTION_CACHE_ENTRIES {
-                            self.interaction_cache.clear();
-                        }
-                        self.interaction_cache.insert(key, trackers.clone());
+                        let bytes = trackers.len() * std::mem::size_of::<WindowMax>();
+                        self.interaction_cache.insert(key, trackers.clone(), bytes);
                     }
                     trackers
                 }
@@ -446,13 +443,9 @@ impl Evaluator {
         }
         self.stats.local_misses += 1;
         let run = Arc::new(self.run_local(st, fi, keep_window));
-        let size = run.mats.len();
-        if self.local_doubles + size > LOCAL_CACHE_DOUBLES {
-            self.local_cache.clear();
-            self.local_doubles = 0;
-        }
-        self.local_doubles += size;
-        self.local_cache.insert(key, Arc::clone(&run));
+        let bytes = run.mats.len() * std::mem::size_of::<f64>()
+            + run.summaries.len() * (run.dim / 6) * std::mem::size_of::<WindowMax>();
+        self.local_cache.insert(key, Arc::clone(&run), bytes);
         run
     }
 

@@ -1,6 +1,7 @@
 //! Pure functions of (Scenario, Design): measurements and filters, the covariance analysis
 //! (local + interaction), the objectives and the architecture class. No I/O.
 
+pub mod cache;
 pub mod dynamics;
 pub mod fast;
 pub mod reference;
