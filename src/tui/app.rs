@@ -4,16 +4,18 @@ use super::editor::Editor;
 use super::export::{ExportPrompt, PromptOutcome};
 use super::front::{Numbering, TableFilter, knee};
 use super::keys::{Action, Direction, action_for, is_ctrl_c, typed_char};
+use super::validation::{FrontRun, FrontValidation, Verdicts};
 use crate::model::{Design, Scenario};
-use crate::simulate::SimulationReport;
+use crate::simulate::{DesignVerdict, SimulationReport};
 use crate::worker::{ArchiveMember, Command, RunState, Snapshot};
 use crossterm::event::{KeyCode, KeyEvent, KeyEventKind};
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
-/// Monte Carlo runs per baseline of the `m` simulation.
+/// Monte Carlo runs per baseline of the `m` simulation and of each design validated by `v`.
 pub const SIMULATION_RUNS: usize = 100;
-/// The seed of the `m` simulation.
+/// The seed of the `m` simulation and of `v`.
 pub const SIMULATION_SEED: u64 = 1;
 
 /// The three 2-D projections of the objective space: (x objective, y objective), indices into
@@ -184,6 +186,8 @@ pub struct SimulationSubject {
     pub design: Design,
     /// Its objectives (sensor cost, communication, computation), to label the result.
     pub objectives: [f64; 3],
+    /// The scenario it is simulated on (its verdict is remembered only while it is current).
+    pub scenario: Arc<Scenario>,
 }
 
 /// The Monte Carlo validation started with `m` (one at a time).
@@ -244,6 +248,20 @@ pub enum Effect {
         /// The scenario of the current snapshot.
         scenario: Arc<Scenario>,
     },
+    /// Validate `designs` on `scenario` one after the other on one background thread
+    /// ([`SIMULATION_RUNS`] runs, [`SIMULATION_SEED`]), reporting through
+    /// [`Event::FrontProgress`], [`Event::FrontVerdict`] and [`Event::FrontEnded`], all
+    /// carrying `generation`; stop early when `cancel` is set.
+    ValidateFront {
+        /// Tags the events of this validation.
+        generation: u64,
+        /// The designs to validate, in order.
+        designs: Vec<Design>,
+        /// The scenario of the current snapshot.
+        scenario: Arc<Scenario>,
+        /// Set by the explorer to stop the validation.
+        cancel: Arc<AtomicBool>,
+    },
     /// Leave the explorer.
     Quit,
 }
@@ -268,6 +286,31 @@ pub enum Event {
     SimulationDone(Box<SimulationReport>),
     /// The running simulation failed (a panic, or its thread ended without a report).
     SimulationFailed(String),
+    /// The front validation `generation` has flown `done` of its `total` runs.
+    FrontProgress {
+        /// The validation reporting.
+        generation: u64,
+        /// Runs done, over all its designs.
+        done: usize,
+        /// Runs in all.
+        total: usize,
+    },
+    /// The front validation `generation` has validated `design`.
+    FrontVerdict {
+        /// The validation reporting.
+        generation: u64,
+        /// The design validated.
+        design: Box<Design>,
+        /// Its verdict.
+        verdict: Box<DesignVerdict>,
+    },
+    /// The front validation `generation` ended: finished or cancelled (`None`), or failed.
+    FrontEnded {
+        /// The validation reporting.
+        generation: u64,
+        /// What went wrong (a panic, the thread vanished), if anything.
+        error: Option<String>,
+    },
 }
 
 /// The explorer's state.
@@ -326,6 +369,12 @@ pub struct App {
     pub topology_filter: Option<usize>,
     /// The archive file the explorer was opened on (`--archive`).
     pub opened: Option<PathBuf>,
+    /// The Monte Carlo verdicts on designs, for the current scenario (from `m` and `v`).
+    pub verdicts: Verdicts,
+    /// The background validation of the front (`v`).
+    pub front: FrontValidation,
+    /// The generation of the last front validation started.
+    front_generation: u64,
 }
 
 impl App {
@@ -360,7 +409,22 @@ impl App {
             topology_view: TopologyView::All,
             topology_filter: None,
             opened: None,
+            verdicts: Verdicts::default(),
+            front: FrontValidation::Idle,
+            front_generation: 0,
         }
+    }
+
+    /// The Monte Carlo verdict on archive member `k`, if it was validated.
+    pub fn verdict(&self, k: usize) -> Option<&DesignVerdict> {
+        self.archive
+            .get(k)
+            .and_then(|m| self.verdicts.get(&m.design))
+    }
+
+    /// Stops the background front validation, if one runs (on leaving the explorer).
+    pub fn stop_background(&mut self) {
+        self.front.stop();
     }
 
     /// The stable number of archive member `k`.
@@ -414,7 +478,43 @@ impl App {
                 Vec::new()
             }
             Event::SimulationDone(report) => {
+                if let Simulation::Running { subject, .. } = &self.simulation
+                    && (Arc::ptr_eq(&subject.scenario, &self.scenario)
+                        || *subject.scenario == *self.scenario)
+                {
+                    self.verdicts
+                        .insert(subject.design.clone(), DesignVerdict::from(&*report));
+                }
                 self.finish_simulation(|subject| Simulation::Done { subject, report });
+                Vec::new()
+            }
+            Event::FrontProgress {
+                generation,
+                done,
+                total,
+            } => {
+                if let FrontValidation::Running(r) = &mut self.front
+                    && r.generation == generation
+                {
+                    (r.done, r.total) = (done, total);
+                }
+                Vec::new()
+            }
+            Event::FrontVerdict {
+                generation,
+                design,
+                verdict,
+            } => {
+                if let FrontValidation::Running(r) = &mut self.front
+                    && r.generation == generation
+                {
+                    r.validated += 1;
+                    self.verdicts.insert(*design, *verdict);
+                }
+                Vec::new()
+            }
+            Event::FrontEnded { generation, error } => {
+                self.end_front(generation, error);
                 Vec::new()
             }
             Event::SimulationFailed(message) => {
@@ -464,6 +564,7 @@ impl App {
         let subject = SimulationSubject {
             objectives: member.evaluation.objectives(),
             design: member.design,
+            scenario: Arc::clone(&self.scenario),
         };
         let design = subject.design.clone();
         self.simulation = Simulation::Running {
@@ -477,9 +578,108 @@ impl App {
         }]
     }
 
+    /// `v`: validates, in the background, every design of the front without a verdict yet;
+    /// `v` while it runs cancels it (the verdicts that arrived are kept).
+    fn toggle_front_validation(&mut self) -> Vec<Effect> {
+        if let FrontValidation::Running(r) = &self.front {
+            let validated = r.validated;
+            self.front.stop();
+            self.message = Some((
+                format!(
+                    "front validation cancelled; the {validated} verdicts that arrived are kept"
+                ),
+                false,
+            ));
+            return Vec::new();
+        }
+        if self.archive.is_empty() {
+            self.message = Some(("nothing to validate yet".to_string(), true));
+            return Vec::new();
+        }
+        let designs: Vec<Design> = self
+            .archive
+            .iter()
+            .filter(|m| self.verdicts.get(&m.design).is_none())
+            .map(|m| m.design.clone())
+            .collect();
+        if designs.is_empty() {
+            self.message = Some((self.front_summary(), false));
+            return Vec::new();
+        }
+        self.front_generation += 1;
+        let cancel = Arc::new(AtomicBool::new(false));
+        self.front = FrontValidation::Running(FrontRun {
+            generation: self.front_generation,
+            designs: designs.len(),
+            validated: 0,
+            done: 0,
+            total: designs.len() * self.scenario.baselines.len() * SIMULATION_RUNS,
+            cancel: Arc::clone(&cancel),
+        });
+        self.message = Some((
+            format!(
+                "validating {} designs in the background ({SIMULATION_RUNS} runs each); v cancels",
+                designs.len()
+            ),
+            false,
+        ));
+        vec![Effect::ValidateFront {
+            generation: self.front_generation,
+            designs,
+            scenario: Arc::clone(&self.scenario),
+            cancel,
+        }]
+    }
+
+    /// How many designs of the archive meet their requirements in simulation, of those
+    /// validated.
+    pub fn front_summary(&self) -> String {
+        let known: Vec<&DesignVerdict> = (0..self.archive.len())
+            .filter_map(|k| self.verdict(k))
+            .collect();
+        let met = known.iter().filter(|v| v.requirement_met).count();
+        format!(
+            "Monte Carlo ({SIMULATION_RUNS} runs): {met} of {} validated designs meet their requirements in simulation ({} in the archive)",
+            known.len(),
+            self.archive.len()
+        )
+    }
+
+    /// The front validation `generation` ended (events of a cancelled one are ignored).
+    fn end_front(&mut self, generation: u64, error: Option<String>) {
+        let Some(r) = self.front.running() else {
+            return;
+        };
+        if r.generation != generation {
+            return;
+        }
+        let complete = r.validated == r.designs;
+        self.front = FrontValidation::Idle;
+        self.message = Some(match error {
+            Some(e) => (format!("front validation failed: {e}"), true),
+            None if complete => (self.front_summary(), false),
+            None => (
+                "front validation ended early; the verdicts that arrived are kept".to_string(),
+                false,
+            ),
+        });
+    }
+
     fn apply_snapshot(&mut self, s: Snapshot) {
         let previous = self.selected_member().cloned();
         let previous_number = self.selected.map(|k| self.number(k));
+        if !Arc::ptr_eq(&self.scenario, &s.scenario) && *self.scenario != *s.scenario {
+            // Edited requirements or weights: the verdicts were for the old scenario.
+            let stopped = self.front.stop();
+            if stopped || !self.verdicts.is_empty() {
+                self.message = Some((
+                    "the scenario changed: Monte Carlo verdicts dropped (v validates again)"
+                        .to_string(),
+                    false,
+                ));
+            }
+            self.verdicts.clear();
+        }
         self.scenario = Arc::clone(&s.scenario);
         if !Arc::ptr_eq(&self.archive, &s.archive) {
             self.archive = Arc::clone(&s.archive);
@@ -768,6 +968,7 @@ impl App {
                 self.scroll = 0;
                 return self.start_simulation();
             }
+            Action::ValidateFront => return self.toggle_front_validation(),
             Action::Projection(p) => self.projection = p.min(PROJECTIONS.len() - 1),
             Action::Move(d) => self.move_selection(d),
             Action::NextRow => self.step_row(1),
@@ -996,8 +1197,9 @@ impl App {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::tui::testdata::{archive, simulation_report, snapshot};
+    use crate::tui::testdata::{archive, simulation_report, snapshot, verdict};
     use crossterm::event::KeyModifiers;
+    use std::sync::atomic::Ordering;
 
     pub(crate) fn press(c: KeyCode) -> Event {
         Event::Key(KeyEvent::new(c, KeyModifiers::NONE))
@@ -1564,5 +1766,202 @@ pub(crate) mod tests {
         assert!(empty.update(press(KeyCode::Char('m'))).is_empty());
         assert_eq!(empty.popup, Popup::None);
         assert!(empty.message.as_ref().is_some_and(|(_, error)| *error));
+    }
+
+    /// Presses `v` and returns the effect's generation, designs and cancel flag.
+    fn validate(a: &mut App) -> (u64, Vec<Design>, Arc<AtomicBool>) {
+        match a.update(press(KeyCode::Char('v'))).as_slice() {
+            [
+                Effect::ValidateFront {
+                    generation,
+                    designs,
+                    scenario,
+                    cancel,
+                },
+            ] => {
+                assert!(
+                    Arc::ptr_eq(scenario, &a.scenario),
+                    "the snapshot's scenario"
+                );
+                (*generation, designs.clone(), Arc::clone(cancel))
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    fn arrives(a: &mut App, generation: u64, design: &Design, ratio: f64) {
+        a.update(Event::FrontVerdict {
+            generation,
+            design: Box::new(design.clone()),
+            verdict: Box::new(verdict(ratio)),
+        });
+    }
+
+    #[test]
+    fn v_validates_the_front_and_the_verdicts_follow_their_designs() {
+        let mut a = app();
+        let (generation, designs, cancel) = validate(&mut a);
+        let all: Vec<Design> = archive().into_iter().map(|m| m.design).collect();
+        assert_eq!(designs, all);
+        let Some(r) = a.front.running() else {
+            panic!("{:?}", a.front)
+        };
+        // 6 designs x 2 baselines x 100 runs.
+        assert_eq!((r.designs, r.validated, r.done, r.total), (6, 0, 0, 1200));
+        a.update(Event::FrontProgress {
+            generation,
+            done: 300,
+            total: 1200,
+        });
+        assert_eq!(a.front.running().map(|r| r.percent()), Some(25));
+        // Blank until validated; then the verdict of that design only.
+        assert!((0..6).all(|k| a.verdict(k).is_none()));
+        arrives(&mut a, generation, &all[2], 1.25);
+        assert_eq!(a.verdict(2), Some(&verdict(1.25)));
+        assert!((0..6).filter(|&k| k != 2).all(|k| a.verdict(k).is_none()));
+        // An event of another validation changes nothing.
+        arrives(&mut a, generation + 1, &all[3], 0.5);
+        a.update(Event::FrontProgress {
+            generation: generation + 1,
+            done: 1,
+            total: 2,
+        });
+        assert_eq!(a.verdict(3), None);
+        assert_eq!(a.front.running().map(|r| r.done), Some(300));
+        // A snapshot that reorders the archive: the verdict stays with its design.
+        let mut s = snapshot();
+        let mut members = (*s.archive).clone();
+        members.reverse();
+        s.archive = Arc::new(members);
+        a.update(Event::Snapshot(Box::new(s)));
+        let k = a.archive.iter().position(|m| m.design == all[2]).unwrap();
+        assert_eq!(k, 3);
+        assert_eq!(a.verdict(k), Some(&verdict(1.25)));
+        assert!(a.front.running().is_some(), "a snapshot does not stop it");
+        for (i, d) in all.iter().enumerate().filter(|&(i, _)| i != 2) {
+            arrives(&mut a, generation, d, 0.5 + 0.1 * i as f64);
+        }
+        a.update(Event::FrontEnded {
+            generation,
+            error: None,
+        });
+        assert!(a.front.running().is_none());
+        assert!(!cancel.load(Ordering::Relaxed));
+        // 0.5, 0.6, 0.8, 0.9, 1.0 meet; 1.25 misses.
+        let (m, error) = a.message.clone().unwrap();
+        assert!(!error);
+        assert!(
+            m.contains("5 of 6 validated designs meet their requirements"),
+            "{m}"
+        );
+        // Everything is validated: v says so and starts nothing.
+        assert!(a.update(press(KeyCode::Char('v'))).is_empty());
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|(m, _)| m.contains("5 of 6"))
+        );
+    }
+
+    #[test]
+    fn v_again_cancels_and_an_edited_scenario_drops_the_verdicts() {
+        let mut a = app();
+        let (first, _, cancel) = validate(&mut a);
+        let all: Vec<Design> = archive().into_iter().map(|m| m.design).collect();
+        arrives(&mut a, first, &all[0], 0.9);
+        // v again: the thread is told to stop, the arrived verdict is kept.
+        assert!(a.update(press(KeyCode::Char('v'))).is_empty());
+        assert!(cancel.load(Ordering::Relaxed));
+        assert!(a.front.running().is_none());
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|(m, _)| m.contains("cancelled") && m.contains("1 verdicts"))
+        );
+        // Late events of the cancelled validation are ignored.
+        arrives(&mut a, first, &all[1], 0.9);
+        a.update(Event::FrontEnded {
+            generation: first,
+            error: Some("late".to_string()),
+        });
+        assert_eq!(
+            (a.verdicts.len(), a.message.as_ref().map(|m| m.1)),
+            (1, Some(false))
+        );
+        // The next validation skips the validated design.
+        let (second, designs, cancel) = validate(&mut a);
+        assert!(second > first);
+        assert_eq!(designs, all[1..].to_vec());
+        // The same scenario in a new snapshot keeps everything.
+        a.update(Event::Snapshot(Box::new(snapshot())));
+        assert!(a.front.running().is_some());
+        assert_eq!(a.verdicts.len(), 1);
+        // Edited requirements (a restart): the validation stops and the verdicts go.
+        let mut s = snapshot();
+        let mut edited = (*s.scenario).clone();
+        edited.baselines[0].requirement = [0.5; 6];
+        s.scenario = Arc::new(edited);
+        a.update(Event::Snapshot(Box::new(s)));
+        assert!(cancel.load(Ordering::Relaxed));
+        assert!(a.front.running().is_none());
+        assert!(a.verdicts.is_empty() && (0..6).all(|k| a.verdict(k).is_none()));
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|(m, _)| m.contains("scenario changed"))
+        );
+        arrives(&mut a, second, &all[1], 0.9);
+        assert!(a.verdicts.is_empty());
+        // Nothing to validate before a front exists.
+        let mut empty = App::new(Scenario::paper(), PathBuf::from("designs"), false);
+        assert!(empty.update(press(KeyCode::Char('v'))).is_empty());
+        assert!(empty.message.as_ref().is_some_and(|(_, error)| *error));
+    }
+
+    #[test]
+    fn a_failed_front_validation_is_reported_and_can_be_retried() {
+        let mut a = app();
+        let (generation, _, _) = validate(&mut a);
+        a.update(Event::FrontEnded {
+            generation,
+            error: Some("the simulation panicked: boom".to_string()),
+        });
+        assert!(a.front.running().is_none());
+        assert!(
+            a.message
+                .as_ref()
+                .is_some_and(|(m, error)| *error && m.ends_with("boom"))
+        );
+        let (again, designs, _) = validate(&mut a);
+        assert!(again > generation);
+        assert_eq!(designs.len(), 6);
+    }
+
+    #[test]
+    fn an_m_result_is_remembered_with_the_front_verdicts() {
+        let mut a = app();
+        a.update(press(KeyCode::Char('m')));
+        let k = a.selected.unwrap();
+        a.update(Event::SimulationDone(Box::new(simulation_report())));
+        let want = crate::simulate::DesignVerdict::from(&simulation_report());
+        assert_eq!(a.verdict(k), Some(&want));
+        assert!((0..6).filter(|&j| j != k).all(|j| a.verdict(j).is_none()));
+        // v validates the others only.
+        a.update(press(KeyCode::Esc));
+        let (_, designs, _) = validate(&mut a);
+        assert_eq!(designs.len(), 5);
+        assert!(!designs.contains(&a.archive[k].design));
+        // A result for a scenario that changed meanwhile is shown, not remembered.
+        let mut b = app();
+        b.update(press(KeyCode::Esc));
+        b.update(press(KeyCode::Char('m')));
+        let mut s = snapshot();
+        let mut edited = (*s.scenario).clone();
+        edited.baselines[1].requirement = [0.5; 6];
+        s.scenario = Arc::new(edited);
+        b.update(Event::Snapshot(Box::new(s)));
+        b.update(Event::SimulationDone(Box::new(simulation_report())));
+        assert!(matches!(b.simulation, Simulation::Done { .. }));
+        assert!(b.verdicts.is_empty());
     }
 }

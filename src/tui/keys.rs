@@ -33,6 +33,8 @@ pub enum Action {
     Export,
     /// Simulate the selected design (Monte Carlo validation) in the background.
     Simulate,
+    /// Validate every design of the front in the background (again: cancel).
+    ValidateFront,
     /// Show Pareto projection 0, 1 or 2.
     Projection(usize),
     /// Move the selection in the projection.
@@ -188,6 +190,11 @@ pub const BINDINGS: &[Binding] = &[
         codes: &[KeyCode::Char('m')],
         action: Action::Simulate,
         help: "Monte Carlo: simulate selected design",
+    },
+    Binding {
+        codes: &[KeyCode::Char('v')],
+        action: Action::ValidateFront,
+        help: "Monte Carlo: validate whole front (v stops)",
     },
     Binding {
         codes: &[KeyCode::Char('?')],

@@ -13,16 +13,17 @@ pub mod front;
 pub mod keys;
 #[cfg(test)]
 pub(crate) mod testdata;
+pub mod validation;
 pub mod views;
 
 use crate::model::{Design, Scenario};
-use crate::simulate::simulate;
+use crate::simulate::{Settings, simulate, validate_front};
 use crate::worker::{Command, WorkerHandle};
 use app::{App, Effect, Event, SIMULATION_RUNS, SIMULATION_SEED};
 use crossbeam_channel::{Receiver, select};
 use crossterm::event::KeyEventKind;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// The fastest redraw rate.
@@ -105,6 +106,91 @@ fn spawn_simulation(design: Design, scenario: Arc<Scenario>) -> Receiver<Event> 
         let _ = tx.send(Event::SimulationFailed(format!(
             "cannot start the simulation thread: {e}"
         )));
+    }
+    rx
+}
+
+/// Validates `designs` one after the other on one thread of its own (a one-thread rayon pool,
+/// so that the optimizer keeps the other cores), with [`SIMULATION_RUNS`] runs from
+/// [`SIMULATION_SEED`] per baseline: [`Event::FrontProgress`] at every whole percent,
+/// [`Event::FrontVerdict`] after each design, then [`Event::FrontEnded`] (also after a cancel
+/// or a caught panic) arrive on the returned channel, which closes when the thread ends.
+fn spawn_front_validation(
+    generation: u64,
+    designs: Vec<Design>,
+    scenario: Arc<Scenario>,
+    cancel: Arc<AtomicBool>,
+) -> Receiver<Event> {
+    let (tx, rx) = crossbeam_channel::unbounded();
+    let ended = move |error: String| Event::FrontEnded {
+        generation,
+        error: Some(error),
+    };
+    let spawned = std::thread::Builder::new()
+        .name(format!("{SIMULATION_THREAD}-front"))
+        .spawn({
+            let tx = tx.clone();
+            move || {
+                let pool = match rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .thread_name(|i| format!("{SIMULATION_THREAD}-front-{i}"))
+                    .build()
+                {
+                    Ok(pool) => pool,
+                    Err(e) => {
+                        let _ = tx.send(ended(format!("cannot start its thread: {e}")));
+                        return;
+                    }
+                };
+                let settings = Settings::new(&scenario, SIMULATION_RUNS, SIMULATION_SEED);
+                let per_design = scenario.baselines.len() * SIMULATION_RUNS;
+                let total = designs.len() * per_design;
+                let percent = AtomicUsize::new(0);
+                // A panic on the pool thread is carried back by `install`.
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    pool.install(|| {
+                        for (k, design) in designs.iter().enumerate() {
+                            let progress = |done: usize, _: usize| {
+                                let done = k * per_design + done;
+                                let p = done * 100 / total.max(1);
+                                if percent.fetch_max(p, Ordering::Relaxed) < p {
+                                    let _ = tx.send(Event::FrontProgress {
+                                        generation,
+                                        done,
+                                        total,
+                                    });
+                                }
+                            };
+                            let one = std::slice::from_ref(design);
+                            let Ok(mut verdicts) =
+                                validate_front(&scenario, one, &settings, &progress, &cancel)
+                            else {
+                                return; // cancelled
+                            };
+                            if let Some(verdict) = verdicts.pop() {
+                                let _ = tx.send(Event::FrontVerdict {
+                                    generation,
+                                    design: Box::new(design.clone()),
+                                    verdict: Box::new(verdict),
+                                });
+                            }
+                        }
+                    })
+                }));
+                let _ = tx.send(match result {
+                    Ok(()) => Event::FrontEnded {
+                        generation,
+                        error: None,
+                    },
+                    Err(payload) => ended(format!(
+                        "the simulation panicked: {}",
+                        panic_message(payload.as_ref())
+                    )),
+                });
+            }
+        });
+    if let Err(e) = spawned {
+        let _ = tx.send(ended(format!("cannot start its thread: {e}")));
     }
     rx
 }
@@ -218,6 +304,7 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     let stop = Arc::new(AtomicBool::new(false));
     let (input, input_thread) = spawn_input(Arc::clone(&stop));
     let result = event_loop(&mut terminal, &mut app, &input, &signals, &worker);
+    app.stop_background();
     signal_handle.close();
     // A blank alternate screen before leaving it: some multiplexers (tmux 3.3 after the
     // window grew) otherwise leak its last picture into the main screen.
@@ -245,6 +332,8 @@ fn event_loop(
     let never = crossbeam_channel::never();
     let mut snapshots = worker.snapshots.clone();
     let mut simulation = crossbeam_channel::never();
+    let mut front = crossbeam_channel::never();
+    let mut front_generation = 0;
     let mut signals = signals.clone();
     let size = terminal.draw(|f| views::render(f, app))?.area;
     app.wide = views::is_wide(size);
@@ -304,6 +393,21 @@ fn event_loop(
                 }
                 dirty = true;
             },
+            recv(front) -> ev => {
+                match ev {
+                    Ok(ev) => effects = app.update(ev),
+                    // The thread ended; its last event said how unless it vanished (ignored
+                    // by the app when the validation already ended).
+                    Err(_) => {
+                        front = crossbeam_channel::never();
+                        effects = app.update(Event::FrontEnded {
+                            generation: front_generation,
+                            error: Some("its thread ended without a report".to_string()),
+                        });
+                    }
+                }
+                dirty = true;
+            },
             recv(frame) -> _ => {
                 let size = terminal.draw(|f| views::render(f, app))?.area;
                 app.wide = views::is_wide(size);
@@ -318,6 +422,15 @@ fn event_loop(
                 }
                 Effect::Simulate { design, scenario } => {
                     simulation = spawn_simulation(design, scenario);
+                }
+                Effect::ValidateFront {
+                    generation,
+                    designs,
+                    scenario,
+                    cancel,
+                } => {
+                    front_generation = generation;
+                    front = spawn_front_validation(generation, designs, scenario, cancel);
                 }
                 Effect::Quit => return Ok(Exit::Quit),
             }

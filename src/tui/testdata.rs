@@ -2,7 +2,9 @@
 
 use crate::eval::{Architecture, BaselineEvaluation, Evaluation, baseline_structure};
 use crate::model::{Design, Scenario, SensorConfig, Topology};
-use crate::simulate::{BaselineValidation, FilterValidation, SimulationReport, UavValidation};
+use crate::simulate::{
+    BaselineValidation, DesignVerdict, FilterValidation, SimulationReport, UavValidation,
+};
 use crate::worker::{ArchiveMember, RunState, Snapshot};
 use std::sync::Arc;
 use std::time::Duration;
@@ -125,6 +127,18 @@ pub fn snapshot() -> Snapshot {
 
 /// A hand-made Monte Carlo report for the paper scenario (3 UAVs, 2 baselines): the first
 /// baseline consistent and met, the second with an inconsistent UAV and a missed requirement.
+/// A Monte Carlo verdict with this simulated worst ratio.
+pub fn verdict(simulated_worst_ratio: f64) -> DesignVerdict {
+    DesignVerdict {
+        baselines: Vec::new(),
+        predicted_worst_ratio: 0.9,
+        simulated_worst_ratio,
+        requirement_met: simulated_worst_ratio <= 1.0,
+        consistent: true,
+    }
+}
+
+/// A Monte Carlo report of one design, two baselines.
 pub fn simulation_report() -> SimulationReport {
     let uav = |rms: f64, predicted: f64, nees: f64, sample: f64, ratio: f64| UavValidation {
         rms_position: rms,

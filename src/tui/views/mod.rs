@@ -72,14 +72,18 @@ pub(crate) fn compact(x: f64) -> String {
     }
 }
 
-/// A number for table columns: one format per column (`decimals` places), `k` thousands from
-/// 10⁵ on so that it fits `width`.
+/// A number for table columns: `decimals` places, fewer when that is too wide for `width`,
+/// then `k` thousands, then a power of ten.
 pub(crate) fn column(x: f64, decimals: usize, width: usize) -> String {
-    let plain = format!("{x:.decimals$}");
-    if plain.len() <= width {
-        plain
-    } else if x.abs() < 1e6 {
-        format!("{:.0}k", x / 1e3)
+    for d in (0..=decimals).rev() {
+        let plain = format!("{x:.d$}");
+        if plain.len() <= width {
+            return plain;
+        }
+    }
+    let thousands = format!("{:.0}k", x / 1e3);
+    if thousands.len() <= width {
+        thousands
     } else {
         format!("{:.0e}", x)
     }
@@ -178,8 +182,9 @@ fn render_pane(f: &mut Frame, area: Rect, app: &App, pane: Pane) {
 }
 
 fn narrow(f: &mut Frame, body: Rect, app: &App) {
+    // 46%: the archive table's seven columns fit the right-hand side at 80 columns.
     let [left, right] = body.layout(&Layout::horizontal([
-        Constraint::Percentage(50),
+        Constraint::Percentage(46),
         Constraint::Min(0),
     ]));
     pareto::render(f, left, app);
@@ -266,6 +271,42 @@ mod tests {
             a.update(press(KeyCode::Char('n')));
         }
         insta::assert_snapshot!("narrow_80x24_topology", screen(&a, 80, 24));
+    }
+
+    #[test]
+    fn validated_designs_show_their_simulated_ratio_and_the_progress() {
+        use crate::tui::app::{Effect, Event};
+        use crate::tui::testdata::verdict;
+        let mut a = app();
+        let fx = a.update(press(KeyCode::Char('v')));
+        let [
+            Effect::ValidateFront {
+                generation,
+                designs,
+                ..
+            },
+        ] = fx.as_slice()
+        else {
+            panic!("{fx:?}")
+        };
+        for (d, r) in designs.iter().zip([0.974, 1.052]) {
+            a.update(Event::FrontVerdict {
+                generation: *generation,
+                design: Box::new(d.clone()),
+                verdict: Box::new(verdict(r)),
+            });
+        }
+        a.update(Event::FrontProgress {
+            generation: *generation,
+            done: 400,
+            total: 1200,
+        });
+        let s = screen(&a, 80, 24);
+        assert!(
+            s.contains("0.97✓") && s.contains("1.05✗") && s.contains("MC 2/6 33%"),
+            "{s}"
+        );
+        insta::assert_snapshot!("front_validation_80x24", s);
     }
 
     #[test]
@@ -523,7 +564,7 @@ mod tests {
             .lines()
             .skip(3)
             .take(16)
-            .map(|l| l.chars().skip(41).collect::<String>() + "\n")
+            .map(|l| l.chars().skip(38).collect::<String>() + "\n")
             .collect();
         assert!(
             labels_on(&pane).is_superset(&wanted),

@@ -1,4 +1,5 @@
-//! The status line (temperature, archive, hypervolume, rate) and the hint line (a problem, a
+//! The status line (temperature, archive, a running front validation's designs and percent,
+//! hypervolume, rate) and the hint line (a problem, a
 //! message, or the keys that apply now).
 
 use super::{accent, compact, muted};
@@ -41,6 +42,13 @@ pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
         };
         spans.push(Span::raw(shown));
         spans.push(sep());
+        if let Some(r) = app.front.running() {
+            spans.push(Span::styled(
+                format!("MC {}/{} {}%", r.validated, r.designs, r.percent()),
+                Style::default().fg(Color::Blue),
+            ));
+            spans.push(sep());
+        }
         spans.push(Span::raw(format!("HV {:.3e}", s.hypervolume)));
         spans.push(sep());
         let rate = match s.state {

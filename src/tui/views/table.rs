@@ -2,11 +2,13 @@
 
 use super::{accent, column, panel};
 use crate::eval::Architecture;
+use crate::simulate::DesignVerdict;
 use crate::tui::app::{App, worst_ratio};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
-use ratatui::style::{Modifier, Style};
-use ratatui::widgets::{HighlightSpacing, Row, Table, TableState};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Cell, HighlightSpacing, Row, Table, TableState};
 
 /// A two-letter architecture tag.
 pub(crate) fn arch_tag(a: Architecture) -> &'static str {
@@ -18,8 +20,47 @@ pub(crate) fn arch_tag(a: Architecture) -> &'static str {
     }
 }
 
-/// Column widths: number (with A/K marks), sensor, comm, comp, arch, ratio.
-const WIDTHS: [u16; 6] = [5, 6, 6, 7, 4, 5];
+/// Column widths: number (with A/K marks), sensor cost, comm, comp, arch, ratio, sim (they fit
+/// the right-hand side of the 80-column layout).
+const WIDTHS: [u16; 7] = [5, 5, 5, 5, 4, 5, 5];
+
+/// The simulated worst ratio in four cells (2 decimals below 10, fewer above, then powers of
+/// ten), then ✓ when the requirements are met in simulation and ✗ when not.
+pub(crate) fn sim_cell(v: &DesignVerdict) -> String {
+    let r = v.simulated_worst_ratio;
+    let number = if !r.is_finite() {
+        format!("{r}")
+    } else if r < 9.995 {
+        format!("{r:.2}")
+    } else if r < 99.95 {
+        format!("{r:.1}")
+    } else if r < 9999.5 {
+        format!("{r:.0}")
+    } else {
+        format!("{r:.0e}")
+    };
+    let mark = if v.requirement_met { '✓' } else { '✗' };
+    format!("{number}{mark}")
+}
+
+/// The sim column's cell: blank until validated; green when met, red when missed (the mark
+/// tells them apart without colour).
+fn sim_column(v: Option<&DesignVerdict>) -> Cell<'static> {
+    match v {
+        None => Cell::from(""),
+        Some(v) => {
+            let colour = if v.requirement_met {
+                Color::Green
+            } else {
+                Color::Red
+            };
+            Cell::from(Line::from(Span::styled(
+                sim_cell(v),
+                Style::default().fg(colour),
+            )))
+        }
+    }
+}
 
 /// Draws the panel.
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
@@ -32,7 +73,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         app.order.len(),
         app.sort.name()
     );
-    let header = Row::new(["#", "sensor", "comm", "comp", "arch", "ratio"]).style(accent());
+    let header = Row::new(["#", "cost", "comm", "comp", "arch", "ratio", "sim"]).style(accent());
     let pinned = app.pinned_index();
     let rows = app.order.iter().map(|&k| {
         let m = &app.archive[k];
@@ -49,12 +90,13 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             mark.push('K');
         }
         Row::new([
-            format!("{}{mark}", app.number(k)),
-            column(e.sensor_cost, 0, WIDTHS[1] as usize),
-            column(e.communication_cost, 2, WIDTHS[2] as usize),
-            column(e.computation_complexity, 0, WIDTHS[3] as usize),
-            arch.to_string(),
-            format!("{:.3}", worst_ratio(m)),
+            Cell::from(format!("{}{mark}", app.number(k))),
+            Cell::from(column(e.sensor_cost, 0, WIDTHS[1] as usize)),
+            Cell::from(column(e.communication_cost, 2, WIDTHS[2] as usize)),
+            Cell::from(column(e.computation_complexity, 0, WIDTHS[3] as usize)),
+            Cell::from(arch),
+            Cell::from(format!("{:.3}", worst_ratio(m))),
+            sim_column(app.verdict(k)),
         ])
     });
     let widths = WIDTHS.map(Constraint::Length);
@@ -69,4 +111,48 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .and_then(|k| app.order.iter().position(|&o| o == k));
     let mut state = TableState::default().with_selected(row);
     f.render_stateful_widget(table, area, &mut state);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tui::views::column;
+
+    fn verdict(simulated_worst_ratio: f64, requirement_met: bool) -> DesignVerdict {
+        DesignVerdict {
+            baselines: Vec::new(),
+            predicted_worst_ratio: 0.9,
+            simulated_worst_ratio,
+            requirement_met,
+            consistent: true,
+        }
+    }
+
+    #[test]
+    fn the_sim_cell_fits_five_cells_and_marks_met_and_missed() {
+        for (r, met, want) in [
+            (0.9749, true, "0.97✓"),
+            (1.0, false, "1.00✗"),
+            (9.994, false, "9.99✗"),
+            (9.996, false, "10.0✗"),
+            (429.903, false, "430✗"),
+            (9999.4, false, "9999✗"),
+            (4.7e17, false, "5e17✗"),
+            (f64::INFINITY, false, "inf✗"),
+            (f64::NAN, false, "NaN✗"),
+        ] {
+            let got = sim_cell(&verdict(r, met));
+            assert_eq!(got, want, "{r}");
+            assert!(got.chars().count() <= WIDTHS[6] as usize, "{got}");
+        }
+    }
+
+    #[test]
+    fn columns_give_up_decimals_before_precision() {
+        assert_eq!(column(12.0, 2, 5), "12.00");
+        assert_eq!(column(112.5, 2, 5), "112.5");
+        assert_eq!(column(1234.6, 2, 5), "1235");
+        assert_eq!(column(123456.0, 0, 5), "123k");
+        assert_eq!(column(1.5e9, 0, 5), "2e9");
+    }
 }
