@@ -2,7 +2,8 @@
 //! export and `coopnav evaluate` of the export, Monte Carlo, quit; SIGTERM and Ctrl+C in a
 //! popup restore the terminal; a cold restart gives the archive of `coopnav run` with the same
 //! seed and the exported front reopens with `--archive`; pin, compare and the knee key on the
-//! paper scenario.
+//! paper scenario; `v` validates a small front and the table shows the verdicts of
+//! `coopnav simulate --archive`.
 // The helpers below are test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
 
@@ -483,4 +484,100 @@ fn a_bad_archive_is_refused_before_the_terminal_changes() {
         err.contains("made for scenario `opt-2uav`, not `paper-3uav`"),
         "{err}"
     );
+}
+
+/// The archive table's rows that carry a simulated ratio (`0.85✓`, `1.05✗`), as
+/// (sensor cost, communication, sim cell), top to bottom.
+fn sim_rows(screen: &str) -> Vec<(String, String, String)> {
+    screen
+        .lines()
+        .filter_map(|line| {
+            let row = line
+                .split('│')
+                .find(|c| c.contains('✓') || c.contains('✗'))?;
+            let cells: Vec<&str> = row.trim_start_matches('▶').split_whitespace().collect();
+            match cells[..] {
+                [_, cost, comm, _, _, _, sim] => {
+                    Some((cost.to_string(), comm.to_string(), sim.to_string()))
+                }
+                _ => panic!("not a table row: {line}"),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn v_validates_the_front_and_the_table_shows_what_simulate_archive_finds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/opt-2uav.toml");
+    let export_dir = tmp.path().join("out");
+    let args = [
+        "tui".as_ref(),
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--seed".as_ref(),
+        "3".as_ref(),
+        "--export-dir".as_ref(),
+        export_dir.as_os_str(),
+    ];
+    let mut s = Session::start(24, 80, &args, tmp.path());
+    let text = s.wait_for("the run to finish", |t| t.contains("FINISHED"));
+    assert!(
+        sim_rows(&text).is_empty(),
+        "blank before validation:\n{text}"
+    );
+    s.press(b"v");
+    let text = s.wait_for("the validation to end", |t| {
+        t.contains("validated designs meet their requirements") || t.contains("failed")
+    });
+    assert!(!text.contains("failed"), "{text}");
+    let mut shown = sim_rows(&text);
+    // The front as a file, validated by the command line with the same runs and seed.
+    s.press(b"E");
+    s.wait_for("the front export prompt", |t| {
+        t.contains("[Export] whole front")
+    });
+    s.press(b"\r");
+    s.wait_for("the export message", |t| t.contains("wrote "));
+    s.quit();
+    let front = std::fs::read_dir(&export_dir)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_coopnav"))
+        .arg("simulate")
+        .arg("--scenario")
+        .arg(&scenario)
+        .arg("--archive")
+        .arg(&front)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut want: Vec<(String, String, String)> = json["solutions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| {
+            let met = v["requirement_met"].as_bool().unwrap();
+            let ratio = v["simulated_worst_ratio"].as_f64().unwrap();
+            (
+                format!("{:.0}", v["sensor_cost"].as_f64().unwrap()),
+                format!("{:.2}", v["communication_cost"].as_f64().unwrap()),
+                format!("{ratio:.2}{}", if met { '✓' } else { '✗' }),
+            )
+        })
+        .collect();
+    assert!(!want.is_empty());
+    // Every design of the front has its cell, equal to the command line's verdict.
+    shown.sort();
+    want.sort();
+    assert_eq!(shown, want, "{text}");
 }
