@@ -47,7 +47,8 @@ pub fn nominal_positions(scenario: &Scenario) -> Vec<Vec<[f64; 2]>> {
 pub type Entry = (usize, usize, f64);
 
 /// The Jacobian rows of `m` at the positions `p`, each with its noise variance, or `None` when
-/// the two UAVs are closer than [`MIN_SEPARATION`]. Rows have at most four nonzeros.
+/// the two UAVs are closer than `m.min_distance` ([`MIN_SEPARATION`] unless the scenario's
+/// `[analysis] min_separation` asks for more). Rows have at most four nonzeros.
 pub fn jacobian(m: &Measurement, p: &[[f64; 2]]) -> Option<Vec<(Vec<Entry>, f64)>> {
     match m.kind {
         MeasurementKind::Gnss { uav } => Some(vec![
@@ -58,7 +59,7 @@ pub fn jacobian(m: &Measurement, p: &[[f64; 2]]) -> Option<Vec<(Vec<Entry>, f64)
             let dx = p[a][0] - p[b][0];
             let dy = p[a][1] - p[b][1];
             let r = dx.hypot(dy);
-            if r < MIN_SEPARATION {
+            if r < m.min_distance {
                 return None;
             }
             let (ux, uy) = (dx / r, dy / r);
@@ -71,7 +72,7 @@ pub fn jacobian(m: &Measurement, p: &[[f64; 2]]) -> Option<Vec<(Vec<Entry>, f64)
             let dx = p[target][0] - p[observer][0];
             let dy = p[target][1] - p[observer][1];
             let r = dx.hypot(dy);
-            if r < MIN_SEPARATION {
+            if r < m.min_distance {
                 return None;
             }
             let r2 = r * r;

@@ -2,6 +2,7 @@
 //! filter's measurements into local and interaction ones (docs/spec.md §3), the communication and
 //! computation counts (§5) and the architecture class.
 
+use super::dynamics::MIN_SEPARATION;
 use crate::model::design::{LAYER_LOWER, LAYER_RANGE, LAYER_UPPER};
 use crate::model::{Design, Scenario, SensorConfig, Topology};
 
@@ -26,6 +27,9 @@ pub struct Measurement {
     pub variance: f64,
     /// The sensor level that gives `variance`.
     pub level: u8,
+    /// A relative measurement is skipped at an epoch when its two UAVs are closer than this
+    /// (m): [`MIN_SEPARATION`], or the scenario's opt-in `[analysis] min_separation`.
+    pub min_distance: f64,
 }
 
 impl Measurement {
@@ -82,6 +86,7 @@ pub fn members(mask: u64) -> Vec<usize> {
 pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec<Measurement> {
     let n = scenario.n();
     let s = &scenario.sensors;
+    let min_distance = scenario.analysis.min_separation.max(MIN_SEPARATION);
     let mut out = Vec::new();
     for i in 0..n {
         if t.mt(LAYER_RANGE, i, i) && sc.gnss[i] > 0 {
@@ -90,6 +95,7 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
                 used_for: bit(i),
                 variance: s.gnss.variance(sc.gnss[i]),
                 level: sc.gnss[i],
+                min_distance,
             });
         }
     }
@@ -107,6 +113,7 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
                     used_for: used,
                     variance: s.uwb.variance(uwb_level),
                     level: uwb_level,
+                    min_distance,
                 });
             }
         }
@@ -126,6 +133,7 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
                         used_for: used,
                         variance: s.vision.variance(sc.vision[observer]),
                         level: sc.vision[observer],
+                        min_distance,
                     });
                 }
             }

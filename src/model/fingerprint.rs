@@ -5,7 +5,8 @@
 //! Covered: the dynamics (`dt`, `accel_noise`, `horizon_steps`, `settle_steps`), every agent's
 //! true initial `state`, `initial_variance` and `heading` (number and order of agents
 //! included), the sensor catalogue (costs and reference variances), and every baseline's
-//! `weight`, `requirement` and `criterion` (number and order included). Not covered: names and
+//! `weight`, `requirement` and `criterion` (number and order included), and the opt-in
+//! `[analysis] min_separation` when it is switched on (> 0). Not covered: names and
 //! the description (labels only), the agents' `estimate` (Monte Carlo only) and the
 //! `[optimizer]` table (how the front is searched, not what it is), so runs of the same problem
 //! with different schedules merge.
@@ -91,6 +92,13 @@ fn entries(s: &Scenario) -> Vec<Entry> {
             true,
         );
     }
+    // Covered only when switched on, so that the fingerprints of scenarios without it (every
+    // archive written before it existed) do not change.
+    push(
+        "analysis.min_separation".into(),
+        format!("{:?}", s.analysis.min_separation),
+        s.analysis.min_separation > 0.0,
+    );
     let o = &s.optimizer;
     for (key, value) in [
         ("p_nbhd", format!("{:?}", o.p_nbhd)),
@@ -183,6 +191,24 @@ mod tests {
         fewer.agents.pop();
         assert_ne!(fingerprint(&fewer), f);
         assert_eq!(differences(&s, &fewer), vec!["number of agents: 3 → 2"]);
+    }
+
+    #[test]
+    fn the_analysis_option_changes_the_fingerprint_only_when_on() {
+        let s = Scenario::paper();
+        let mut off = s.clone();
+        off.analysis.min_separation = 0.0;
+        assert_eq!(fingerprint(&off), fingerprint(&s));
+        let mut on = s.clone();
+        on.analysis.min_separation = 2.0;
+        assert_ne!(fingerprint(&on), fingerprint(&s));
+        let mut other = s.clone();
+        other.analysis.min_separation = 3.0;
+        assert_ne!(fingerprint(&on), fingerprint(&other));
+        assert_eq!(
+            differences(&s, &on),
+            vec!["analysis.min_separation: 0.0 → 2.0"]
+        );
     }
 
     #[test]

@@ -73,6 +73,20 @@ pub struct Scenario {
     pub sensors: SensorCatalogue,
     pub baselines: Vec<Baseline>,
     pub optimizer: OptimizerSettings,
+    pub analysis: AnalysisOptions,
+}
+
+/// `[analysis] min_separation`, in m.
+pub const SEPARATION_RANGE: Range = Range::new(0.0, 1e6);
+
+/// The `[analysis]` table: opt-in changes of the covariance analysis (docs/spec.md §4). The
+/// defaults are the pinned analysis; a scenario without the table is analysed as before.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AnalysisOptions {
+    /// Ranges and bearings between two UAVs closer than this (m) are not fused at that epoch:
+    /// by the analysis at their nominal positions, by the simulated filters at their estimates.
+    /// 0 (the default): only below 1e-9 m, as docs/spec.md §3 pins.
+    pub min_separation: f64,
 }
 
 /// The discrete Wiener-process acceleration model and the analysis window.
@@ -356,6 +370,14 @@ struct RawScenario {
     baseline: Vec<Spanned<RawBaseline>>,
     #[serde(default)]
     optimizer: Option<RawOptimizer>,
+    #[serde(default)]
+    analysis: Option<RawAnalysis>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAnalysis {
+    min_separation: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -643,6 +665,15 @@ impl RawScenario {
             Some(o) => o.validate(site)?,
             None => OptimizerSettings::default(),
         };
+        let mut analysis = AnalysisOptions::default();
+        if let Some(d) = self
+            .analysis
+            .as_ref()
+            .and_then(|a| a.min_separation.as_ref())
+        {
+            analysis.min_separation =
+                finite_in(site, "analysis.min_separation", d, SEPARATION_RANGE)?;
+        }
         Ok(Scenario {
             name,
             description,
@@ -651,6 +682,7 @@ impl RawScenario {
             sensors,
             baselines,
             optimizer,
+            analysis,
         })
     }
 }
@@ -1087,6 +1119,26 @@ mod tests {
         assert!(e.position.is_some());
         let e = err(&with("horizon_steps = 200", "horizon_steps = 200.5"));
         assert!(e.position.is_some(), "{e}");
+    }
+
+    #[test]
+    fn the_analysis_table_is_opt_in_and_checked() {
+        assert_eq!(Scenario::paper().analysis, AnalysisOptions::default());
+        assert_eq!(Scenario::paper().analysis.min_separation, 0.0);
+        let on = format!("{PAPER_SCENARIO}\n[analysis]\nmin_separation = 2.5\n");
+        let s = Scenario::from_toml_str(&on, "s.toml").unwrap();
+        assert_eq!(s.analysis.min_separation, 2.5);
+        for bad in ["-1.0", "nan", "inf", "1e7", "\"2\""] {
+            let text = format!("{PAPER_SCENARIO}\n[analysis]\nmin_separation = {bad}\n");
+            let e = err(&text);
+            assert!(
+                e.key == "analysis.min_separation" || e.message.contains("min_separation"),
+                "{bad}: {e}"
+            );
+            assert!(e.position.is_some(), "{bad}: {e}");
+        }
+        let e = err(&format!("{PAPER_SCENARIO}\n[analysis]\nmargin = 0.9\n"));
+        assert!(e.message.contains("margin"), "{e}");
     }
 
     #[test]

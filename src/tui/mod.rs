@@ -110,8 +110,24 @@ fn spawn_simulation(design: Design, scenario: Arc<Scenario>) -> Receiver<Event> 
     rx
 }
 
+/// The nice value of the front validation's thread: on a busy machine the optimizer's threads
+/// (nice 0) get about nine tenths of a core it shares with them (CFS weights 1024 and 110).
+const FRONT_NICE: i32 = 10;
+
+/// Lowers the calling thread's scheduling priority to [`FRONT_NICE`] (on Linux the nice value
+/// is per thread, and threads it creates inherit it); elsewhere, or on failure, nothing
+/// changes, which only costs the optimizer some speed.
+fn lower_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority takes plain integers and touches no memory of ours; with
+    // PRIO_PROCESS and who = 0 Linux changes the calling thread only.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, FRONT_NICE);
+    }
+}
+
 /// Validates `designs` one after the other on one thread of its own (a one-thread rayon pool,
-/// so that the optimizer keeps the other cores), with [`SIMULATION_RUNS`] runs from
+/// so that the optimizer keeps the other cores, at a lower priority), with [`SIMULATION_RUNS`] runs from
 /// [`SIMULATION_SEED`] per baseline: [`Event::FrontProgress`] at every whole percent,
 /// [`Event::FrontVerdict`] after each design, then [`Event::FrontEnded`] (also after a cancel
 /// or a caught panic) arrive on the returned channel, which closes when the thread ends.
@@ -131,9 +147,11 @@ fn spawn_front_validation(
         .spawn({
             let tx = tx.clone();
             move || {
+                lower_priority();
                 let pool = match rayon::ThreadPoolBuilder::new()
                     .num_threads(1)
                     .thread_name(|i| format!("{SIMULATION_THREAD}-front-{i}"))
+                    .start_handler(|_| lower_priority())
                     .build()
                 {
                     Ok(pool) => pool,
