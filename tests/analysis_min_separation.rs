@@ -107,3 +107,49 @@ fn crossing_uavs_fast_and_reference_agree_and_lose_accuracy() {
     }
     assert!(changed > 0, "the gate changed no design");
 }
+
+#[test]
+fn the_simulated_filters_skip_what_the_analysis_skips() {
+    // Above every distance both fuse GNSS only: linear filters, whose own covariance is the
+    // analysis' exactly, whatever the flight. With the pinned analysis the EKFs linearise at
+    // their estimates and differ from the prediction.
+    let gap = |s: &Scenario| {
+        let settings = coopnav::simulate::Settings::new(s, 8, 1);
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let v = coopnav::simulate::validate(s, &Design::richest(s), &settings, &|_, _| {}, &never)
+            .unwrap();
+        v.report
+            .baselines
+            .iter()
+            .flat_map(|b| &b.uavs)
+            .map(|u| common::rel(u.filter_position_std, u.predicted_position_std))
+            .fold(0.0, f64::max)
+    };
+    assert!(gap(&with_separation("paper-3uav", 1e6)) < 1e-9);
+    assert!(gap(&Scenario::paper()) > 1e-6);
+}
+
+#[test]
+fn a_bad_min_separation_is_refused_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = format!("{}/scenarios/paper-3uav.toml", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap();
+    let design = format!("{}/tests/data/paper-fc.toml", env!("CARGO_MANIFEST_DIR"));
+    for bad in ["-0.5", "nan", "2e6", "\"far\""] {
+        let s = dir.path().join("s.toml");
+        std::fs::write(&s, format!("{text}\n[analysis]\nmin_separation = {bad}\n")).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_coopnav"))
+            .arg("evaluate")
+            .arg("--scenario")
+            .arg(&s)
+            .args(["--design", &design])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {e}");
+        assert!(
+            e.contains("s.toml:") && e.contains("min_separation") && !e.contains("panicked"),
+            "{bad}: {e}"
+        );
+    }
+}
