@@ -153,3 +153,54 @@ fn a_bad_min_separation_is_refused_with_exit_2() {
         );
     }
 }
+
+#[test]
+fn gated_filters_reproduce_the_gated_analysis_through_the_crossing() {
+    let differs = |a: f64, b: f64| common::rel(a, b) > 1e-2;
+    // relay-6uav gated at 6 m (A_i and B_i closer from t = 7 to 13 s, into the window that
+    // starts at 12 s), every noise scaled by 1e-6 so that the flight stays on the
+    // nominal trajectory: the filters' own covariances must equal the gated analysis, which
+    // differs from the pinned one (the crossing test above), so both skip the same
+    // measurements at the same epochs.
+    let mut s = with_separation("relay-6uav", 6.0);
+    let scale = 1e-6;
+    s.dynamics.accel_noise *= scale;
+    for a in &mut s.agents {
+        a.initial_variance *= scale;
+        a.estimate = a.state;
+    }
+    s.sensors.gnss.reference_variance *= scale;
+    s.sensors.uwb.reference_variance *= scale;
+    s.sensors.vision.reference_variance *= scale;
+    // Group B without GNSS: it leans on the ranges and bearings to group A, which the gate
+    // leaves out while the groups cross.
+    let mut d = Design::richest(&s);
+    d.sc.gnss[3..].iter_mut().for_each(|l| *l = 0);
+    d.apply_hardware_mask();
+    let mut pinned = s.clone();
+    pinned.analysis.min_separation = 0.0;
+    assert_ne!(
+        worst_variances(&s, &d),
+        worst_variances(&pinned, &d),
+        "the gate must matter for this design"
+    );
+    let settings = coopnav::simulate::Settings::new(&s, 4, 9);
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let v = coopnav::simulate::validate(&s, &d, &settings, &|_, _| {}, &never).unwrap();
+    let ungated = coopnav::simulate::validate(&pinned, &d, &settings, &|_, _| {}, &never).unwrap();
+    let mut gate_shows = false;
+    for (b, o) in v.report.baselines.iter().zip(&ungated.report.baselines) {
+        for (i, (u, w)) in b.uavs.iter().zip(&o.uavs).enumerate() {
+            gate_shows |= differs(u.predicted_position_std, w.predicted_position_std);
+            assert!(
+                (u.filter_position_std / u.predicted_position_std - 1.0).abs() < 1e-3,
+                "{} UAV {}: filter {} predicted {}",
+                b.name,
+                i + 1,
+                u.filter_position_std,
+                u.predicted_position_std
+            );
+        }
+    }
+    assert!(gate_shows, "the gate changes no window-averaged prediction");
+}

@@ -84,7 +84,7 @@ pub const SEPARATION_RANGE: Range = Range::new(0.0, 1e6);
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AnalysisOptions {
     /// Ranges and bearings between two UAVs closer than this (m) are not fused at that epoch:
-    /// by the analysis at their nominal positions, by the simulated filters at their estimates.
+    /// at their nominal positions, by the analysis and by the simulated filters alike.
     /// 0 (the default): only below 1e-9 m, as docs/spec.md §3 pins.
     pub min_separation: f64,
 }

@@ -235,10 +235,11 @@ impl<'a> Plan<'a> {
                 p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
             }
             // 2. Local updates, linearised at the priors.
+            let plan: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
             let prior_pos = self.positions(&x);
             for (fi, filter) in st.filters.iter().enumerate() {
                 let own = &self.members[fi];
-                let (h, nu, r) = self.stack(&filter.local, &readings, &prior_pos, own, &[]);
+                let (h, nu, r) = self.stack(&filter.local, &readings, &prior_pos, &plan, own, &[]);
                 if h.nrows() > 0 {
                     update(&mut x[fi], &mut p[fi], &h, &nu, &r);
                 }
@@ -253,8 +254,14 @@ impl<'a> Plan<'a> {
                 }
                 let own = &self.members[fi];
                 let foreign = &self.foreign[fi];
-                let (h_all, nu, r) =
-                    self.stack(&filter.interaction, &readings, &post_pos, own, foreign);
+                let (h_all, nu, r) = self.stack(
+                    &filter.interaction,
+                    &readings,
+                    &post_pos,
+                    &plan,
+                    own,
+                    foreign,
+                );
                 if h_all.nrows() == 0 {
                     continue;
                 }
@@ -339,12 +346,17 @@ impl<'a> Plan<'a> {
 
     /// Stacks the rows of measurements `idx` that have a reading: Jacobian over the states of
     /// `own` then `foreign` at the estimated positions `pos`, innovation (bearings wrapped to
-    /// (-pi, pi]) and the diagonal noise covariance.
+    /// (-pi, pi]) and the diagonal noise covariance. A relative measurement is left out when
+    /// the estimates are closer than the `--min-separation` gate, or when the flight plan
+    /// (the nominal positions `plan` of this epoch) brings its UAVs closer than the scenario's
+    /// `[analysis] min_separation`, exactly where the analysis leaves it out.
+    #[allow(clippy::too_many_arguments)]
     fn stack(
         &self,
         idx: &[usize],
         readings: &[Option<Vec<f64>>],
         pos: &[[f64; 2]],
+        plan: &[[f64; 2]],
         own: &[usize],
         foreign: &[usize],
     ) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
@@ -355,7 +367,15 @@ impl<'a> Plan<'a> {
             if self.min_separation > MIN_SEPARATION && closer_than(m, pos, self.min_separation) {
                 continue;
             }
-            let Some(jac) = jacobian(m, pos) else {
+            if m.min_distance > MIN_SEPARATION && closer_than(m, plan, m.min_distance) {
+                continue;
+            }
+            // At the estimates only the pinned 1e-9 m skip applies.
+            let at_estimate = Measurement {
+                min_distance: MIN_SEPARATION,
+                ..*m
+            };
+            let Some(jac) = jacobian(&at_estimate, pos) else {
                 continue;
             };
             let h = predict(m, pos, &self.headings);
