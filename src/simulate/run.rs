@@ -347,9 +347,10 @@ impl<'a> Plan<'a> {
     /// Stacks the rows of measurements `idx` that have a reading: Jacobian over the states of
     /// `own` then `foreign` at the estimated positions `pos`, innovation (bearings wrapped to
     /// (-pi, pi]) and the diagonal noise covariance. A relative measurement is left out when
-    /// the estimates are closer than the `--min-separation` gate, or when the flight plan
-    /// (the nominal positions `plan` of this epoch) brings its UAVs closer than the scenario's
-    /// `[analysis] min_separation`, exactly where the analysis leaves it out.
+    /// the estimates are closer than the `--min-separation` gate, and with the scenario's
+    /// `[analysis] min_separation` both where the flight plan (the nominal positions `plan` of
+    /// this epoch) brings its UAVs closer than it, as the analysis does, and where their
+    /// estimates are that close: the filters never fuse what the analysis does not credit.
     #[allow(clippy::too_many_arguments)]
     fn stack(
         &self,
@@ -370,12 +371,8 @@ impl<'a> Plan<'a> {
             if m.min_distance > MIN_SEPARATION && closer_than(m, plan, m.min_distance) {
                 continue;
             }
-            // At the estimates only the pinned 1e-9 m skip applies.
-            let at_estimate = Measurement {
-                min_distance: MIN_SEPARATION,
-                ..*m
-            };
-            let Some(jac) = jacobian(&at_estimate, pos) else {
+            // Nor is it linearised at estimates that close (what made EKFs diverge).
+            let Some(jac) = jacobian(m, pos) else {
                 continue;
             };
             let h = predict(m, pos, &self.headings);
