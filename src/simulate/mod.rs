@@ -16,7 +16,8 @@
 //! (joint blocks within a foreign filter, zero between filters); that last result is what it
 //! reports, and it is not propagated. Relative measurements between UAVs closer than
 //! [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION) (true or estimated positions) are
-//! skipped.
+//! skipped; with the scenario's opt-in `[analysis] min_separation` the filters also skip those
+//! whose UAVs are closer than it in the flight plan (as the analysis) or in their estimates.
 //!
 //! # Statistics (the settle window, epochs `settle_steps..=horizon_steps`)
 //!

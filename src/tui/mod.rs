@@ -1,7 +1,8 @@
 //! The terminal explorer: app state + update (plain Rust, [`app`]), views (render functions of
 //! that state, [`views`]) and the event loop ([`run`]), which selects over terminal input (a
 //! thread polling crossterm), worker snapshots, the reports of a Monte Carlo simulation (`m`,
-//! on its own thread) and a frame timer (at most ~30 redraws per second) armed only when the
+//! on its own thread), those of the front validation (`v`, one low-priority thread) and a frame
+//! timer (at most ~30 redraws per second) armed only when the
 //! screen is out of date.
 
 #![warn(missing_docs)]
