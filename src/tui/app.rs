@@ -632,16 +632,16 @@ impl App {
     }
 
     /// How many designs of the archive meet their requirements in simulation, of those
-    /// validated.
+    /// validated (for the hint line).
     pub fn front_summary(&self) -> String {
         let known: Vec<&DesignVerdict> = (0..self.archive.len())
             .filter_map(|k| self.verdict(k))
             .collect();
         let met = known.iter().filter(|v| v.requirement_met).count();
+        // At most 76 characters up to 3-digit counts: the hint line of an 80-column terminal.
         format!(
-            "Monte Carlo ({SIMULATION_RUNS} runs): {met} of {} validated designs meet their requirements in simulation ({} in the archive)",
-            known.len(),
-            self.archive.len()
+            "{met} of {} validated designs meet their requirements in simulation ({SIMULATION_RUNS} runs)",
+            known.len()
         )
     }
 
@@ -1854,6 +1854,8 @@ pub(crate) mod tests {
             m.contains("5 of 6 validated designs meet their requirements"),
             "{m}"
         );
+        // It fits the hint line at 80 columns, even with 3-digit counts.
+        assert!(m.chars().count() + 4 <= 80, "{m}");
         // Everything is validated: v says so and starts nothing.
         assert!(a.update(press(KeyCode::Char('v'))).is_empty());
         assert!(
