@@ -408,6 +408,10 @@ impl Bar {
                     .unwrap_or_else(|_| ProgressStyle::default_bar())
                     .progress_chars("=> ");
             bar.set_style(style);
+            // The clock keeps ticking while one step takes long (a step of a 60-UAV start-up
+            // is one analysis of a 360-state filter, tens of seconds): the run never looks
+            // hung.
+            bar.enable_steady_tick(Duration::from_millis(500));
             bar
         });
         Self { bar, last: None }
