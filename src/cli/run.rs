@@ -393,11 +393,18 @@ fn save(dest: &mut Destination, text: &str, what: &str) -> CliResult {
 }
 
 /// The progress bar of a headless run on a terminal (indicatif: elapsed time, candidates of
-/// the schedule, the status text, estimated time left); nothing when stderr is not a terminal.
+/// the schedule, the status text, estimated time left). When stderr is not a terminal (a
+/// batch job's log) a run that lasts longer than [`LOG_AFTER`] writes a plain status line
+/// then and every [`LOG_EVERY`] after; short runs write nothing.
 struct Bar {
     bar: Option<ProgressBar>,
     last: Option<Instant>,
+    logged: Option<Duration>,
 }
+
+/// When a run without a terminal writes its first status line, and how often after that.
+const LOG_AFTER: Duration = Duration::from_secs(10);
+const LOG_EVERY: Duration = Duration::from_secs(60);
 
 impl Bar {
     fn new() -> Self {
@@ -414,7 +421,11 @@ impl Bar {
             bar.enable_steady_tick(Duration::from_millis(500));
             bar
         });
-        Self { bar, last: None }
+        Self {
+            bar,
+            last: None,
+            logged: None,
+        }
     }
 
     /// A message before the run starts.
@@ -429,6 +440,13 @@ impl Bar {
     /// the end.
     fn update(&mut self, a: &Annealer, reference: [f64; 3], elapsed: Duration, last: bool) {
         let Some(bar) = &self.bar else {
+            if !last && log_due(self.logged, elapsed) {
+                self.logged = Some(elapsed);
+                let p = a.progress();
+                let hv = hypervolume(&a.archive().points(), reference);
+                let text = progress_text(&p, hv, a.chain_count(), a.threads(), elapsed);
+                eprintln!("coopnav: {:.0} s: {text}", elapsed.as_secs_f64());
+            }
             return;
         };
         if !last && self.last.is_some_and(|t| t.elapsed() < PROGRESS_EVERY) {
@@ -449,6 +467,15 @@ impl Bar {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
+    }
+}
+
+/// Whether a run without a terminal, last logged at `logged` (None: never), writes a status
+/// line at `elapsed`.
+fn log_due(logged: Option<Duration>, elapsed: Duration) -> bool {
+    match logged {
+        None => elapsed >= LOG_AFTER,
+        Some(at) => elapsed >= at + LOG_EVERY,
     }
 }
 
@@ -653,6 +680,16 @@ impl Summary<'_> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[test]
+    fn a_log_without_terminal_starts_after_ten_seconds_then_every_minute() {
+        let s = Duration::from_secs;
+        assert!(!log_due(None, s(9)));
+        assert!(log_due(None, s(10)));
+        assert!(!log_due(Some(s(10)), s(69)));
+        assert!(log_due(Some(s(10)), s(70)));
+        assert!(log_due(Some(s(70)), s(200)));
+    }
 
     #[test]
     fn a_failed_final_write_saves_the_archive_elsewhere_and_says_where() {
