@@ -115,7 +115,8 @@ fn values_that_cannot_give_finite_numbers_are_refused_up_front() {
 #[test]
 fn numbers_whose_spread_float64_cannot_resolve_are_refused_naming_every_key() {
     // Each value is inside its own accepted range; together they exceed the precision spread
-    // (docs/spec.md §1): 1e12 / (1e-9 / 3) = 3e21, and 1e3 * 100^4 / (0.001 / 3) = 3e14.
+    // (docs/spec.md §1): 1e12 * max(1, 1e5 * 0.1^4) / (1e-9 / 3) = 3e22, and
+    // 1e5 * 1e3 * 100^4 / (0.001 / 3) = 3e19 (the prior's 5 * 1e5 * 100^4 / r only 1.5e17).
     let dir = tempfile::tempdir().unwrap();
     let prior = paper_with("initial_variance = 5.0", "initial_variance = 1e12").replacen(
         "reference_variance = 0.05",
@@ -132,7 +133,7 @@ fn numbers_whose_spread_float64_cannot_resolve_are_refused_naming_every_key() {
             [
                 "dynamics.dt = 0.1",
                 "sensors.uwb.reference_variance = 1e-9",
-                "is 3.0e21",
+                "is 3.0e22",
             ],
         ),
         (
@@ -142,7 +143,7 @@ fn numbers_whose_spread_float64_cannot_resolve_are_refused_naming_every_key() {
             [
                 "dynamics.dt = 100",
                 "sensors.vision.reference_variance = 0.001",
-                "is 3.0e14",
+                "is 3.0e19",
             ],
         ),
     ] {
@@ -154,11 +155,21 @@ fn numbers_whose_spread_float64_cannot_resolve_are_refused_naming_every_key() {
             assert!(e.contains(part), "{part}: {e}");
         }
     }
-    // Inside the limit it is accepted: 1e9 / (0.001 / 3) = 3e12 <= 1e13.
-    let inside = paper_with("initial_variance = 5.0", "initial_variance = 1e9");
+    // Inside the limit it is accepted: 300 * 10 / (0.001 / 3) = 9e6 <= 1e7; 400 (1.2e7) is not.
+    let inside = paper_with("initial_variance = 5.0", "initial_variance = 300");
     let s = write(&dir, "s.toml", &inside);
     let o = evaluate(&s, "tests/data/paper-fc.toml", true);
     assert!(o.status.success(), "{}", stderr(&o));
+    let outside = paper_with("initial_variance = 5.0", "initial_variance = 400");
+    let s = write(&dir, "s.toml", &outside);
+    let o = evaluate(&s, "tests/data/paper-fc.toml", false);
+    assert_refused(
+        &o,
+        "s.toml",
+        line_of(&outside, "initial_variance = 400"),
+        "agent[1].initial_variance",
+    );
+    assert!(stderr(&o).contains("is 1.2e7"), "{}", stderr(&o));
 }
 
 #[test]

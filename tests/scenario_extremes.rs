@@ -138,6 +138,12 @@ fn check(
         numbers.extend(b.worst_variance.iter().flatten());
     }
     prop_assert!(numbers.iter().all(|x| x.is_finite()), "{numbers:?}\n{text}");
+    // Inside the precision spread both paths agree on every number (docs/model.md,
+    // "Precision": 1e-6 is reached about a decade above the limit).
+    for (x, y) in reported_numbers(&e).iter().zip(&reported_numbers(&slow)) {
+        let rel = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+        prop_assert!(rel <= 1e-6, "fast {x:e} reference {y:e}\n{text}");
+    }
     let weights: f64 = scenario.normalized_weights().iter().sum();
     prop_assert!((weights - 1.0).abs() < 1e-12, "{weights}");
     Ok(true)
@@ -181,10 +187,10 @@ fn reported_numbers(e: &Evaluation) -> Vec<f64> {
 #[test]
 fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
     // Every combination of the extreme accepted values of the quantities that drive the
-    // covariance, on each design. A corner whose precision spread initial_variance *
-    // max(1, dt^4) / (smallest measurement variance) exceeds what float64 resolves is
-    // refused with a message naming the keys; every other corner gives finite numbers on both
-    // paths, and the two paths agree on feasibility (docs/model.md, "Precision").
+    // covariance, on each design. A corner whose precision spread (docs/spec.md §1) exceeds
+    // the range where the evaluator is accurate is refused with a message naming the keys; every other corner gives finite numbers on both
+    // paths, and the two paths agree on feasibility and to 1e-6 on every number
+    // (docs/model.md, "Precision").
     let corners = |lo: &str, hi: &str| [lo.to_string(), hi.to_string()];
     let (mut checked, mut refused) = (0, 0);
     for dt in corners("1e-6", "1e3") {
@@ -207,7 +213,7 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
                         let scenario = match Scenario::from_toml_str(&text, "c.toml") {
                             Ok(s) => s,
                             Err(e) => {
-                                assert!(spread > 1e13, "{spread:e} refused: {e}");
+                                assert!(spread > LIMIT, "{spread:e} refused: {e}");
                                 let m = e.to_string();
                                 assert!(m.starts_with("c.toml:"), "{m}");
                                 assert_eq!(e.key, key, "{m}");
@@ -218,7 +224,7 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
                                 continue;
                             }
                         };
-                        assert!(spread <= 1e13, "{spread:e} accepted:\n{text}");
+                        assert!(spread <= LIMIT, "{spread:e} accepted:\n{text}");
                         let mut evaluator = Evaluator::new(&scenario);
                         for d in DESIGNS {
                             let d =
@@ -235,6 +241,12 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
                             for (f, r) in fast.baselines.iter().zip(&slow.baselines) {
                                 assert_eq!(f.feasible(), r.feasible(), "{f:?} {r:?}\n{text}");
                             }
+                            for (x, y) in
+                                reported_numbers(&fast).iter().zip(&reported_numbers(&slow))
+                            {
+                                let rel = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
+                                assert!(rel <= 1e-6, "fast {x:e} reference {y:e}\n{text}");
+                            }
                             checked += 1;
                         }
                     }
@@ -242,19 +254,25 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
             }
         }
     }
-    // Refused (each for both requirements), with r = 1e-9 / 3: the prior 1e12 beside r at
-    // dt = 1e-6 (1e12 / r = 3e21, both q) and at dt = 1e3 (1e12 * 1e12 / r = 3e33, both q), and
-    // q = 1e6 beside r at dt = 1e3 with the prior 1e-12 (1e6 * 1e12 / r = 3e27). Accepted: e.g.
-    // the prior 1e12 beside the 1e12 sensor at dt = 1e3 (1e24 / 3.3e11 = 3e12).
-    assert_eq!(refused, 10);
-    assert_eq!(checked, 22 * 4);
+    // Refused (each for both requirements), with w = 1e5 and r = 1e-9 / 3 or 1e12 / 3: at
+    // dt = 1e-6 (w dt^4 = 1e-19, so the spread is p0 / r) the prior 1e12 beside the fine
+    // sensors (3e21, both q): 2; at dt = 1e3 (w dt^4 = 1e17) every corner but the prior and q
+    // both 1e-12 beside the coarse sensors (1e5 / 3.3e11 = 3e-7): the prior 1e12 (1e29 / r,
+    // both q, both r) 4, q = 1e6 with the prior 1e-12 (1e23 / r: 3e32 and 3e11, both r) 2, and
+    // both 1e-12 beside the fine sensors (1e5 / r = 3e14) 1. 9 of 16, twice.
+    assert_eq!(refused, 18);
+    assert_eq!(checked, 14 * 4);
 }
 
-/// The precision spread max(p0 max(1, dt^4), q dt^4) / r_min (docs/spec.md §1), and the key a
-/// refusal names: the larger term's.
+/// The largest accepted precision spread (docs/spec.md §1).
+const LIMIT: f64 = 1e7;
+
+/// The precision spread max(p0 max(1, 1e5 dt^4), 1e5 q dt^4) / r_min (docs/spec.md §1), and
+/// the key a refusal names: the larger term's.
 fn spread_and_key(dt: f64, q: f64, p0: f64, r_min: f64) -> (f64, &'static str) {
-    let prior = p0 * dt.powi(4).max(1.0) / r_min;
-    let noise = q * dt.powi(4) / r_min;
+    let rate = 1e5 * dt.powi(4);
+    let prior = p0 * rate.max(1.0) / r_min;
+    let noise = q * rate / r_min;
     if prior >= noise {
         (prior, "agent[1].initial_variance")
     } else {
@@ -273,7 +291,7 @@ fn numbers_anywhere_in_the_accepted_ranges_give_finite_numbers_or_are_refused() 
     // drawn anywhere in their accepted ranges together (the other numbers ordinary): refused
     // exactly when the precision spread exceeds its limit, otherwise finite on both paths.
     let accepted = std::cell::Cell::new(0);
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(150));
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(300));
     let numbers = (
         within(1e-6, 1e3),
         within(1e-12, 1e6),
@@ -307,7 +325,7 @@ fn numbers_anywhere_in_the_accepted_ranges_give_finite_numbers_or_are_refused() 
         let (spread, key) = spread_and_key(dt, q, p0, r_min);
         match Scenario::from_toml_str(&text, "x.toml") {
             Err(e) => {
-                prop_assert!(spread > 1e13 * (1.0 - 1e-9), "{spread:e}: {e}");
+                prop_assert!(spread > LIMIT * (1.0 - 1e-9), "{spread:e}: {e}");
                 if key == "dynamics.accel_noise" {
                     prop_assert_eq!(&e.key, key);
                 } else {
@@ -315,7 +333,7 @@ fn numbers_anywhere_in_the_accepted_ranges_give_finite_numbers_or_are_refused() 
                 }
             }
             Ok(_) => {
-                prop_assert!(spread <= 1e13 * (1.0 + 1e-9), "{spread:e} accepted");
+                prop_assert!(spread <= LIMIT * (1.0 + 1e-9), "{spread:e} accepted");
                 prop_assert!(check(&v, horizon, 1, design)?);
                 accepted.set(accepted.get() + 1);
             }

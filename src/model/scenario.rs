@@ -60,8 +60,14 @@ pub const STATE_RANGE: Range = Range::new(-1e7, 1e7);
 pub const HEADING_RANGE: Range = Range::new(-1e3, 1e3);
 /// Every cost entry.
 pub const COST_RANGE: Range = Range::new(0.0, 1e12);
-/// The largest accepted precision spread (see [`precision_spread`]).
-pub const PRECISION_SPREAD_LIMIT: f64 = 1e13;
+/// The largest accepted precision spread (see [`precision_spread`]): where the fast evaluator
+/// and the reference analysis still agree to about 1e-8 relative, 1e-6 being reached about one
+/// decade above (docs/model.md, "Precision").
+pub const PRECISION_SPREAD_LIMIT: f64 = 1e7;
+/// The weight of the velocity and acceleration terms (`dt^4`) of [`precision_spread`]: states
+/// a measurement resolves only through the motion model lose precision about 1e4 times faster
+/// per unit of spread than the measured positions (measured, docs/model.md, "Precision").
+pub const RATE_SPREAD_WEIGHT: f64 = 1e5;
 /// Names longer than this many characters are accepted with a warning.
 pub const LONG_NAME: usize = 64;
 
@@ -658,15 +664,17 @@ impl RawScenario {
     }
 }
 
-/// The precision spread of a scenario: `max(initial_variance * max(1, dt^4), q dt^4) / r_min`,
-/// with `initial_variance` the largest agent's, q = `accel_noise` and r_min the smallest
+/// The precision spread of a scenario:
+/// `max(initial_variance * max(1, w dt^4), w q dt^4) / r_min` with w = [`RATE_SPREAD_WEIGHT`],
+/// `initial_variance` the largest agent's, q = `accel_noise` and r_min the smallest
 /// measurement variance (the top level of the most accurate sensor type). A measurement with
 /// variance r_min brings the variance of a position, velocity or acceleration down, within a
 /// few epochs, from its prior (about `initial_variance`, or the `q dt^4` the process noise adds
 /// to a position per epoch) to about `r_min`, `r_min / dt^2` or `r_min / dt^4`; the covariance
-/// analysis computes that fall as a difference of numbers near the prior, and float64 loses it
-/// (to a negative variance) when the spread nears 1e15. Scenarios above
-/// [`PRECISION_SPREAD_LIMIT`] are refused (docs/model.md, "Precision").
+/// analysis computes that fall as a difference of numbers near the prior and loses about
+/// 1e-14 of it per unit of `initial_variance / r_min` (positions), about 1e-10 per unit of
+/// `initial_variance dt^4 / r_min` or `q dt^4 / r_min` (velocities and accelerations).
+/// Scenarios above [`PRECISION_SPREAD_LIMIT`] are refused (docs/model.md, "Precision").
 pub fn precision_spread(
     initial_variance: f64,
     dynamics: &Dynamics,
@@ -682,11 +690,11 @@ fn spread_terms(
     dynamics: &Dynamics,
     sensors: &SensorCatalogue,
 ) -> (f64, f64) {
-    let dt4 = dynamics.dt.powi(4);
+    let rate = RATE_SPREAD_WEIGHT * dynamics.dt.powi(4);
     let r_min = smallest_measurement_variance(sensors).1;
     (
-        initial_variance * dt4.max(1.0) / r_min,
-        dynamics.accel_noise * dt4 / r_min,
+        initial_variance * rate.max(1.0) / r_min,
+        dynamics.accel_noise * rate / r_min,
     )
 }
 
@@ -735,14 +743,14 @@ fn precision_spread_within_limit(
             format!("agent[{}].initial_variance", i + 1),
             raw.agent[i].get_ref().initial_variance.span(),
             text::number(agent.initial_variance),
-            "initial_variance * max(1, dt^4)",
+            "initial_variance * max(1, 1e5 dt^4)",
         )
     } else {
         (
             "dynamics.accel_noise".to_string(),
             raw.dynamics.accel_noise.span(),
             text::number(dynamics.accel_noise),
-            "accel_noise * dt^4",
+            "1e5 accel_noise * dt^4",
         )
     };
     Err(site.at(
@@ -750,7 +758,7 @@ fn precision_spread_within_limit(
         span,
         format!(
             "{what} with dynamics.dt = {} and sensors.{}.reference_variance = {} ({r_min:.2e} \
-             at level {}) is beyond what the covariance analysis resolves in float64: {formula} \
+             at level {}) is beyond where the covariance analysis is accurate in float64: {formula} \
              / smallest measurement variance is {spread:.1e}, at most {} is accepted \
              (docs/spec.md §1; docs/model.md, \"Precision\"); lower it or dt, or raise the \
              reference_variance",
@@ -1250,9 +1258,9 @@ mod tests {
         ] {
             // Coarse sensors, so that the precision spread (tested below) admits the extremes.
             let roomy = |t: String| {
-                t.replace("reference_variance = 1.0 ", "reference_variance = 1e3 ")
-                    .replace("reference_variance = 0.05 ", "reference_variance = 1e3 ")
-                    .replace("reference_variance = 0.001 ", "reference_variance = 1e3 ")
+                t.replace("reference_variance = 1.0 ", "reference_variance = 1e12 ")
+                    .replace("reference_variance = 0.05 ", "reference_variance = 1e12 ")
+                    .replace("reference_variance = 0.001 ", "reference_variance = 1e12 ")
             };
             let text = roomy(with(from, ok));
             assert!(Scenario::from_toml_str(&text, "s").is_ok(), "{ok}");
@@ -1263,8 +1271,9 @@ mod tests {
     #[test]
     fn the_precision_spread_is_bounded_and_its_bound_included() {
         // Paper: r_min = 0.001 / 3 (vision, level 3), dt = 0.1, q = 0.01. The prior term
-        // P0 / r_min reaches 1e13 exactly at P0 = 1e13 * 0.001 / 3.
-        let p0 = 1e13 * (0.001 / 3.0);
+        // P0 max(1, 1e5 dt^4) / r_min = 10 P0 / r_min reaches 1e7 exactly at
+        // P0 = 1e6 * 0.001 / 3 (a hair below: 1e5 * 0.1^4 rounds above 10).
+        let p0 = 1e6 * (0.001 / 3.0) * (1.0 - 1e-14);
         let at = with(
             "initial_variance = 5.0",
             &format!("initial_variance = {p0:e}"),
@@ -1280,7 +1289,8 @@ mod tests {
             &format!("initial_variance = {:e}", p0 * 1.01),
         );
         assert_eq!(err(&above).key, "agent[1].initial_variance");
-        // The noise term q dt^4 / r_min: dt = 100, q = 1e3 gives 3e14.
+        // The noise term 1e5 q dt^4 / r_min: dt = 100, q = 1e3 gives 3e19 (the prior term
+        // 1e5 P0 dt^4 / r_min only 1.5e17).
         let noisy =
             with("dt = 0.1", "dt = 100").replacen("accel_noise = 0.01", "accel_noise = 1e3", 1);
         let e = err(&noisy);
