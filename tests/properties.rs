@@ -5,7 +5,9 @@ mod common;
 
 use coopnav::eval::Evaluator;
 use coopnav::model::design::missing_hardware;
-use coopnav::model::scenario::MEASUREMENT_VARIANCE_RANGE;
+use coopnav::model::scenario::{
+    MEASUREMENT_VARIANCE_RANGE, PRECISION_SPREAD_LIMIT, RATE_SPREAD_WEIGHT, precision_spread,
+};
 use coopnav::model::{Design, Scenario, Topology};
 use proptest::prelude::*;
 
@@ -131,6 +133,55 @@ proptest! {
                 let (rx, ry) = (x.uav_ratio[i], y.uav_ratio[i]);
                 prop_assert!(ry <= rx * (1.0 + 1e-7) + 1e-12,
                     "baseline {} UAV {}: variance {:e} ratio {} -> {}", b, i + 1, v, rx, ry);
+            }
+        }
+    }
+
+    #[test]
+    fn a_smaller_measurement_variance_never_raises_a_ratio_up_to_the_precision_limit(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -4.0f64..1.0, drop in 0.3f64..4.0, density in 0.1f64..0.8, log_spread in 3.0f64..7.0, dt in prop::sample::select(vec![0.1, 1.0])) {
+        // As above, with every UAV's prior raised so that the scenario with the smaller
+        // variance has a precision spread up to the largest accepted (docs/spec.md §1), at
+        // the shipped dt = 0.1 and at dt = 1 (where the velocity and acceleration terms
+        // dominate). Within 1e-6, the accuracy the evaluator keeps up to the limit
+        // (docs/model.md, "Precision").
+        let base = &scenarios()[which];
+        let mut rng = common::rng(seed);
+        let d = common::random_design(base, &mut rng, density);
+        let floor = MEASUREMENT_VARIANCE_RANGE.min;
+        let v = 10f64.powf(exponent).max(floor);
+        let smaller = (v * 10f64.powf(-drop)).max(floor);
+        prop_assume!(smaller < v);
+        let with = |var: f64| {
+            let mut s2 = base.clone();
+            s2.dynamics.dt = dt;
+            match sensor {
+                0 => s2.sensors.gnss.reference_variance = var,
+                1 => s2.sensors.uwb.reference_variance = var,
+                _ => s2.sensors.vision.reference_variance = var,
+            }
+            s2
+        };
+        let mut fine = with(smaller);
+        let top = fine.sensors.max_level();
+        let r_min = [&fine.sensors.gnss, &fine.sensors.uwb, &fine.sensors.vision]
+            .iter()
+            .map(|t| t.variance(top))
+            .fold(f64::INFINITY, f64::min);
+        let p0 = 10f64.powf(log_spread) * r_min / (RATE_SPREAD_WEIGHT * dt.powi(4)).max(1.0);
+        prop_assume!((1e-12..=1e12).contains(&p0));
+        for a in &mut fine.agents {
+            a.initial_variance = p0;
+        }
+        let spread = precision_spread(p0, &fine.dynamics, &fine.sensors);
+        prop_assume!(spread <= PRECISION_SPREAD_LIMIT);
+        let mut coarse = with(v);
+        coarse.agents.clone_from(&fine.agents);
+        let (before, after) = (Evaluator::new(&coarse).evaluate(&d), Evaluator::new(&fine).evaluate(&d));
+        for (b, (x, y)) in before.baselines.iter().zip(&after.baselines).enumerate() {
+            for i in 0..base.n() {
+                let (rx, ry) = (x.uav_ratio[i], y.uav_ratio[i]);
+                prop_assert!(ry <= rx * (1.0 + 1e-6) + 1e-12,
+                    "baseline {} UAV {}: spread {:e} variance {:e} -> {:e}: ratio {} -> {}", b, i + 1, spread, v, smaller, rx, ry);
             }
         }
     }
