@@ -1,12 +1,16 @@
 //! The precision sweep behind `PRECISION_SPREAD_LIMIT` (docs/model.md, "Precision"): for
-//! precision spreads from 1e3 to 1e15 by decades, on the paper, wedge and a two-UAV scenario,
+//! precision spreads from 1e3 to 1e11 by decades, on the paper, wedge and a two-UAV scenario,
 //! with the spread produced by each of its drivers (the initial variances, the measurement
 //! variances, the process noise, a long time step), compares the fast evaluator with the
 //! reference analysis on random designs and the richest one (largest relative difference over
 //! every ratio and every worst variance), and checks that raising any one sensor's
 //! `reference_variance` tenfold never lowers a ratio (the smaller-variance property).
 //!
-//! `cargo run --release --example precision_sweep [designs per case, default 6]`
+//! `cargo run --profile test --example precision_sweep -- [designs per case, default 6]`
+//!
+//! With `SWEEP_DT=<dt>` (and optionally `SWEEP_R=<factor>` scaling every reference variance)
+//! it evaluates the three scenarios as they are, with that time step, instead; with
+//! `SWEEP_TRACE=1` every worst variance that disagrees beyond 1e-6 is printed on stderr.
 
 #[path = "../tests/common/mod.rs"]
 #[allow(clippy::duplicate_mod)]

@@ -8,6 +8,7 @@
 mod common;
 
 use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};
+use coopnav::model::scenario::{PRECISION_SPREAD_LIMIT, precision_spread};
 use coopnav::model::{Design, Scenario};
 
 fn compare(s: &Scenario, designs: usize, seed: u64) {
@@ -120,7 +121,9 @@ fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
     // A paper design with UAV 2 unobservable (covariance ~1e11 m^2) and 1.8e-5 rad^2 bearings:
     // at epochs 196, 198 and 200 the Cholesky of the interaction S fails through rounding. The
     // fast path then skipped the update (ratio 1.02e12) while the reference inverted S (6.1e11);
-    // both now use S's pseudo-inverse with the Joseph form and agree.
+    // both now use S's pseudo-inverse with the Joseph form and agree. (A scenario file with
+    // these numbers is refused: its precision spread, 9.5e12, is far above the accepted 1e7 of
+    // docs/spec.md §1. The robust forms are kept; this checks them in memory.)
     let mut s = Scenario::paper();
     let mut rng = common::rng(6261022422866092078);
     let d = common::random_design(&s, &mut rng, 0.5647044866445825);
@@ -129,6 +132,8 @@ fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
         a.initial_variance = 5.73533825899634e6;
     }
     s.dynamics.settle_steps = 196;
+    let spread = precision_spread(5.73533825899634e6, &s.dynamics, &s.sensors);
+    assert!(spread > PRECISION_SPREAD_LIMIT, "{spread:e}");
     let (fast, slow) = (Evaluator::new(&s).evaluate(&d), evaluate_reference(&s, &d));
     // Baseline 1 (cruise) is the one traced. (Baseline 2 of this design is ill-conditioned in
     // another way, and its ratios agree to 3e-5 only: docs/model.md, "Precision".)

@@ -345,3 +345,37 @@ fn numbers_anywhere_in_the_accepted_ranges_give_finite_numbers_or_are_refused() 
     }
     assert!(accepted.get() >= 30, "accepted {}", accepted.get());
 }
+
+#[test]
+fn the_shipped_and_test_scenarios_lie_inside_the_precision_spread() {
+    // Their spreads as docs/spec.md §1 states them, by hand: r_min = 0.001 / 3 (0.002 / 4 for
+    // relay, whose top level is 4), max(P0 max(1, 1e5 dt^4), 1e5 q dt^4) / r_min.
+    let r = 0.001 / 3.0;
+    for (path, expected) in [
+        ("scenarios/paper-3uav.toml", 5.0 * 10.0 / r),
+        ("scenarios/grid-12uav.toml", 5.0 * 10.0 / r),
+        ("scenarios/wedge-5uav.toml", 6.0 * 10.0 / r),
+        ("scenarios/relay-6uav.toml", 3.0 * 160.0 / (0.002 / 4.0)),
+        ("scenarios/split-20uav.toml", 5.0 * 160.0 / r),
+        ("tests/data/one-uav.toml", 5.0 * 10.0 / r),
+        ("tests/data/one-uav-short.toml", 5.0 * 10.0 / r),
+        ("tests/data/opt-2uav.toml", 5.0 * 10.0 / r),
+        ("tests/data/two-uav-line.toml", 3.0 * 10.0 / r),
+    ] {
+        let s = Scenario::load(std::path::Path::new(path)).unwrap();
+        let p0 = s
+            .agents
+            .iter()
+            .map(|a| a.initial_variance)
+            .fold(0.0, f64::max);
+        let (spread, _) = spread_and_key(s.dynamics.dt, s.dynamics.accel_noise, p0, {
+            let top = s.sensors.max_level();
+            [&s.sensors.gnss, &s.sensors.uwb, &s.sensors.vision]
+                .iter()
+                .map(|t| t.variance(top))
+                .fold(f64::INFINITY, f64::min)
+        });
+        assert!((spread / expected - 1.0).abs() < 1e-9, "{path}: {spread:e}");
+        assert!(spread <= LIMIT, "{path}: {spread:e}");
+    }
+}
