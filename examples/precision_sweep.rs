@@ -13,7 +13,6 @@
 //! `SWEEP_TRACE=1` every worst variance that disagrees beyond 1e-6 is printed on stderr.
 
 #[path = "../tests/common/mod.rs"]
-#[allow(clippy::duplicate_mod)]
 mod common;
 
 use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};
@@ -50,7 +49,8 @@ fn property_violation(smaller: &Evaluation, larger: &Evaluation) -> f64 {
     let mut worst = 0.0f64;
     for (x, y) in smaller.baselines.iter().zip(&larger.baselines) {
         for (p, q) in x.uav_ratio.iter().zip(&y.uav_ratio) {
-            if !(*p <= q * (1.0 + 1e-7) + 1e-12) {
+            let within = *p <= q * (1.0 + 1e-7) + 1e-12;
+            if !within {
                 worst = worst.max(if p.is_finite() {
                     p / q - 1.0
                 } else {
