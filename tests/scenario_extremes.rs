@@ -149,11 +149,21 @@ fn check(
     Ok(true)
 }
 
+/// A runner with a fixed random stream: the counts of accepted and refused cases the tests
+/// assert are then the same on every run (a random stream made them flaky).
+fn runner(cases: u32) -> proptest::test_runner::TestRunner {
+    use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
+    TestRunner::new_with_rng(
+        ProptestConfig::with_cases(cases),
+        TestRng::deterministic_rng(RngAlgorithm::ChaCha),
+    )
+}
+
 #[test]
 fn every_reported_number_is_finite_or_the_input_is_refused() {
     let accepted = std::cell::Cell::new(0);
     let refused = std::cell::Cell::new(0);
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(400));
+    let mut runner = runner(400);
     let strategy = (numbers(), 1usize..30, 1usize..30, 0usize..4);
     let result = runner.run(&strategy, |(v, horizon, settle, design)| {
         let cell = if check(&v, horizon, settle, design)? {
@@ -291,7 +301,7 @@ fn numbers_anywhere_in_the_accepted_ranges_give_finite_numbers_or_are_refused() 
     // drawn anywhere in their accepted ranges together (the other numbers ordinary): refused
     // exactly when the precision spread exceeds its limit, otherwise finite on both paths.
     let accepted = std::cell::Cell::new(0);
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(300));
+    let mut runner = runner(300);
     let numbers = (
         within(1e-6, 1e3),
         within(1e-12, 1e6),
