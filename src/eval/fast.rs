@@ -36,9 +36,9 @@ const FIXED_POINT_STRIDE: usize = 8;
 /// Cache bounds in bytes (per evaluator, so per thread): local recursions, baseline results
 /// and interaction results. Keys are exact and grow with the swarm (a 12-UAV baseline's key is
 /// about 5 KB), so the bounds are on bytes, not entries.
-const LOCAL_CACHE_BYTES: usize = 64 << 20;
-const BASELINE_CACHE_BYTES: usize = 24 << 20;
-const INTERACTION_CACHE_BYTES: usize = 24 << 20;
+const LOCAL_CACHE_BYTES: usize = 48 << 20;
+const BASELINE_CACHE_BYTES: usize = 16 << 20;
+const INTERACTION_CACHE_BYTES: usize = 16 << 20;
 
 /// One filter's local posteriors over the settle window.
 #[derive(Debug)]
