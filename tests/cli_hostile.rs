@@ -155,21 +155,54 @@ fn numbers_whose_spread_float64_cannot_resolve_are_refused_naming_every_key() {
             assert!(e.contains(part), "{part}: {e}");
         }
     }
-    // Inside the limit it is accepted: 300 * 10 / (0.001 / 3) = 9e6 <= 1e7; 400 (1.2e7) is not.
+    // Up to 1e7 it is accepted without a word: 300 * 10 / (0.001 / 3) = 9e6. Above it, up to
+    // 1e11, with a warning that names the key and says how far the numbers can be trusted
+    // (400: 1.2e7; dt = 1, the paper's own numbers: 5 * 1e5 / (0.001 / 3) = 1.5e9). Above
+    // 1e11 it is refused (4e6: 1.2e11).
     let inside = paper_with("initial_variance = 5.0", "initial_variance = 300");
     let s = write(&dir, "s.toml", &inside);
     let o = evaluate(&s, "tests/data/paper-fc.toml", true);
     assert!(o.status.success(), "{}", stderr(&o));
-    let outside = paper_with("initial_variance = 5.0", "initial_variance = 400");
+    assert_eq!(stderr(&o), "");
+    let dt_one = paper_with("dt = 0.1", "dt = 1.0");
+    for (text, at, spread, trusted) in [
+        (
+            paper_with("initial_variance = 5.0", "initial_variance = 400"),
+            "initial_variance = 400",
+            "is 1.2e7",
+            "2e-5 relative",
+        ),
+        (
+            dt_one.clone(),
+            "initial_variance = 5.0",
+            "is 1.5e9",
+            "1e-3 relative",
+        ),
+    ] {
+        let s = write(&dir, "s.toml", &text);
+        let o = evaluate(&s, "tests/data/paper-fc.toml", true);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let e = stderr(&o);
+        let line = line_of(&text, at);
+        for part in [
+            &format!("warning: {s}:{line}:"),
+            "key `agent[1].initial_variance`",
+            spread,
+            trusted,
+        ] {
+            assert!(e.contains(part), "{part}: {e}");
+        }
+    }
+    let outside = paper_with("initial_variance = 5.0", "initial_variance = 4e6");
     let s = write(&dir, "s.toml", &outside);
     let o = evaluate(&s, "tests/data/paper-fc.toml", false);
     assert_refused(
         &o,
         "s.toml",
-        line_of(&outside, "initial_variance = 400"),
+        line_of(&outside, "initial_variance = 4e6"),
         "agent[1].initial_variance",
     );
-    assert!(stderr(&o).contains("is 1.2e7"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is 1.2e11"), "{}", stderr(&o));
 }
 
 #[test]

@@ -127,7 +127,7 @@ fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
     // at epochs 196, 198 and 200 the Cholesky of the interaction S fails through rounding. The
     // fast path then skipped the update (ratio 1.02e12) while the reference inverted S (6.1e11);
     // both now use S's pseudo-inverse with the Joseph form and agree. (A scenario file with
-    // these numbers is refused: its precision spread, 9.5e12, is far above the accepted 1e7 of
+    // these numbers is refused: its precision spread, 9.5e12, is above the accepted 1e11 of
     // docs/spec.md §1. The robust forms are kept; this checks them in memory.)
     let mut s = Scenario::paper();
     let mut rng = common::rng(6261022422866092078);

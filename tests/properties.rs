@@ -6,7 +6,7 @@ mod common;
 use coopnav::eval::Evaluator;
 use coopnav::model::design::missing_hardware;
 use coopnav::model::scenario::{
-    MEASUREMENT_VARIANCE_RANGE, PRECISION_SPREAD_LIMIT, RATE_SPREAD_WEIGHT, precision_spread,
+    MEASUREMENT_VARIANCE_RANGE, PRECISION_SPREAD_ACCURATE, RATE_SPREAD_WEIGHT, precision_spread,
 };
 use coopnav::model::{Design, Scenario, Topology};
 use proptest::prelude::*;
@@ -138,12 +138,12 @@ proptest! {
     }
 
     #[test]
-    fn a_smaller_measurement_variance_never_raises_a_ratio_up_to_the_precision_limit(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -4.0f64..1.0, drop in 0.3f64..4.0, density in 0.1f64..0.8, log_spread in 3.0f64..7.0, dt in prop::sample::select(vec![0.1, 1.0])) {
+    fn a_smaller_measurement_variance_never_raises_a_ratio_up_to_the_accurate_spread(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -4.0f64..1.0, drop in 0.3f64..4.0, density in 0.1f64..0.8, log_spread in 3.0f64..7.0, dt in prop::sample::select(vec![0.1, 1.0])) {
         // As above, with every UAV's prior raised so that the scenario with the smaller
-        // variance has a precision spread up to the largest accepted (docs/spec.md §1), at
+        // variance has a precision spread up to 1e7, the bound up to which the evaluator
+        // keeps 1e-6 (docs/spec.md §1; above it a scenario is accepted with a warning), at
         // the shipped dt = 0.1 and at dt = 1 (where the velocity and acceleration terms
-        // dominate). Within 1e-6, the accuracy the evaluator keeps up to the limit
-        // (docs/model.md, "Precision").
+        // dominate). Within 1e-6 (docs/model.md, "Precision").
         let base = &scenarios()[which];
         let mut rng = common::rng(seed);
         let d = common::random_design(base, &mut rng, density);
@@ -173,7 +173,7 @@ proptest! {
             a.initial_variance = p0;
         }
         let spread = precision_spread(p0, &fine.dynamics, &fine.sensors);
-        prop_assume!(spread <= PRECISION_SPREAD_LIMIT);
+        prop_assume!(spread <= PRECISION_SPREAD_ACCURATE);
         let mut coarse = with(v);
         coarse.agents.clone_from(&fine.agents);
         let (before, after) = (Evaluator::new(&coarse).evaluate(&d), Evaluator::new(&fine).evaluate(&d));

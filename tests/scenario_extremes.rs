@@ -6,6 +6,7 @@
 use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};
 use coopnav::model::Scenario;
 use coopnav::model::archive_file::design_or_solution_from_toml_str;
+use coopnav::model::scenario::{precision_spread, trusted_to};
 use proptest::prelude::*;
 
 const DESIGNS: [&str; 4] = [
@@ -138,11 +139,15 @@ fn check(
         numbers.extend(b.worst_variance.iter().flatten());
     }
     prop_assert!(numbers.iter().all(|x| x.is_finite()), "{numbers:?}\n{text}");
-    // Inside the precision spread both paths agree on every number (docs/model.md,
-    // "Precision": 1e-6 is reached about a decade above the limit).
+    // Both paths agree on every number to what the precision spread promises (1e-6 up to
+    // 1e7, then what the warning says; docs/model.md, "Precision").
+    let trusted = trusted_to(spread_of(&scenario));
     for (x, y) in reported_numbers(&e).iter().zip(&reported_numbers(&slow)) {
         let rel = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
-        prop_assert!(rel <= 1e-6, "fast {x:e} reference {y:e}\n{text}");
+        prop_assert!(
+            rel <= trusted,
+            "fast {x:e} reference {y:e} (trusted to {trusted:e})\n{text}"
+        );
     }
     let weights: f64 = scenario.normalized_weights().iter().sum();
     prop_assert!((weights - 1.0).abs() < 1e-12, "{weights}");
@@ -198,9 +203,9 @@ fn reported_numbers(e: &Evaluation) -> Vec<f64> {
 fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
     // Every combination of the extreme accepted values of the quantities that drive the
     // covariance, on each design. A corner whose precision spread (docs/spec.md §1) exceeds
-    // the range where the evaluator is accurate is refused with a message naming the keys; every other corner gives finite numbers on both
-    // paths, and the two paths agree on feasibility and to 1e-6 on every number
-    // (docs/model.md, "Precision").
+    // 1e11 is refused with a message naming the keys; every other corner gives finite numbers
+    // on both paths, and the two paths agree on feasibility and on every number to what the
+    // spread promises (docs/model.md, "Precision").
     let corners = |lo: &str, hi: &str| [lo.to_string(), hi.to_string()];
     let (mut checked, mut refused) = (0, 0);
     for dt in corners("1e-6", "1e3") {
@@ -251,11 +256,12 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
                             for (f, r) in fast.baselines.iter().zip(&slow.baselines) {
                                 assert_eq!(f.feasible(), r.feasible(), "{f:?} {r:?}\n{text}");
                             }
+                            let trusted = trusted_to(spread);
                             for (x, y) in
                                 reported_numbers(&fast).iter().zip(&reported_numbers(&slow))
                             {
                                 let rel = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
-                                assert!(rel <= 1e-6, "fast {x:e} reference {y:e}\n{text}");
+                                assert!(rel <= trusted, "fast {x:e} reference {y:e}\n{text}");
                             }
                             checked += 1;
                         }
@@ -274,8 +280,18 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
     assert_eq!(checked, 14 * 4);
 }
 
-/// The largest accepted precision spread (docs/spec.md §1).
-const LIMIT: f64 = 1e7;
+/// The largest accepted precision spread (docs/spec.md §1); above 1e7 with a warning.
+const LIMIT: f64 = 1e11;
+
+/// A loaded scenario's precision spread (its largest initial variance).
+fn spread_of(s: &Scenario) -> f64 {
+    let p0 = s
+        .agents
+        .iter()
+        .map(|a| a.initial_variance)
+        .fold(0.0, f64::max);
+    precision_spread(p0, &s.dynamics, &s.sensors)
+}
 
 /// The precision spread max(p0 max(1, 1e5 dt^4), 1e5 q dt^4) / r_min (docs/spec.md §1), and
 /// the key a refusal names: the larger term's.

@@ -60,10 +60,14 @@ pub const STATE_RANGE: Range = Range::new(-1e7, 1e7);
 pub const HEADING_RANGE: Range = Range::new(-1e3, 1e3);
 /// Every cost entry.
 pub const COST_RANGE: Range = Range::new(0.0, 1e12);
-/// The largest accepted precision spread (see [`precision_spread`]): where the fast evaluator
-/// and the reference analysis still agree to about 1e-8 relative, 1e-6 being reached about one
-/// decade above (docs/model.md, "Precision").
-pub const PRECISION_SPREAD_LIMIT: f64 = 1e7;
+/// The largest accepted precision spread (see [`precision_spread`]): up to it every number is
+/// finite and the fast evaluator and the reference analysis agree to about 2e-3 relative or
+/// better (measured, docs/model.md, "Precision"). Above it scenarios are refused.
+pub const PRECISION_SPREAD_LIMIT: f64 = 1e11;
+/// The precision spread up to which both analyses agree to 1e-6 relative (about 4e-7 at it);
+/// between it and [`PRECISION_SPREAD_LIMIT`] a scenario is accepted with a warning that says
+/// how far its numbers can be trusted.
+pub const PRECISION_SPREAD_ACCURATE: f64 = 1e7;
 /// The weight of the velocity and acceleration terms (`dt^4`) of [`precision_spread`]: states
 /// a measurement resolves only through the motion model lose precision about 1e4 times faster
 /// per unit of spread than the measured positions (measured, docs/model.md, "Precision").
@@ -652,7 +656,7 @@ impl RawScenario {
                 .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
         )?;
         let sensors = self.sensors.validate(site, warnings)?;
-        precision_spread_within_limit(site, &self, &dynamics, &agents, &sensors)?;
+        precision_spread_within_limit(site, &self, &dynamics, &agents, &sensors, warnings)?;
         if self.baseline.is_empty() {
             return Err(site.nowhere("baseline", "at least one [[baseline]] is required"));
         }
@@ -706,7 +710,8 @@ impl RawScenario {
 /// analysis computes that fall as a difference of numbers near the prior and loses about
 /// 1e-14 of it per unit of `initial_variance / r_min` (positions), about 1e-10 per unit of
 /// `initial_variance dt^4 / r_min` or `q dt^4 / r_min` (velocities and accelerations).
-/// Scenarios above [`PRECISION_SPREAD_LIMIT`] are refused (docs/model.md, "Precision").
+/// Scenarios above [`PRECISION_SPREAD_LIMIT`] are refused, those above
+/// [`PRECISION_SPREAD_ACCURATE`] accepted with a warning (docs/model.md, "Precision").
 pub fn precision_spread(
     initial_variance: f64,
     dynamics: &Dynamics,
@@ -745,13 +750,15 @@ fn smallest_measurement_variance(sensors: &SensorCatalogue) -> (SensorKind, f64)
 
 /// Refuses a scenario whose precision spread exceeds [`PRECISION_SPREAD_LIMIT`], naming the key
 /// of its larger term (the agent with the largest initial variance, or `dynamics.accel_noise`)
-/// and the keys it is weighed against.
+/// and the keys it is weighed against; warns, naming the same keys, above
+/// [`PRECISION_SPREAD_ACCURATE`].
 fn precision_spread_within_limit(
     site: &ErrorSite,
     raw: &RawScenario,
     dynamics: &Dynamics,
     agents: &[Agent],
     sensors: &SensorCatalogue,
+    warnings: &mut Vec<FileError>,
 ) -> Result<(), FileError> {
     // The first agent with the largest initial variance.
     let Some((i, agent)) = agents.iter().enumerate().reduce(|best, x| {
@@ -765,7 +772,7 @@ fn precision_spread_within_limit(
     };
     let (from_prior, from_noise) = spread_terms(agent.initial_variance, dynamics, sensors);
     let spread = from_prior.max(from_noise);
-    if spread <= PRECISION_SPREAD_LIMIT {
+    if spread <= PRECISION_SPREAD_ACCURATE {
         return Ok(());
     }
     let (kind, r_min) = smallest_measurement_variance(sensors);
@@ -785,22 +792,54 @@ fn precision_spread_within_limit(
             "1e5 accel_noise * dt^4",
         )
     };
+    let weighed = format!(
+        "{what} with dynamics.dt = {} and sensors.{}.reference_variance = {} ({r_min:.2e} at \
+         level {}): {formula} / smallest measurement variance is {spread:.1e}",
+        text::number(dynamics.dt),
+        kind.key(),
+        text::number(t.reference_variance),
+        t.max_level(),
+    );
+    if spread <= PRECISION_SPREAD_LIMIT {
+        warnings.push(site.at(
+            key,
+            span,
+            format!(
+                "{weighed}, above {PRECISION_SPREAD_ACCURATE:.0e}: the covariance analysis is \
+                 trusted there only to about {:.0e} relative (1e-6 up to \
+                 {PRECISION_SPREAD_ACCURATE:.0e}; docs/model.md, \"Precision\")",
+                trusted_to(spread),
+            ),
+        ));
+        return Ok(());
+    }
     Err(site.at(
         key,
         span,
         format!(
-            "{what} with dynamics.dt = {} and sensors.{}.reference_variance = {} ({r_min:.2e} \
-             at level {}) is beyond where the covariance analysis is accurate in float64: {formula} \
-             / smallest measurement variance is {spread:.1e}, at most {} is accepted \
-             (docs/spec.md §1; docs/model.md, \"Precision\"); lower it or dt, or raise the \
-             reference_variance",
-            text::number(dynamics.dt),
-            kind.key(),
-            text::number(t.reference_variance),
-            t.max_level(),
-            text::number(PRECISION_SPREAD_LIMIT),
+            "{weighed}, beyond where the covariance analysis is reliable in float64: at most \
+             {PRECISION_SPREAD_LIMIT:.0e} is accepted (docs/spec.md §1; docs/model.md, \
+             \"Precision\"); lower it or dt, or raise the reference_variance",
         ),
     ))
+}
+
+/// How far the numbers of a scenario with this precision spread are trusted, relative: the
+/// agreement of the fast and reference analyses that the sweep of docs/model.md, "Precision"
+/// measured, rounded up by decade (4.2e-7 at 1e7, 1.1e-5 at 1e8, 3.7e-5 at 1e9, 7.2e-4 at
+/// 1e10, 1.7e-3 at 1e11). The tests hold both analyses to it.
+pub fn trusted_to(spread: f64) -> f64 {
+    if spread <= PRECISION_SPREAD_ACCURATE {
+        1e-6
+    } else if spread <= 1e8 {
+        2e-5
+    } else if spread <= 1e9 {
+        5e-5
+    } else if spread <= 1e10 {
+        1e-3
+    } else {
+        2e-3
+    }
 }
 
 impl RawDynamics {
@@ -1321,26 +1360,42 @@ mod tests {
     }
 
     #[test]
-    fn the_precision_spread_is_bounded_and_its_bound_included() {
+    fn the_precision_spread_is_bounded_and_its_bounds_included() {
         // Paper: r_min = 0.001 / 3 (vision, level 3), dt = 0.1, q = 0.01. The prior term
-        // P0 max(1, 1e5 dt^4) / r_min = 10 P0 / r_min reaches 1e7 exactly at
-        // P0 = 1e6 * 0.001 / 3 (a hair below: 1e5 * 0.1^4 rounds above 10).
-        let p0 = 1e6 * (0.001 / 3.0) * (1.0 - 1e-14);
-        let at = with(
-            "initial_variance = 5.0",
-            &format!("initial_variance = {p0:e}"),
+        // P0 max(1, 1e5 dt^4) / r_min = 10 P0 / r_min reaches a bound b exactly at
+        // P0 = b / 10 * 0.001 / 3 (a hair below: 1e5 * 0.1^4 rounds above 10).
+        let p0_at = |bound: f64| bound / 10.0 * (0.001 / 3.0) * (1.0 - 1e-14);
+        let scenario = |p0: f64| {
+            with(
+                "initial_variance = 5.0",
+                &format!("initial_variance = {p0:e}"),
+            )
+        };
+        let warned = |p0: f64| {
+            let (_, w) = Scenario::from_toml_str_with_warnings(&scenario(p0), "s").unwrap();
+            w.iter().map(|e| e.key.clone()).collect::<Vec<_>>()
+        };
+        // Up to the accurate bound: accepted without a word.
+        let p0 = p0_at(PRECISION_SPREAD_ACCURATE);
+        let s = Scenario::from_toml_str(&scenario(p0), "s").unwrap();
+        let spread = precision_spread(p0, &s.dynamics, &s.sensors);
+        assert!(
+            (spread / PRECISION_SPREAD_ACCURATE - 1.0).abs() < 1e-12,
+            "{spread:e}"
         );
-        let s = Scenario::from_toml_str(&at, "s").unwrap();
+        assert!(warned(p0).is_empty());
+        // Above it and up to the limit: accepted with a warning naming the key.
+        assert_eq!(warned(p0 * 1.01), ["agent[1].initial_variance"]);
+        let p0 = p0_at(PRECISION_SPREAD_LIMIT);
+        let s = Scenario::from_toml_str(&scenario(p0), "s").unwrap();
         let spread = precision_spread(p0, &s.dynamics, &s.sensors);
         assert!(
             (spread / PRECISION_SPREAD_LIMIT - 1.0).abs() < 1e-12,
             "{spread:e}"
         );
-        let above = with(
-            "initial_variance = 5.0",
-            &format!("initial_variance = {:e}", p0 * 1.01),
-        );
-        assert_eq!(err(&above).key, "agent[1].initial_variance");
+        assert_eq!(warned(p0), ["agent[1].initial_variance"]);
+        // Above the limit: refused.
+        assert_eq!(err(&scenario(p0 * 1.01)).key, "agent[1].initial_variance");
         // The noise term 1e5 q dt^4 / r_min: dt = 100, q = 1e3 gives 3e19 (the prior term
         // 1e5 P0 dt^4 / r_min only 1.5e17).
         let noisy =
