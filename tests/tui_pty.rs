@@ -311,6 +311,20 @@ fn objectives_of(path: &Path) -> Vec<[String; 3]> {
     v
 }
 
+/// The explorer at 80x24 on `scenario` with seed 3, exporting into `export_dir`.
+fn explorer_on(scenario: &Path, export_dir: &Path, cwd: &Path) -> Session {
+    let args = [
+        "tui".as_ref(),
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--seed".as_ref(),
+        "3".as_ref(),
+        "--export-dir".as_ref(),
+        export_dir.as_os_str(),
+    ];
+    Session::start(24, 80, &args, cwd)
+}
+
 #[test]
 fn cold_restart_gives_the_headless_archive_and_a_study_reopens() {
     let tmp = tempfile::tempdir().unwrap();
@@ -332,16 +346,7 @@ fn cold_restart_gives_the_headless_archive_and_a_study_reopens() {
     let want = objectives_of(&headless);
 
     let export_dir = tmp.path().join("out");
-    let args = [
-        "tui".as_ref(),
-        "--scenario".as_ref(),
-        scenario.as_os_str(),
-        "--seed".as_ref(),
-        "3".as_ref(),
-        "--export-dir".as_ref(),
-        export_dir.as_os_str(),
-    ];
-    let mut s = Session::start(24, 80, &args, tmp.path());
+    let mut s = explorer_on(&scenario, &export_dir, tmp.path());
     s.wait_for("the first run to finish", |t| t.contains("FINISHED"));
     // Warm continue first (the archive may change), then a cold restart with seed 5.
     s.press(b"r");
@@ -511,16 +516,7 @@ fn v_validates_the_front_and_the_table_shows_what_simulate_archive_finds() {
     let tmp = tempfile::tempdir().unwrap();
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/opt-2uav.toml");
     let export_dir = tmp.path().join("out");
-    let args = [
-        "tui".as_ref(),
-        "--scenario".as_ref(),
-        scenario.as_os_str(),
-        "--seed".as_ref(),
-        "3".as_ref(),
-        "--export-dir".as_ref(),
-        export_dir.as_os_str(),
-    ];
-    let mut s = Session::start(24, 80, &args, tmp.path());
+    let mut s = explorer_on(&scenario, &export_dir, tmp.path());
     let text = s.wait_for("the run to finish", |t| t.contains("FINISHED"));
     assert!(
         sim_rows(&text).is_empty(),

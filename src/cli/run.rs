@@ -442,9 +442,7 @@ impl Bar {
         let Some(bar) = &self.bar else {
             if !last && log_due(self.logged, elapsed) {
                 self.logged = Some(elapsed);
-                let p = a.progress();
-                let hv = hypervolume(&a.archive().points(), reference);
-                let text = progress_text(&p, hv, a.chain_count(), a.threads(), elapsed);
+                let text = status_text(a, reference, elapsed);
                 eprintln!("coopnav: {:.0} s: {text}", elapsed.as_secs_f64());
             }
             return;
@@ -454,10 +452,9 @@ impl Bar {
         }
         self.last = Some(Instant::now());
         let p = a.progress();
-        let hv = hypervolume(&a.archive().points(), reference);
         bar.set_length(p.total_candidates);
         bar.set_position(p.candidates);
-        bar.set_message(progress_text(&p, hv, a.chain_count(), a.threads(), elapsed));
+        bar.set_message(status_text(a, reference, elapsed));
         if last {
             bar.finish_and_clear();
         }
@@ -477,6 +474,12 @@ fn log_due(logged: Option<Duration>, elapsed: Duration) -> bool {
         None => elapsed >= LOG_AFTER,
         Some(at) => elapsed >= at + LOG_EVERY,
     }
+}
+
+/// The status text of a run now.
+fn status_text(a: &Annealer, reference: [f64; 3], elapsed: Duration) -> String {
+    let hv = hypervolume(&a.archive().points(), reference);
+    progress_text(&a.progress(), hv, a.chain_count(), a.threads(), elapsed)
 }
 
 /// The status text of a run (pure: the text only).

@@ -38,9 +38,7 @@ impl<V> BoundedCache<V> {
         if self.bytes + size > self.limit {
             self.clear();
         }
-        if let Some(old) = self.map.insert(key, value) {
-            drop(old);
-        } else {
+        if self.map.insert(key, value).is_none() {
             self.bytes += size;
         }
     }
@@ -52,16 +50,19 @@ impl<V> BoundedCache<V> {
     }
 
     /// Bytes held (keys, values and the map's per-entry overhead), as accounted.
+    #[cfg(test)]
     pub fn bytes(&self) -> usize {
         self.bytes
     }
 
     /// Number of entries.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.map.len()
     }
 
     /// Whether the memo is empty.
+    #[cfg(test)]
     pub fn is_empty(&self) -> bool {
         self.map.is_empty()
     }
