@@ -317,3 +317,87 @@ fn bad_min_separation_exit_2() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
     assert_eq!(v["min_separation"], 1.5);
 }
+
+#[test]
+fn filter_option_reports_itself_and_refuses_unknown_values() {
+    let out = simulate_one_uav(&["--runs", "2", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["filter"], "iterated");
+    let out = simulate_one_uav(&["--runs", "2", "--json", "--filter", "ekf"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["filter"], "ekf");
+    let out = simulate_one_uav(&["--runs", "2", "--filter", "ukf"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--filter"), "{}", stderr(&out));
+}
+
+/// GNSS only: the measurements are linear, so relinearising changes nothing but rounding.
+#[test]
+fn relinearising_a_linear_filter_changes_nothing() {
+    let ratios = |extra: &[&str]| -> Vec<f64> {
+        let mut args = vec!["--runs", "50", "--json"];
+        args.extend_from_slice(extra);
+        let out = simulate_one_uav(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let mut r = Vec::new();
+        for b in v["baselines"].as_array().expect("baselines") {
+            for u in b["uavs"].as_array().expect("uavs") {
+                r.push(u["sample_ratio"].as_f64().expect("ratio"));
+                r.push(u["nees_mean"].as_f64().expect("nees"));
+            }
+        }
+        r
+    };
+    let (ekf, iterated) = (ratios(&["--filter", "ekf"]), ratios(&[]));
+    assert_eq!(ekf.len(), iterated.len());
+    for (a, b) in ekf.iter().zip(&iterated) {
+        assert!((a - b).abs() <= 1e-9 * a.abs(), "{a} vs {b}");
+    }
+}
+
+/// relay-6uav with the 2 m analysis gate, front design 52 (docs/validation.md): the plain
+/// EKF on B2 and B3 (GNSS and one bearing 3.6 m long) linearises that bearing at estimates
+/// 1.5 to 2 m off during the start-up transient and loses track in some runs; relinearised,
+/// the same runs meet the `relay` requirement and the filters are consistent.
+#[test]
+fn relinearising_recovers_the_filters_the_ekf_loses() {
+    let dir = format!("{DATA}/../../docs/validation");
+    let scenario = format!("{dir}/relay-6uav-min-separation-2.scenario.toml");
+    let archive = format!("{dir}/relay-6uav-min-separation-2.toml");
+    let relay = |extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--scenario",
+            &scenario,
+            "--archive",
+            &archive,
+            "--index",
+            "52",
+            "--runs",
+            "100",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = coopnav(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let b = v["solutions"][0]["baselines"][1].clone();
+        assert_eq!(b["name"], "relay");
+        let ratio = |k: &str| b[k].as_f64().expect("ratio");
+        (
+            ratio("predicted_ratio"),
+            ratio("simulated_ratio"),
+            b["consistent"].as_bool(),
+        )
+    };
+    let (predicted, ekf, ekf_consistent) = relay(&["--filter", "ekf"]);
+    let (_, iterated, iterated_consistent) = relay(&[]);
+    assert!(predicted < 0.85, "{predicted}");
+    assert!(ekf > 1.5 && ekf_consistent == Some(false), "ekf {ekf}");
+    assert!(
+        iterated < 0.9 && iterated_consistent == Some(true),
+        "iterated {iterated}"
+    );
+}

@@ -4,7 +4,7 @@
 #![allow(clippy::expect_used)] // tests may fail loudly
 
 use coopnav::model::{Design, Scenario};
-use coopnav::simulate::{Controller, LqrWeights, Settings, Truth, Validation, validate};
+use coopnav::simulate::{Controller, LqrWeights, Settings, Truth, Update, Validation, validate};
 use std::sync::atomic::AtomicBool;
 
 mod common;
@@ -16,6 +16,7 @@ fn fly(s: &Scenario, d: &Design, runs: usize, truth: Truth) -> Validation {
         seed: 11,
         truth,
         min_separation: 0.0,
+        update: Update::Iterated,
     };
     validate(s, d, &settings, &|_, _| {}, &AtomicBool::new(false)).expect("not cancelled")
 }
@@ -151,6 +152,7 @@ fn min_separation_gate_removes_relative_measurements_only() {
             seed: 3,
             truth,
             min_separation: gate,
+            update: Update::Iterated,
         };
         validate(&s, &d, &settings, &|_, _| {}, &AtomicBool::new(false)).expect("runs")
     };

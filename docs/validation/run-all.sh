@@ -14,6 +14,9 @@ front() { # name scenario [seed]
       $B simulate --scenario $scenario --archive $D/$name.toml --runs 100 --seed 1 \
         --truth $truth --json > $D/$name-$truth.json
   done
+  # The plain EKF (no relinearisation), formation keeping.
+  $B simulate --scenario $scenario --archive $D/$name.toml --runs 100 --seed 1 \
+    --filter ekf --json > $D/$name-formation-keeping-ekf.json
 }
 front paper-1 scenarios/paper-3uav.toml --seed 1
 front paper-2 scenarios/paper-3uav.toml --seed 2

@@ -12,6 +12,8 @@ for m in ${MS:-2 3}; do
   /usr/bin/time -f "%e s wall, %U s user" -o $D/$n-formation-keeping.time \
     $B simulate --scenario $D/$n.scenario.toml --archive $D/$n.toml --runs 100 --seed 1 \
       --json > $D/$n-formation-keeping.json
+  $B simulate --scenario $D/$n.scenario.toml --archive $D/$n.toml --runs 100 --seed 1 \
+    --filter ekf --json > $D/$n-formation-keeping-ekf.json
 done
 # The gate with a margin of 0.85 on the ratio (every requirement scaled by 0.85), its front
 # validated against the unscaled requirements (the 2 m scenario).

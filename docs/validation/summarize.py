@@ -6,23 +6,25 @@ from pathlib import Path
 
 D = Path(sys.argv[1])
 NAMES = ["paper-1", "paper-2", "paper-3", "relay-6uav", "wedge-5uav"]
-TRUTHS = ["formation-keeping", "open-loop"]
+# formation keeping with the default (relinearising) filters, with the plain EKF, open loop
+TRUTHS = ["formation-keeping", "formation-keeping-ekf", "open-loop"]
 
 
 def load(name, truth):
     return json.loads((D / f"{name}-{truth}.json").read_text())["solutions"]
 
 
-print("| front | truth | designs | met in simulation | predicted <= 0.9 and missed | median sim/pred | worst sim/pred |")
-print("|---|---|---|---|---|---|---|")
+print("| front | truth, filters | designs | met in simulation | consistent | predicted <= 0.9 and missed | median sim/pred | worst sim/pred |")
+print("|---|---|---|---|---|---|---|---|")
 for name in NAMES:
     for truth in TRUTHS:
         sols = load(name, truth)
         ratios = [s["simulated_worst_ratio"] / s["predicted_worst_ratio"] for s in sols]
         met = sum(s["requirement_met"] for s in sols)
+        consistent = sum(s["consistent"] for s in sols)
         missed = [s["index"] for s in sols
                   if s["predicted_worst_ratio"] <= 0.9 and not s["requirement_met"]]
-        print(f"| {name} | {truth} | {len(sols)} | {met} | {len(missed)} {missed if missed else ''} "
+        print(f"| {name} | {truth} | {len(sols)} | {met} | {consistent} | {len(missed)} {missed if missed else ''} "
               f"| {statistics.median(ratios):.3f} | {max(ratios):.3f} |")
 
 print()

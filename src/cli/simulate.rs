@@ -6,7 +6,7 @@ use super::{CliError, CliResult, output};
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
-    Controller, DesignVerdict, Settings, Truth, Validation, validate, validate_front,
+    Controller, DesignVerdict, Settings, Truth, Update, Validation, validate, validate_front,
 };
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
@@ -50,6 +50,11 @@ pub struct SimulateArgs {
     /// estimates are closer than this (default 0: the filters of the covariance analysis).
     #[arg(long, default_value_t = 0.0, value_name = "M")]
     pub min_separation: f64,
+    /// How the simulated filters apply an update: `iterated` relinearises an update whose
+    /// innovations exceed 3 standard deviations (the iterated EKF, at most 20
+    /// linearisations), `ekf` never does.
+    #[arg(long, value_enum, default_value_t = FilterArg::Iterated)]
+    pub filter: FilterArg,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -62,6 +67,15 @@ pub enum TruthArg {
     FormationKeeping,
     /// No control: the UAVs drift under process noise (the earlier behaviour).
     OpenLoop,
+}
+
+/// The `--filter` values.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FilterArg {
+    /// The EKF, relinearised when an innovation is implausible (the default).
+    Iterated,
+    /// The textbook EKF, linearised once at the prior.
+    Ekf,
 }
 
 /// Runs the command.
@@ -81,6 +95,10 @@ pub fn run(args: SimulateArgs) -> CliResult {
         seed: args.seed,
         truth: truth(&args, scenario.dynamics.dt)?,
         min_separation: args.min_separation,
+        update: match args.filter {
+            FilterArg::Iterated => Update::Iterated,
+            FilterArg::Ekf => Update::Ekf,
+        },
     };
     match (&args.design, &args.archive) {
         (Some(design), _) => {
@@ -246,6 +264,7 @@ fn to_json(v: &Validation) -> Result<serde_json::Value, CliError> {
     let mut out = json_value(&v.report)?;
     out["truth"] = json_value(&v.truth)?;
     out["min_separation"] = v.min_separation.into();
+    out["filter"] = json_value(&v.update)?;
     if let Some(baselines) = out["baselines"].as_array_mut() {
         for (b, f) in baselines.iter_mut().zip(&v.flight) {
             b["flight"] = json_value(f)?;
@@ -275,6 +294,10 @@ fn truth_line(settings: &Settings) -> String {
             c.gains[0], c.gains[1], c.gains[2]
         ),
     };
+    line.push_str(match settings.update {
+        Update::Iterated => "; filters relinearise implausible updates",
+        Update::Ekf => "; filters plain EKF",
+    });
     if settings.min_separation > 0.0 {
         let _ = write!(
             line,
@@ -303,6 +326,7 @@ fn front_json(settings: &Settings, rows: &[FrontRow]) -> Result<serde_json::Valu
         "seed": settings.seed,
         "truth": json_value(&settings.truth)?,
         "min_separation": settings.min_separation,
+        "filter": json_value(&settings.update)?,
         "solutions": solutions,
     }))
 }
@@ -378,6 +402,7 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
             seed: r.seed,
             truth: v.truth,
             min_separation: v.min_separation,
+            update: v.update,
         })
     );
     let _ = writeln!(

@@ -14,7 +14,10 @@
 //! epoch it propagates its local estimate, fuses its local measurements (stacked), then its
 //! interaction measurements with the other filters' local posterior estimates and covariances
 //! (joint blocks within a foreign filter, zero between filters); that last result is what it
-//! reports, and it is not propagated. Relative measurements between UAVs closer than
+//! reports, and it is not propagated. An update whose innovations are implausible (beyond
+//! [`RELINEARISE_SIGMAS`] predicted standard deviations) is relinearised at its own result
+//! (the iterated EKF, [`Update::Iterated`], the default); [`Update::Ekf`] never relinearises.
+//! Relative measurements between UAVs closer than
 //! [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION) (true or estimated positions) are
 //! skipped; with the scenario's opt-in `[analysis] min_separation` the filters also skip those
 //! whose UAVs are closer than it in the flight plan (as the analysis) or in their estimates.
@@ -64,6 +67,7 @@ mod stats;
 
 pub use control::{Controller, ControllerError, LqrWeights, Truth};
 pub use front::{BaselineVerdict, DesignVerdict, validate_front};
+pub use run::{MAX_ITERATIONS, RELINEARISE_SIGMAS, Update};
 pub use stats::{chi_square_quantile, nees_bounds};
 
 use crate::eval::reference::covariance_history;
@@ -92,6 +96,8 @@ pub struct Settings {
     /// estimates are closer than this. 0 (the default) keeps the analysed filters (docs/spec.md §3), which skip
     /// only below [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION).
     pub min_separation: f64,
+    /// How the filters apply an update ([`Update::Iterated`] by default).
+    pub update: Update,
 }
 
 impl Settings {
@@ -102,6 +108,7 @@ impl Settings {
             seed,
             truth: Truth::formation_keeping(scenario.dynamics.dt),
             min_separation: 0.0,
+            update: Update::Iterated,
         }
     }
 }
@@ -119,6 +126,8 @@ pub struct Validation {
     pub truth: Truth,
     /// The filters' relative-measurement gate, m (see [`Settings::min_separation`]).
     pub min_separation: f64,
+    /// How the filters applied their updates.
+    pub update: Update,
     /// The filters' validation.
     pub report: SimulationReport,
     /// One entry per baseline, in the scenario's order.
@@ -324,6 +333,7 @@ fn validate_counted(
             first,
             settings.truth,
             settings.min_separation,
+            settings.update,
         );
         let history = covariance_history(scenario, &st);
         let window = history.get(first - 1..).unwrap_or(&[]);
@@ -381,6 +391,7 @@ fn validate_counted(
     Ok(Validation {
         truth: settings.truth,
         min_separation: settings.min_separation,
+        update: settings.update,
         report: SimulationReport {
             runs,
             seed: settings.seed,

@@ -8,6 +8,7 @@ use crate::eval::structure::{self, Measurement, MeasurementKind};
 use crate::model::Scenario;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 use rand::Rng;
+use serde::Serialize;
 use std::f64::consts::PI;
 
 /// What one run leaves for the statistics, on the settle window only: for window epoch `w`
@@ -54,6 +55,8 @@ pub(super) struct Plan<'a> {
     truth: Truth,
     /// Relative measurements are not fused when the estimated separation is below this, m.
     min_separation: f64,
+    /// How the filters apply an update.
+    update: Update,
     /// The nominal state of every UAV at epochs 0..=horizon.
     nominal: Vec<Vec<[f64; 6]>>,
     pairs: Vec<(usize, usize)>,
@@ -62,13 +65,15 @@ pub(super) struct Plan<'a> {
 impl<'a> Plan<'a> {
     /// Prepares the runs of baseline structure `st` flown with `truth`; statistics are kept
     /// from epoch `first`; the filters fuse no relative measurement between UAVs whose
-    /// estimates are closer than `min_separation` (at least [`MIN_SEPARATION`]).
+    /// estimates are closer than `min_separation` (at least [`MIN_SEPARATION`]) and apply
+    /// their updates by `update`.
     pub fn new(
         scenario: &'a Scenario,
         st: &'a BaselineStructure,
         first: usize,
         truth: Truth,
         min_separation: f64,
+        update: Update,
     ) -> Self {
         let n = scenario.n();
         let d = &scenario.dynamics;
@@ -120,6 +125,7 @@ impl<'a> Plan<'a> {
             first,
             truth,
             min_separation: min_separation.max(MIN_SEPARATION),
+            update,
             nominal,
             pairs: pairs(n),
         }
@@ -234,15 +240,17 @@ impl<'a> Plan<'a> {
                 }
                 p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
             }
-            // 2. Local updates, linearised at the priors.
+            // 2. Local updates, linearised at the priors (and at the filter's own iterates
+            // when relinearised).
             let plan: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
             let prior_pos = self.positions(&x);
             for (fi, filter) in st.filters.iter().enumerate() {
                 let own = &self.members[fi];
-                let (h, nu, r) = self.stack(&filter.local, &readings, &prior_pos, &plan, own, &[]);
-                if h.nrows() > 0 {
-                    update(&mut x[fi], &mut p[fi], &h, &nu, &r);
-                }
+                let linearise = |xi: &DVector<f64>| {
+                    let pos = with_own(&prior_pos, own, xi);
+                    self.stack(&filter.local, &readings, &pos, &plan, own, &[])
+                };
+                measurement_update(&mut x[fi], &mut p[fi], self.update, linearise);
             }
             // 3. Interaction updates from the other filters' local posteriors; the results
             // are reported but never propagated.
@@ -254,26 +262,22 @@ impl<'a> Plan<'a> {
                 }
                 let own = &self.members[fi];
                 let foreign = &self.foreign[fi];
-                let (h_all, nu, r) = self.stack(
-                    &filter.interaction,
-                    &readings,
-                    &post_pos,
-                    &plan,
-                    own,
-                    foreign,
-                );
-                if h_all.nrows() == 0 {
-                    continue;
-                }
-                let own_dim = 6 * own.len();
-                let h_own = h_all.columns(0, own_dim).into_owned();
-                let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
                 let p_for = self.foreign_covariance(foreign, &p);
-                let noise = &h_for * &p_for * h_for.transpose() + r;
+                let own_dim = 6 * own.len();
+                let linearise = |xi: &DVector<f64>| {
+                    let pos = with_own(&post_pos, own, xi);
+                    let (h_all, nu, r) =
+                        self.stack(&filter.interaction, &readings, &pos, &plan, own, foreign);
+                    let h_own = h_all.columns(0, own_dim).into_owned();
+                    let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
+                    let noise = &h_for * &p_for * h_for.transpose() + r;
+                    (h_own, nu, noise)
+                };
                 let mut xf = x[fi].clone();
                 let mut pf = p[fi].clone();
-                update(&mut xf, &mut pf, &h_own, &nu, &noise);
-                reported[fi] = Some((xf, pf));
+                if measurement_update(&mut xf, &mut pf, self.update, linearise) {
+                    reported[fi] = Some((xf, pf));
+                }
             }
             for (i, e) in estimate.iter_mut().enumerate() {
                 let fi = st.host_filter[i];
@@ -449,24 +453,84 @@ pub(super) fn wrap_angle(a: f64) -> f64 {
     if r > PI { r - 2.0 * PI } else { r }
 }
 
-/// The EKF update x += K nu, P = (I - KH) P (I - KH)^T + K N K^T with K = P H^T S^-1 and
-/// S = H P H^T + N (the Joseph form; equal to P - P H^T S^-1 H P). Skipped when S is not
-/// positive definite.
-fn update(
+/// How the simulated filters apply a measurement update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Update {
+    /// The textbook EKF: one update linearised at the prior.
+    Ekf,
+    /// The EKF update, relinearised when it is implausible: if an innovation exceeds
+    /// [`RELINEARISE_SIGMAS`] standard deviations of its predicted spread, the update is
+    /// iterated (Gauss–Newton, the iterated EKF) at its own result, at most
+    /// [`MAX_ITERATIONS`] times. Otherwise it is the EKF update exactly.
+    Iterated,
+}
+
+/// An innovation beyond this many predicted standard deviations makes [`Update::Iterated`]
+/// relinearise.
+pub const RELINEARISE_SIGMAS: f64 = 3.0;
+/// The most linearisations of one [`Update::Iterated`] update.
+pub const MAX_ITERATIONS: usize = 20;
+/// [`Update::Iterated`] stops when an iteration moves the state by less than this (2-norm).
+const CONVERGED: f64 = 1e-9;
+
+/// The positions `pos` of every UAV, with those of the members `own` of a filter taken from
+/// that filter's state `x`.
+fn with_own(pos: &[[f64; 2]], own: &[usize], x: &DVector<f64>) -> Vec<[f64; 2]> {
+    let mut out = pos.to_vec();
+    for (s, &i) in own.iter().enumerate() {
+        out[i] = [x[6 * s], x[6 * s + 3]];
+    }
+    out
+}
+
+/// A measurement update of `(x, p)`. `linearise(xi)` gives, at the state `xi`, the
+/// Jacobian H, the innovations z - h(xi) and their noise covariance N. The EKF update is
+/// x = x0 + K nu and P = (I - KH) P (I - KH)^T + K N K^T with K = P H^T S^-1 and
+/// S = H P H^T + N (the Joseph form, equal to P - P H^T S^-1 H P). The iterated update
+/// repeats it at xi with nu + H (xi - x0) in place of nu, and H, N and K at the last
+/// iterate. Returns whether anything was fused: nothing is when there are no rows or S is
+/// not positive definite at the prior.
+fn measurement_update(
     x: &mut DVector<f64>,
     p: &mut DMatrix<f64>,
-    h: &DMatrix<f64>,
-    nu: &DVector<f64>,
-    noise: &DMatrix<f64>,
-) {
-    let s = h * &*p * h.transpose() + noise;
-    let Some(chol) = s.cholesky() else { return };
-    let gain = &*p * h.transpose() * chol.inverse();
-    *x += &gain * nu;
+    mode: Update,
+    linearise: impl Fn(&DVector<f64>) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>),
+) -> bool {
+    let x0 = x.clone();
+    let mut xi = x0.clone();
+    let mut last = None;
+    for iteration in 0..MAX_ITERATIONS {
+        let (h, nu, noise) = linearise(&xi);
+        if h.nrows() == 0 {
+            break;
+        }
+        let s = &h * &*p * h.transpose() + &noise;
+        let plausible = (0..nu.len())
+            .all(|i| nu[i] * nu[i] <= RELINEARISE_SIGMAS * RELINEARISE_SIGMAS * s[(i, i)]);
+        let Some(chol) = s.cholesky() else { break };
+        let gain = &*p * h.transpose() * chol.inverse();
+        let next = &x0 + &gain * (&nu + &h * (&xi - &x0));
+        let step = (&next - &xi).norm();
+        xi = next;
+        last = Some((h, noise, gain));
+        let done = match mode {
+            Update::Ekf => true,
+            Update::Iterated => (iteration == 0 && plausible) || step < CONVERGED,
+        };
+        if done {
+            break;
+        }
+    }
+    let Some((h, noise, gain)) = last else {
+        return false;
+    };
+    *x = xi;
     let dim = p.nrows();
-    let ikh = DMatrix::identity(dim, dim) - &gain * h;
+    let ikh = DMatrix::identity(dim, dim) - &gain * &h;
     let post = &ikh * &*p * ikh.transpose() + &gain * noise * gain.transpose();
     *p = (&post + post.transpose()) * 0.5;
+    true
 }
 
 /// e^T P^-1 e, NaN when P is not positive definite.
@@ -509,6 +573,96 @@ mod tests {
         assert!((wrap_angle(-PI) - PI).abs() < 1e-12);
         assert!((wrap_angle(0.1 - 2.0 * PI) - 0.1).abs() < 1e-12);
         assert!((wrap_angle(-0.1) + 0.1).abs() < 1e-15);
+    }
+
+    /// A bearing from the state's position (x, y) to a fixed target, as a linearisation
+    /// closure for [`measurement_update`]: Jacobian, wrapped innovation and noise.
+    fn bearing_to(
+        target: [f64; 2],
+        z: f64,
+        var: f64,
+    ) -> impl Fn(&DVector<f64>) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
+        move |x: &DVector<f64>| {
+            let (dx, dy) = (target[0] - x[0], target[1] - x[1]);
+            let r2 = dx * dx + dy * dy;
+            let h = DMatrix::from_row_slice(1, 2, &[dy / r2, -dx / r2]);
+            let nu = DVector::from_element(1, wrap_angle(z - dy.atan2(dx)));
+            (h, nu, DMatrix::from_element(1, 1, var))
+        }
+    }
+
+    #[test]
+    fn an_implausible_bearing_is_relinearised_to_the_map_estimate() {
+        // Prior at the origin with 0.1 m standard deviation, the truth 2 m off: the bearing's
+        // innovation is about 19 predicted standard deviations.
+        let (target, var) = ([5.0, 0.0], 1e-4);
+        let z = (0.0f64 - 2.0).atan2(5.0);
+        let p0 = DMatrix::from_diagonal(&DVector::from_vec(vec![0.01, 0.01]));
+        let lin = bearing_to(target, z, var);
+        let (mut x, mut p) = (DVector::zeros(2), p0.clone());
+        assert!(measurement_update(&mut x, &mut p, Update::Iterated, &lin));
+        // The MAP estimate is where the gradient of the negative log posterior vanishes:
+        // P0^-1 (x - x0) = H(x)^T R^-1 (z - h(x)). Checked here independently of the
+        // Gauss–Newton formula.
+        let (h, nu, _) = lin(&x);
+        let lhs = p0.clone().try_inverse().expect("diagonal") * &x;
+        let rhs = h.transpose() * &nu / var;
+        assert!((&lhs - &rhs).norm() < 1e-6 * lhs.norm(), "{lhs} vs {rhs}");
+        // The plain EKF stops after one linearisation, away from it.
+        let (mut xe, mut pe) = (DVector::zeros(2), p0.clone());
+        assert!(measurement_update(&mut xe, &mut pe, Update::Ekf, &lin));
+        let (h, nu, _) = lin(&xe);
+        let grad = p0.try_inverse().expect("diagonal") * &xe - h.transpose() * &nu / var;
+        assert!(grad.norm() > 1e-2 * lhs.norm(), "{grad}");
+    }
+
+    #[test]
+    fn a_plausible_or_linear_update_is_the_ekf_update() {
+        let p0 = DMatrix::from_row_slice(2, 2, &[0.5, 0.1, 0.1, 0.3]);
+        // Plausible bearing: both modes give the same numbers bit for bit.
+        let lin = bearing_to([5.0, 0.0], 0.05, 1e-2);
+        let (mut a, mut pa) = (DVector::zeros(2), p0.clone());
+        let (mut b, mut pb) = (DVector::zeros(2), p0.clone());
+        measurement_update(&mut a, &mut pa, Update::Ekf, &lin);
+        measurement_update(&mut b, &mut pb, Update::Iterated, &lin);
+        assert_eq!((a, pa), (b, pb));
+        // A linear measurement with a huge innovation: iterating changes nothing (to
+        // rounding), and both equal the Kalman update x0 + P H^T (H P H^T + R)^-1 nu.
+        let h = DMatrix::from_row_slice(1, 2, &[1.0, 2.0]);
+        let z = 40.0;
+        let linear = |x: &DVector<f64>| {
+            let nu = DVector::from_element(1, z - (&h * x)[0]);
+            (h.clone(), nu, DMatrix::from_element(1, 1, 0.01))
+        };
+        let s = (&h * &p0 * h.transpose())[(0, 0)] + 0.01;
+        let kalman = &p0 * h.transpose() * (z / s);
+        for mode in [Update::Ekf, Update::Iterated] {
+            let (mut x, mut p) = (DVector::zeros(2), p0.clone());
+            measurement_update(&mut x, &mut p, mode, linear);
+            assert!(
+                (&x - &kalman).norm() < 1e-12 * kalman.norm(),
+                "{mode:?}: {x}"
+            );
+            let expected = &p0 - &p0 * h.transpose() * &h * &p0 / s;
+            assert!((&p - &expected).norm() < 1e-12, "{mode:?}: {p}");
+        }
+    }
+
+    #[test]
+    fn nothing_to_fuse_leaves_the_state_alone() {
+        let none = |_: &DVector<f64>| {
+            (
+                DMatrix::zeros(0, 2),
+                DVector::zeros(0),
+                DMatrix::zeros(0, 0),
+            )
+        };
+        let (mut x, mut p) = (DVector::from_vec(vec![1.0, 2.0]), DMatrix::identity(2, 2));
+        assert!(!measurement_update(&mut x, &mut p, Update::Iterated, none));
+        assert_eq!(
+            (x, p),
+            (DVector::from_vec(vec![1.0, 2.0]), DMatrix::identity(2, 2))
+        );
     }
 
     #[test]
