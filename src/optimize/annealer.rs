@@ -19,6 +19,15 @@
 //! parts of the front. Its step draws the Metropolis number first and analyses the covariance
 //! only when the outcome depends on feasibility (*lazy constraint*, [`StepOrder::DrawFirst`]).
 //!
+//! *Look-ahead* (how several chains use the threads; the result is the one of the rounds
+//! above, bit for bit): a step reads the archive only through one question, whether its
+//! candidate's objectives would enter ([`Outcome::holds_for`]), and the archive changes only
+//! when a candidate enters, which is rare. So at the start of a level every chain takes all
+//! its steps of the level at once against the archive as it is, the chains in parallel; the
+//! rounds then apply them in order, and a step whose question the archive now answers
+//! differently is dropped with the rest of its chain's steps, which that chain takes again
+//! from there. One synchronisation per level instead of one per round.
+//!
 //! Start-up (documented deviation: the paper redraws random designs until one is feasible,
 //! which almost never happens here):
 //! 1. The richest design ([`Design::richest`]) is evaluated; if it is infeasible, no design
@@ -55,6 +64,7 @@ use crate::model::{Design, Neighbourhood, Scenario};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 
@@ -244,6 +254,9 @@ pub struct Annealer {
     slots: Vec<Slot>,
     warm_given: bool,
     chains: Vec<Chain>,
+    /// Per chain (several chains), the steps it has taken ahead of the run in the current
+    /// level, against the archive as it was then ([`Annealer::take_round`]).
+    ahead: Vec<VecDeque<Ahead>>,
     energy_weights: [f64; 3],
     temperature: f64,
     level: usize,
@@ -252,6 +265,14 @@ pub struct Annealer {
     phase: Phase,
     stats: Stats,
     reference_point: [f64; 3],
+}
+
+/// A step a chain took ahead of the run: the chain after it (its counters not yet merged
+/// with those of the run's chain) and its outcome.
+#[derive(Debug, Clone)]
+struct Ahead {
+    chain: Chain,
+    outcome: Outcome,
 }
 
 /// Runs `f` on every item in parallel; a panic becomes `Err((index, message))` of the first
@@ -394,6 +415,7 @@ impl Annealer {
             slots,
             warm_given: !warm_start.is_empty(),
             chains: Vec::new(),
+            ahead: vec![VecDeque::new(); chain_count],
             energy_weights: [1.0; 3],
             temperature: settings.initial_temperature,
             level: 0,
@@ -581,16 +603,16 @@ impl Annealer {
     fn anneal_step(&mut self) -> Result<(), AnnealError> {
         let round = self.round;
         let quotas: Vec<usize> = (0..self.chain_count).map(|c| self.quota(c)).collect();
-        let ctx = StepContext {
-            scenario: &self.scenario,
-            encoding: &self.encoding,
-            weights: &self.weights,
-            archive: &self.archive,
-            temperature: self.temperature,
-            neighbourhood: self.neighbourhood,
-            order: self.order,
-        };
         let outcomes: Vec<Option<Outcome>> = if self.chain_count == 1 {
+            let ctx = StepContext {
+                scenario: &self.scenario,
+                encoding: &self.encoding,
+                weights: &self.weights,
+                archive: &self.archive,
+                temperature: self.temperature,
+                neighbourhood: self.neighbourhood,
+                order: self.order,
+            };
             let (single, chain) = (&mut self.single, &mut self.chains[0]);
             let r = self
                 .pool
@@ -600,14 +622,7 @@ impl Annealer {
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
-            let per_thread = &self.per_thread;
-            let r = par_guarded(&self.pool, &mut self.chains, |c, chain| {
-                (round < quotas[c]).then(|| chain.propose(&ctx, &mut OnThread(per_thread)))
-            });
-            match r {
-                Ok(v) => v,
-                Err((k, m)) => return Err(self.fail(k, m)),
-            }
+            self.take_round(round, &quotas)?
         };
         for (c, o) in outcomes.into_iter().enumerate() {
             let Some(o) = o else { continue };
@@ -628,6 +643,70 @@ impl Annealer {
             self.cool();
         }
         Ok(())
+    }
+
+    /// The steps of round `round` of a multi-chain run, one per chain that has one (chain
+    /// state committed). A chain whose step of this round is not ahead, or no longer holds
+    /// for the archive ([`Outcome::holds_for`]), takes it and the rest of its level now,
+    /// against the archive as it is: the chains that need to do so run in parallel.
+    fn take_round(
+        &mut self,
+        round: usize,
+        quotas: &[usize],
+    ) -> Result<Vec<Option<Outcome>>, AnnealError> {
+        let mut behind = Vec::new();
+        for (c, ahead) in self.ahead.iter_mut().enumerate() {
+            if round < quotas[c]
+                && !ahead
+                    .front()
+                    .is_some_and(|a| a.outcome.holds_for(&self.archive))
+            {
+                ahead.clear();
+                behind.push((c, self.chains[c].clone()));
+            }
+        }
+        if !behind.is_empty() {
+            let ctx = StepContext {
+                scenario: &self.scenario,
+                encoding: &self.encoding,
+                weights: &self.weights,
+                archive: &self.archive,
+                temperature: self.temperature,
+                neighbourhood: self.neighbourhood,
+                order: self.order,
+            };
+            let per_thread = &self.per_thread;
+            let r = par_guarded(&self.pool, &mut behind, |_, (c, chain)| {
+                (round..quotas[*c])
+                    .map(|_| {
+                        let outcome = chain.propose(&ctx, &mut OnThread(per_thread));
+                        Ahead {
+                            chain: chain.clone(),
+                            outcome,
+                        }
+                    })
+                    .collect::<VecDeque<_>>()
+            });
+            match r {
+                Ok(v) => {
+                    for ((c, _), steps) in behind.iter().zip(v) {
+                        self.ahead[*c] = steps;
+                    }
+                }
+                Err((k, m)) => return Err(self.fail(behind[k].0, m)),
+            }
+        }
+        // Every chain with a step in this round has it in front; the others have none.
+        let mut outcomes = Vec::with_capacity(self.chain_count);
+        for (chain, ahead) in self.chains.iter_mut().zip(&mut self.ahead) {
+            outcomes.push(ahead.pop_front().map(|a| {
+                let mut stats = chain.stats;
+                stats.add(&a.outcome.stats);
+                *chain = Chain { stats, ..a.chain };
+                a.outcome
+            }));
+        }
+        Ok(outcomes)
     }
 
     fn cool(&mut self) {

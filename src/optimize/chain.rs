@@ -109,6 +109,19 @@ pub struct Outcome {
     pub offer: Option<Solution>,
     /// The chain's counters for this step.
     pub stats: Stats,
+    /// The step's one question to the archive: these objectives, and whether they would
+    /// enter ([`Archive::would_enter`]); `None` when it asked none. Nothing else of the
+    /// archive reaches a step.
+    pub probe: Option<([f64; 3], bool)>,
+}
+
+impl Outcome {
+    /// Whether the step comes out the same against `archive` (its probe gets the same
+    /// answer), so that a step taken ahead against an older archive can stand.
+    pub fn holds_for(&self, archive: &Archive<Solution>) -> bool {
+        self.probe
+            .is_none_or(|(obj, enter)| archive.would_enter(obj) == enter)
+    }
 }
 
 /// The covariance analysis as a chain step uses it.
@@ -216,13 +229,19 @@ impl Chain {
         }
         // The analysed candidate (`Some(None)`: analysed and found infeasible, when only its
         // feasibility was asked for), whether it enters the archive, whether it is accepted.
+        let mut probe = None;
+        let mut would_enter = |obj| {
+            let enter = ctx.archive.would_enter(obj);
+            probe = Some((obj, enter));
+            enter
+        };
         let (analysed, enter, accept, e_new) = match ctx.order {
             StepOrder::Paper => {
                 let evaluation = analyser.evaluate(&design);
                 let obj = evaluation.objectives();
                 let e_new = self.energy_of(obj);
                 let feasible = evaluation.feasible();
-                let enter = feasible && ctx.archive.would_enter(obj);
+                let enter = feasible && would_enter(obj);
                 let accept = enter
                     || (feasible && {
                         let delta: f64 = self.rng.random();
@@ -235,7 +254,7 @@ impl Chain {
                 let delta: f64 = self.rng.random();
                 let obj = cheap_objectives(ctx.scenario, ctx.weights, &design);
                 let e_new = self.energy_of(obj);
-                let enter = ctx.archive.would_enter(obj);
+                let enter = would_enter(obj);
                 let wanted = enter || delta < (-(e_new - self.energy) / ctx.temperature).exp();
                 if wanted || !lazy {
                     let evaluation = analyser.if_feasible(&design);
@@ -274,6 +293,7 @@ impl Chain {
             evaluated: evaluation.map(|e| (canonical, e)),
             offer,
             stats: st,
+            probe,
         }
     }
 }
