@@ -41,7 +41,8 @@
 //!    repair ends, at the latest at a design with everything on and one filter, which has
 //!    the richest design's covariance and is feasible. With one chain the samples are drawn
 //!    one after the other from the run's stream; with several, each sample has its own
-//!    stream and they are repaired in parallel.
+//!    stream and they are repaired in parallel, each up to [`REPAIR_AHEAD`] steps ahead of
+//!    the run (they are independent), so the threads do not wait at every repair step.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
 //! 4. The warm-start designs (when the run is created) and the samples are offered to the
@@ -70,6 +71,8 @@ use std::sync::Mutex;
 
 /// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
 const MAX_LEVELS: usize = 1_000_000;
+/// Repair steps a start-up sample of a multi-chain run takes ahead of the run at most.
+const REPAIR_AHEAD: usize = 16;
 /// First stream number of the start-up samples of a multi-chain run (chains use 1..=C).
 const SAMPLE_STREAMS: u64 = 1 << 32;
 
@@ -252,6 +255,9 @@ pub struct Annealer {
     seed: u64,
     chain_count: usize,
     slots: Vec<Slot>,
+    /// Per slot (several chains), the repair steps it has taken ahead of the run: the slot
+    /// after each and what it evaluated ([`Annealer::take_repair_step`]).
+    slots_ahead: Vec<VecDeque<(Slot, Vec<(Vec<u8>, Evaluation)>)>>,
     warm_given: bool,
     chains: Vec<Chain>,
     /// Per chain (several chains), the steps it has taken ahead of the run in the current
@@ -412,6 +418,7 @@ impl Annealer {
             archive: Archive::new(),
             seed,
             chain_count,
+            slots_ahead: vec![VecDeque::new(); slots.len()],
             slots,
             warm_given: !warm_start.is_empty(),
             chains: Vec::new(),
@@ -492,20 +499,7 @@ impl Annealer {
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
-            let per_thread = &self.per_thread;
-            let r = par_guarded(&self.pool, &mut self.slots, |_, slot| {
-                if slot.done() {
-                    Vec::new()
-                } else {
-                    slot.repair_step(scenario, encoding, &mut |d| {
-                        OnThread(per_thread).evaluate(d)
-                    })
-                }
-            });
-            match r {
-                Ok(v) => v,
-                Err((k, m)) => return Err(self.fail(k, m)),
-            }
+            self.take_repair_step()?
         };
         for (canonical, evaluation) in results.iter().flatten() {
             self.record(canonical, evaluation);
@@ -514,6 +508,55 @@ impl Annealer {
             self.finish_startup();
         }
         Ok(())
+    }
+
+    /// One repair step of every pending sample of a multi-chain run (slot state committed),
+    /// what each evaluated. The samples are independent, so they repair ahead of the run:
+    /// when a pending sample has no step ahead, every pending sample takes up to
+    /// [`REPAIR_AHEAD`] steps ahead, in parallel.
+    fn take_repair_step(&mut self) -> Result<Vec<Vec<(Vec<u8>, Evaluation)>>, AnnealError> {
+        let dry = |(slot, ahead): (&Slot, &VecDeque<_>)| !slot.done() && ahead.is_empty();
+        if self.slots.iter().zip(&self.slots_ahead).any(dry) {
+            let mut work: Vec<(usize, Slot)> = Vec::new();
+            for (k, (slot, ahead)) in self.slots.iter().zip(&self.slots_ahead).enumerate() {
+                let last: &Slot = ahead.back().map_or(slot, |(s, _)| s);
+                if !last.done() && ahead.len() < REPAIR_AHEAD {
+                    work.push((k, last.clone()));
+                }
+            }
+            let (scenario, encoding, per_thread) =
+                (&self.scenario, &self.encoding, &self.per_thread);
+            let lengths: Vec<usize> = work
+                .iter()
+                .map(|(k, _)| self.slots_ahead[*k].len())
+                .collect();
+            let r = par_guarded(&self.pool, &mut work, |j, (_, slot)| {
+                let mut steps = Vec::new();
+                while !slot.done() && lengths[j] + steps.len() < REPAIR_AHEAD {
+                    let out = slot.repair_step(scenario, encoding, &mut |d| {
+                        OnThread(per_thread).evaluate(d)
+                    });
+                    steps.push((slot.clone(), out));
+                }
+                steps
+            });
+            match r {
+                Ok(v) => {
+                    for ((k, _), steps) in work.iter().zip(v) {
+                        self.slots_ahead[*k].extend(steps);
+                    }
+                }
+                Err((j, m)) => return Err(self.fail(work[j].0, m)),
+            }
+        }
+        let mut results = Vec::with_capacity(self.slots.len());
+        for (slot, ahead) in self.slots.iter_mut().zip(&mut self.slots_ahead) {
+            results.push(ahead.pop_front().map_or_else(Vec::new, |(s, out)| {
+                *slot = s;
+                out
+            }));
+        }
+        Ok(results)
     }
 
     /// Start-up steps 3 and 4: energy weights, archive, chains.
@@ -569,6 +612,7 @@ impl Annealer {
             self.restart_chains();
         }
         self.slots.clear();
+        self.slots_ahead.clear();
         self.phase = if self.total_levels == 0 {
             Phase::Finished
         } else {
@@ -910,6 +954,7 @@ impl Annealer {
             }
         }
         a.slots.clear();
+        a.slots_ahead.clear();
         a.chains = state.chains.clone();
         a.level = state.level;
         a.round = state.round;
