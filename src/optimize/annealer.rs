@@ -26,7 +26,10 @@
 //! its steps of the level at once against the archive as it is, the chains in parallel; the
 //! rounds then apply them in order, and a step whose question the archive now answers
 //! differently is dropped with the rest of its chain's steps, which that chain takes again
-//! from there. One synchronisation per level instead of one per round.
+//! from there. One synchronisation per level instead of one per round. While the last
+//! chains of a level are still working, a thread with nothing left to start takes finished
+//! chains into the next level (restarted against the same archive); those steps stand when
+//! the real restart gives the same chain state, so the wait at the end of a level is used.
 //!
 //! Start-up (documented deviation: the paper redraws random designs until one is feasible,
 //! which almost never happens here):
@@ -68,6 +71,7 @@ use rayon::prelude::*;
 use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
 const MAX_LEVELS: usize = 1_000_000;
@@ -178,6 +182,9 @@ pub fn direction(c: usize, count: usize) -> [f64; 3] {
     d
 }
 
+/// The designs a step analysed, in order: canonical genome and evaluation.
+type Evaluated = Vec<(Vec<u8>, Evaluation)>;
+
 /// A start-up slot: draws random genomes and repairs them until it has `wanted` feasible ones.
 #[derive(Debug, Clone, PartialEq)]
 struct Slot {
@@ -200,7 +207,7 @@ impl Slot {
         scenario: &Scenario,
         encoding: &Encoding,
         evaluate: &mut dyn FnMut(&Design) -> Evaluation,
-    ) -> Vec<(Vec<u8>, Evaluation)> {
+    ) -> Evaluated {
         let mut genome = match self.genome.take() {
             Some(g) => g,
             None => encoding.random(&mut self.rng),
@@ -257,12 +264,15 @@ pub struct Annealer {
     slots: Vec<Slot>,
     /// Per slot (several chains), the repair steps it has taken ahead of the run: the slot
     /// after each and what it evaluated ([`Annealer::take_repair_step`]).
-    slots_ahead: Vec<VecDeque<(Slot, Vec<(Vec<u8>, Evaluation)>)>>,
+    slots_ahead: Vec<VecDeque<(Slot, Evaluated)>>,
     warm_given: bool,
     chains: Vec<Chain>,
     /// Per chain (several chains), the steps it has taken ahead of the run in the current
     /// level, against the archive as it was then ([`Annealer::take_round`]).
     ahead: Vec<VecDeque<Ahead>>,
+    /// Per chain, steps of the next level it took while a thread was otherwise idle: the
+    /// chain after the restart they assume, and the steps ([`look_ahead`]).
+    next_level: Vec<Option<(Chain, VecDeque<Ahead>)>>,
     energy_weights: [f64; 3],
     temperature: f64,
     level: usize,
@@ -302,6 +312,112 @@ fn par_guarded<T: Send, R: Send>(
     Ok(out)
 }
 
+/// A chain's look-ahead: from `chain` (chain number `c`), `steps` steps to the end of the
+/// level, and then, if a thread has nothing else to do, up to `next_steps` of the next level.
+struct Job {
+    c: usize,
+    chain: Chain,
+    steps: usize,
+    next_steps: usize,
+}
+
+/// What the jobs took, by job index, in job order: this level's steps (or the panic message
+/// of a job), and the next level's steps some took (the chain after the restart, then the
+/// steps).
+type Taken = (
+    Vec<(usize, Result<VecDeque<Ahead>, String>)>,
+    Vec<(usize, (Chain, VecDeque<Ahead>))>,
+);
+
+/// Runs the look-ahead `jobs` on the pool, each thread taking the next job when it is free.
+/// A thread with no job left to start, while another still works, takes a finished chain
+/// into the next level (context `next`, after the level's restart against the same archive),
+/// one step at a time until every job is done: otherwise idle time. Those steps stand only if
+/// the real restart ends in the same chain state ([`Chain::same_state`]) and their archive
+/// questions get the same answers; how many there are depends on timing, the steps not.
+fn look_ahead(
+    pool: &rayon::ThreadPool,
+    ctx: &StepContext<'_>,
+    next: Option<StepContext<'_>>,
+    per_thread: &[Mutex<Evaluator>],
+    jobs: &[Job],
+) -> Taken {
+    let queue = AtomicUsize::new(0);
+    let running = AtomicUsize::new(jobs.len());
+    let taken = Mutex::new(Vec::with_capacity(jobs.len()));
+    let finished = Mutex::new(Vec::new());
+    let extended = Mutex::new(Vec::new());
+    pool.scope(|s| {
+        for _ in 0..pool.current_num_threads() {
+            s.spawn(|_| {
+                loop {
+                    let j = queue.fetch_add(1, Ordering::SeqCst);
+                    let Some(job) = jobs.get(j) else { break };
+                    let r = catch_unwind(AssertUnwindSafe(|| {
+                        let mut chain = job.chain.clone();
+                        let steps = (0..job.steps)
+                            .map(|_| {
+                                let outcome = chain.propose(ctx, &mut OnThread(per_thread));
+                                Ahead {
+                                    chain: chain.clone(),
+                                    outcome,
+                                }
+                            })
+                            .collect::<VecDeque<_>>();
+                        (steps, chain)
+                    }));
+                    match r {
+                        Ok((steps, end)) => {
+                            lock(&finished).push((j, end));
+                            lock(&taken).push((j, Ok(steps)));
+                        }
+                        Err(p) => lock(&taken).push((j, Err(panic_message(p)))),
+                    }
+                    running.fetch_sub(1, Ordering::SeqCst);
+                }
+                let Some(next) = &next else { return };
+                while running.load(Ordering::SeqCst) > 0 {
+                    let Some((j, mut chain)) = lock(&finished).pop() else {
+                        return;
+                    };
+                    // A panic here is dropped: the step is taken again when it is due.
+                    let r = catch_unwind(AssertUnwindSafe(|| {
+                        chain.restart(next.encoding, next.archive);
+                        let start = chain.clone();
+                        let mut steps = VecDeque::new();
+                        while steps.len() < jobs[j].next_steps && running.load(Ordering::SeqCst) > 0
+                        {
+                            let outcome = chain.propose(next, &mut OnThread(per_thread));
+                            steps.push_back(Ahead {
+                                chain: chain.clone(),
+                                outcome,
+                            });
+                        }
+                        (start, steps)
+                    }));
+                    if let Ok(x) = r {
+                        lock(&extended).push((j, x));
+                    }
+                }
+            });
+        }
+    });
+    let mut taken = std::mem::take(&mut *lock(&taken));
+    let mut extended = std::mem::take(&mut *lock(&extended));
+    taken.sort_by_key(|(j, _)| *j);
+    extended.sort_by_key(|(j, _)| *j);
+    (taken, extended)
+}
+
+/// Locks `m`; a poisoned lock only means that a panic (caught and reported) happened while it
+/// was held, and the data it guards stays usable.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    match m.lock() {
+        Ok(g) => g,
+        Err(p) => p.into_inner(),
+    }
+}
+
 /// The text of a panic payload.
 pub fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
@@ -320,10 +436,7 @@ impl OnThread<'_> {
     fn with<R>(&self, f: impl FnOnce(&mut Evaluator) -> R) -> R {
         let k = rayon::current_thread_index().unwrap_or(0) % self.0.len().max(1);
         // A poisoned evaluator only means an earlier step panicked; its caches are exact.
-        let mut e = match self.0[k].lock() {
-            Ok(g) => g,
-            Err(p) => p.into_inner(),
-        };
+        let mut e = lock(&self.0[k]);
         f(&mut e)
     }
 }
@@ -423,6 +536,7 @@ impl Annealer {
             warm_given: !warm_start.is_empty(),
             chains: Vec::new(),
             ahead: vec![VecDeque::new(); chain_count],
+            next_level: vec![None; chain_count],
             energy_weights: [1.0; 3],
             temperature: settings.initial_temperature,
             level: 0,
@@ -514,7 +628,7 @@ impl Annealer {
     /// what each evaluated. The samples are independent, so they repair ahead of the run:
     /// when a pending sample has no step ahead, every pending sample takes up to
     /// [`REPAIR_AHEAD`] steps ahead, in parallel.
-    fn take_repair_step(&mut self) -> Result<Vec<Vec<(Vec<u8>, Evaluation)>>, AnnealError> {
+    fn take_repair_step(&mut self) -> Result<Vec<Evaluated>, AnnealError> {
         let dry = |(slot, ahead): (&Slot, &VecDeque<_>)| !slot.done() && ahead.is_empty();
         if self.slots.iter().zip(&self.slots_ahead).any(dry) {
             let mut work: Vec<(usize, Slot)> = Vec::new();
@@ -690,15 +804,15 @@ impl Annealer {
     }
 
     /// The steps of round `round` of a multi-chain run, one per chain that has one (chain
-    /// state committed). A chain whose step of this round is not ahead, or no longer holds
-    /// for the archive ([`Outcome::holds_for`]), takes it and the rest of its level now,
-    /// against the archive as it is: the chains that need to do so run in parallel.
+    /// state committed). When a chain's step of this round is not ahead, or no longer holds
+    /// for the archive ([`Outcome::holds_for`]), every chain takes the steps it lacks up to
+    /// the end of the level now, against the archive as it is, in parallel ([`look_ahead`]).
     fn take_round(
         &mut self,
         round: usize,
         quotas: &[usize],
     ) -> Result<Vec<Option<Outcome>>, AnnealError> {
-        let mut behind = Vec::new();
+        let mut dry = false;
         for (c, ahead) in self.ahead.iter_mut().enumerate() {
             if round < quotas[c]
                 && !ahead
@@ -706,38 +820,40 @@ impl Annealer {
                     .is_some_and(|a| a.outcome.holds_for(&self.archive))
             {
                 ahead.clear();
-                behind.push((c, self.chains[c].clone()));
+                dry = true;
             }
         }
-        if !behind.is_empty() {
-            let ctx = StepContext {
-                scenario: &self.scenario,
-                encoding: &self.encoding,
-                weights: &self.weights,
-                archive: &self.archive,
-                temperature: self.temperature,
-                neighbourhood: self.neighbourhood,
-                order: self.order,
-            };
-            let per_thread = &self.per_thread;
-            let r = par_guarded(&self.pool, &mut behind, |_, (c, chain)| {
-                (round..quotas[*c])
-                    .map(|_| {
-                        let outcome = chain.propose(&ctx, &mut OnThread(per_thread));
-                        Ahead {
-                            chain: chain.clone(),
-                            outcome,
-                        }
-                    })
-                    .collect::<VecDeque<_>>()
-            });
-            match r {
-                Ok(v) => {
-                    for ((c, _), steps) in behind.iter().zip(v) {
-                        self.ahead[*c] = steps;
-                    }
+        if dry {
+            let jobs: Vec<Job> = (0..self.chain_count)
+                .filter(|&c| round + self.ahead[c].len() < quotas[c])
+                .map(|c| Job {
+                    c,
+                    chain: self.ahead[c]
+                        .back()
+                        .map_or(&self.chains[c], |a| &a.chain)
+                        .clone(),
+                    steps: quotas[c] - round - self.ahead[c].len(),
+                    next_steps: quotas[c],
+                })
+                .collect();
+            let cooling = self.scenario.optimizer.cooling;
+            let next = (self.level + 1 < self.total_levels)
+                .then(|| self.context(self.temperature * cooling));
+            let (taken, extended) = look_ahead(
+                &self.pool,
+                &self.context(self.temperature),
+                next,
+                &self.per_thread,
+                &jobs,
+            );
+            for (j, steps) in taken {
+                match steps {
+                    Ok(steps) => self.ahead[jobs[j].c].extend(steps),
+                    Err(m) => return Err(self.fail(jobs[j].c, m)),
                 }
-                Err((k, m)) => return Err(self.fail(behind[k].0, m)),
+            }
+            for (j, next) in extended {
+                self.next_level[jobs[j].c] = Some(next);
             }
         }
         // Every chain with a step in this round has it in front; the others have none.
@@ -753,6 +869,19 @@ impl Annealer {
         Ok(outcomes)
     }
 
+    /// The context of a chain step at `temperature`.
+    fn context(&self, temperature: f64) -> StepContext<'_> {
+        StepContext {
+            scenario: &self.scenario,
+            encoding: &self.encoding,
+            weights: &self.weights,
+            archive: &self.archive,
+            temperature,
+            neighbourhood: self.neighbourhood,
+            order: self.order,
+        }
+    }
+
     fn cool(&mut self) {
         self.round = 0;
         self.level += 1;
@@ -765,14 +894,21 @@ impl Annealer {
     }
 
     /// Every chain restarts from an archive member, in chain order, each with its own stream.
+    /// A chain that took steps of the new level ahead keeps them if it restarted as they
+    /// assumed.
     fn restart_chains(&mut self) {
-        if self.archive.is_empty() {
-            return;
-        }
-        for chain in &mut self.chains {
-            let members = self.archive.members();
-            let m = &members[chain.rng.random_range(0..members.len())];
-            chain.set_current(&self.encoding, m.item.genome.clone(), m.objectives);
+        for ((chain, ahead), next) in self
+            .chains
+            .iter_mut()
+            .zip(&mut self.ahead)
+            .zip(&mut self.next_level)
+        {
+            chain.restart(&self.encoding, &self.archive);
+            if let Some((start, steps)) = next.take()
+                && start.same_state(chain)
+            {
+                *ahead = steps;
+            }
         }
     }
 

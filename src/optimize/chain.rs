@@ -209,6 +209,27 @@ impl Chain {
         self.energy = self.energy_of(obj);
     }
 
+    /// Whether `other` is in the same state (the counters aside), so that the same steps
+    /// follow from both.
+    pub fn same_state(&self, other: &Chain) -> bool {
+        self.index == other.index
+            && self.factors.map(f64::to_bits) == other.factors.map(f64::to_bits)
+            && self.genome == other.genome
+            && self.canonical == other.canonical
+            && self.energy.to_bits() == other.energy.to_bits()
+            && self.rng == other.rng
+    }
+
+    /// Restarts from a uniformly random member of `archive`, drawn with the chain's own
+    /// stream (the rule after every level); nothing when the archive is empty.
+    pub fn restart(&mut self, encoding: &Encoding, archive: &Archive<Solution>) {
+        let members = archive.members();
+        if !members.is_empty() {
+            let m = &members[self.rng.random_range(0..members.len())];
+            self.set_current(encoding, m.item.genome.clone(), m.objectives);
+        }
+    }
+
     /// One candidate: move, decide, analyse the covariance when needed.
     pub fn propose(&mut self, ctx: &StepContext<'_>, analyser: &mut dyn Analyser) -> Outcome {
         let candidate = neighbour(
