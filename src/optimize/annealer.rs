@@ -44,7 +44,7 @@
 //!    repair ends, at the latest at a design with everything on and one filter, which has
 //!    the richest design's covariance and is feasible. With one chain the samples are drawn
 //!    one after the other from the run's stream; with several, each sample has its own
-//!    stream and they are repaired in parallel, each up to [`REPAIR_AHEAD`] steps ahead of
+//!    stream and they are repaired in parallel, each up to 16 steps ahead of
 //!    the run (they are independent), so the threads do not wait at every repair step.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
