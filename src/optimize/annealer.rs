@@ -19,6 +19,18 @@
 //! parts of the front. Its step draws the Metropolis number first and analyses the covariance
 //! only when the outcome depends on feasibility (*lazy constraint*, [`StepOrder::DrawFirst`]).
 //!
+//! *Look-ahead* (how several chains use the threads; the result is the one of the rounds
+//! above, bit for bit): a step reads the archive only through one question, whether its
+//! candidate's objectives would enter ([`Outcome::holds_for`]), and the archive changes only
+//! when a candidate enters, which is rare. So at the start of a level every chain takes all
+//! its steps of the level at once against the archive as it is, the chains in parallel; the
+//! rounds then apply them in order, and a step whose question the archive now answers
+//! differently is dropped with the rest of its chain's steps, which that chain takes again
+//! from there. One synchronisation per level instead of one per round. While the last
+//! chains of a level are still working, a thread with nothing left to start takes finished
+//! chains into the next level (restarted against the same archive); those steps stand when
+//! the real restart gives the same chain state, so the wait at the end of a level is used.
+//!
 //! Start-up (documented deviation: the paper redraws random designs until one is feasible,
 //! which almost never happens here):
 //! 1. The richest design ([`Design::richest`]) is evaluated; if it is infeasible, no design
@@ -32,7 +44,8 @@
 //!    repair ends, at the latest at a design with everything on and one filter, which has
 //!    the richest design's covariance and is feasible. With one chain the samples are drawn
 //!    one after the other from the run's stream; with several, each sample has its own
-//!    stream and they are repaired in parallel.
+//!    stream and they are repaired in parallel, each up to 16 steps ahead of
+//!    the run (they are independent), so the threads do not wait at every repair step.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
 //! 4. The warm-start designs (when the run is created) and the samples are offered to the
@@ -55,11 +68,15 @@ use crate::model::{Design, Neighbourhood, Scenario};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
 const MAX_LEVELS: usize = 1_000_000;
+/// Repair steps a start-up sample of a multi-chain run takes ahead of the run at most.
+const REPAIR_AHEAD: usize = 16;
 /// First stream number of the start-up samples of a multi-chain run (chains use 1..=C).
 const SAMPLE_STREAMS: u64 = 1 << 32;
 
@@ -165,6 +182,9 @@ pub fn direction(c: usize, count: usize) -> [f64; 3] {
     d
 }
 
+/// The designs a step analysed, in order: canonical genome and evaluation.
+type Evaluated = Vec<(Vec<u8>, Evaluation)>;
+
 /// A start-up slot: draws random genomes and repairs them until it has `wanted` feasible ones.
 #[derive(Debug, Clone, PartialEq)]
 struct Slot {
@@ -187,7 +207,7 @@ impl Slot {
         scenario: &Scenario,
         encoding: &Encoding,
         evaluate: &mut dyn FnMut(&Design) -> Evaluation,
-    ) -> Vec<(Vec<u8>, Evaluation)> {
+    ) -> Evaluated {
         let mut genome = match self.genome.take() {
             Some(g) => g,
             None => encoding.random(&mut self.rng),
@@ -242,8 +262,17 @@ pub struct Annealer {
     seed: u64,
     chain_count: usize,
     slots: Vec<Slot>,
+    /// Per slot (several chains), the repair steps it has taken ahead of the run: the slot
+    /// after each and what it evaluated ([`Annealer::take_repair_step`]).
+    slots_ahead: Vec<VecDeque<(Slot, Evaluated)>>,
     warm_given: bool,
     chains: Vec<Chain>,
+    /// Per chain (several chains), the steps it has taken ahead of the run in the current
+    /// level, against the archive as it was then ([`Annealer::take_round`]).
+    ahead: Vec<VecDeque<Ahead>>,
+    /// Per chain, steps of the next level it took while a thread was otherwise idle: the
+    /// chain after the restart they assume, and the steps ([`look_ahead`]).
+    next_level: Vec<Option<(Chain, VecDeque<Ahead>)>>,
     energy_weights: [f64; 3],
     temperature: f64,
     level: usize,
@@ -252,6 +281,14 @@ pub struct Annealer {
     phase: Phase,
     stats: Stats,
     reference_point: [f64; 3],
+}
+
+/// A step a chain took ahead of the run: the chain after it (its counters not yet merged
+/// with those of the run's chain) and its outcome.
+#[derive(Debug, Clone)]
+struct Ahead {
+    chain: Chain,
+    outcome: Outcome,
 }
 
 /// Runs `f` on every item in parallel; a panic becomes `Err((index, message))` of the first
@@ -275,6 +312,112 @@ fn par_guarded<T: Send, R: Send>(
     Ok(out)
 }
 
+/// A chain's look-ahead: from `chain` (chain number `c`), `steps` steps to the end of the
+/// level, and then, if a thread has nothing else to do, up to `next_steps` of the next level.
+struct Job {
+    c: usize,
+    chain: Chain,
+    steps: usize,
+    next_steps: usize,
+}
+
+/// What the jobs took, by job index, in job order: this level's steps (or the panic message
+/// of a job), and the next level's steps some took (the chain after the restart, then the
+/// steps).
+type Taken = (
+    Vec<(usize, Result<VecDeque<Ahead>, String>)>,
+    Vec<(usize, (Chain, VecDeque<Ahead>))>,
+);
+
+/// Runs the look-ahead `jobs` on the pool, each thread taking the next job when it is free.
+/// A thread with no job left to start, while another still works, takes a finished chain
+/// into the next level (context `next`, after the level's restart against the same archive),
+/// one step at a time until every job is done: otherwise idle time. Those steps stand only if
+/// the real restart ends in the same chain state ([`Chain::same_state`]) and their archive
+/// questions get the same answers; how many there are depends on timing, the steps not.
+fn look_ahead(
+    pool: &rayon::ThreadPool,
+    ctx: &StepContext<'_>,
+    next: Option<StepContext<'_>>,
+    per_thread: &[Mutex<Evaluator>],
+    jobs: &[Job],
+) -> Taken {
+    let queue = AtomicUsize::new(0);
+    let running = AtomicUsize::new(jobs.len());
+    let taken = Mutex::new(Vec::with_capacity(jobs.len()));
+    let finished = Mutex::new(Vec::new());
+    let extended = Mutex::new(Vec::new());
+    pool.scope(|s| {
+        for _ in 0..pool.current_num_threads() {
+            s.spawn(|_| {
+                loop {
+                    let j = queue.fetch_add(1, Ordering::SeqCst);
+                    let Some(job) = jobs.get(j) else { break };
+                    let r = catch_unwind(AssertUnwindSafe(|| {
+                        let mut chain = job.chain.clone();
+                        let steps = (0..job.steps)
+                            .map(|_| {
+                                let outcome = chain.propose(ctx, &mut OnThread(per_thread));
+                                Ahead {
+                                    chain: chain.clone(),
+                                    outcome,
+                                }
+                            })
+                            .collect::<VecDeque<_>>();
+                        (steps, chain)
+                    }));
+                    match r {
+                        Ok((steps, end)) => {
+                            lock(&finished).push((j, end));
+                            lock(&taken).push((j, Ok(steps)));
+                        }
+                        Err(p) => lock(&taken).push((j, Err(panic_message(p)))),
+                    }
+                    running.fetch_sub(1, Ordering::SeqCst);
+                }
+                let Some(next) = &next else { return };
+                while running.load(Ordering::SeqCst) > 0 {
+                    let Some((j, mut chain)) = lock(&finished).pop() else {
+                        return;
+                    };
+                    // A panic here is dropped: the step is taken again when it is due.
+                    let r = catch_unwind(AssertUnwindSafe(|| {
+                        chain.restart(next.encoding, next.archive);
+                        let start = chain.clone();
+                        let mut steps = VecDeque::new();
+                        while steps.len() < jobs[j].next_steps && running.load(Ordering::SeqCst) > 0
+                        {
+                            let outcome = chain.propose(next, &mut OnThread(per_thread));
+                            steps.push_back(Ahead {
+                                chain: chain.clone(),
+                                outcome,
+                            });
+                        }
+                        (start, steps)
+                    }));
+                    if let Ok(x) = r {
+                        lock(&extended).push((j, x));
+                    }
+                }
+            });
+        }
+    });
+    let mut taken = std::mem::take(&mut *lock(&taken));
+    let mut extended = std::mem::take(&mut *lock(&extended));
+    taken.sort_by_key(|(j, _)| *j);
+    extended.sort_by_key(|(j, _)| *j);
+    (taken, extended)
+}
+
+/// Locks `m`; a poisoned lock only means that a panic (caught and reported) happened while it
+/// was held, and the data it guards stays usable.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    match m.lock() {
+        Ok(g) => g,
+        Err(p) => p.into_inner(),
+    }
+}
+
 /// The text of a panic payload.
 pub fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
@@ -293,10 +436,7 @@ impl OnThread<'_> {
     fn with<R>(&self, f: impl FnOnce(&mut Evaluator) -> R) -> R {
         let k = rayon::current_thread_index().unwrap_or(0) % self.0.len().max(1);
         // A poisoned evaluator only means an earlier step panicked; its caches are exact.
-        let mut e = match self.0[k].lock() {
-            Ok(g) => g,
-            Err(p) => p.into_inner(),
-        };
+        let mut e = lock(&self.0[k]);
         f(&mut e)
     }
 }
@@ -391,9 +531,12 @@ impl Annealer {
             archive: Archive::new(),
             seed,
             chain_count,
+            slots_ahead: vec![VecDeque::new(); slots.len()],
             slots,
             warm_given: !warm_start.is_empty(),
             chains: Vec::new(),
+            ahead: vec![VecDeque::new(); chain_count],
+            next_level: vec![None; chain_count],
             energy_weights: [1.0; 3],
             temperature: settings.initial_temperature,
             level: 0,
@@ -470,20 +613,7 @@ impl Annealer {
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
-            let per_thread = &self.per_thread;
-            let r = par_guarded(&self.pool, &mut self.slots, |_, slot| {
-                if slot.done() {
-                    Vec::new()
-                } else {
-                    slot.repair_step(scenario, encoding, &mut |d| {
-                        OnThread(per_thread).evaluate(d)
-                    })
-                }
-            });
-            match r {
-                Ok(v) => v,
-                Err((k, m)) => return Err(self.fail(k, m)),
-            }
+            self.take_repair_step()?
         };
         for (canonical, evaluation) in results.iter().flatten() {
             self.record(canonical, evaluation);
@@ -492,6 +622,55 @@ impl Annealer {
             self.finish_startup();
         }
         Ok(())
+    }
+
+    /// One repair step of every pending sample of a multi-chain run (slot state committed),
+    /// what each evaluated. The samples are independent, so they repair ahead of the run:
+    /// when a pending sample has no step ahead, every pending sample takes up to
+    /// [`REPAIR_AHEAD`] steps ahead, in parallel.
+    fn take_repair_step(&mut self) -> Result<Vec<Evaluated>, AnnealError> {
+        let dry = |(slot, ahead): (&Slot, &VecDeque<_>)| !slot.done() && ahead.is_empty();
+        if self.slots.iter().zip(&self.slots_ahead).any(dry) {
+            let mut work: Vec<(usize, Slot)> = Vec::new();
+            for (k, (slot, ahead)) in self.slots.iter().zip(&self.slots_ahead).enumerate() {
+                let last: &Slot = ahead.back().map_or(slot, |(s, _)| s);
+                if !last.done() && ahead.len() < REPAIR_AHEAD {
+                    work.push((k, last.clone()));
+                }
+            }
+            let (scenario, encoding, per_thread) =
+                (&self.scenario, &self.encoding, &self.per_thread);
+            let lengths: Vec<usize> = work
+                .iter()
+                .map(|(k, _)| self.slots_ahead[*k].len())
+                .collect();
+            let r = par_guarded(&self.pool, &mut work, |j, (_, slot)| {
+                let mut steps = Vec::new();
+                while !slot.done() && lengths[j] + steps.len() < REPAIR_AHEAD {
+                    let out = slot.repair_step(scenario, encoding, &mut |d| {
+                        OnThread(per_thread).evaluate(d)
+                    });
+                    steps.push((slot.clone(), out));
+                }
+                steps
+            });
+            match r {
+                Ok(v) => {
+                    for ((k, _), steps) in work.iter().zip(v) {
+                        self.slots_ahead[*k].extend(steps);
+                    }
+                }
+                Err((j, m)) => return Err(self.fail(work[j].0, m)),
+            }
+        }
+        let mut results = Vec::with_capacity(self.slots.len());
+        for (slot, ahead) in self.slots.iter_mut().zip(&mut self.slots_ahead) {
+            results.push(ahead.pop_front().map_or_else(Vec::new, |(s, out)| {
+                *slot = s;
+                out
+            }));
+        }
+        Ok(results)
     }
 
     /// Start-up steps 3 and 4: energy weights, archive, chains.
@@ -547,6 +726,7 @@ impl Annealer {
             self.restart_chains();
         }
         self.slots.clear();
+        self.slots_ahead.clear();
         self.phase = if self.total_levels == 0 {
             Phase::Finished
         } else {
@@ -581,16 +761,16 @@ impl Annealer {
     fn anneal_step(&mut self) -> Result<(), AnnealError> {
         let round = self.round;
         let quotas: Vec<usize> = (0..self.chain_count).map(|c| self.quota(c)).collect();
-        let ctx = StepContext {
-            scenario: &self.scenario,
-            encoding: &self.encoding,
-            weights: &self.weights,
-            archive: &self.archive,
-            temperature: self.temperature,
-            neighbourhood: self.neighbourhood,
-            order: self.order,
-        };
         let outcomes: Vec<Option<Outcome>> = if self.chain_count == 1 {
+            let ctx = StepContext {
+                scenario: &self.scenario,
+                encoding: &self.encoding,
+                weights: &self.weights,
+                archive: &self.archive,
+                temperature: self.temperature,
+                neighbourhood: self.neighbourhood,
+                order: self.order,
+            };
             let (single, chain) = (&mut self.single, &mut self.chains[0]);
             let r = self
                 .pool
@@ -600,14 +780,7 @@ impl Annealer {
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
-            let per_thread = &self.per_thread;
-            let r = par_guarded(&self.pool, &mut self.chains, |c, chain| {
-                (round < quotas[c]).then(|| chain.propose(&ctx, &mut OnThread(per_thread)))
-            });
-            match r {
-                Ok(v) => v,
-                Err((k, m)) => return Err(self.fail(k, m)),
-            }
+            self.take_round(round, &quotas)?
         };
         for (c, o) in outcomes.into_iter().enumerate() {
             let Some(o) = o else { continue };
@@ -630,6 +803,85 @@ impl Annealer {
         Ok(())
     }
 
+    /// The steps of round `round` of a multi-chain run, one per chain that has one (chain
+    /// state committed). When a chain's step of this round is not ahead, or no longer holds
+    /// for the archive ([`Outcome::holds_for`]), every chain takes the steps it lacks up to
+    /// the end of the level now, against the archive as it is, in parallel ([`look_ahead`]).
+    fn take_round(
+        &mut self,
+        round: usize,
+        quotas: &[usize],
+    ) -> Result<Vec<Option<Outcome>>, AnnealError> {
+        let mut dry = false;
+        for (c, ahead) in self.ahead.iter_mut().enumerate() {
+            if round < quotas[c]
+                && !ahead
+                    .front()
+                    .is_some_and(|a| a.outcome.holds_for(&self.archive))
+            {
+                ahead.clear();
+                dry = true;
+            }
+        }
+        if dry {
+            let jobs: Vec<Job> = (0..self.chain_count)
+                .filter(|&c| round + self.ahead[c].len() < quotas[c])
+                .map(|c| Job {
+                    c,
+                    chain: self.ahead[c]
+                        .back()
+                        .map_or(&self.chains[c], |a| &a.chain)
+                        .clone(),
+                    steps: quotas[c] - round - self.ahead[c].len(),
+                    next_steps: quotas[c],
+                })
+                .collect();
+            let cooling = self.scenario.optimizer.cooling;
+            let next = (self.level + 1 < self.total_levels)
+                .then(|| self.context(self.temperature * cooling));
+            let (taken, extended) = look_ahead(
+                &self.pool,
+                &self.context(self.temperature),
+                next,
+                &self.per_thread,
+                &jobs,
+            );
+            for (j, steps) in taken {
+                match steps {
+                    Ok(steps) => self.ahead[jobs[j].c].extend(steps),
+                    Err(m) => return Err(self.fail(jobs[j].c, m)),
+                }
+            }
+            for (j, next) in extended {
+                self.next_level[jobs[j].c] = Some(next);
+            }
+        }
+        // Every chain with a step in this round has it in front; the others have none.
+        let mut outcomes = Vec::with_capacity(self.chain_count);
+        for (chain, ahead) in self.chains.iter_mut().zip(&mut self.ahead) {
+            outcomes.push(ahead.pop_front().map(|a| {
+                let mut stats = chain.stats;
+                stats.add(&a.outcome.stats);
+                *chain = Chain { stats, ..a.chain };
+                a.outcome
+            }));
+        }
+        Ok(outcomes)
+    }
+
+    /// The context of a chain step at `temperature`.
+    fn context(&self, temperature: f64) -> StepContext<'_> {
+        StepContext {
+            scenario: &self.scenario,
+            encoding: &self.encoding,
+            weights: &self.weights,
+            archive: &self.archive,
+            temperature,
+            neighbourhood: self.neighbourhood,
+            order: self.order,
+        }
+    }
+
     fn cool(&mut self) {
         self.round = 0;
         self.level += 1;
@@ -642,14 +894,21 @@ impl Annealer {
     }
 
     /// Every chain restarts from an archive member, in chain order, each with its own stream.
+    /// A chain that took steps of the new level ahead keeps them if it restarted as they
+    /// assumed.
     fn restart_chains(&mut self) {
-        if self.archive.is_empty() {
-            return;
-        }
-        for chain in &mut self.chains {
-            let members = self.archive.members();
-            let m = &members[chain.rng.random_range(0..members.len())];
-            chain.set_current(&self.encoding, m.item.genome.clone(), m.objectives);
+        for ((chain, ahead), next) in self
+            .chains
+            .iter_mut()
+            .zip(&mut self.ahead)
+            .zip(&mut self.next_level)
+        {
+            chain.restart(&self.encoding, &self.archive);
+            if let Some((start, steps)) = next.take()
+                && start.same_state(chain)
+            {
+                *ahead = steps;
+            }
         }
     }
 
@@ -831,6 +1090,7 @@ impl Annealer {
             }
         }
         a.slots.clear();
+        a.slots_ahead.clear();
         a.chains = state.chains.clone();
         a.level = state.level;
         a.round = state.round;

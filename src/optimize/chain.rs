@@ -109,6 +109,19 @@ pub struct Outcome {
     pub offer: Option<Solution>,
     /// The chain's counters for this step.
     pub stats: Stats,
+    /// The step's one question to the archive: these objectives, and whether they would
+    /// enter ([`Archive::would_enter`]); `None` when it asked none. Nothing else of the
+    /// archive reaches a step.
+    pub probe: Option<([f64; 3], bool)>,
+}
+
+impl Outcome {
+    /// Whether the step comes out the same against `archive` (its probe gets the same
+    /// answer), so that a step taken ahead against an older archive can stand.
+    pub fn holds_for(&self, archive: &Archive<Solution>) -> bool {
+        self.probe
+            .is_none_or(|(obj, enter)| archive.would_enter(obj) == enter)
+    }
 }
 
 /// The covariance analysis as a chain step uses it.
@@ -196,6 +209,27 @@ impl Chain {
         self.energy = self.energy_of(obj);
     }
 
+    /// Whether `other` is in the same state (the counters aside), so that the same steps
+    /// follow from both.
+    pub fn same_state(&self, other: &Chain) -> bool {
+        self.index == other.index
+            && self.factors.map(f64::to_bits) == other.factors.map(f64::to_bits)
+            && self.genome == other.genome
+            && self.canonical == other.canonical
+            && self.energy.to_bits() == other.energy.to_bits()
+            && self.rng == other.rng
+    }
+
+    /// Restarts from a uniformly random member of `archive`, drawn with the chain's own
+    /// stream (the rule after every level); nothing when the archive is empty.
+    pub fn restart(&mut self, encoding: &Encoding, archive: &Archive<Solution>) {
+        let members = archive.members();
+        if !members.is_empty() {
+            let m = &members[self.rng.random_range(0..members.len())];
+            self.set_current(encoding, m.item.genome.clone(), m.objectives);
+        }
+    }
+
     /// One candidate: move, decide, analyse the covariance when needed.
     pub fn propose(&mut self, ctx: &StepContext<'_>, analyser: &mut dyn Analyser) -> Outcome {
         let candidate = neighbour(
@@ -216,13 +250,19 @@ impl Chain {
         }
         // The analysed candidate (`Some(None)`: analysed and found infeasible, when only its
         // feasibility was asked for), whether it enters the archive, whether it is accepted.
+        let mut probe = None;
+        let mut would_enter = |obj| {
+            let enter = ctx.archive.would_enter(obj);
+            probe = Some((obj, enter));
+            enter
+        };
         let (analysed, enter, accept, e_new) = match ctx.order {
             StepOrder::Paper => {
                 let evaluation = analyser.evaluate(&design);
                 let obj = evaluation.objectives();
                 let e_new = self.energy_of(obj);
                 let feasible = evaluation.feasible();
-                let enter = feasible && ctx.archive.would_enter(obj);
+                let enter = feasible && would_enter(obj);
                 let accept = enter
                     || (feasible && {
                         let delta: f64 = self.rng.random();
@@ -235,7 +275,7 @@ impl Chain {
                 let delta: f64 = self.rng.random();
                 let obj = cheap_objectives(ctx.scenario, ctx.weights, &design);
                 let e_new = self.energy_of(obj);
-                let enter = ctx.archive.would_enter(obj);
+                let enter = would_enter(obj);
                 let wanted = enter || delta < (-(e_new - self.energy) / ctx.temperature).exp();
                 if wanted || !lazy {
                     let evaluation = analyser.if_feasible(&design);
@@ -274,6 +314,7 @@ impl Chain {
             evaluated: evaluation.map(|e| (canonical, e)),
             offer,
             stats: st,
+            probe,
         }
     }
 }
