@@ -1,8 +1,8 @@
 //! The annealer (docs/spec.md §6): one or several chains ([`Chain`]) that together spend the
 //! scenario's budget (`total_levels × inner_iterations` candidates) and feed one shared
-//! archive. Each [`Annealer::step`] does a bounded amount of work (one start-up evaluation per
-//! pending sample, or one candidate per chain), so a caller can pause, snapshot or stop
-//! between steps. Timing never touches a random stream: the same scenario, seed, chain count,
+//! archive. Each [`Annealer::step`] does a bounded amount of work (a start-up evaluation per
+//! pending sample or a few repair steps ahead, or one round of candidates, with at most about
+//! 50 ms of look-ahead below), so a caller can pause, snapshot or stop between steps. Timing never touches a random stream: the same scenario, seed, chain count,
 //! operator and warm start give the same archive, whatever the number of threads.
 //!
 //! **One chain** (`optimizer.chains = 1`) is the paper's Algorithm 1 exactly as coopnav has
@@ -26,10 +26,12 @@
 //! its steps of the level at once against the archive as it is, the chains in parallel; the
 //! rounds then apply them in order, and a step whose question the archive now answers
 //! differently is dropped with the rest of its chain's steps, which that chain takes again
-//! from there. One synchronisation per level instead of one per round. While the last
-//! chains of a level are still working, a thread with nothing left to start takes finished
-//! chains into the next level (restarted against the same archive); those steps stand when
-//! the real restart gives the same chain state, so the wait at the end of a level is used.
+//! from there. One synchronisation per level instead of one per round, or one per 50 ms of
+//! look-ahead where a level takes longer (large swarms), so that a step stays short. While
+//! the last chains of a level are still working, a thread with nothing left to start takes
+//! finished chains into the next level (restarted against the same archive); those steps
+//! stand when the real restart gives the same chain state, so the wait at the end of a level
+//! is used.
 //!
 //! Start-up (documented deviation: the paper redraws random designs until one is feasible,
 //! which almost never happens here):
@@ -72,6 +74,7 @@ use std::collections::VecDeque;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 /// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
 const MAX_LEVELS: usize = 1_000_000;
@@ -329,7 +332,13 @@ type Taken = (
     Vec<(usize, (Chain, VecDeque<Ahead>))>,
 );
 
-/// Runs the look-ahead `jobs` on the pool, each thread taking the next job when it is free.
+/// How long one look-ahead takes steps at most (each job takes at least one): it bounds how
+/// long an annealer step can take, so that pause, stop and snapshots stay prompt at any N.
+/// Only how far ahead the chains get depends on it, never a step.
+const LOOK_AHEAD_TIME: Duration = Duration::from_millis(50);
+
+/// Runs the look-ahead `jobs` on the pool, each thread taking the next job when it is free;
+/// a job stops early, after at least one step, once [`LOOK_AHEAD_TIME`] has passed.
 /// A thread with no job left to start, while another still works, takes a finished chain
 /// into the next level (context `next`, after the level's restart against the same archive),
 /// one step at a time until every job is done: otherwise idle time. Those steps stand only if
@@ -342,6 +351,7 @@ fn look_ahead(
     per_thread: &[Mutex<Evaluator>],
     jobs: &[Job],
 ) -> Taken {
+    let deadline = Instant::now() + LOOK_AHEAD_TIME;
     let queue = AtomicUsize::new(0);
     let running = AtomicUsize::new(jobs.len());
     let taken = Mutex::new(Vec::with_capacity(jobs.len()));
@@ -355,20 +365,24 @@ fn look_ahead(
                     let Some(job) = jobs.get(j) else { break };
                     let r = catch_unwind(AssertUnwindSafe(|| {
                         let mut chain = job.chain.clone();
-                        let steps = (0..job.steps)
-                            .map(|_| {
-                                let outcome = chain.propose(ctx, &mut OnThread(per_thread));
-                                Ahead {
-                                    chain: chain.clone(),
-                                    outcome,
-                                }
-                            })
-                            .collect::<VecDeque<_>>();
+                        let mut steps = VecDeque::with_capacity(job.steps);
+                        while steps.len() < job.steps
+                            && (steps.is_empty() || Instant::now() < deadline)
+                        {
+                            let outcome = chain.propose(ctx, &mut OnThread(per_thread));
+                            steps.push_back(Ahead {
+                                chain: chain.clone(),
+                                outcome,
+                            });
+                        }
                         (steps, chain)
                     }));
                     match r {
                         Ok((steps, end)) => {
-                            lock(&finished).push((j, end));
+                            // Only a chain at the end of its level can go on into the next.
+                            if steps.len() == job.steps {
+                                lock(&finished).push((j, end));
+                            }
                             lock(&taken).push((j, Ok(steps)));
                         }
                         Err(p) => lock(&taken).push((j, Err(panic_message(p)))),
