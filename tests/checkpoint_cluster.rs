@@ -92,6 +92,13 @@ fn interrupt_after_level(child: &mut Child, path: &Path, level: usize, sig: &str
     }
 }
 
+/// The level a checkpoint file says its run has reached.
+fn checkpoint_level(path: &Path) -> usize {
+    let text = std::fs::read_to_string(path).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["state"]["level"].as_u64().unwrap() as usize
+}
+
 /// The archive file without its timing line.
 fn without_timing(path: &Path) -> String {
     std::fs::read_to_string(path)
@@ -105,7 +112,9 @@ fn without_timing(path: &Path) -> String {
 #[test]
 fn a_resumed_resume_ends_with_the_uninterrupted_archive() {
     let dir = tempfile::tempdir().unwrap();
-    let sc = scenario(dir.path(), 4000);
+    // About 0.2 s per level in release, so that each interruption lands well before the end
+    // of the 11 levels, however fast the annealer steps.
+    let sc = scenario(dir.path(), 20000);
     for chains in ["1", "3"] {
         let whole = dir.path().join(format!("whole{chains}.toml"));
         let o = run(&[
@@ -145,8 +154,15 @@ fn a_resumed_resume_ends_with_the_uninterrupted_archive() {
                 .unwrap()
                 .contains("complete = false")
         );
+        // The checkpoint holds the first run's level until the resumed run writes its own, so
+        // the second interruption waits for two levels more than that.
+        let first_level = checkpoint_level(&ck);
+        assert!(
+            first_level + 2 < 11,
+            "chains {chains}: first stop at level {first_level}"
+        );
         let mut second = spawn(&["run", "--resume", s(&ck), "--checkpoint-every", "0.05"]);
-        let o = interrupt_after_level(&mut second, &ck, 6, "TERM");
+        let o = interrupt_after_level(&mut second, &ck, first_level + 2, "TERM");
         assert_eq!(
             o.status.code(),
             Some(143),
