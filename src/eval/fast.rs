@@ -636,6 +636,31 @@ struct Scratch {
     aht: Vec<f64>,
     kn: Vec<f64>,
     out: Vec<f64>,
+    acc: Vec<f64>,
+}
+
+/// The neutral element `Iterator::sum` starts an f64 sum from (negative zero, so that a sum of
+/// negative zeros stays one); the row-wise sums start there too and give the same bits.
+const SUM_START: f64 = -0.0;
+
+/// `acc[j] = sum_q coefficient(q) * rows[q * dim + j]` for `j >= from`, each sum taken over
+/// `q = 0..m` in order (the same bits as `(0..m).map(..).sum()` per entry), a row at a time.
+fn products_along_row(
+    rows: &[f64],
+    dim: usize,
+    m: usize,
+    from: usize,
+    coefficient: impl Fn(usize) -> f64,
+    acc: &mut Vec<f64>,
+) {
+    acc.clear();
+    acc.resize(dim, SUM_START);
+    for (q, row) in rows.chunks_exact(dim).take(m).enumerate() {
+        let a = coefficient(q);
+        for (s, &b) in acc[from..].iter_mut().zip(&row[from..]) {
+            *s += a * b;
+        }
+    }
 }
 
 impl InteractionPlan {
@@ -645,23 +670,35 @@ impl InteractionPlan {
     /// equal to it but first-order insensitive to errors in K: S is ill-conditioned when two
     /// bearings share a line of sight to a poorly known UAV, and the short form then loses
     /// about seven digits.
+    ///
+    /// The products run along rows (vectorisable) but add every sum's terms in the order of
+    /// the plain formula, so the results are the same bits as a loop over single entries.
     fn update(&self, runs: &[Arc<LocalRun>], offset: usize, w: &mut Scratch) {
         let dim = self.dim;
         let pl = runs[self.fi].at(offset);
         let m = self.vars.len();
         w.out.clear();
-        w.out.extend_from_slice(pl);
         if m == 0 {
+            w.out.extend_from_slice(pl);
             return;
         }
-        // PH^T (m columns of length dim) and N.
+        // PH^T (m columns of length dim); P is symmetric, so column c is row c.
         w.pht.clear();
-        for row in &self.own_rows {
-            for i in 0..dim {
-                w.pht
-                    .push(row.iter().map(|&(c, v)| pl[i * dim + c] * v).sum());
+        w.pht.resize(m * dim, SUM_START);
+        for (row, out) in self.own_rows.iter().zip(w.pht.chunks_exact_mut(dim)) {
+            for &(c, v) in row {
+                for (o, &x) in out.iter_mut().zip(&pl[c * dim..(c + 1) * dim]) {
+                    *o += x * v;
+                }
             }
         }
+        // N = H_for P_for H_for^T + R.
+        let foreign: Vec<Option<&[f64]>> = (0..runs.len())
+            .map(|g| {
+                let used = self.for_rows.iter().flatten().any(|&(h, _, _)| h == g);
+                used.then(|| runs[g].at(offset))
+            })
+            .collect();
         w.noise.clear();
         w.noise.resize(m * m, 0.0);
         for q in 0..m {
@@ -669,8 +706,8 @@ impl InteractionPlan {
                 let mut x = 0.0;
                 for &(g, a, va) in &self.for_rows[q] {
                     for &(h, b, vb) in &self.for_rows[t] {
-                        if g == h {
-                            x += va * vb * runs[g].at(offset)[a * runs[g].dim + b];
+                        if let (true, Some(pg)) = (g == h, foreign[g]) {
+                            x += va * vb * pg[a * runs[g].dim + b];
                         }
                     }
                 }
@@ -692,7 +729,7 @@ impl InteractionPlan {
         // S = L L^T, then Y = L^-1 (PH^T)^T.
         if w.s_mat.iter().any(|x| !x.is_finite()) {
             // S is not a number: a NaN covariance, which fails every requirement.
-            w.out.fill(f64::NAN);
+            w.out.resize(dim * dim, f64::NAN);
             return;
         }
         if let Some(pivot_spread) = cholesky(&w.s_mat, m, &mut w.chol) {
@@ -709,10 +746,12 @@ impl InteractionPlan {
             if pivot_spread < JOSEPH_PIVOT_SPREAD && own_spread <= JOSEPH_SCALAR_SPREAD {
                 // S is well conditioned and no direction is measured far below its prior: the
                 // short form P - Y^T Y is accurate to rounding (upper triangle, then mirrored).
+                w.out.resize(dim * dim, 0.0);
                 for i in 0..dim {
-                    for j in i..dim {
-                        let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.kt[q * dim + j]).sum();
-                        w.out[i * dim + j] -= x;
+                    products_along_row(&w.kt, dim, m, i, |q| w.kt[q * dim + i], &mut w.acc);
+                    let (out, p) = (&mut w.out[i * dim + i..(i + 1) * dim], &pl[i * dim + i..]);
+                    for ((o, &x), &y) in out.iter_mut().zip(p).zip(&w.acc[i..]) {
+                        *o = x - y;
                     }
                 }
                 mirror_upper(&mut w.out, dim);
@@ -728,10 +767,11 @@ impl InteractionPlan {
             pseudo_solve(&w.s_mat, m, &w.pht, dim, &mut w.kt);
         }
         // A = P - K (PH^T)^T, kept in `out`: the short form.
+        w.out.extend_from_slice(pl);
         for i in 0..dim {
-            for j in 0..dim {
-                let x: f64 = (0..m).map(|q| w.kt[q * dim + i] * w.pht[q * dim + j]).sum();
-                w.out[i * dim + j] -= x;
+            products_along_row(&w.pht, dim, m, 0, |q| w.kt[q * dim + i], &mut w.acc);
+            for (o, &x) in w.out[i * dim..(i + 1) * dim].iter_mut().zip(&w.acc) {
+                *o -= x;
             }
         }
         // P+ = A - (A H^T) K^T + K N K^T
@@ -742,18 +782,22 @@ impl InteractionPlan {
                     .push(row.iter().map(|&(c, v)| w.out[i * dim + c] * v).sum());
             }
         }
+        // KN (m rows of length dim): row t is sum_q N_qt K^T row q.
         w.kn.clear();
-        for t in 0..m {
-            for i in 0..dim {
-                w.kn.push((0..m).map(|q| w.kt[q * dim + i] * w.noise[q * m + t]).sum());
+        w.kn.resize(m * dim, SUM_START);
+        for (t, out) in w.kn.chunks_exact_mut(dim).enumerate() {
+            for (q, kt) in w.kt.chunks_exact(dim).enumerate() {
+                let n = w.noise[q * m + t];
+                for (o, &k) in out.iter_mut().zip(kt) {
+                    *o += k * n;
+                }
             }
         }
         for i in 0..dim {
-            for j in 0..dim {
-                let x: f64 = (0..m)
-                    .map(|q| (w.kn[q * dim + i] - w.aht[q * dim + i]) * w.kt[q * dim + j])
-                    .sum();
-                w.out[i * dim + j] += x;
+            let coefficient = |q: usize| w.kn[q * dim + i] - w.aht[q * dim + i];
+            products_along_row(&w.kt, dim, m, 0, coefficient, &mut w.acc);
+            for (o, &x) in w.out[i * dim..(i + 1) * dim].iter_mut().zip(&w.acc) {
+                *o += x;
             }
         }
         symmetrize(&mut w.out, dim);
