@@ -15,7 +15,7 @@ use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
 use nalgebra::Matrix6;
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
@@ -33,8 +33,8 @@ const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
-/// Cache bounds in bytes (per evaluator, so per thread): local recursions, baseline results
-/// and interaction results. Keys are exact and grow with the swarm (a 12-UAV baseline's key is
+/// Cache bounds in bytes (per set of caches, which the evaluators of one run share): local
+/// recursions, baseline results and interaction results. Keys are exact and grow with the swarm (a 12-UAV baseline's key is
 /// about 5 KB), so the bounds are on bytes, not entries.
 const LOCAL_CACHE_BYTES: usize = 48 << 20;
 const BASELINE_CACHE_BYTES: usize = 16 << 20;
@@ -79,7 +79,8 @@ pub struct EvaluatorStats {
     pub interaction_misses: u64,
 }
 
-/// A reusable evaluator bound to one scenario. Not thread-safe; make one per thread.
+/// A reusable evaluator bound to one scenario. Not thread-safe; make one per thread (with
+/// [`Evaluator::sharing_caches`] they share their caches).
 #[derive(Debug)]
 pub struct Evaluator {
     scenario: Scenario,
@@ -88,11 +89,36 @@ pub struct Evaluator {
     f3: [[f64; 3]; 3],
     q3: [[f64; 3]; 3],
     rigid: Vec<bool>,
-    local_cache: BoundedCache<Arc<LocalRun>>,
-    baseline_cache: BoundedCache<BaselineEvaluation>,
-    /// Window maxima of filters with interaction, by everything they depend on.
-    interaction_cache: BoundedCache<Vec<WindowMax>>,
+    caches: Arc<Caches>,
     stats: EvaluatorStats,
+}
+
+/// The memos of [`Evaluator`], shared by the evaluators made with
+/// [`Evaluator::sharing_caches`] (one per thread of a run: a chain's next candidate finds the
+/// filters of its last one whichever thread analysed them). Every entry is exact, so sharing
+/// changes no number, only how often a recursion is run.
+#[derive(Debug)]
+struct Caches {
+    local: Mutex<BoundedCache<Arc<LocalRun>>>,
+    baseline: Mutex<BoundedCache<BaselineEvaluation>>,
+    /// Window maxima of filters with interaction, by everything they depend on.
+    interaction: Mutex<BoundedCache<Vec<WindowMax>>>,
+}
+
+impl Caches {
+    fn new() -> Self {
+        Self {
+            local: Mutex::new(BoundedCache::new(LOCAL_CACHE_BYTES)),
+            baseline: Mutex::new(BoundedCache::new(BASELINE_CACHE_BYTES)),
+            interaction: Mutex::new(BoundedCache::new(INTERACTION_CACHE_BYTES)),
+        }
+    }
+}
+
+/// Locks a memo. A poisoned lock only means another thread panicked while holding it; the
+/// memo's entries are inserted whole, so it stays exact.
+fn memo<V>(m: &Mutex<BoundedCache<V>>) -> MutexGuard<'_, BoundedCache<V>> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 impl Evaluator {
@@ -112,9 +138,22 @@ impl Evaluator {
             q3: process_noise(scenario.dynamics.dt, scenario.dynamics.accel_noise),
             rigid,
             scenario: scenario.clone(),
-            local_cache: BoundedCache::new(LOCAL_CACHE_BYTES),
-            baseline_cache: BoundedCache::new(BASELINE_CACHE_BYTES),
-            interaction_cache: BoundedCache::new(INTERACTION_CACHE_BYTES),
+            caches: Arc::new(Caches::new()),
+            stats: EvaluatorStats::default(),
+        }
+    }
+
+    /// Another evaluator for the same scenario that shares this one's caches (with its own
+    /// counters), for another thread of the same run.
+    pub fn sharing_caches(&self) -> Self {
+        Self {
+            scenario: self.scenario.clone(),
+            weights: self.weights.clone(),
+            positions: self.positions.clone(),
+            f3: self.f3,
+            q3: self.q3,
+            rigid: self.rigid.clone(),
+            caches: Arc::clone(&self.caches),
             stats: EvaluatorStats::default(),
         }
     }
@@ -126,9 +165,9 @@ impl Evaluator {
 
     /// Forgets every cached filter recursion and baseline result.
     pub fn clear_caches(&mut self) {
-        self.local_cache.clear();
-        self.baseline_cache.clear();
-        self.interaction_cache.clear();
+        memo(&self.caches.local).clear();
+        memo(&self.caches.baseline).clear();
+        memo(&self.caches.interaction).clear();
     }
 
     /// Work counters so far.
@@ -184,7 +223,7 @@ impl Evaluator {
                     continue;
                 }
                 let (st, key) = self.baseline_key(b, design, t);
-                let cached = self.baseline_cache.get(&key).cloned();
+                let cached = memo(&self.caches.baseline).get(&key).cloned();
                 let result = match cached {
                     Some(hit) => {
                         self.stats.baseline_hits += 1;
@@ -239,9 +278,10 @@ impl Evaluator {
         stop_early: bool,
     ) -> (BaselineEvaluation, bool) {
         let (st, key) = self.baseline_key(b, design, t);
-        if let Some(hit) = self.baseline_cache.get(&key) {
+        let cached = memo(&self.caches.baseline).get(&key).cloned();
+        if let Some(hit) = cached {
             self.stats.baseline_hits += 1;
-            return (hit.clone(), true);
+            return (hit, true);
         }
         self.analyse_and_cache(b, &st, key, stop_early)
     }
@@ -260,7 +300,7 @@ impl Evaluator {
             let bytes = std::mem::size_of::<BaselineEvaluation>()
                 + result.uav_ratio.len() * std::mem::size_of::<f64>()
                 + result.worst_variance.len() * std::mem::size_of::<[f64; 6]>();
-            self.baseline_cache.insert(key, result.clone(), bytes);
+            memo(&self.caches.baseline).insert(key, result.clone(), bytes);
         }
         (result, complete)
     }
@@ -355,9 +395,10 @@ impl Evaluator {
                     key.push(keys[g].len() as u64);
                     key.extend(&keys[g]);
                 }
-                if let Some(hit) = self.interaction_cache.get(&key) {
+                let cached = memo(&self.caches.interaction).get(&key).cloned();
+                if let Some(hit) = cached {
                     self.stats.interaction_hits += 1;
-                    hit.clone()
+                    hit
                 } else {
                     self.stats.interaction_misses += 1;
                     // Epochs after `last` repeat when the runs involved reached their fixed
@@ -393,7 +434,7 @@ impl Evaluator {
                         complete = false;
                     } else {
                         let bytes = trackers.len() * std::mem::size_of::<WindowMax>();
-                        self.interaction_cache.insert(key, trackers.clone(), bytes);
+                        memo(&self.caches.interaction).insert(key, trackers.clone(), bytes);
                     }
                     trackers
                 }
@@ -445,15 +486,16 @@ impl Evaluator {
     ) -> Arc<LocalRun> {
         let mut key = key.to_vec();
         key.push(u64::from(keep_window));
-        if let Some(hit) = self.local_cache.get(&key) {
+        let cached = memo(&self.caches.local).get(&key).map(Arc::clone);
+        if let Some(hit) = cached {
             self.stats.local_hits += 1;
-            return Arc::clone(hit);
+            return hit;
         }
         self.stats.local_misses += 1;
         let run = Arc::new(self.run_local(st, fi, keep_window));
         let bytes = run.mats.len() * std::mem::size_of::<f64>()
             + run.summaries.len() * (run.dim / 6) * std::mem::size_of::<WindowMax>();
-        self.local_cache.insert(key, Arc::clone(&run), bytes);
+        memo(&self.caches.local).insert(key, Arc::clone(&run), bytes);
         run
     }
 

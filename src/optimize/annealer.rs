@@ -524,9 +524,12 @@ impl Annealer {
         let per_thread = if chain_count == 1 {
             Vec::new()
         } else {
-            (0..pool.current_num_threads())
-                .map(|_| Mutex::new(Evaluator::new(scenario)))
-                .collect()
+            let first = Evaluator::new(scenario);
+            let mut evaluators: Vec<Evaluator> = (1..pool.current_num_threads())
+                .map(|_| first.sharing_caches())
+                .collect();
+            evaluators.insert(0, first);
+            evaluators.into_iter().map(Mutex::new).collect()
         };
         let mut a = Self {
             scenario: scenario.clone(),
