@@ -706,7 +706,8 @@ fn products_along_row(
 }
 
 impl InteractionPlan {
-    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out`: the short form
+    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out` (with the
+    /// short form its members' 6 x 6 diagonal blocks only, the rest zero): the short form
     /// `P - P H^T S^-1 H P` when S is well conditioned, else the Joseph form
     /// `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T + R`,
     /// equal to it but first-order insensitive to errors in K: S is ill-conditioned when two
@@ -787,16 +788,20 @@ impl InteractionPlan {
             });
             if pivot_spread < JOSEPH_PIVOT_SPREAD && own_spread <= JOSEPH_SCALAR_SPREAD {
                 // S is well conditioned and no direction is measured far below its prior: the
-                // short form P - Y^T Y is accurate to rounding (upper triangle, then mirrored).
+                // short form P - Y^T Y is accurate to rounding. Only the members' 6 x 6
+                // diagonal blocks are used (their window maxima), so only they are formed.
                 w.out.resize(dim * dim, 0.0);
-                for i in 0..dim {
-                    products_along_row(&w.kt, dim, m, i, |q| w.kt[q * dim + i], &mut w.acc);
-                    let (out, p) = (&mut w.out[i * dim + i..(i + 1) * dim], &pl[i * dim + i..]);
-                    for ((o, &x), &y) in out.iter_mut().zip(p).zip(&w.acc[i..]) {
-                        *o = x - y;
+                for block in (0..dim).step_by(6) {
+                    for i in block..block + 6 {
+                        for j in i..block + 6 {
+                            let x: f64 =
+                                (0..m).map(|q| w.kt[q * dim + i] * w.kt[q * dim + j]).sum();
+                            let v = pl[i * dim + j] - x;
+                            w.out[i * dim + j] = v;
+                            w.out[j * dim + i] = v;
+                        }
                     }
                 }
-                mirror_upper(&mut w.out, dim);
                 return;
             }
             // K^T = L^-T Y = S^-1 (PH^T)^T: row q = gain column q.
