@@ -25,8 +25,9 @@
 //! when a candidate enters, which is rare. So at the start of a level every chain takes all
 //! its steps of the level at once against the archive as it is, the chains in parallel; the
 //! rounds then apply them in order, and a step whose question the archive now answers
-//! differently is dropped with the rest of its chain's steps, which that chain takes again
-//! from there. One synchronisation per level instead of one per round, or one per 50 ms of
+//! differently is taken again; when that leaves the chain in the state it had reached
+//! (an infeasible candidate, or one the Metropolis draw accepts either way) the chain's later
+//! steps stand, otherwise they are dropped and taken again from there. One synchronisation per level instead of one per round, or one per 50 ms of
 //! look-ahead where a level takes longer (large swarms), so that a step stays short. While
 //! the last chains of a level are still working, a thread with nothing left to start takes
 //! finished chains into the next level (restarted against the same archive); those steps
@@ -317,11 +318,16 @@ fn par_guarded<T: Send, R: Send>(
 
 /// A chain's look-ahead: from `chain` (chain number `c`), `steps` steps to the end of the
 /// level, and then, if a thread has nothing else to do, up to `next_steps` of the next level.
+/// `stale` holds the steps the chain had taken from `chain` before the first of them stopped
+/// holding for the archive: when that step, taken again, leaves the chain in the same state,
+/// the others follow from it as before and are kept (each is checked against the archive
+/// when its round comes, as every step is).
 struct Job {
     c: usize,
     chain: Chain,
     steps: usize,
     next_steps: usize,
+    stale: VecDeque<Ahead>,
 }
 
 /// What the jobs took, by job index, in job order: this level's steps (or the panic message
@@ -366,6 +372,18 @@ fn look_ahead(
                     let r = catch_unwind(AssertUnwindSafe(|| {
                         let mut chain = job.chain.clone();
                         let mut steps = VecDeque::with_capacity(job.steps);
+                        if let Some(first) = job.stale.front() {
+                            let outcome = chain.propose(ctx, &mut OnThread(per_thread));
+                            let same = chain.same_state(&first.chain);
+                            steps.push_back(Ahead {
+                                chain: chain.clone(),
+                                outcome,
+                            });
+                            if same && job.stale.len() > 1 {
+                                steps.extend(job.stale.iter().skip(1).cloned());
+                                chain = job.stale.back().map_or(chain, |a| a.chain.clone());
+                            }
+                        }
                         while steps.len() < job.steps
                             && (steps.is_empty() || Instant::now() < deadline)
                         {
@@ -830,13 +848,14 @@ impl Annealer {
         quotas: &[usize],
     ) -> Result<Vec<Option<Outcome>>, AnnealError> {
         let mut dry = false;
+        let mut stale: Vec<VecDeque<Ahead>> = vec![VecDeque::new(); self.chain_count];
         for (c, ahead) in self.ahead.iter_mut().enumerate() {
             if round < quotas[c]
                 && !ahead
                     .front()
                     .is_some_and(|a| a.outcome.holds_for(&self.archive))
             {
-                ahead.clear();
+                stale[c] = std::mem::take(ahead);
                 dry = true;
             }
         }
@@ -851,6 +870,7 @@ impl Annealer {
                         .clone(),
                     steps: quotas[c] - round - self.ahead[c].len(),
                     next_steps: quotas[c],
+                    stale: std::mem::take(&mut stale[c]),
                 })
                 .collect();
             let cooling = self.scenario.optimizer.cooling;
