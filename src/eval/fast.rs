@@ -1066,39 +1066,50 @@ fn local_entries(
 
 /// P <- F P F^T + Q on the upper triangle of the symmetric P, with F and Q acting on each
 /// 3-state axis block: every 3x3 block B_IJ (I <= J) becomes F B_IJ F^T (+ Q when I = J).
+/// Off the diagonal, T = F B runs along the block row's three rows (contiguous) and then
+/// T F^T along each row; every entry sees the same operations as in a block-by-block product.
 fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) {
     let (a, b, c) = (f[0][1], f[0][2], f[1][2]);
-    let nb = dim / 3;
-    for bi in 0..nb {
-        for bj in bi..nb {
-            let mut blk = [[0.0; 3]; 3];
-            for (r, row) in blk.iter_mut().enumerate() {
-                for (cc, x) in row.iter_mut().enumerate() {
-                    let (i, j) = (3 * bi + r, 3 * bj + cc);
-                    *x = if i <= j {
-                        p[i * dim + j]
-                    } else {
-                        p[j * dim + i]
-                    };
-                }
+    for bi in 0..dim / 3 {
+        let i0 = 3 * bi;
+        // The diagonal block, its lower part read from the upper one.
+        let mut blk = [[0.0; 3]; 3];
+        for (r, row) in blk.iter_mut().enumerate() {
+            for (cc, x) in row.iter_mut().enumerate() {
+                let (i, j) = (i0 + r.min(cc), i0 + r.max(cc));
+                *x = p[i * dim + j];
             }
-            // T = F B, then B' = T F^T.
-            let [r0, r1, r2] = &mut blk;
-            for ((x0, x1), x2) in r0.iter_mut().zip(r1.iter_mut()).zip(r2.iter()) {
-                *x0 += a * *x1 + b * x2;
-                *x1 += c * x2;
+        }
+        let [r0, r1, r2] = &mut blk;
+        for ((x0, x1), x2) in r0.iter_mut().zip(r1.iter_mut()).zip(r2.iter()) {
+            *x0 += a * *x1 + b * x2;
+            *x1 += c * x2;
+        }
+        for row in &mut blk {
+            row[0] += a * row[1] + b * row[2];
+            row[1] += c * row[2];
+        }
+        for (r, row) in blk.iter().enumerate() {
+            for (cc, x) in row.iter().enumerate().skip(r) {
+                p[(i0 + r) * dim + i0 + cc] = x + q[r][cc];
             }
-            for row in &mut blk {
-                row[0] += a * row[1] + b * row[2];
-                row[1] += c * row[2];
-            }
-            for (r, row) in blk.iter().enumerate() {
-                for (cc, x) in row.iter().enumerate() {
-                    let (i, j) = (3 * bi + r, 3 * bj + cc);
-                    if i <= j {
-                        p[i * dim + j] = if bi == bj { x + q[r][cc] } else { *x };
-                    }
-                }
+        }
+        // The blocks right of it: T = F B, then T F^T.
+        let from = i0 + 3;
+        if from >= dim {
+            continue;
+        }
+        let (upper, lower) = p.split_at_mut((i0 + 1) * dim);
+        let (row1, row2) = lower.split_at_mut(dim);
+        let x0s = &mut upper[i0 * dim + from..];
+        for ((x0, x1), x2) in x0s.iter_mut().zip(&mut row1[from..]).zip(&row2[from..dim]) {
+            *x0 += a * *x1 + b * x2;
+            *x1 += c * x2;
+        }
+        for i in i0..i0 + 3 {
+            for t in p[i * dim + from..(i + 1) * dim].chunks_exact_mut(3) {
+                t[0] += a * t[1] + b * t[2];
+                t[1] += c * t[2];
             }
         }
     }
