@@ -126,9 +126,9 @@ fn progress_goes_through_the_phases() {
     assert_eq!(p.samples_found, 5);
 }
 
-/// The archives of the one-chain annealer, recorded (`tests/data/one-chain-archives.txt`)
-/// with coopnav before chains existed (commit 4775fda).
-fn one_chain_record() -> String {
+/// The archives of annealers with `chains` chains on two small scenarios, both operators and
+/// seeds 1–3, with their analysis counts and store sizes.
+fn archives_record(chains: usize) -> String {
     let mut out = String::new();
     let mut paper = Scenario::paper();
     paper.optimizer.inner_iterations = 10;
@@ -136,7 +136,7 @@ fn one_chain_record() -> String {
         ("small", common::small_scenario()),
         ("paper-inner10", paper),
     ] {
-        let s = with_chains(s, 1);
+        let s = with_chains(s, chains);
         let enc = Encoding::new(&s);
         for nb in [Neighbourhood::Adaptive, Neighbourhood::Paper] {
             for seed in 1..=3u64 {
@@ -181,7 +181,22 @@ fn one_chain_is_the_annealer_from_before_chains() {
     );
     let recorded = std::fs::read_to_string(path).unwrap();
     assert!(recorded.lines().filter(|l| l.starts_with("run ")).count() == 12);
-    assert_eq!(one_chain_record(), recorded);
+    assert_eq!(archives_record(1), recorded);
+}
+
+/// Eight chains give the archives recorded (`tests/data/multi-chain-archives.txt`) with
+/// commit 66d8cc2, whose multi-chain archives were checked equal to those of f390260 (the
+/// rounds before the look-ahead): how the steps are scheduled, which thread's evaluator
+/// analyses them and which of them are taken again never changes a result.
+#[test]
+fn eight_chains_give_the_recorded_archives() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/multi-chain-archives.txt"
+    );
+    let recorded = std::fs::read_to_string(path).unwrap();
+    assert!(recorded.lines().filter(|l| l.starts_with("run ")).count() == 12);
+    assert_eq!(archives_record(8), recorded);
 }
 
 #[test]

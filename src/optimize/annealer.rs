@@ -289,7 +289,7 @@ pub struct Annealer {
 
 /// A step a chain took ahead of the run: the chain after it (its counters not yet merged
 /// with those of the run's chain) and its outcome.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 struct Ahead {
     chain: Chain,
     outcome: Outcome,
@@ -1264,6 +1264,53 @@ fn apply_enrichment(encoding: &Encoding, genome: &mut [u8], m: Enrichment) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Chain 0's look-ahead at the first level of a paper run with 5 steps per chain, from
+    /// `stale` as the steps it had taken before.
+    fn chain_zero_ahead(a: &Annealer, stale: VecDeque<Ahead>) -> VecDeque<Ahead> {
+        let job = Job {
+            c: 0,
+            chain: a.chains[0].clone(),
+            steps: 5,
+            next_steps: 0,
+            stale,
+        };
+        let ctx = a.context(a.temperature);
+        let (mut taken, _) = look_ahead(&a.pool, &ctx, None, &a.per_thread, &[job]);
+        match taken.pop() {
+            Some((0, Ok(steps))) => steps,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn stale_steps_are_kept_only_after_a_step_that_ends_in_their_state() {
+        let mut s = Scenario::paper();
+        s.optimizer.inner_iterations = 40;
+        let options = AnnealOptions {
+            threads: 2,
+            ..AnnealOptions::new(3, Neighbourhood::Adaptive)
+        };
+        let mut a = Annealer::new(&s, options).expect("the paper scenario is satisfiable");
+        while a.phase() == Phase::Sampling {
+            assert_eq!(a.step(), Ok(true));
+        }
+        let fresh = chain_zero_ahead(&a, VecDeque::new());
+        assert_eq!(fresh.len(), 5);
+        // Stale steps marked (their counters say 99 candidates): after a first step that ends
+        // in the state they follow from, they are kept.
+        let mut marked = fresh.clone();
+        for step in marked.iter_mut().skip(1) {
+            step.outcome.stats.candidates = 99;
+        }
+        let kept = chain_zero_ahead(&a, marked.clone());
+        assert_eq!(kept, marked);
+        // The same stale steps after a first step whose state differs (another energy):
+        // they are dropped and taken again.
+        marked[0].chain.energy += 1.0;
+        let retaken = chain_zero_ahead(&a, marked);
+        assert_eq!(retaken, fresh);
+    }
 
     #[test]
     fn paper_schedule_has_149_levels() {
