@@ -292,6 +292,38 @@ fn archive_bad_input_exit_2() {
         err.contains("other.toml") && err.contains("paper-3uav"),
         "{err}"
     );
+    // The same scenario's name with another fingerprint (an edited file): a warning, and the
+    // designs are flown; with the scenario's own fingerprint, no warning.
+    let short = coopnav::model::Scenario::load(std::path::Path::new(&scenario))
+        .expect("the test scenario loads");
+    let own = coopnav::model::fingerprint::fingerprint(&short);
+    for (print, warned) in [("0123456789abcdef", true), (own.as_str(), false)] {
+        let edited = dir.path().join("edited.toml");
+        let run = format!(
+            "[run]\nfingerprint = \"{print}\"\ncomplete = true\nseed = 1\nevaluations = 2\nelapsed_s = 0.1\nhypervolume = 1.0\nreference_point = [1.0, 1.0, 1.0]\nneighbourhood = \"adaptive\"\n\n"
+        );
+        std::fs::write(
+            &edited,
+            text.replacen("[[solution]]", &(run + "[[solution]]"), 1),
+        )
+        .expect("write");
+        let out = coopnav(&[
+            "simulate",
+            "--scenario",
+            &scenario,
+            "--archive",
+            edited.to_str().expect("utf-8"),
+            "--runs",
+            "2",
+        ]);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(0), "{err}");
+        assert_eq!(
+            err.contains("edited.toml") && err.contains("another version") && err.contains(print),
+            warned,
+            "{err}"
+        );
+    }
     // Both --design and --archive, or neither.
     let archive = format!("{DATA}/one-uav-archive.toml");
     let out = simulate_one_uav(&["--archive", &archive]);

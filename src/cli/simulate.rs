@@ -4,6 +4,7 @@
 use super::evaluate::load_design;
 use super::{CliError, CliResult, output};
 use crate::model::archive_file::archive_from_toml_str;
+use crate::model::fingerprint::fingerprint;
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
     Controller, DesignVerdict, Settings, Truth, Update, Validation, validate, validate_front,
@@ -201,12 +202,19 @@ fn parse_gains(text: &str) -> Result<[f64; 3], CliError> {
     <[f64; 3]>::try_from(values).map_err(|_| bad())
 }
 
-/// Reads an archive made for `scenario`; an archive of another scenario is refused.
+/// Reads an archive made for `scenario`; an archive of another scenario is refused, one made
+/// for another version of it (another fingerprint) is read with a warning.
 fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliError> {
     let text = read_text(path)?;
-    let named = toml::from_str::<toml::Table>(&text)
-        .ok()
+    let table = toml::from_str::<toml::Table>(&text).ok();
+    let named = table
+        .as_ref()
         .and_then(|t| t.get("scenario").and_then(|v| v.as_str().map(String::from)));
+    let printed = table.as_ref().and_then(|t| {
+        t.get("run")
+            .and_then(|r| r.get("fingerprint"))
+            .and_then(|f| f.as_str().map(String::from))
+    });
     if let Some(name) = named
         && name != scenario.name
     {
@@ -217,6 +225,18 @@ fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliErro
         )));
     }
     let archive = archive_from_toml_str(&text, &path.display().to_string(), scenario)?;
+    // Same name, other numbers (an edited scenario file): the designs still fit it, so they
+    // are flown, but the user hears that they were optimized for another problem.
+    let print = fingerprint(scenario);
+    if let Some(f) = printed
+        && f != print
+    {
+        eprintln!(
+            "coopnav: warning: {}: the archive was made for another version of scenario `{}` (fingerprint {f}; the --scenario file's is {print}); its designs are analysed and flown against the --scenario file",
+            path.display(),
+            scenario.name,
+        );
+    }
     if archive.solutions.is_empty() {
         return Err(CliError::input(format!(
             "{}: the archive has no solutions",
