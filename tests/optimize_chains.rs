@@ -173,15 +173,17 @@ fn archives_record(chains: usize) -> String {
     out
 }
 
-#[test]
-fn one_chain_is_the_annealer_from_before_chains() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/one-chain-archives.txt"
-    );
+/// The record of [`archives_record`] with `chains` chains must equal `tests/data/<file>`.
+fn assert_recorded(chains: usize, file: &str) {
+    let path = format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"));
     let recorded = std::fs::read_to_string(path).unwrap();
     assert!(recorded.lines().filter(|l| l.starts_with("run ")).count() == 12);
-    assert_eq!(archives_record(1), recorded);
+    assert_eq!(archives_record(chains), recorded);
+}
+
+#[test]
+fn one_chain_is_the_annealer_from_before_chains() {
+    assert_recorded(1, "one-chain-archives.txt");
 }
 
 /// Eight chains give the archives recorded (`tests/data/multi-chain-archives.txt`) with
@@ -190,13 +192,7 @@ fn one_chain_is_the_annealer_from_before_chains() {
 /// analyses them and which of them are taken again never changes a result.
 #[test]
 fn eight_chains_give_the_recorded_archives() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/multi-chain-archives.txt"
-    );
-    let recorded = std::fs::read_to_string(path).unwrap();
-    assert!(recorded.lines().filter(|l| l.starts_with("run ")).count() == 12);
-    assert_eq!(archives_record(8), recorded);
+    assert_recorded(8, "multi-chain-archives.txt");
 }
 
 #[test]

@@ -277,15 +277,18 @@ fn archive_bad_input_exit_2() {
     let text = std::fs::read_to_string(format!("{DATA}/one-uav-archive.toml")).expect("read");
     std::fs::write(&other, text.replace("\"one-uav-short\"", "\"paper-3uav\"")).expect("write");
     let scenario = format!("{DATA}/one-uav-short.toml");
-    let out = coopnav(&[
-        "simulate",
-        "--scenario",
-        &scenario,
-        "--archive",
-        other.to_str().expect("utf-8"),
-        "--runs",
-        "2",
-    ]);
+    let fly = |archive: &std::path::Path| {
+        coopnav(&[
+            "simulate",
+            "--scenario",
+            &scenario,
+            "--archive",
+            archive.to_str().expect("utf-8"),
+            "--runs",
+            "2",
+        ])
+    };
+    let out = fly(&other);
     assert_eq!(out.status.code(), Some(2));
     let err = stderr(&out);
     assert!(
@@ -307,15 +310,7 @@ fn archive_bad_input_exit_2() {
             text.replacen("[[solution]]", &(run + "[[solution]]"), 1),
         )
         .expect("write");
-        let out = coopnav(&[
-            "simulate",
-            "--scenario",
-            &scenario,
-            "--archive",
-            edited.to_str().expect("utf-8"),
-            "--runs",
-            "2",
-        ]);
+        let out = fly(&edited);
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(0), "{err}");
         assert_eq!(
