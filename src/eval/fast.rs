@@ -34,8 +34,8 @@ const COMPRESS_SCALE_SPREAD: f64 = 1e6;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
 /// Cache bounds in bytes (per set of caches, which the evaluators of one run share): local
-/// recursions, baseline results and interaction results. Keys are exact and grow with the swarm (a 12-UAV baseline's key is
-/// about 5 KB), so the bounds are on bytes, not entries.
+/// recursions, baseline results and interaction results. Keys are exact and grow with the
+/// swarm (a 12-UAV baseline's key is about 5 KB), so the bounds are on bytes, not entries.
 const LOCAL_CACHE_BYTES: usize = 48 << 20;
 const BASELINE_CACHE_BYTES: usize = 16 << 20;
 const INTERACTION_CACHE_BYTES: usize = 16 << 20;
@@ -685,13 +685,12 @@ struct Scratch {
 /// negative zeros stays one); the row-wise sums start there too and give the same bits.
 const SUM_START: f64 = -0.0;
 
-/// `acc[j] = sum_q coefficient(q) * rows[q * dim + j]` for `j >= from`, each sum taken over
-/// `q = 0..m` in order (the same bits as `(0..m).map(..).sum()` per entry), a row at a time.
+/// `acc[j] = sum_q coefficient(q) * rows[q * dim + j]`, each sum taken over `q = 0..m` in
+/// order (the same bits as `(0..m).map(..).sum()` per entry), a row at a time.
 fn products_along_row(
     rows: &[f64],
     dim: usize,
     m: usize,
-    from: usize,
     coefficient: impl Fn(usize) -> f64,
     acc: &mut Vec<f64>,
 ) {
@@ -699,7 +698,7 @@ fn products_along_row(
     acc.resize(dim, SUM_START);
     for (q, row) in rows.chunks_exact(dim).take(m).enumerate() {
         let a = coefficient(q);
-        for (s, &b) in acc[from..].iter_mut().zip(&row[from..]) {
+        for (s, &b) in acc.iter_mut().zip(row) {
             *s += a * b;
         }
     }
@@ -735,11 +734,12 @@ impl InteractionPlan {
                 }
             }
         }
-        // N = H_for P_for H_for^T + R.
-        let foreign: Vec<Option<&[f64]>> = (0..runs.len())
+        // N = H_for P_for H_for^T + R, with each foreign filter's posterior looked up once
+        // (the filters no row uses have no window: an empty slice, never indexed).
+        let foreign: Vec<&[f64]> = (0..runs.len())
             .map(|g| {
                 let used = self.for_rows.iter().flatten().any(|&(h, _, _)| h == g);
-                used.then(|| runs[g].at(offset))
+                if used { runs[g].at(offset) } else { &[] }
             })
             .collect();
         w.noise.clear();
@@ -749,8 +749,8 @@ impl InteractionPlan {
                 let mut x = 0.0;
                 for &(g, a, va) in &self.for_rows[q] {
                     for &(h, b, vb) in &self.for_rows[t] {
-                        if let (true, Some(pg)) = (g == h, foreign[g]) {
-                            x += va * vb * pg[a * runs[g].dim + b];
+                        if g == h {
+                            x += va * vb * foreign[g][a * runs[g].dim + b];
                         }
                     }
                 }
@@ -816,7 +816,7 @@ impl InteractionPlan {
         // A = P - K (PH^T)^T, kept in `out`: the short form.
         w.out.extend_from_slice(pl);
         for i in 0..dim {
-            products_along_row(&w.pht, dim, m, 0, |q| w.kt[q * dim + i], &mut w.acc);
+            products_along_row(&w.pht, dim, m, |q| w.kt[q * dim + i], &mut w.acc);
             for (o, &x) in w.out[i * dim..(i + 1) * dim].iter_mut().zip(&w.acc) {
                 *o -= x;
             }
@@ -842,7 +842,7 @@ impl InteractionPlan {
         }
         for i in 0..dim {
             let coefficient = |q: usize| w.kn[q * dim + i] - w.aht[q * dim + i];
-            products_along_row(&w.kt, dim, m, 0, coefficient, &mut w.acc);
+            products_along_row(&w.kt, dim, m, coefficient, &mut w.acc);
             for (o, &x) in w.out[i * dim..(i + 1) * dim].iter_mut().zip(&w.acc) {
                 *o += x;
             }
