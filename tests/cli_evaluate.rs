@@ -2,24 +2,8 @@
 //! reports, and bad files refused with a message naming the file, key and place.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
-use std::process::{Command, Output};
-
-fn coopnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_coopnav"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
+mod command;
+use command::{coopnav, stderr, write};
 
 const PAPER: &str = "scenarios/paper-3uav.toml";
 

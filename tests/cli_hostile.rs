@@ -6,27 +6,12 @@
 use coopnav::model::{ArchiveFile, ArchivedSolution, Design, Scenario};
 use std::process::{Command, Output, Stdio};
 
+mod command;
+use command::{coopnav, stderr, stdout, write};
+
 const BIN: &str = env!("CARGO_BIN_EXE_coopnav");
 const PAPER: &str = "scenarios/paper-3uav.toml";
 const SMALL: &str = "tests/data/opt-2uav.toml";
-
-fn coopnav(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).to_string()
-}
-
-fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
-    let p = dir.path().join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
 
 fn paper_with(replace: &str, by: &str) -> String {
     let text = std::fs::read_to_string(PAPER).unwrap();

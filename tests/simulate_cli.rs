@@ -1,14 +1,8 @@
 //! `coopnav simulate` on the command line: bad files and the JSON output.
 #![allow(clippy::expect_used)] // tests may fail loudly
 
-use std::process::Command;
-
-fn coopnav(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_coopnav"))
-        .args(args)
-        .output()
-        .expect("run coopnav")
-}
+mod command;
+use command::{coopnav, stderr};
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
@@ -94,10 +88,6 @@ fn zero_runs_is_refused() {
     ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--runs"));
-}
-
-fn stderr(out: &std::process::Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn simulate_one_uav(extra: &[&str]) -> std::process::Output {
