@@ -1198,9 +1198,9 @@ fn energy_weights(samples: &[(Vec<u8>, Evaluation)]) -> [f64; 3] {
     w
 }
 
-/// One enrichment of a genome.
+/// One enrichment of a genome (the start-up repair's step; public for `examples/nsga2.rs`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Enrichment {
+pub enum Enrichment {
     /// Set gene `g` to `value` (a higher level, UWB fitted, a measurement on).
     Set { g: usize, value: u8 },
     /// In baseline `b`, move every UAV hosted by `from` to `to`.
@@ -1208,7 +1208,7 @@ enum Enrichment {
 }
 
 /// The enrichments available on a genome.
-fn enrichments(encoding: &Encoding, genome: &[u8]) -> Vec<Enrichment> {
+pub fn enrichments(encoding: &Encoding, genome: &[u8]) -> Vec<Enrichment> {
     let mut out = Vec::new();
     for (g, k) in encoding.kinds().iter().enumerate() {
         let top = encoding.cardinality(g).saturating_sub(1);
@@ -1247,7 +1247,8 @@ fn enrichments(encoding: &Encoding, genome: &[u8]) -> Vec<Enrichment> {
     out
 }
 
-fn apply_enrichment(encoding: &Encoding, genome: &mut [u8], m: Enrichment) {
+/// Applies one enrichment to a genome.
+pub fn apply_enrichment(encoding: &Encoding, genome: &mut [u8], m: Enrichment) {
     match m {
         Enrichment::Set { g, value } => genome[g] = genome[g].max(value),
         Enrichment::Merge { b, from, to } => {
