@@ -3,13 +3,16 @@
 //! product: an established optimizer as a yardstick.
 //!
 //! `cargo run --release --example nsga2 -- <scenario.toml> <seed> [analyses] [population]
-//! [crossover] [x,y,z]`
+//! [crossover] [x,y,z] [start-up]`
 //!
 //! - analyses: budget of covariance analyses, start-up included (default 14249, what the
 //!   default `coopnav run` of the paper scenario with seed 1 uses);
 //! - population: default 200;
 //! - crossover: probability of the block crossover (default 0.9);
-//! - x,y,z: hypervolume reference point (default coopnav's own for the scenario).
+//! - x,y,z: hypervolume reference point (default coopnav's own for the scenario; `-` for it);
+//! - start-up: how many repaired random designs the first population has (default: the
+//!   population size; a smaller one grows to the population size through the generations, a
+//!   larger one is cut to it by the first survival).
 //!
 //! The algorithm:
 //! - **Start-up.** Each member starts as a uniformly random genome, repaired by the annealer's
@@ -177,13 +180,15 @@ fn main() -> Result<(), String> {
     let crossover: f64 = arg(&args, 5, 0.9, "crossover")?;
     let reference = match args.get(6) {
         None => reference_point(&scenario),
+        Some(s) if s == "-" => reference_point(&scenario),
         Some(s) => {
             let v: Vec<f64> = s.split(',').filter_map(|x| x.trim().parse().ok()).collect();
             <[f64; 3]>::try_from(v).map_err(|_| format!("reference point: cannot read `{s}`"))?
         }
     };
-    if size < 2 {
-        return Err("population: at least 2".into());
+    let first: usize = arg(&args, 7, size, "start-up")?;
+    if size < 2 || first < 2 {
+        return Err("population and start-up: at least 2".into());
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let encoding = Encoding::new(&scenario);
@@ -201,7 +206,7 @@ fn main() -> Result<(), String> {
     };
     let mut seen: HashSet<Vec<u8>> = HashSet::new();
     let mut pop: Vec<Member> = Vec::new();
-    while pop.len() < size && analyst.analyses < budget {
+    while pop.len() < first && analyst.analyses < budget {
         let mut genome = encoding.random(&mut rng);
         loop {
             let m = analyst.analyse(&genome);
