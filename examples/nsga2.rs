@@ -30,7 +30,7 @@
 
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
-use coopnav::optimize::annealer::{apply_enrichment, enrichments};
+use coopnav::optimize::annealer::repair_round;
 use coopnav::optimize::archive::dominates;
 use coopnav::optimize::neighbourhood::adaptive_move;
 use coopnav::optimize::{Archive, Encoding, hypervolume, reference_point};
@@ -215,13 +215,8 @@ fn main() -> Result<(), String> {
                 pop.push(m);
                 break;
             }
-            let mut moves = enrichments(&encoding, &genome);
-            if moves.is_empty() || analyst.analyses >= budget {
+            if analyst.analyses >= budget || !repair_round(&encoding, &mut genome, &mut rng) {
                 break;
-            }
-            for _ in 0..(1 + moves.len() / 10).min(moves.len()) {
-                let k = rng.random_range(0..moves.len());
-                apply_enrichment(&encoding, &mut genome, moves.swap_remove(k));
             }
         }
     }

@@ -226,8 +226,7 @@ impl Slot {
         }
         // Enrich the raw genome (not the canonical one): a UWB presence bit set while the
         // common level is still 0 must survive until the level is raised.
-        let mut moves = enrichments(encoding, &genome);
-        if moves.is_empty() {
+        if !repair_round(encoding, &mut genome, &mut self.rng) {
             // Everything on and one filter per baseline: the richest design's covariance,
             // which was checked feasible; reached only if the evaluator disagrees.
             let design = Design::richest(scenario);
@@ -236,12 +235,6 @@ impl Slot {
             out.push((canonical.clone(), evaluation.clone()));
             self.found.push((canonical, evaluation));
             return out;
-        }
-        let rounds = 1 + moves.len() / 10;
-        for _ in 0..rounds.min(moves.len()) {
-            let k = self.rng.random_range(0..moves.len());
-            let m = moves.swap_remove(k);
-            apply_enrichment(encoding, &mut genome, m);
         }
         self.genome = Some(genome);
         out
@@ -1198,17 +1191,34 @@ fn energy_weights(samples: &[(Vec<u8>, Evaluation)]) -> [f64; 3] {
     w
 }
 
-/// One enrichment of a genome (the start-up repair's step; public for `examples/nsga2.rs`).
+/// One enrichment of a genome.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Enrichment {
+enum Enrichment {
     /// Set gene `g` to `value` (a higher level, UWB fitted, a measurement on).
     Set { g: usize, value: u8 },
     /// In baseline `b`, move every UAV hosted by `from` to `to`.
     Merge { b: usize, from: u8, to: u8 },
 }
 
+/// One round of the start-up repair on `genome`: `1 + (available enrichments) / 10` of them,
+/// drawn without repetition from `rng` and applied. False (and nothing changed) when none is
+/// available: everything is on and each baseline has one filter.
+pub fn repair_round(encoding: &Encoding, genome: &mut [u8], rng: &mut impl Rng) -> bool {
+    let mut moves = enrichments(encoding, genome);
+    if moves.is_empty() {
+        return false;
+    }
+    let rounds = 1 + moves.len() / 10;
+    for _ in 0..rounds.min(moves.len()) {
+        let k = rng.random_range(0..moves.len());
+        let m = moves.swap_remove(k);
+        apply_enrichment(encoding, genome, m);
+    }
+    true
+}
+
 /// The enrichments available on a genome.
-pub fn enrichments(encoding: &Encoding, genome: &[u8]) -> Vec<Enrichment> {
+fn enrichments(encoding: &Encoding, genome: &[u8]) -> Vec<Enrichment> {
     let mut out = Vec::new();
     for (g, k) in encoding.kinds().iter().enumerate() {
         let top = encoding.cardinality(g).saturating_sub(1);
@@ -1247,8 +1257,7 @@ pub fn enrichments(encoding: &Encoding, genome: &[u8]) -> Vec<Enrichment> {
     out
 }
 
-/// Applies one enrichment to a genome.
-pub fn apply_enrichment(encoding: &Encoding, genome: &mut [u8], m: Enrichment) {
+fn apply_enrichment(encoding: &Encoding, genome: &mut [u8], m: Enrichment) {
     match m {
         Enrichment::Set { g, value } => genome[g] = genome[g].max(value),
         Enrichment::Merge { b, from, to } => {
