@@ -119,6 +119,7 @@ pub fn run(args: MergeArgs) -> CliResult {
             hypervolume: hv,
             reference_point: rp,
             neighbourhood: String::new(),
+            algorithm: String::new(),
             merged_from: reports.iter().map(|r| r.file.clone()).collect(),
         }),
     };

@@ -188,6 +188,12 @@ pub struct RunArgs {
     /// Worker threads (default: every core). The archive does not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub threads: Option<u64>,
+    /// Search algorithm: annealing or nsga2 (default: the scenario's optimizer.algorithm).
+    #[arg(long)]
+    pub algorithm: Option<String>,
+    /// Population size of nsga2 (default: the scenario's optimizer.population).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(4..=crate::model::scenario::MAX_POPULATION as u64))]
+    pub population: Option<u64>,
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,

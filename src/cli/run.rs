@@ -6,7 +6,7 @@ use crate::eval::Architecture;
 use crate::files::{Destination, WriteError, write_fallback};
 use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::read_text;
-use crate::model::{ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
+use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
 use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
 use crate::optimize::{AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -160,6 +160,7 @@ pub fn run(args: RunArgs) -> CliResult {
             hypervolume: hv,
             reference_point: reference,
             neighbourhood: neighbourhood.key().to_string(),
+            algorithm: scenario.optimizer.algorithm.run_note(),
             merged_from: Vec::new(),
         }),
     };
@@ -243,6 +244,12 @@ fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
     if let Some(c) = args.chains {
         scenario.optimizer.chains = c as usize;
     }
+    if let Some(a) = args.algorithm.as_deref() {
+        scenario.optimizer.algorithm = parse_algorithm(a)?;
+    }
+    if let Some(p) = args.population {
+        scenario.optimizer.population = p as usize;
+    }
     Ok(Plan {
         scenario,
         scenario_path: shown,
@@ -256,6 +263,14 @@ fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
         own_checkpoint: false,
         prior_elapsed: Duration::ZERO,
         state: None,
+    })
+}
+
+fn parse_algorithm(s: &str) -> Result<Algorithm, CliError> {
+    Algorithm::parse(s).ok_or_else(|| {
+        CliError::input(format!(
+            "--algorithm must be `annealing` or `nsga2`, got `{s}`"
+        ))
     })
 }
 
@@ -304,6 +319,9 @@ fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
     }
     let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
         .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
+    let algorithm = parse_algorithm(&ck.algorithm)
+        .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
+    let population = ck.population.unwrap_or(scenario.optimizer.population);
     let conflicts = [
         (
             "--seed",
@@ -322,6 +340,16 @@ fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
                 .is_some_and(|n| n != ck.neighbourhood),
             ck.neighbourhood.clone(),
         ),
+        (
+            "--algorithm",
+            args.algorithm.as_deref().is_some_and(|a| a != ck.algorithm),
+            ck.algorithm.clone(),
+        ),
+        (
+            "--population",
+            args.population.is_some_and(|p| p as usize != population),
+            population.to_string(),
+        ),
     ];
     for (flag, differs, value) in conflicts {
         if differs {
@@ -331,6 +359,8 @@ fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
         }
     }
     scenario.optimizer.chains = ck.chains;
+    scenario.optimizer.algorithm = algorithm;
+    scenario.optimizer.population = population;
     let own_out = args.out.is_none()
         || args.out.as_deref().map(Path::new) == ck.out.as_deref().map(Path::new);
     Ok(Plan {
@@ -363,8 +393,11 @@ fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
         scenario_text: plan.scenario_text.clone(),
         seed: plan.seed,
         neighbourhood: plan.neighbourhood.key().to_string(),
-        chains: a.chain_count(),
+        chains: plan.scenario.optimizer.chains,
         lazy: true,
+        algorithm: plan.scenario.optimizer.algorithm.key().to_string(),
+        population: (plan.scenario.optimizer.algorithm == Algorithm::Nsga2)
+            .then_some(plan.scenario.optimizer.population),
         reference_point: plan.reference_point,
         out: plan.out.as_ref().map(|p| p.display().to_string()),
         elapsed_s: elapsed.as_secs_f64(),
@@ -479,17 +512,22 @@ fn log_due(logged: Option<Duration>, elapsed: Duration) -> bool {
 /// The status text of a run now.
 fn status_text(a: &Annealer, reference: [f64; 3], elapsed: Duration) -> String {
     let hv = hypervolume(&a.archive().points(), reference);
-    progress_text(&a.progress(), hv, a.chain_count(), a.threads(), elapsed)
+    progress_text(&a.progress(), hv, &search_label(a), a.threads(), elapsed)
+}
+
+/// How the run searches: `8 chains`, or `nsga2, population 200`.
+fn search_label(a: &Annealer) -> String {
+    match a.algorithm() {
+        Algorithm::Annealing => format!("{} chains", a.chain_count()),
+        Algorithm::Nsga2 => format!(
+            "nsga2, population {}",
+            a.scenario().optimizer.population.max(2)
+        ),
+    }
 }
 
 /// The status text of a run (pure: the text only).
-fn progress_text(
-    p: &Progress,
-    hv: f64,
-    chains: usize,
-    threads: usize,
-    elapsed: Duration,
-) -> String {
+fn progress_text(p: &Progress, hv: f64, search: &str, threads: usize, elapsed: Duration) -> String {
     let rate = p.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
     match p.phase {
         Phase::Sampling => format!(
@@ -497,13 +535,17 @@ fn progress_text(
             p.samples_found, p.samples_wanted, p.evaluations
         ),
         Phase::Annealing | Phase::Finished => format!(
-            "level {}/{}  T {:.3}  {} evals ({:.0}/s, {} chains, {} threads)  archive {}  HV {:.6e}",
-            p.level,
-            p.total_levels,
-            p.temperature,
+            "{}  {} evals ({:.0}/s, {search}, {} threads)  archive {}  HV {:.6e}",
+            if search.starts_with("nsga2") {
+                format!("generation {}/{}", p.level, p.total_levels)
+            } else {
+                format!(
+                    "level {}/{}  T {:.3}",
+                    p.level, p.total_levels, p.temperature
+                )
+            },
             p.evaluations,
             rate,
-            chains,
             threads,
             p.archive,
             hv
@@ -585,6 +627,9 @@ impl Summary<'_> {
             "evaluations_per_s": s.evaluations as f64 / secs.max(1e-9),
             "hypervolume": self.hypervolume,
             "reference_point": self.reference,
+            "algorithm": self.annealer.algorithm().key(),
+            "population": (self.annealer.algorithm() == Algorithm::Nsga2)
+                .then(|| self.scenario.optimizer.population.max(2)),
             "chains": self.annealer.chain_count(),
             "threads": self.annealer.threads(),
             "skipped_candidates": s.skipped,
@@ -610,11 +655,11 @@ impl Summary<'_> {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            "Scenario `{}`, seed {}, {} neighbourhood, {} chains on {} threads",
+            "Scenario `{}`, seed {}, {} neighbourhood, {} on {} threads",
             self.scenario.name,
             self.seed,
             self.neighbourhood.key(),
-            self.annealer.chain_count(),
+            search_label(self.annealer),
             self.annealer.threads()
         );
         let _ = writeln!(

@@ -45,6 +45,9 @@ pub struct RunInfo {
     pub reference_point: [f64; 3],
     /// The neighbourhood operator's name (empty for a merge).
     pub neighbourhood: String,
+    /// The search algorithm's name when it is not the default annealing (`nsga2`); empty
+    /// otherwise and for a merge.
+    pub algorithm: String,
     /// For a merge: the archive files merged.
     pub merged_from: Vec<String>,
 }
@@ -92,6 +95,9 @@ impl ArchiveFile {
             );
             if !run.neighbourhood.is_empty() {
                 let _ = writeln!(out, "neighbourhood = {}", toml_string(&run.neighbourhood));
+            }
+            if !run.algorithm.is_empty() {
+                let _ = writeln!(out, "algorithm = {}", toml_string(&run.algorithm));
             }
             if !run.merged_from.is_empty() {
                 let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();

@@ -11,7 +11,9 @@ pub mod text;
 pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo};
 pub use design::{Design, SensorConfig, Topology};
 pub use location::FileError;
-pub use scenario::{AnalysisOptions, Baseline, Criterion, Neighbourhood, Scenario, SensorKind};
+pub use scenario::{
+    Algorithm, AnalysisOptions, Baseline, Criterion, Neighbourhood, Scenario, SensorKind,
+};
 
 /// Reads a file's text, turning I/O and encoding failures into a [`FileError`].
 pub fn read_text(path: &std::path::Path) -> Result<String, FileError> {

@@ -261,6 +261,44 @@ impl Neighbourhood {
     }
 }
 
+/// Which search algorithm `coopnav run` and the explorer use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    /// Multi-objective simulated annealing: one chain (the paper's Algorithm 1) or several.
+    #[default]
+    Annealing,
+    /// NSGA-II with block crossover (docs/model.md, "The nsga2 algorithm").
+    Nsga2,
+}
+
+impl Algorithm {
+    /// The name used in files and on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            Algorithm::Annealing => "annealing",
+            Algorithm::Nsga2 => "nsga2",
+        }
+    }
+
+    /// The archive `[run]` table's `algorithm`: the name, or empty for the default
+    /// annealing (so archives of annealing runs read as they always did).
+    pub fn run_note(self) -> String {
+        match self {
+            Algorithm::Annealing => String::new(),
+            Algorithm::Nsga2 => self.key().to_string(),
+        }
+    }
+
+    /// Parses a name used in files and on the command line.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "annealing" => Some(Algorithm::Annealing),
+            "nsga2" => Some(Algorithm::Nsga2),
+            _ => None,
+        }
+    }
+}
+
 /// The `[optimizer]` table (docs/spec.md §1 and §6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizerSettings {
@@ -275,7 +313,16 @@ pub struct OptimizerSettings {
     pub neighbourhood: Neighbourhood,
     /// coopnav's own key: the number of annealing chains (1: the paper's Algorithm 1).
     pub chains: usize,
+    /// coopnav's own key: the search algorithm.
+    pub algorithm: Algorithm,
+    /// coopnav's own key: the population size of `nsga2`.
+    pub population: usize,
 }
+
+/// Default population size of `nsga2`.
+pub const DEFAULT_POPULATION: usize = 200;
+/// Largest population size of `nsga2`.
+pub const MAX_POPULATION: usize = 100_000;
 
 /// Default number of annealing chains.
 pub const DEFAULT_CHAINS: usize = 8;
@@ -294,6 +341,8 @@ impl Default for OptimizerSettings {
             seed: 1,
             neighbourhood: Neighbourhood::default(),
             chains: DEFAULT_CHAINS,
+            algorithm: Algorithm::default(),
+            population: DEFAULT_POPULATION,
         }
     }
 }
@@ -450,6 +499,8 @@ struct RawOptimizer {
     seed: Option<Spanned<i64>>,
     neighbourhood: Option<Spanned<String>>,
     chains: Option<Spanned<i64>>,
+    algorithm: Option<Spanned<String>>,
+    population: Option<Spanned<i64>>,
 }
 
 /// A finite number > 0.
@@ -1201,6 +1252,28 @@ impl RawOptimizer {
                     format!("must be \"adaptive\" or \"paper\", got \"{}\"", n.get_ref()),
                 )
             })?;
+        }
+        if let Some(a) = &self.algorithm {
+            o.algorithm = Algorithm::parse(a.get_ref()).ok_or_else(|| {
+                site.at(
+                    "optimizer.algorithm",
+                    a.span(),
+                    format!(
+                        "must be \"annealing\" or \"nsga2\", got \"{}\"",
+                        a.get_ref()
+                    ),
+                )
+            })?;
+        }
+        if let Some(n) = &self.population {
+            o.population = count(site, "optimizer.population", n, 4)?;
+            if o.population > MAX_POPULATION {
+                return Err(site.at(
+                    "optimizer.population",
+                    n.span(),
+                    format!("must be at most {MAX_POPULATION}, got {}", o.population),
+                ));
+            }
         }
         Ok(o)
     }

@@ -34,6 +34,13 @@
 //! stand when the real restart gives the same chain state, so the wait at the end of a level
 //! is used.
 //!
+//! **`nsga2`** (`optimizer.algorithm = "nsga2"`): the same run loop with a population
+//! ([`super::genetic`]) instead of chains. The start-up repairs `population` samples (as for
+//! several chains); each step then analyses a batch of the current generation's children in
+//! parallel, offers the feasible ones to the archive in child order, and applies the survival
+//! when the generation is complete. The run ends when it has done as many analyses as the
+//! annealing schedule has candidates (start-up included).
+//!
 //! Start-up (documented deviation: the paper redraws random designs until one is feasible,
 //! which almost never happens here):
 //! 1. The richest design ([`Design::richest`]) is evaluated; if it is infeasible, no design
@@ -63,11 +70,12 @@ use super::chain::{Analyser, Chain, Outcome, StepContext, StepOrder, stream};
 use super::checkpoint::AnnealerState;
 use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
+use super::genetic::{Member, Population};
 use super::hypervolume::hypervolume;
 use super::reference::reference_point;
 use super::store::{DEFAULT_STORE_BYTES, Store};
 use crate::eval::{Evaluation, Evaluator};
-use crate::model::{Design, Neighbourhood, Scenario};
+use crate::model::{Algorithm, Design, Neighbourhood, Scenario};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -96,6 +104,13 @@ pub enum AnnealError {
     /// A chain (or a start-up sample) panicked; the run is over.
     #[error("chain {} panicked: {message}", .chain + 1)]
     ChainPanicked { chain: usize, message: String },
+    /// The analysis of an `nsga2` child panicked; the run is over.
+    #[error("the analysis of child {} of generation {} panicked: {message}", .child + 1, .generation + 1)]
+    ChildPanicked {
+        generation: usize,
+        child: usize,
+        message: String,
+    },
     /// The thread pool could not be built.
     #[error("cannot start the optimizer's threads: {0}")]
     Threads(String),
@@ -278,7 +293,25 @@ pub struct Annealer {
     phase: Phase,
     stats: Stats,
     reference_point: [f64; 3],
+    /// `nsga2` runs: the population (from the end of the start-up) and the budget of
+    /// covariance analyses (start-up included).
+    genetic: Option<Genetic>,
 }
+
+/// The state of an `nsga2` run beside the annealer's shared parts (archive, store, counters).
+#[derive(Debug)]
+struct Genetic {
+    /// Covariance analyses the run may do, start-up included: the annealing schedule's number
+    /// of candidates, so both algorithms get the same budget.
+    budget: u64,
+    population: Option<Population>,
+    /// Children analysed per step: adapted so that a step takes about [`STEP_TIME`] (more
+    /// children per step keep the threads busier; the result never depends on it).
+    batch: usize,
+}
+
+/// What a step of an `nsga2` run aims to take.
+const STEP_TIME: Duration = Duration::from_millis(40);
 
 /// A step a chain took ahead of the run: the chain after it (its counters not yet merged
 /// with those of the run's chain) and its outcome.
@@ -512,8 +545,13 @@ impl Annealer {
             .thread_name(|k| format!("coopnav-anneal-{k}"))
             .build()
             .map_err(|e| AnnealError::Threads(e.to_string()))?;
-        let chain_count = settings.chains.max(1);
-        let count = settings.normalization_samples.max(1);
+        let genetic = settings.algorithm == Algorithm::Nsga2;
+        let chain_count = if genetic { 0 } else { settings.chains.max(1) };
+        let count = if genetic {
+            settings.population.max(2)
+        } else {
+            settings.normalization_samples.max(1)
+        };
         let seed = options.seed;
         let slots = if chain_count == 1 {
             vec![Slot {
@@ -568,7 +606,6 @@ impl Annealer {
             energy_weights: [1.0; 3],
             temperature: settings.initial_temperature,
             level: 0,
-            total_levels,
             round: 0,
             phase: Phase::Sampling,
             stats: Stats {
@@ -576,6 +613,18 @@ impl Annealer {
                 ..Stats::default()
             },
             reference_point: reference_point(scenario),
+            total_levels: if genetic {
+                // An estimate until the start-up has spent its share of the budget.
+                let budget = (total_levels * settings.inner_iterations.max(1)) as u64;
+                usize::try_from(budget.div_ceil(count as u64)).unwrap_or(usize::MAX)
+            } else {
+                total_levels
+            },
+            genetic: genetic.then(|| Genetic {
+                budget: (total_levels * settings.inner_iterations.max(1)) as u64,
+                population: None,
+                batch: threads,
+            }),
         };
         for d in warm_start {
             if d.sc.n() != scenario.n() || d.topologies.len() != scenario.baselines.len() {
@@ -712,6 +761,38 @@ impl Annealer {
             self.offer(g, e);
         }
         let w = self.energy_weights;
+        if let Some(g) = &mut self.genetic {
+            // The population: the samples, then any warm-start members (survival cuts it).
+            let mut members: Vec<Member> = samples
+                .iter()
+                .map(|(genome, e)| Member {
+                    genome: genome.clone(),
+                    objectives: e.objectives(),
+                })
+                .collect();
+            if self.warm_given {
+                members.extend(self.archive.members().iter().map(|m| Member {
+                    genome: m.item.genome.clone(),
+                    objectives: m.objectives,
+                }));
+            }
+            let size = self.scenario.optimizer.population.max(2);
+            g.population = Some(Population::new(
+                size,
+                members,
+                stream(self.seed, 1),
+                &self.encoding,
+            ));
+            self.total_levels = self.planned_generations();
+            self.slots.clear();
+            self.slots_ahead.clear();
+            self.phase = if self.total_levels == 0 {
+                Phase::Finished
+            } else {
+                Phase::Annealing
+            };
+            return;
+        }
         if self.chain_count == 1 {
             let mut rng = self.slots.swap_remove(0).rng;
             let (genome, obj) = if self.warm_given && !self.archive.is_empty() {
@@ -786,7 +867,113 @@ impl Annealer {
         inner / self.chain_count + usize::from(c < inner % self.chain_count)
     }
 
+    /// One step of an `nsga2` run: draws the next generation when none is under way, analyses
+    /// the next children (a few per thread, in parallel; only feasibility and the evaluation
+    /// of the feasible ones are needed), records and offers them in child order, and applies
+    /// the survival once the generation is complete. The batch size never changes the result.
+    fn genetic_step(&mut self) -> Result<(), AnnealError> {
+        let threads = self.pool.current_num_threads();
+        let Some(Genetic {
+            budget,
+            population: Some(pop),
+            batch,
+        }) = &mut self.genetic
+        else {
+            self.phase = Phase::Finished;
+            return Ok(());
+        };
+        let budget = *budget;
+        if !pop.breeding() {
+            let left = budget.saturating_sub(self.stats.evaluations);
+            let count = usize::try_from(left).unwrap_or(usize::MAX).min(pop.size);
+            if count == 0 || pop.members.is_empty() {
+                self.phase = Phase::Finished;
+                return Ok(());
+            }
+            pop.breed(&self.encoding, count);
+        }
+        let started = Instant::now();
+        let pending = pop.pending(*batch);
+        let mut work: Vec<Vec<u8>> = pop.children[pending.clone()].to_vec();
+        let (encoding, per_thread) = (&self.encoding, &self.per_thread);
+        let analysed = par_guarded(&self.pool, &mut work, |_, genome| {
+            let design = encoding.decode(genome);
+            let canonical = encoding.encode(&design);
+            let evaluation = OnThread(per_thread).if_feasible(&design);
+            (canonical, design, evaluation)
+        });
+        let analysed = match analysed {
+            Ok(v) => v,
+            Err((j, message)) => {
+                self.phase = Phase::Finished;
+                return Err(AnnealError::ChildPanicked {
+                    generation: pop.generation,
+                    child: pending.start + j,
+                    message,
+                });
+            }
+        };
+        if let Some(g) = &mut self.genetic {
+            let per_child = started.elapsed().as_secs_f64() / work.len().max(1) as f64;
+            let fit = (STEP_TIME.as_secs_f64() / per_child.max(1e-9)) as usize;
+            g.batch = fit.clamp(threads, 64 * threads);
+        }
+        let mut results = Vec::with_capacity(analysed.len());
+        for (genome, (canonical, design, evaluation)) in work.into_iter().zip(analysed) {
+            self.stats.candidates += 1;
+            self.stats.evaluations += 1;
+            let Some(evaluation) = evaluation else {
+                results.push(None);
+                continue;
+            };
+            self.stats.feasible += 1;
+            self.store.record(&canonical, &evaluation);
+            let obj = evaluation.objectives();
+            results.push(Some(obj));
+            let solution = Solution {
+                genome,
+                design,
+                evaluation,
+            };
+            if self.archive.insert(obj, true, solution).entered() {
+                self.stats.insertions += 1;
+            }
+        }
+        if let Some(Genetic {
+            population: Some(pop),
+            ..
+        }) = &mut self.genetic
+            && pop.record(results)
+        {
+            self.level = pop.generation;
+            if self.stats.evaluations >= budget {
+                self.phase = Phase::Finished;
+            }
+        }
+        Ok(())
+    }
+
+    /// `nsga2`: the generations of the whole run (completed, under way and those the budget
+    /// still pays for: each analyses `population` children, the last one what is left).
+    fn planned_generations(&self) -> usize {
+        let Some(Genetic {
+            budget,
+            population: Some(pop),
+            ..
+        }) = &self.genetic
+        else {
+            return 0;
+        };
+        let pending = (pop.children.len() - pop.results.len()) as u64;
+        let left = budget.saturating_sub(self.stats.evaluations + pending);
+        let later = usize::try_from(left.div_ceil(pop.size as u64)).unwrap_or(usize::MAX);
+        pop.generation + usize::from(pop.breeding()) + later
+    }
+
     fn anneal_step(&mut self) -> Result<(), AnnealError> {
+        if self.genetic.is_some() {
+            return self.genetic_step();
+        }
         let round = self.round;
         let quotas: Vec<usize> = (0..self.chain_count).map(|c| self.quota(c)).collect();
         let outcomes: Vec<Option<Outcome>> = if self.chain_count == 1 {
@@ -955,7 +1142,11 @@ impl Annealer {
     /// Progress for displays.
     pub fn progress(&self) -> Progress {
         let found = self.slots.iter().map(|s| s.found.len()).sum::<usize>();
-        let wanted = self.scenario.optimizer.normalization_samples.max(1);
+        let wanted = if self.genetic.is_some() {
+            self.scenario.optimizer.population.max(2)
+        } else {
+            self.scenario.optimizer.normalization_samples.max(1)
+        };
         Progress {
             phase: self.phase,
             samples_found: if self.phase == Phase::Sampling {
@@ -967,7 +1158,11 @@ impl Annealer {
             level: self.level,
             total_levels: self.total_levels,
             temperature: self.temperature,
-            candidates: self.stats.candidates,
+            candidates: if self.genetic.is_some() {
+                self.stats.evaluations
+            } else {
+                self.stats.candidates
+            },
             total_candidates: self.total_candidates(),
             evaluations: self.stats.evaluations,
             archive: self.archive.len(),
@@ -989,9 +1184,27 @@ impl Annealer {
         self.total_levels
     }
 
-    /// Candidates of the whole schedule.
+    /// Candidates of the whole schedule (`nsga2`: covariance analyses of the whole run, the
+    /// start-up's included).
     pub fn total_candidates(&self) -> u64 {
-        (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64
+        match &self.genetic {
+            Some(g) => g.budget,
+            None => (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64,
+        }
+    }
+
+    /// The search algorithm of the run.
+    pub fn algorithm(&self) -> Algorithm {
+        if self.genetic.is_some() {
+            Algorithm::Nsga2
+        } else {
+            Algorithm::Annealing
+        }
+    }
+
+    /// `nsga2` runs after the start-up: the population.
+    pub fn population(&self) -> Option<&Population> {
+        self.genetic.as_ref().and_then(|g| g.population.as_ref())
     }
 
     /// The counters (all chains).
@@ -1071,6 +1284,7 @@ impl Annealer {
                 .iter()
                 .map(|m| m.item.genome.clone())
                 .collect(),
+            population: self.population().cloned(),
         })
     }
 
@@ -1090,6 +1304,11 @@ impl Annealer {
                     .enumerate()
                     .all(|(k, &x)| x < encoding.cardinality(k))
         };
+        match (a.genetic.is_some(), state.population.is_some()) {
+            (true, false) => return Err("it has no population (an annealing run)".into()),
+            (false, true) => return Err("it holds a population (an nsga2 run)".into()),
+            _ => {}
+        }
         if state.chains.len() != a.chain_count {
             return Err(format!(
                 "it has {} chains, the run {}",
@@ -1119,6 +1338,17 @@ impl Annealer {
                 ));
             }
         }
+        if let (Some(g), Some(pop)) = (&mut a.genetic, &state.population) {
+            let fits = pop.size == scenario.optimizer.population.max(2)
+                && !pop.members.is_empty()
+                && pop.members.iter().all(|m| valid(&m.genome))
+                && pop.children.iter().all(|c| valid(c))
+                && pop.results.len() <= pop.children.len();
+            if !fits {
+                return Err("its population does not fit the scenario".into());
+            }
+            g.population = Some(pop.clone());
+        }
         a.slots.clear();
         a.slots_ahead.clear();
         a.chains = state.chains.clone();
@@ -1127,6 +1357,9 @@ impl Annealer {
         a.temperature = state.temperature;
         a.energy_weights = state.energy_weights;
         a.stats = state.stats;
+        if a.genetic.is_some() {
+            a.total_levels = a.planned_generations();
+        }
         a.phase = if state.finished {
             Phase::Finished
         } else {

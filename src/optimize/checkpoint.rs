@@ -10,6 +10,7 @@
 //! during start-up has no state: the start-up is a function of the seed alone and is redone.
 
 use super::chain::{Chain, Stats};
+use super::genetic::Population;
 use serde::{Deserialize, Serialize};
 
 /// The `format` value of every checkpoint file.
@@ -32,6 +33,9 @@ pub struct AnnealerState {
     pub chains: Vec<Chain>,
     /// The archive members' genomes, in member order.
     pub archive: Vec<Vec<u8>>,
+    /// `nsga2` runs: the population, its stream and the generation under way.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<Population>,
 }
 
 /// A checkpoint file's contents.
@@ -54,6 +58,13 @@ pub struct Checkpoint {
     pub chains: usize,
     /// The lazy constraint of multi-chain runs.
     pub lazy: bool,
+    /// The search algorithm's name (after any `--algorithm`; `annealing` in files written
+    /// before the key existed).
+    #[serde(default = "annealing")]
+    pub algorithm: String,
+    /// The `nsga2` population size (after any `--population`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<usize>,
     /// A hypervolume reference point given on the command line.
     pub reference_point: Option<[f64; 3]>,
     /// The archive file of the run, if any.
@@ -62,6 +73,10 @@ pub struct Checkpoint {
     pub elapsed_s: f64,
     /// `None` during start-up.
     pub state: Option<AnnealerState>,
+}
+
+fn annealing() -> String {
+    "annealing".into()
 }
 
 impl Checkpoint {
@@ -114,6 +129,8 @@ mod tests {
             neighbourhood: "adaptive".into(),
             chains: 2,
             lazy: true,
+            algorithm: "annealing".into(),
+            population: None,
             reference_point: Some([0.1, 1.0 / 3.0, 1e300]),
             out: None,
             elapsed_s: 0.1 + 0.2,
@@ -138,6 +155,7 @@ mod tests {
                     stats: Stats::default(),
                 }],
                 archive: vec![vec![1, 2], vec![3]],
+                population: None,
             }),
         }
     }

@@ -15,6 +15,7 @@ pub mod chain;
 pub mod checkpoint;
 pub mod encoding;
 pub mod evaluation;
+pub mod genetic;
 pub mod hypervolume;
 pub mod neighbourhood;
 pub mod reference;

@@ -75,6 +75,7 @@ impl ExportPrompt {
                     hypervolume,
                     reference_point,
                     neighbourhood: scenario.optimizer.neighbourhood.key().to_string(),
+                    algorithm: scenario.optimizer.algorithm.run_note(),
                     merged_from: Vec::new(),
                 },
             ),

@@ -1,8 +1,9 @@
-//! The status line (temperature, archive, a running front validation's designs and percent,
+//! The status line (temperature or generation, archive, a running front validation's designs and percent,
 //! hypervolume, rate) and the hint line (a problem, a
 //! message, or the keys that apply now).
 
 use super::{accent, compact, muted};
+use crate::model::Algorithm;
 use crate::tui::app::App;
 use crate::worker::RunState;
 use ratatui::Frame;
@@ -33,7 +34,10 @@ pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
         _ => None,
     };
     if let Some(s) = &app.snapshot {
-        spans.push(Span::raw(format!("T {}", compact(s.temperature))));
+        spans.push(Span::raw(match s.scenario.optimizer.algorithm {
+            Algorithm::Annealing => format!("T {}", compact(s.temperature)),
+            Algorithm::Nsga2 => format!("gen {}/{}", s.step, s.total_steps),
+        }));
         spans.push(sep());
         let shown = if app.filter.is_some() {
             format!("archive {} ({} shown)", s.archive.len(), app.order.len())
