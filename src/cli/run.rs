@@ -204,8 +204,12 @@ pub fn run(args: RunArgs) -> CliResult {
 /// The error of a run stopped by signal `sig` (exit 128 + sig).
 fn interrupted(sig: i32, a: &Annealer, saved: usize, plan: &Plan) -> CliError {
     let p = a.progress();
+    let unit = match a.algorithm() {
+        Algorithm::Annealing => "level",
+        Algorithm::Nsga2 => "generation",
+    };
     let mut message = format!(
-        "interrupted by {} at level {} of {}",
+        "interrupted by {} at {unit} {} of {}",
         signal_name(sig),
         p.level,
         p.total_levels

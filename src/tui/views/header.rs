@@ -2,6 +2,7 @@
 //! left, evaluations, and the hypervolume's history as a sparkline.
 
 use super::{accent, muted, status::state_label};
+use crate::model::Algorithm;
 use crate::tui::app::App;
 use ratatui::Frame;
 use ratatui::layout::Rect;
@@ -77,7 +78,11 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     ];
     if let Some(s) = &app.snapshot {
         spans.push(Span::raw(format!(" {} ", clock(s.elapsed))));
-        spans.push(Span::styled("level ", muted()));
+        let unit = match s.scenario.optimizer.algorithm {
+            Algorithm::Annealing => "level ",
+            Algorithm::Nsga2 => "gen ",
+        };
+        spans.push(Span::styled(unit, muted()));
         spans.push(Span::raw(format!("{}/{} ", s.step, s.total_steps)));
         let bar = 10;
         let full = (s.step * bar)

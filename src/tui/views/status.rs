@@ -1,4 +1,4 @@
-//! The status line (temperature or generation, archive, a running front validation's designs and percent,
+//! The status line (temperature, or the nsga2 population, archive, a running front validation's designs and percent,
 //! hypervolume, rate) and the hint line (a problem, a
 //! message, or the keys that apply now).
 
@@ -36,7 +36,7 @@ pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
     if let Some(s) = &app.snapshot {
         spans.push(Span::raw(match s.scenario.optimizer.algorithm {
             Algorithm::Annealing => format!("T {}", compact(s.temperature)),
-            Algorithm::Nsga2 => format!("gen {}/{}", s.step, s.total_steps),
+            Algorithm::Nsga2 => format!("nsga2 pop {}", s.scenario.optimizer.population),
         }));
         spans.push(sep());
         let shown = if app.filter.is_some() {
