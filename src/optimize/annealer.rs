@@ -750,7 +750,7 @@ impl Annealer {
         Ok(results)
     }
 
-    /// Start-up steps 3 and 4: energy weights, archive, chains.
+    /// Start-up steps 3 and 4: energy weights, archive, chains (or the nsga2 population).
     fn finish_startup(&mut self) {
         let mut samples: Vec<(Vec<u8>, Evaluation)> = Vec::new();
         for s in &mut self.slots {
@@ -784,16 +784,7 @@ impl Annealer {
                 &self.encoding,
             ));
             self.total_levels = self.planned_generations();
-            self.slots.clear();
-            self.slots_ahead.clear();
-            self.phase = if self.total_levels == 0 {
-                Phase::Finished
-            } else {
-                Phase::Annealing
-            };
-            return;
-        }
-        if self.chain_count == 1 {
+        } else if self.chain_count == 1 {
             let mut rng = self.slots.swap_remove(0).rng;
             let (genome, obj) = if self.warm_given && !self.archive.is_empty() {
                 let k = rng.random_range(0..self.archive.len());
