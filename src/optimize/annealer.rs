@@ -553,6 +553,8 @@ impl Annealer {
             settings.normalization_samples.max(1)
         };
         let seed = options.seed;
+        // The annealing schedule's candidates: nsga2's budget of analyses.
+        let budget = (total_levels * settings.inner_iterations.max(1)) as u64;
         let slots = if chain_count == 1 {
             vec![Slot {
                 rng: stream(seed, 0),
@@ -615,13 +617,12 @@ impl Annealer {
             reference_point: reference_point(scenario),
             total_levels: if genetic {
                 // An estimate until the start-up has spent its share of the budget.
-                let budget = (total_levels * settings.inner_iterations.max(1)) as u64;
                 usize::try_from(budget.div_ceil(count as u64)).unwrap_or(usize::MAX)
             } else {
                 total_levels
             },
-            genetic: genetic.then(|| Genetic {
-                budget: (total_levels * settings.inner_iterations.max(1)) as u64,
+            genetic: genetic.then_some(Genetic {
+                budget,
                 population: None,
                 batch: threads,
             }),

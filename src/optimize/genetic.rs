@@ -234,17 +234,15 @@ impl Population {
                 }
             }
             let mut candidate = adaptive_move(encoding, &child, rng);
+            let mut hash = genome_hash(&encoding.canonical(&candidate));
             for _ in 0..REDRAWS {
-                if !self
-                    .seen
-                    .contains(&genome_hash(&encoding.canonical(&candidate)))
-                {
+                if !self.seen.contains(&hash) {
                     break;
                 }
                 candidate = adaptive_move(encoding, &candidate, rng);
+                hash = genome_hash(&encoding.canonical(&candidate));
             }
-            self.seen
-                .insert(genome_hash(&encoding.canonical(&candidate)));
+            self.seen.insert(hash);
             self.children.push(candidate);
         }
     }
