@@ -63,7 +63,9 @@ fn the_thread_count_does_not_change_anything() {
 
 #[test]
 fn chains_spend_the_scenario_budget() {
-    let s = with_chains(common::small_scenario(), 3);
+    let mut s = with_chains(common::small_scenario(), 3);
+    // Cost descents would take the place of the first levels (see the next test).
+    s.optimizer.descents = 0;
     let o = anneal(&s, 2, Neighbourhood::Adaptive, 2, true);
     // 11 levels of 20 candidates, shared 7 + 7 + 6 per level.
     assert_eq!(o.stats.candidates, 11 * 20);
@@ -111,23 +113,41 @@ fn progress_goes_through_the_phases() {
     assert_eq!((p.samples_found, p.samples_wanted), (0, 5));
     assert_eq!((p.level, p.total_levels), (0, 11));
     assert_eq!(p.total_candidates, 220);
+    assert_eq!((p.descents_done, p.descents), (0, 15));
     let mut seen_levels = Vec::new();
+    let mut start_up_analyses = 0;
     while a.step().unwrap() {
         let p = a.progress();
         assert!(p.samples_found <= p.samples_wanted);
+        if p.phase == Phase::Sampling {
+            assert!(p.descents_done <= p.descents);
+            start_up_analyses = p.evaluations;
+        }
         if p.phase == Phase::Annealing && seen_levels.last() != Some(&p.level) {
             seen_levels.push(p.level);
         }
     }
-    assert_eq!(seen_levels, (0..11).collect::<Vec<_>>());
+    // The descents take the place of the first levels: one level of 20 candidates per 20
+    // analyses, rounded. Their share is 220 / 12 = 18 analyses; they stop after the round
+    // (one analysis of each of the 15) that reaches it, so they do 18 to 32.
+    let first = seen_levels[0];
+    assert!(
+        (1..=2).contains(&first),
+        "annealing started at level {first}"
+    );
+    assert!(
+        start_up_analyses > 18,
+        "samples and descents: {start_up_analyses} analyses"
+    );
+    assert_eq!(seen_levels, (first..11).collect::<Vec<_>>());
     let p = a.progress();
     assert_eq!(p.phase, Phase::Finished);
-    assert_eq!((p.level, p.candidates), (11, 220));
+    assert_eq!((p.level, p.candidates), (11, 20 * (11 - first as u64)));
     assert_eq!(p.samples_found, 5);
 }
 
 /// The archives of annealers with `chains` chains on two small scenarios, both operators and
-/// seeds 1–3, with their analysis counts and store sizes.
+/// seeds 1–3, with their analysis counts and store sizes (several chains: no cost descents).
 fn archives_record(chains: usize) -> String {
     let mut out = String::new();
     let mut paper = Scenario::paper();
@@ -136,7 +156,12 @@ fn archives_record(chains: usize) -> String {
         ("small", common::small_scenario()),
         ("paper-inner10", paper),
     ] {
-        let s = with_chains(s, chains);
+        let mut s = with_chains(s, chains);
+        if chains > 1 {
+            // The record predates the cost descents; without them the annealer is unchanged.
+            // One chain keeps the default descents: it never runs any (Algorithm 1 exactly).
+            s.optimizer.descents = 0;
+        }
         let enc = Encoding::new(&s);
         for nb in [Neighbourhood::Adaptive, Neighbourhood::Paper] {
             for seed in 1..=3u64 {
@@ -210,4 +235,96 @@ fn the_chains_key_is_read_and_checked() {
         let e = Scenario::from_toml_str(&with(bad), "x.toml").unwrap_err();
         assert!(e.to_string().contains("optimizer.chains"), "{bad}: {e}");
     }
+}
+
+#[test]
+fn the_descents_key_is_read_and_checked() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/opt-2uav.toml"
+    ))
+    .unwrap();
+    assert_eq!(common::small_scenario().optimizer.descents, 15);
+    let with = |v: &str| base.replace("[optimizer]", &format!("[optimizer]\ndescents = {v}"));
+    for (text, n) in [("0", 0), ("40", 40)] {
+        let s = Scenario::from_toml_str(&with(text), "x.toml").unwrap();
+        assert_eq!(s.optimizer.descents, n);
+    }
+    for bad in ["-1", "10001", "1.5", "\"some\""] {
+        let e = Scenario::from_toml_str(&with(bad), "x.toml").unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("optimizer.descents") && text.contains("x.toml"),
+            "{bad}: {text}"
+        );
+    }
+}
+
+/// The SC one step lower than `sc` in each way a descent lowers one (docs/model.md).
+fn one_step_lower(sc: &coopnav::model::SensorConfig) -> Vec<coopnav::model::SensorConfig> {
+    let mut out = Vec::new();
+    for i in 0..sc.n() {
+        for field in 0..3 {
+            let mut x = sc.clone();
+            let v = match field {
+                0 => &mut x.gnss,
+                1 => &mut x.uwb,
+                _ => &mut x.vision,
+            };
+            if v[i] > 0 {
+                v[i] = if field == 1 { 0 } else { v[i] - 1 };
+                out.push(x);
+            }
+        }
+    }
+    if sc.uwb.iter().any(|&u| u > 0) {
+        let mut x = sc.clone();
+        for u in &mut x.uwb {
+            *u = u.saturating_sub(1);
+        }
+        out.push(x);
+    }
+    out
+}
+
+/// The cost descents of the start-up put a minimal feasible SC into the archive: its richest
+/// completion meets the requirements and that of every one-step lowering does not, by the
+/// plain reference evaluator. The annealing then starts at a later level; without descents
+/// at the first.
+#[test]
+fn cost_descents_reach_a_minimal_feasible_sc() {
+    let mut s = with_chains(Scenario::paper(), 8);
+    s.optimizer.descents = 2;
+    let richest = |sc: &coopnav::model::SensorConfig| {
+        let mut d = Design::richest(&s);
+        d.sc = sc.clone();
+        d.apply_hardware_mask();
+        coopnav::eval::evaluate_reference(&s, &d).feasible()
+    };
+    let mut a = Annealer::new(&s, AnnealOptions::new(4, Neighbourhood::Adaptive)).unwrap();
+    while a.phase() == Phase::Sampling {
+        a.step().unwrap();
+    }
+    assert!(
+        a.progress().level > 0,
+        "the descents' analyses replace levels"
+    );
+    let minimal = a.archive().members().iter().any(|m| {
+        let sc = &m.item.design.sc;
+        m.item.design == {
+            let mut d = Design::richest(&s);
+            d.sc = sc.clone();
+            d.apply_hardware_mask();
+            d
+        } && richest(sc)
+            && one_step_lower(sc).iter().all(|x| !richest(x))
+    });
+    assert!(minimal, "no minimal feasible SC in the start-up's archive");
+
+    s.optimizer.descents = 0;
+    let mut b = Annealer::new(&s, AnnealOptions::new(4, Neighbourhood::Adaptive)).unwrap();
+    while b.phase() == Phase::Sampling {
+        b.step().unwrap();
+    }
+    assert_eq!(b.progress().level, 0);
 }

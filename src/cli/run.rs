@@ -535,8 +535,15 @@ fn progress_text(p: &Progress, hv: f64, search: &str, threads: usize, elapsed: D
     let rate = p.evaluations as f64 / elapsed.as_secs_f64().max(1e-9);
     match p.phase {
         Phase::Sampling => format!(
-            "start-up: {}/{} feasible samples, {} evaluations",
-            p.samples_found, p.samples_wanted, p.evaluations
+            "start-up: {}/{} feasible samples, {}{} evaluations",
+            p.samples_found,
+            p.samples_wanted,
+            if p.descents > 0 {
+                format!("{}/{} cost descents, ", p.descents_done, p.descents)
+            } else {
+                String::new()
+            },
+            p.evaluations
         ),
         Phase::Annealing | Phase::Finished => format!(
             "{}  {} evals ({:.0}/s, {search}, {} threads)  archive {}  HV {:.6e}",

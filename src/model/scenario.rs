@@ -317,7 +317,15 @@ pub struct OptimizerSettings {
     pub algorithm: Algorithm,
     /// coopnav's own key: the population size of `nsga2`.
     pub population: usize,
+    /// coopnav's own key: cost descents of the sensor configuration in the start-up of a
+    /// multi-chain annealing run (0: none).
+    pub descents: usize,
 }
+
+/// Default number of cost descents.
+pub const DEFAULT_DESCENTS: usize = 15;
+/// Largest number of cost descents.
+pub const MAX_DESCENTS: usize = 10_000;
 
 /// Default population size of `nsga2`.
 pub const DEFAULT_POPULATION: usize = 200;
@@ -343,6 +351,7 @@ impl Default for OptimizerSettings {
             chains: DEFAULT_CHAINS,
             algorithm: Algorithm::default(),
             population: DEFAULT_POPULATION,
+            descents: DEFAULT_DESCENTS,
         }
     }
 }
@@ -501,6 +510,7 @@ struct RawOptimizer {
     chains: Option<Spanned<i64>>,
     algorithm: Option<Spanned<String>>,
     population: Option<Spanned<i64>>,
+    descents: Option<Spanned<i64>>,
 }
 
 /// A finite number > 0.
@@ -1272,6 +1282,16 @@ impl RawOptimizer {
                     "optimizer.population",
                     n.span(),
                     format!("must be at most {MAX_POPULATION}, got {}", o.population),
+                ));
+            }
+        }
+        if let Some(n) = &self.descents {
+            o.descents = count(site, "optimizer.descents", n, 0)?;
+            if o.descents > MAX_DESCENTS {
+                return Err(site.at(
+                    "optimizer.descents",
+                    n.span(),
+                    format!("must be at most {MAX_DESCENTS}, got {}", o.descents),
                 ));
             }
         }

@@ -56,10 +56,13 @@
 //!    one after the other from the run's stream; with several, each sample has its own
 //!    stream and they are repaired in parallel, each up to 16 steps ahead of
 //!    the run (they are independent), so the threads do not wait at every repair step.
+//!    Beside the samples, a multi-chain annealing run does `descents` cost descents of the
+//!    sensor configuration ([`super::descent`]), in parallel in the same way; they may do a
+//!    twelfth of the schedule's candidates in analyses, which replace the first levels.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
-//! 4. The warm-start designs (when the run is created) and the samples are offered to the
-//!    archive. With one chain the
+//! 4. The warm-start designs (when the run is created), the samples and the descents' ends
+//!    are offered to the archive. With one chain the
 //!    current design is the first sample, or a random archive member when warm-started; with
 //!    several, each chain starts as after a level.
 
@@ -68,6 +71,7 @@ use super::archive::Archive;
 pub use super::chain::Stats;
 use super::chain::{Analyser, Chain, Outcome, StepContext, StepOrder, stream};
 use super::checkpoint::AnnealerState;
+use super::descent::Descent;
 use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::genetic::{Member, Population};
@@ -167,6 +171,9 @@ pub struct Progress {
     /// Feasible start-up samples found, of `samples_wanted`.
     pub samples_found: usize,
     pub samples_wanted: usize,
+    /// Cost descents finished, of `descents` (0 when the run has none).
+    pub descents_done: usize,
+    pub descents: usize,
     /// Temperature levels completed, of `total_levels`.
     pub level: usize,
     pub total_levels: usize,
@@ -201,8 +208,9 @@ pub fn direction(c: usize, count: usize) -> [f64; 3] {
     d
 }
 
-/// The designs a step analysed, in order: canonical genome and evaluation.
-type Evaluated = Vec<(Vec<u8>, Evaluation)>;
+/// The designs a step analysed, in order: canonical genome and evaluation (`None`: found
+/// infeasible without a full evaluation, counted but not stored).
+type Evaluated = Vec<(Vec<u8>, Option<Evaluation>)>;
 
 /// A start-up slot: draws random genomes and repairs them until it has `wanted` feasible ones.
 #[derive(Debug, Clone, PartialEq)]
@@ -212,11 +220,29 @@ struct Slot {
     /// The raw genome being repaired.
     genome: Option<Vec<u8>>,
     found: Vec<(Vec<u8>, Evaluation)>,
+    /// A cost descent's slot instead of a sample's (its `rng` is unused).
+    descent: Option<Descent>,
 }
 
 impl Slot {
     fn done(&self) -> bool {
-        self.found.len() >= self.wanted
+        match &self.descent {
+            Some(d) => d.finished(),
+            None => self.found.len() >= self.wanted,
+        }
+    }
+
+    /// One step of the slot: a descent's analysis, or a sample's repair step.
+    fn step(&mut self, scenario: &Scenario, encoding: &Encoding, on: &OnThread) -> Evaluated {
+        match &mut self.descent {
+            Some(d) => d
+                .step(scenario, encoding, &mut |x| {
+                    on.with(|e| e.evaluate_if_feasible(x))
+                })
+                .into_iter()
+                .collect(),
+            None => self.repair_step(scenario, encoding, &mut |x| on.with(|e| e.evaluate(x))),
+        }
     }
 
     /// One evaluation of the repair (two when the repair runs out of enrichments); returns
@@ -234,7 +260,7 @@ impl Slot {
         let design = encoding.decode(&genome);
         let evaluation = evaluate(&design);
         let canonical = encoding.encode(&design);
-        let mut out = vec![(canonical.clone(), evaluation.clone())];
+        let mut out = vec![(canonical.clone(), Some(evaluation.clone()))];
         if evaluation.feasible() {
             self.found.push((canonical, evaluation));
             return out;
@@ -247,7 +273,7 @@ impl Slot {
             let design = Design::richest(scenario);
             let evaluation = evaluate(&design);
             let canonical = encoding.encode(&design);
-            out.push((canonical.clone(), evaluation.clone()));
+            out.push((canonical.clone(), Some(evaluation.clone())));
             self.found.push((canonical, evaluation));
             return out;
         }
@@ -296,6 +322,8 @@ pub struct Annealer {
     /// `nsga2` runs: the population (from the end of the start-up) and the budget of
     /// covariance analyses (start-up included).
     genetic: Option<Genetic>,
+    /// Analyses done by the start-up's cost descents.
+    descent_analyses: u64,
 }
 
 /// The state of an `nsga2` run beside the annealer's shared parts (archive, store, counters).
@@ -312,6 +340,9 @@ struct Genetic {
 
 /// What a step of an `nsga2` run aims to take.
 const STEP_TIME: Duration = Duration::from_millis(40);
+
+/// First random stream of the cost descents (one per descent, after the samples' streams).
+const DESCENT_STREAMS: u64 = 2 << 32;
 
 /// A step a chain took ahead of the run: the chain after it (its counters not yet merged
 /// with those of the run's chain) and its outcome.
@@ -555,12 +586,19 @@ impl Annealer {
         let seed = options.seed;
         // The annealing schedule's candidates: nsga2's budget of analyses.
         let budget = (total_levels * settings.inner_iterations.max(1)) as u64;
+        // Cost descents: multi-chain annealing runs only (one chain is the paper's Algorithm 1).
+        let descents = if genetic || chain_count == 1 {
+            0
+        } else {
+            settings.descents
+        };
         let slots = if chain_count == 1 {
             vec![Slot {
                 rng: stream(seed, 0),
                 wanted: count,
                 genome: None,
                 found: Vec::new(),
+                descent: None,
             }]
         } else {
             (0..count)
@@ -569,7 +607,15 @@ impl Annealer {
                     wanted: 1,
                     genome: None,
                     found: Vec::new(),
+                    descent: None,
                 })
+                .chain((0..descents).map(|k| Slot {
+                    rng: stream(seed, DESCENT_STREAMS + k as u64),
+                    wanted: 0,
+                    genome: None,
+                    found: Vec::new(),
+                    descent: Some(Descent::new(stream(seed, DESCENT_STREAMS + k as u64))),
+                }))
                 .collect()
         };
         let per_thread = if chain_count == 1 {
@@ -626,6 +672,7 @@ impl Annealer {
                 population: None,
                 batch: threads,
             }),
+            descent_analyses: 0,
         };
         for d in warm_start {
             if d.sc.n() != scenario.n() || d.topologies.len() != scenario.baselines.len() {
@@ -693,8 +740,25 @@ impl Annealer {
         } else {
             self.take_repair_step()?
         };
-        for (canonical, evaluation) in results.iter().flatten() {
-            self.record(canonical, evaluation);
+        for (k, step) in results.iter().enumerate() {
+            for (canonical, evaluation) in step {
+                match evaluation {
+                    Some(e) => self.record(canonical, e),
+                    None => self.stats.evaluations += 1,
+                }
+            }
+            if self.slots[k].descent.is_some() {
+                self.descent_analyses += step.len() as u64;
+            }
+        }
+        if self.descent_analyses >= self.descent_budget() {
+            // The descents' share is spent: each keeps the cheapest design it has reached.
+            for (slot, ahead) in self.slots.iter_mut().zip(&mut self.slots_ahead) {
+                if let Some(d) = &mut slot.descent {
+                    d.stop();
+                    ahead.clear();
+                }
+            }
         }
         if self.slots.iter().all(Slot::done) {
             self.finish_startup();
@@ -725,9 +789,7 @@ impl Annealer {
             let r = par_guarded(&self.pool, &mut work, |j, (_, slot)| {
                 let mut steps = Vec::new();
                 while !slot.done() && lengths[j] + steps.len() < REPAIR_AHEAD {
-                    let out = slot.repair_step(scenario, encoding, &mut |d| {
-                        OnThread(per_thread).evaluate(d)
-                    });
+                    let out = slot.step(scenario, encoding, &OnThread(per_thread));
                     steps.push((slot.clone(), out));
                 }
                 steps
@@ -754,12 +816,23 @@ impl Annealer {
     /// Start-up steps 3 and 4: energy weights, archive, chains (or the nsga2 population).
     fn finish_startup(&mut self) {
         let mut samples: Vec<(Vec<u8>, Evaluation)> = Vec::new();
+        let mut descended = Vec::new();
         for s in &mut self.slots {
             samples.append(&mut s.found);
+            descended.extend(s.descent.as_ref().and_then(Descent::result));
         }
         self.energy_weights = energy_weights(&samples);
-        for (g, e) in samples.iter().cloned() {
+        for (g, e) in samples.iter().cloned().chain(descended) {
             self.offer(g, e);
+        }
+        // The descents' analyses take the place of the first (hottest) levels.
+        let inner = self.scenario.optimizer.inner_iterations.max(1) as u64;
+        let skipped = usize::try_from((self.descent_analyses + inner / 2) / inner)
+            .unwrap_or(usize::MAX)
+            .min(self.total_levels.saturating_sub(1));
+        for _ in 0..skipped {
+            self.level += 1;
+            self.temperature *= self.scenario.optimizer.cooling;
         }
         let w = self.energy_weights;
         if let Some(g) = &mut self.genetic {
@@ -851,6 +924,11 @@ impl Annealer {
                 },
             )
             .entered()
+    }
+
+    /// Analyses the cost descents may do: a twelfth of the schedule's candidates.
+    fn descent_budget(&self) -> u64 {
+        (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64 / 12
     }
 
     /// Candidates chain `c` does per level.
@@ -1134,6 +1212,12 @@ impl Annealer {
     /// Progress for displays.
     pub fn progress(&self) -> Progress {
         let found = self.slots.iter().map(|s| s.found.len()).sum::<usize>();
+        let descents = self
+            .slots
+            .iter()
+            .filter_map(|s| s.descent.as_ref().map(Descent::finished));
+        let (descents_done, descents_total) =
+            descents.fold((0, 0), |(d, t), f| (d + usize::from(f), t + 1));
         let wanted = if self.genetic.is_some() {
             self.scenario.optimizer.population.max(2)
         } else {
@@ -1147,6 +1231,8 @@ impl Annealer {
                 wanted
             },
             samples_wanted: wanted,
+            descents_done,
+            descents: descents_total,
             level: self.level,
             total_levels: self.total_levels,
             temperature: self.temperature,

@@ -6,6 +6,7 @@
 //! - [`hypervolume`](mod@hypervolume): exact 3-objective hypervolume; [`reference`](mod@reference): the reference point;
 //! - [`annealer`]: Algorithm 1 with one or several chains; [`chain`]: one chain as a value;
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
+//! - [`descent`]: cost descents of the sensor configuration (multi-chain start-up);
 //! - [`checkpoint`]: a run's resumable state as data;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
@@ -13,6 +14,7 @@ pub mod annealer;
 pub mod archive;
 pub mod chain;
 pub mod checkpoint;
+pub mod descent;
 pub mod encoding;
 pub mod evaluation;
 pub mod genetic;
