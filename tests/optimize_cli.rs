@@ -41,7 +41,13 @@ fn run_writes_an_archive_and_refuses_to_overwrite() {
     let size = v["archive_size"].as_u64().unwrap();
     assert!(size >= 1);
     assert_eq!(v["seed"], 4);
-    assert_eq!(v["candidates"], 11 * 20);
+    // 11 levels of 20 candidates, less the first one or two, whose place the cost descents
+    // take (tests/optimize_chains.rs, progress_goes_through_the_phases).
+    let candidates = v["candidates"].as_u64().unwrap();
+    assert!(
+        candidates % 20 == 0 && (9 * 20..=10 * 20).contains(&candidates),
+        "{candidates}"
+    );
     let text = std::fs::read_to_string(&out).unwrap();
     assert_eq!(text.matches("[[solution]]").count() as u64, size);
     assert!(
