@@ -45,7 +45,7 @@ fn run_writes_an_archive_and_refuses_to_overwrite() {
     // take (tests/optimize_chains.rs, progress_goes_through_the_phases).
     let candidates = v["candidates"].as_u64().unwrap();
     assert!(
-        candidates % 20 == 0 && (9 * 20..=10 * 20).contains(&candidates),
+        candidates.is_multiple_of(20) && (9 * 20..=10 * 20).contains(&candidates),
         "{candidates}"
     );
     let text = std::fs::read_to_string(&out).unwrap();
