@@ -93,6 +93,9 @@ use std::time::{Duration, Instant};
 const MAX_LEVELS: usize = 1_000_000;
 /// Repair steps a start-up sample of a multi-chain run takes ahead of the run at most.
 const REPAIR_AHEAD: usize = 16;
+/// Steps a cost descent takes ahead of the run at most: one, because its designs are the
+/// richest and dearest to analyse, and a step of the run must stay short.
+const DESCENT_AHEAD: usize = 1;
 /// First stream number of the start-up samples of a multi-chain run (chains use 1..=C).
 const SAMPLE_STREAMS: u64 = 1 << 32;
 
@@ -229,6 +232,15 @@ impl Slot {
         match &self.descent {
             Some(d) => d.finished(),
             None => self.found.len() >= self.wanted,
+        }
+    }
+
+    /// Steps the slot may take ahead of the run.
+    fn ahead_limit(&self) -> usize {
+        if self.descent.is_some() {
+            DESCENT_AHEAD
+        } else {
+            REPAIR_AHEAD
         }
     }
 
@@ -609,14 +621,7 @@ impl Annealer {
                     found: Vec::new(),
                     descent: None,
                 })
-                .chain((0..descents).map(|k| Slot {
-                    rng: stream(seed, DESCENT_STREAMS + k as u64),
-                    wanted: 0,
-                    genome: None,
-                    found: Vec::new(),
-                    descent: Some(Descent::new(stream(seed, DESCENT_STREAMS + k as u64))),
-                }))
-                .collect()
+.collect()
         };
         let per_thread = if chain_count == 1 {
             Vec::new()
@@ -674,6 +679,25 @@ impl Annealer {
             }),
             descent_analyses: 0,
         };
+        if descents > 0 {
+            // Every descent starts at the richest design: analysed once, for all of them.
+            let single = &mut a.single;
+            let richest = a.pool.install(|| single.evaluate(&Design::richest(scenario)));
+            a.record(&a.encoding.encode(&Design::richest(scenario)), &richest);
+            a.descent_analyses = 1;
+            for k in 0..descents {
+                let rng = stream(seed, DESCENT_STREAMS + k as u64);
+                let descent = Descent::new(rng.clone(), scenario, &a.encoding, richest.clone());
+                a.slots_ahead.push(VecDeque::new());
+                a.slots.push(Slot {
+                    rng,
+                    wanted: 0,
+                    genome: None,
+                    found: Vec::new(),
+                    descent: Some(descent),
+                });
+            }
+        }
         for d in warm_start {
             if d.sc.n() != scenario.n() || d.topologies.len() != scenario.baselines.len() {
                 continue;
@@ -776,7 +800,7 @@ impl Annealer {
             let mut work: Vec<(usize, Slot)> = Vec::new();
             for (k, (slot, ahead)) in self.slots.iter().zip(&self.slots_ahead).enumerate() {
                 let last: &Slot = ahead.back().map_or(slot, |(s, _)| s);
-                if !last.done() && ahead.len() < REPAIR_AHEAD {
+                if !last.done() && ahead.len() < last.ahead_limit() {
                     work.push((k, last.clone()));
                 }
             }
@@ -788,7 +812,7 @@ impl Annealer {
                 .collect();
             let r = par_guarded(&self.pool, &mut work, |j, (_, slot)| {
                 let mut steps = Vec::new();
-                while !slot.done() && lengths[j] + steps.len() < REPAIR_AHEAD {
+                while !slot.done() && lengths[j] + steps.len() < slot.ahead_limit() {
                     let out = slot.step(scenario, encoding, &OnThread(per_thread));
                     steps.push((slot.clone(), out));
                 }
@@ -819,7 +843,7 @@ impl Annealer {
         let mut descended = Vec::new();
         for s in &mut self.slots {
             samples.append(&mut s.found);
-            descended.extend(s.descent.as_ref().and_then(Descent::result));
+            descended.extend(s.descent.as_ref().map(|d| d.result(&self.encoding)));
         }
         self.energy_weights = energy_weights(&samples);
         for (g, e) in samples.iter().cloned().chain(descended) {

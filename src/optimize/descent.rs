@@ -30,8 +30,6 @@ const RAISES_PER_KICK: usize = 2;
 /// What the next analysis of a descent is for.
 #[derive(Debug, Clone, PartialEq)]
 enum Stage {
-    /// The richest design has not been analysed yet.
-    Top,
     /// Lowering `walk`; the genomes still to try are in `untried`.
     Lowering,
     /// A kicked genome is to be analysed.
@@ -44,24 +42,37 @@ enum Stage {
 pub struct Descent {
     rng: ChaCha8Rng,
     stage: Stage,
-    /// The feasible genome being lowered, its SC cost and evaluation.
+    /// The feasible genome being lowered (raw: the MT bits of missing hardware stay on, so
+    /// a raise restores the richest completion), its SC cost and evaluation.
     walk: Option<(Vec<u8>, f64, Evaluation)>,
     /// Lowerings of `walk` not tried yet, in the order they will be tried.
     untried: Vec<Vec<u8>>,
-    /// The cheapest end of a descent so far (the point the kicks start from).
-    home: Option<(Vec<u8>, f64, Evaluation)>,
+    /// The cheapest end of a descent so far (the point the kicks start from); the richest
+    /// design before the first descent has ended.
+    home: (Vec<u8>, f64, Evaluation),
     kicks_left: usize,
 }
 
 impl Descent {
-    /// A descent drawing from `rng`.
-    pub fn new(rng: ChaCha8Rng) -> Self {
+    /// A descent drawing from `rng`, starting at the richest design ([`richest_genome`]),
+    /// whose evaluation (feasible: the run checked it) is `richest`.
+    pub fn new(
+        mut rng: ChaCha8Rng,
+        scenario: &Scenario,
+        encoding: &Encoding,
+        richest: Evaluation,
+    ) -> Self {
+        let genome = richest_genome(encoding);
+        let design = encoding.decode(&genome);
+        let mut untried = lowerings(encoding, &genome);
+        untried.shuffle(&mut rng);
+        let top = (genome, design.sc.cost(scenario), richest);
         Self {
             rng,
-            stage: Stage::Top,
-            walk: None,
-            untried: Vec::new(),
-            home: None,
+            stage: Stage::Lowering,
+            walk: Some(top.clone()),
+            untried,
+            home: top,
             kicks_left: KICKS,
         }
     }
@@ -76,16 +87,13 @@ impl Descent {
         self.stage = Stage::Finished;
     }
 
-    /// The cheapest feasible design the descent has reached (canonical genome and
-    /// evaluation); `None` only before its first analysis.
-    pub fn result(&self) -> Option<(Vec<u8>, Evaluation)> {
-        let cheapest = match (&self.home, &self.walk) {
-            (Some(h), Some(w)) if w.1 < h.1 => w,
-            (Some(h), _) => h,
-            (None, Some(w)) => w,
-            (None, None) => return None,
+    /// The cheapest feasible design the descent has reached: canonical genome and evaluation.
+    pub fn result(&self, encoding: &Encoding) -> (Vec<u8>, Evaluation) {
+        let cheapest = match &self.walk {
+            Some(w) if w.1 < self.home.1 => w,
+            _ => &self.home,
         };
-        Some((cheapest.0.clone(), cheapest.2.clone()))
+        (encoding.encode(&encoding.decode(&cheapest.0)), cheapest.2.clone())
     }
 
     /// One analysis: the genome analysed (canonical) and its evaluation when it is feasible
@@ -100,7 +108,6 @@ impl Descent {
         loop {
             let genome = match &self.stage {
                 Stage::Finished => return None,
-                Stage::Top => richest_genome(encoding),
                 Stage::Kicked(g) => g.clone(),
                 Stage::Lowering => match self.untried.pop() {
                     Some(g) => g,
@@ -116,14 +123,11 @@ impl Descent {
             match (&self.stage, &evaluation) {
                 (_, Some(e)) => {
                     let cost = design.sc.cost(scenario);
-                    self.walk = Some((canonical.clone(), cost, e.clone()));
+                    self.walk = Some((genome.clone(), cost, e.clone()));
                     self.untried = lowerings(encoding, &genome);
                     self.untried.shuffle(&mut self.rng);
                     self.stage = Stage::Lowering;
                 }
-                // The richest design was checked before the run; if it fails here there is
-                // nothing to lower.
-                (Stage::Top, None) => self.stage = Stage::Finished,
                 (Stage::Kicked(_), None) => self.next_kick(encoding),
                 (_, None) => {}
             }
@@ -134,24 +138,20 @@ impl Descent {
     /// `walk` is a minimal feasible SC: it becomes `home` when no dearer, then the next kick.
     fn end_of_descent(&mut self, encoding: &Encoding) {
         if let Some(w) = self.walk.take()
-            && self.home.as_ref().is_none_or(|h| w.1 <= h.1)
+            && w.1 <= self.home.1
         {
-            self.home = Some(w);
+            self.home = w;
         }
         self.next_kick(encoding);
     }
 
     fn next_kick(&mut self, encoding: &Encoding) {
-        let Some(home) = &self.home else {
-            self.stage = Stage::Finished;
-            return;
-        };
         if self.kicks_left == 0 {
             self.stage = Stage::Finished;
             return;
         }
         self.kicks_left -= 1;
-        let mut g = home.0.clone();
+        let mut g = self.home.0.clone();
         for _ in 0..RAISES_PER_KICK {
             raise(encoding, &mut g, &mut self.rng);
         }
@@ -161,8 +161,8 @@ impl Descent {
 }
 
 /// The richest design's genome: every sensor at the top level, every MT bit on, every UAV
-/// hosted by UAV 1.
-fn richest_genome(encoding: &Encoding) -> Vec<u8> {
+/// hosted by UAV 1 (it decodes to [`Design::richest`]).
+pub fn richest_genome(encoding: &Encoding) -> Vec<u8> {
     encoding
         .kinds()
         .iter()
@@ -255,6 +255,7 @@ mod tests {
         let sc = paper();
         let enc = Encoding::new(&sc);
         let top = richest_genome(&enc);
+        assert_eq!(enc.decode(&top), Design::richest(&sc));
         let lows = lowerings(&enc, &top);
         // 3 GNSS, 3 UWB presence, 3 vision, the common UWB level.
         assert_eq!(lows.len(), 10);
@@ -274,7 +275,8 @@ mod tests {
         let enc = Encoding::new(&sc);
         let mut ev = Evaluator::new(&sc);
         for seed in 1..4 {
-            let mut d = Descent::new(stream(seed, 7));
+            let top = ev.evaluate(&Design::richest(&sc));
+            let mut d = Descent::new(stream(seed, 7), &sc, &enc, top);
             d.kicks_left = 0;
             let mut analyses = 0;
             while d
@@ -283,7 +285,7 @@ mod tests {
             {
                 analyses += 1;
             }
-            let (genome, evaluation) = d.result().expect("the richest design is feasible");
+            let (genome, evaluation) = d.result(&enc);
             assert!(evaluation.feasible());
             assert!(analyses > 1);
             let design = enc.decode(&genome);
@@ -304,13 +306,14 @@ mod tests {
         let enc = Encoding::new(&sc);
         let mut ev = Evaluator::new(&sc);
         let run = |kicks: usize, ev: &mut Evaluator| {
-            let mut d = Descent::new(stream(5, 3));
+            let top = ev.evaluate(&Design::richest(&sc));
+            let mut d = Descent::new(stream(5, 3), &sc, &enc, top);
             d.kicks_left = kicks;
             let mut ends = Vec::new();
             while let Some((g, e)) = d.step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x)) {
                 ends.push((g, e.is_some()));
             }
-            let (g, _) = d.result().expect("feasible");
+            let (g, _) = d.result(&enc);
             (enc.decode(&g).sc.cost(&sc), ends)
         };
         let (no_kicks, first) = run(0, &mut ev);
