@@ -621,7 +621,7 @@ impl Annealer {
                     found: Vec::new(),
                     descent: None,
                 })
-.collect()
+                .collect()
         };
         let per_thread = if chain_count == 1 {
             Vec::new()
@@ -682,7 +682,9 @@ impl Annealer {
         if descents > 0 {
             // Every descent starts at the richest design: analysed once, for all of them.
             let single = &mut a.single;
-            let richest = a.pool.install(|| single.evaluate(&Design::richest(scenario)));
+            let richest = a
+                .pool
+                .install(|| single.evaluate(&Design::richest(scenario)));
             a.record(&a.encoding.encode(&Design::richest(scenario)), &richest);
             a.descent_analyses = 1;
             for k in 0..descents {

@@ -93,7 +93,10 @@ impl Descent {
             Some(w) if w.1 < self.home.1 => w,
             _ => &self.home,
         };
-        (encoding.encode(&encoding.decode(&cheapest.0)), cheapest.2.clone())
+        (
+            encoding.encode(&encoding.decode(&cheapest.0)),
+            cheapest.2.clone(),
+        )
     }
 
     /// One analysis: the genome analysed (canonical) and its evaluation when it is feasible
