@@ -220,15 +220,20 @@ fn eight_chains_give_the_recorded_archives() {
     assert_recorded(8, "multi-chain-archives.txt");
 }
 
-#[test]
-fn the_chains_key_is_read_and_checked() {
+/// The text of the small scenario with `key = value` in its `[optimizer]` table.
+fn small_with(key: &str, value: &str) -> String {
     let base = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/opt-2uav.toml"
     ))
     .unwrap();
+    base.replace("[optimizer]", &format!("[optimizer]\n{key} = {value}"))
+}
+
+#[test]
+fn the_chains_key_is_read_and_checked() {
     assert_eq!(common::small_scenario().optimizer.chains, 8);
-    let with = |v: &str| base.replace("[optimizer]", &format!("[optimizer]\nchains = {v}"));
+    let with = |v: &str| small_with("chains", v);
     let s = Scenario::from_toml_str(&with("3"), "x.toml").unwrap();
     assert_eq!(s.optimizer.chains, 3);
     for bad in ["0", "-1", "5000", "\"many\""] {
@@ -239,13 +244,8 @@ fn the_chains_key_is_read_and_checked() {
 
 #[test]
 fn the_descents_key_is_read_and_checked() {
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/opt-2uav.toml"
-    ))
-    .unwrap();
     assert_eq!(common::small_scenario().optimizer.descents, 15);
-    let with = |v: &str| base.replace("[optimizer]", &format!("[optimizer]\ndescents = {v}"));
+    let with = |v: &str| small_with("descents", v);
     for (text, n) in [("0", 0), ("40", 40)] {
         let s = Scenario::from_toml_str(&with(text), "x.toml").unwrap();
         assert_eq!(s.optimizer.descents, n);
@@ -295,11 +295,15 @@ fn one_step_lower(sc: &coopnav::model::SensorConfig) -> Vec<coopnav::model::Sens
 fn cost_descents_reach_a_minimal_feasible_sc() {
     let mut s = with_chains(Scenario::paper(), 8);
     s.optimizer.descents = 2;
-    let richest = |sc: &coopnav::model::SensorConfig| {
+    // The richest completion of an SC: every measurement its hardware allows, one filter.
+    let completion = |sc: &coopnav::model::SensorConfig| {
         let mut d = Design::richest(&s);
         d.sc = sc.clone();
         d.apply_hardware_mask();
-        coopnav::eval::evaluate_reference(&s, &d).feasible()
+        d
+    };
+    let richest = |sc: &coopnav::model::SensorConfig| {
+        coopnav::eval::evaluate_reference(&s, &completion(sc)).feasible()
     };
     let mut a = Annealer::new(&s, AnnealOptions::new(4, Neighbourhood::Adaptive)).unwrap();
     while a.phase() == Phase::Sampling {
@@ -311,12 +315,8 @@ fn cost_descents_reach_a_minimal_feasible_sc() {
     );
     let minimal = a.archive().members().iter().any(|m| {
         let sc = &m.item.design.sc;
-        m.item.design == {
-            let mut d = Design::richest(&s);
-            d.sc = sc.clone();
-            d.apply_hardware_mask();
-            d
-        } && richest(sc)
+        m.item.design == completion(sc)
+            && richest(sc)
             && one_step_lower(sc).iter().all(|x| !richest(x))
     });
     assert!(minimal, "no minimal feasible SC in the start-up's archive");

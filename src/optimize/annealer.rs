@@ -681,11 +681,10 @@ impl Annealer {
         };
         if descents > 0 {
             // Every descent starts at the richest design: analysed once, for all of them.
+            let top = Design::richest(scenario);
             let single = &mut a.single;
-            let richest = a
-                .pool
-                .install(|| single.evaluate(&Design::richest(scenario)));
-            a.record(&a.encoding.encode(&Design::richest(scenario)), &richest);
+            let richest = a.pool.install(|| single.evaluate(&top));
+            a.record(&a.encoding.encode(&top), &richest);
             a.descent_analyses = 1;
             for k in 0..descents {
                 let rng = stream(seed, DESCENT_STREAMS + k as u64);
