@@ -21,6 +21,11 @@ fn anneal(s: &Scenario, seed: u64, nb: Neighbourhood, threads: usize, lazy: bool
         lazy,
         ..AnnealOptions::new(seed, nb)
     };
+    anneal_with(s, options)
+}
+
+fn anneal_with(s: &Scenario, options: AnnealOptions) -> Outcome {
+    let threads = options.threads;
     let mut a = Annealer::new(s, options).unwrap();
     assert_eq!(a.threads(), threads);
     a.run().unwrap();
@@ -58,6 +63,33 @@ fn the_thread_count_does_not_change_anything() {
             assert_eq!(other.chains, one.chains);
             assert_eq!(other.stats, one.stats);
         }
+    }
+}
+
+#[test]
+fn the_step_time_does_not_change_anything() {
+    // A zero step time makes every step compute as little ahead as it can (one repair step
+    // of one sample, one step per chain), against about 50 ms of work per step by default.
+    let mut paper = with_chains(Scenario::paper(), 4);
+    paper.optimizer.inner_iterations = 8;
+    paper.optimizer.descents = 3;
+    for s in [with_chains(common::small_scenario(), 3), paper] {
+        let options = AnnealOptions {
+            threads: 2,
+            ..AnnealOptions::new(4, Neighbourhood::Adaptive)
+        };
+        let default = anneal_with(&s, options);
+        let starved = anneal_with(
+            &s,
+            AnnealOptions {
+                step_time: std::time::Duration::ZERO,
+                ..options
+            },
+        );
+        assert!(!default.archive.is_empty());
+        assert_eq!(starved.archive, default.archive);
+        assert_eq!(starved.chains, default.chains);
+        assert_eq!(starved.stats, default.stats);
     }
 }
 

@@ -543,7 +543,7 @@ fn progress_text(p: &Progress, hv: f64, search: &str, threads: usize, elapsed: D
             } else {
                 String::new()
             },
-            p.evaluations
+            p.evaluations + p.evaluations_ahead
         ),
         Phase::Annealing | Phase::Finished => format!(
             "{}  {} evals ({:.0}/s, {search}, {} threads)  archive {}  HV {:.6e}",

@@ -142,6 +142,9 @@ pub struct AnnealOptions {
     /// (default). `false` analyses every candidate (the store then holds every candidate);
     /// the archive is the same either way.
     pub lazy: bool,
+    /// How long a multi-chain step computes ahead at most (default [`LOOK_AHEAD_TIME`]):
+    /// it bounds how long a step takes, never what the run does.
+    pub step_time: Duration,
 }
 
 impl AnnealOptions {
@@ -152,6 +155,7 @@ impl AnnealOptions {
             neighbourhood,
             threads: 0,
             lazy: true,
+            step_time: LOOK_AHEAD_TIME,
         }
     }
 }
@@ -186,6 +190,9 @@ pub struct Progress {
     pub total_candidates: u64,
     /// Covariance analyses so far (start-up included).
     pub evaluations: u64,
+    /// Start-up analyses done ahead of the run and not yet in `evaluations`: they show that
+    /// a slow start-up works (how many there are depends on timing, so display them only).
+    pub evaluations_ahead: u64,
     /// Archive members.
     pub archive: usize,
 }
@@ -336,6 +343,8 @@ pub struct Annealer {
     genetic: Option<Genetic>,
     /// Analyses done by the start-up's cost descents.
     descent_analyses: u64,
+    /// [`AnnealOptions::step_time`].
+    step_time: Duration,
 }
 
 /// The state of an `nsga2` run beside the annealer's shared parts (archive, store, counters).
@@ -407,13 +416,13 @@ type Taken = (
     Vec<(usize, (Chain, VecDeque<Ahead>))>,
 );
 
-/// How long one look-ahead takes steps at most (each job takes at least one): it bounds how
-/// long an annealer step can take, so that pause, stop and snapshots stay prompt at any N.
-/// Only how far ahead the chains get depends on it, never a step.
-const LOOK_AHEAD_TIME: Duration = Duration::from_millis(50);
+/// How long one look-ahead takes steps at most by default ([`AnnealOptions::step_time`]):
+/// it bounds how long an annealer step can take, so that pause, stop and snapshots stay
+/// prompt at any N. Only how far ahead the chains get depends on it, never a step.
+pub const LOOK_AHEAD_TIME: Duration = Duration::from_millis(50);
 
 /// Runs the look-ahead `jobs` on the pool, each thread taking the next job when it is free;
-/// a job stops early, after at least one step, once [`LOOK_AHEAD_TIME`] has passed.
+/// a job stops early, after at least one step, once `time` has passed.
 /// A thread with no job left to start, while another still works, takes a finished chain
 /// into the next level (context `next`, after the level's restart against the same archive),
 /// one step at a time until every job is done: otherwise idle time. Those steps stand only if
@@ -425,8 +434,9 @@ fn look_ahead(
     next: Option<StepContext<'_>>,
     per_thread: &[Mutex<Evaluator>],
     jobs: &[Job],
+    time: Duration,
 ) -> Taken {
-    let deadline = Instant::now() + LOOK_AHEAD_TIME;
+    let deadline = Instant::now() + time;
     let queue = AtomicUsize::new(0);
     let running = AtomicUsize::new(jobs.len());
     let taken = Mutex::new(Vec::with_capacity(jobs.len()));
@@ -571,7 +581,7 @@ impl Annealer {
         warm_start: &[Design],
         store: Store,
     ) -> Result<Self, AnnealError> {
-        check_satisfiable(scenario)?;
+        let richest = richest_evaluation(&mut Evaluator::new(scenario))?;
         let settings = &scenario.optimizer;
         let total_levels = count_levels(
             settings.initial_temperature,
@@ -678,13 +688,13 @@ impl Annealer {
                 batch: threads,
             }),
             descent_analyses: 0,
+            step_time: options.step_time,
         };
         if descents > 0 {
-            // Every descent starts at the richest design: analysed once, for all of them.
-            let top = Design::richest(scenario);
-            let single = &mut a.single;
-            let richest = a.pool.install(|| single.evaluate(&top));
-            a.record(&a.encoding.encode(&top), &richest);
+            // Every descent starts at the richest design: the analysis of the check above,
+            // already counted, stands for all of them.
+            let top = a.encoding.encode(&Design::richest(scenario));
+            a.store.record(&top, &richest);
             a.descent_analyses = 1;
             for k in 0..descents {
                 let rng = stream(seed, DESCENT_STREAMS + k as u64);
@@ -763,7 +773,10 @@ impl Annealer {
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
-            self.take_repair_step()?
+            match self.take_repair_step()? {
+                Some(r) => r,
+                None => return Ok(()),
+            }
         };
         for (k, step) in results.iter().enumerate() {
             for (canonical, evaluation) in step {
@@ -792,12 +805,16 @@ impl Annealer {
     }
 
     /// One repair step of every pending sample of a multi-chain run (slot state committed),
-    /// what each evaluated. The samples are independent, so they repair ahead of the run:
-    /// when a pending sample has no step ahead, every pending sample takes up to
-    /// [`REPAIR_AHEAD`] steps ahead, in parallel.
-    fn take_repair_step(&mut self) -> Result<Vec<Evaluated>, AnnealError> {
+    /// what each evaluated; `None` when the time of a step ran out first. The samples are
+    /// independent, so they repair ahead of the run: when a pending sample has no step ahead,
+    /// every pending sample takes up to [`Slot::ahead_limit`] steps ahead, in parallel, until
+    /// the step time has passed (the first one at least one step). The steps are
+    /// committed only once every pending sample has one, so how many there are per call
+    /// depends on timing, what is committed not.
+    fn take_repair_step(&mut self) -> Result<Option<Vec<Evaluated>>, AnnealError> {
         let dry = |(slot, ahead): (&Slot, &VecDeque<_>)| !slot.done() && ahead.is_empty();
         if self.slots.iter().zip(&self.slots_ahead).any(dry) {
+            let deadline = Instant::now() + self.step_time;
             let mut work: Vec<(usize, Slot)> = Vec::new();
             for (k, (slot, ahead)) in self.slots.iter().zip(&self.slots_ahead).enumerate() {
                 let last: &Slot = ahead.back().map_or(slot, |(s, _)| s);
@@ -807,13 +824,18 @@ impl Annealer {
             }
             let (scenario, encoding, per_thread) =
                 (&self.scenario, &self.encoding, &self.per_thread);
+            // Dry slots first, so that the first job (which always takes a step) is one.
+            work.sort_by_key(|(k, _)| !self.slots_ahead[*k].is_empty());
             let lengths: Vec<usize> = work
                 .iter()
                 .map(|(k, _)| self.slots_ahead[*k].len())
                 .collect();
             let r = par_guarded(&self.pool, &mut work, |j, (_, slot)| {
                 let mut steps = Vec::new();
-                while !slot.done() && lengths[j] + steps.len() < slot.ahead_limit() {
+                while !slot.done()
+                    && lengths[j] + steps.len() < slot.ahead_limit()
+                    && ((j == 0 && steps.is_empty()) || Instant::now() < deadline)
+                {
                     let out = slot.step(scenario, encoding, &OnThread(per_thread));
                     steps.push((slot.clone(), out));
                 }
@@ -828,6 +850,9 @@ impl Annealer {
                 Err((j, m)) => return Err(self.fail(work[j].0, m)),
             }
         }
+        if self.slots.iter().zip(&self.slots_ahead).any(dry) {
+            return Ok(None);
+        }
         let mut results = Vec::with_capacity(self.slots.len());
         for (slot, ahead) in self.slots.iter_mut().zip(&mut self.slots_ahead) {
             results.push(ahead.pop_front().map_or_else(Vec::new, |(s, out)| {
@@ -835,7 +860,7 @@ impl Annealer {
                 out
             }));
         }
-        Ok(results)
+        Ok(Some(results))
     }
 
     /// Start-up steps 3 and 4: energy weights, archive, chains (or the nsga2 population).
@@ -1157,6 +1182,7 @@ impl Annealer {
                 next,
                 &self.per_thread,
                 &jobs,
+                self.step_time,
             );
             for (j, steps) in taken {
                 match steps {
@@ -1268,6 +1294,12 @@ impl Annealer {
             },
             total_candidates: self.total_candidates(),
             evaluations: self.stats.evaluations,
+            evaluations_ahead: self
+                .slots_ahead
+                .iter()
+                .flatten()
+                .map(|(_, done)| done.len() as u64)
+                .sum(),
             archive: self.archive.len(),
         }
     }
@@ -1476,14 +1508,15 @@ impl Annealer {
 /// when it misses a requirement, so does every design, and the error gives its worst ratio
 /// per baseline.
 pub fn check_satisfiable(scenario: &Scenario) -> Result<(), AnnealError> {
-    check_satisfiable_with(&mut Evaluator::new(scenario))
+    richest_evaluation(&mut Evaluator::new(scenario)).map(|_| ())
 }
 
-fn check_satisfiable_with(evaluator: &mut Evaluator) -> Result<(), AnnealError> {
+/// The richest design's evaluation, or the error of [`check_satisfiable`].
+fn richest_evaluation(evaluator: &mut Evaluator) -> Result<Evaluation, AnnealError> {
     let design = Design::richest(evaluator.scenario());
     let richest = evaluator.evaluate(&design);
     if richest.feasible() {
-        Ok(())
+        Ok(richest)
     } else {
         Err(AnnealError::Infeasible {
             worst_ratio: richest.baselines.iter().map(|b| b.worst_ratio).collect(),
@@ -1622,7 +1655,7 @@ mod tests {
             stale,
         };
         let ctx = a.context(a.temperature);
-        let (mut taken, _) = look_ahead(&a.pool, &ctx, None, &a.per_thread, &[job]);
+        let (mut taken, _) = look_ahead(&a.pool, &ctx, None, &a.per_thread, &[job], a.step_time);
         match taken.pop() {
             Some((0, Ok(steps))) => steps,
             other => panic!("{other:?}"),
