@@ -520,6 +520,90 @@ fn look_ahead(
     (taken, extended)
 }
 
+/// A start-up slot's share of [`slots_ahead`]: its state after the steps it has ahead (`ahead`
+/// of them before this call, `taken` in it), and whether a thread is taking a step of it.
+struct SlotWork {
+    slot: Slot,
+    ahead: usize,
+    taken: Vec<(Slot, Evaluated)>,
+    busy: bool,
+}
+
+impl SlotWork {
+    fn open(&self) -> bool {
+        !self.busy && !self.slot.done() && self.ahead + self.taken.len() < self.slot.ahead_limit()
+    }
+}
+
+/// Start-up steps ahead of the run: each thread repeatedly takes a step of the open slot with
+/// the fewest steps ahead (lowest index first) until `time` has passed, and after that while
+/// another thread is still in a step, up to 10 x `time` (so that one thread does not idle
+/// while the other finishes a long analysis); the first step is always taken. A panic becomes
+/// `Err((slot, message))` of the lowest slot index among the steps that panicked (no new
+/// step starts after a panic).
+fn slots_ahead(
+    pool: &rayon::ThreadPool,
+    scenario: &Scenario,
+    encoding: &Encoding,
+    on: &OnThread<'_>,
+    work: Vec<SlotWork>,
+    time: Duration,
+) -> Result<Vec<SlotWork>, (usize, String)> {
+    let begun = Instant::now();
+    let work = Mutex::new(work);
+    let busy = AtomicUsize::new(0);
+    let stepped = AtomicUsize::new(0);
+    let panics = Mutex::new(Vec::new());
+    pool.scope(|s| {
+        for _ in 0..pool.current_num_threads() {
+            s.spawn(|_| {
+                loop {
+                    let (k, mut slot) = {
+                        let mut w = lock(&work);
+                        let t = begun.elapsed();
+                        let may = t < time
+                            || stepped.load(Ordering::SeqCst) == 0
+                            || (busy.load(Ordering::SeqCst) > 0 && t < 10 * time);
+                        if !may || !lock(&panics).is_empty() {
+                            return;
+                        }
+                        let Some(k) = (0..w.len())
+                            .filter(|&k| w[k].open())
+                            .min_by_key(|&k| w[k].ahead + w[k].taken.len())
+                        else {
+                            return;
+                        };
+                        w[k].busy = true;
+                        busy.fetch_add(1, Ordering::SeqCst);
+                        stepped.fetch_add(1, Ordering::SeqCst);
+                        (k, w[k].slot.clone())
+                    };
+                    let r = catch_unwind(AssertUnwindSafe(|| slot.step(scenario, encoding, on)));
+                    let mut w = lock(&work);
+                    w[k].busy = false;
+                    busy.fetch_sub(1, Ordering::SeqCst);
+                    match r {
+                        Ok(out) => {
+                            w[k].taken.push((slot.clone(), out));
+                            w[k].slot = slot;
+                        }
+                        Err(p) => {
+                            lock(&panics).push((k, panic_message(p)));
+                            return;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let mut panics = std::mem::take(&mut *lock(&panics));
+    panics.sort_by_key(|(k, _)| *k);
+    match panics.into_iter().next() {
+        Some(p) => Err(p),
+        None => Ok(work.into_inner().unwrap_or_else(|e| e.into_inner())),
+    }
+}
+
 /// Locks `m`; a poisoned lock only means that a panic (caught and reported) happened while it
 /// was held, and the data it guards stays usable.
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -806,48 +890,38 @@ impl Annealer {
 
     /// One repair step of every pending sample of a multi-chain run (slot state committed),
     /// what each evaluated; `None` when the time of a step ran out first. The samples are
-    /// independent, so they repair ahead of the run: when a pending sample has no step ahead,
-    /// every pending sample takes up to [`Slot::ahead_limit`] steps ahead, in parallel, until
-    /// the step time has passed (the first one at least one step). The steps are
-    /// committed only once every pending sample has one, so how many there are per call
-    /// depends on timing, what is committed not.
+    /// independent, so they repair ahead of the run ([`slots_ahead`]); the steps are committed
+    /// only once every pending sample has one, so how many are taken per call depends on
+    /// timing, what is committed not.
     fn take_repair_step(&mut self) -> Result<Option<Vec<Evaluated>>, AnnealError> {
         let dry = |(slot, ahead): (&Slot, &VecDeque<_>)| !slot.done() && ahead.is_empty();
         if self.slots.iter().zip(&self.slots_ahead).any(dry) {
-            let deadline = Instant::now() + self.step_time;
-            let mut work: Vec<(usize, Slot)> = Vec::new();
-            for (k, (slot, ahead)) in self.slots.iter().zip(&self.slots_ahead).enumerate() {
-                let last: &Slot = ahead.back().map_or(slot, |(s, _)| s);
-                if !last.done() && ahead.len() < last.ahead_limit() {
-                    work.push((k, last.clone()));
-                }
-            }
-            let (scenario, encoding, per_thread) =
-                (&self.scenario, &self.encoding, &self.per_thread);
-            // Dry slots first, so that the first job (which always takes a step) is one.
-            work.sort_by_key(|(k, _)| !self.slots_ahead[*k].is_empty());
-            let lengths: Vec<usize> = work
+            let work: Vec<SlotWork> = self
+                .slots
                 .iter()
-                .map(|(k, _)| self.slots_ahead[*k].len())
+                .zip(&self.slots_ahead)
+                .map(|(slot, ahead)| SlotWork {
+                    slot: ahead.back().map_or(slot, |(s, _)| s).clone(),
+                    ahead: ahead.len(),
+                    taken: Vec::new(),
+                    busy: false,
+                })
                 .collect();
-            let r = par_guarded(&self.pool, &mut work, |j, (_, slot)| {
-                let mut steps = Vec::new();
-                while !slot.done()
-                    && lengths[j] + steps.len() < slot.ahead_limit()
-                    && ((j == 0 && steps.is_empty()) || Instant::now() < deadline)
-                {
-                    let out = slot.step(scenario, encoding, &OnThread(per_thread));
-                    steps.push((slot.clone(), out));
-                }
-                steps
-            });
-            match r {
-                Ok(v) => {
-                    for ((k, _), steps) in work.iter().zip(v) {
-                        self.slots_ahead[*k].extend(steps);
+            let on = OnThread(&self.per_thread);
+            match slots_ahead(
+                &self.pool,
+                &self.scenario,
+                &self.encoding,
+                &on,
+                work,
+                self.step_time,
+            ) {
+                Ok(work) => {
+                    for (ahead, w) in self.slots_ahead.iter_mut().zip(work) {
+                        ahead.extend(w.taken);
                     }
                 }
-                Err((j, m)) => return Err(self.fail(work[j].0, m)),
+                Err((k, m)) => return Err(self.fail(k, m)),
             }
         }
         if self.slots.iter().zip(&self.slots_ahead).any(dry) {
@@ -1696,6 +1770,59 @@ mod tests {
         assert_eq!(count_levels(1000.0, 0.5, 0.95), 149);
         assert_eq!(count_levels(1.0, 2.0, 0.95), 0);
         assert_eq!(count_levels(1.0, 1.0, 1.5), 1);
+    }
+
+    #[test]
+    fn a_panicking_start_up_slot_is_reported_by_its_index() {
+        let s = Scenario::paper();
+        let mut a = match Annealer::new(&s, AnnealOptions::new(7, Neighbourhood::Adaptive)) {
+            Ok(a) => a,
+            Err(e) => panic!("{e}"),
+        };
+        let work = |bad: &[usize]| -> Vec<SlotWork> {
+            (0..4)
+                .map(|k| {
+                    let mut slot = a.slots[k].clone();
+                    if bad.contains(&k) {
+                        // A genome too short to decode: its step panics.
+                        slot.genome = Some(Vec::new());
+                    }
+                    SlotWork {
+                        slot,
+                        ahead: 0,
+                        taken: Vec::new(),
+                        busy: false,
+                    }
+                })
+                .collect()
+        };
+        let on = OnThread(&a.per_thread);
+        let r = slots_ahead(
+            &a.pool,
+            &a.scenario,
+            &a.encoding,
+            &on,
+            work(&[2]),
+            LOOK_AHEAD_TIME,
+        );
+        match r {
+            Err((k, _)) => assert_eq!(k, 2),
+            Ok(_) => panic!("the panic was not reported"),
+        }
+        // Without a bad slot every slot gets at least one step, each its own.
+        let r = slots_ahead(
+            &a.pool,
+            &a.scenario,
+            &a.encoding,
+            &on,
+            work(&[]),
+            Duration::from_secs(5),
+        );
+        match r {
+            Ok(w) => assert!(w.iter().all(|x| !x.taken.is_empty() && !x.busy)),
+            Err((k, m)) => panic!("slot {k}: {m}"),
+        }
+        assert_eq!(a.step(), Ok(true));
     }
 
     #[test]
