@@ -55,8 +55,9 @@
 //!    the richest design's covariance and is feasible. With one chain the samples are drawn
 //!    one after the other from the run's stream; with several, each sample has its own
 //!    stream and they are repaired in parallel, each up to 16 steps ahead of
-//!    the run (they are independent), so the threads do not wait at every repair step.
-//!    Beside the samples, a multi-chain annealing run does `descents` cost descents of the
+//!    the run (they are independent), so the threads do not wait at every repair step; a
+//!    call computes ahead for about [`AnnealOptions::step_time`] and commits a step only
+//!    once every sample has one, so a step stays short at any N. Beside the samples, a multi-chain annealing run does `descents` cost descents of the
 //!    sensor configuration ([`super::descent`]), in parallel in the same way; they may do a
 //!    twelfth of the schedule's candidates in analyses, which replace the first levels.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
