@@ -57,9 +57,10 @@
 //!    stream and they are repaired in parallel, each up to 16 steps ahead of
 //!    the run (they are independent), so the threads do not wait at every repair step; a
 //!    call computes ahead for about [`AnnealOptions::step_time`] and commits a step only
-//!    once every sample has one, so a step stays short at any N. Beside the samples, a multi-chain annealing run does `descents` cost descents of the
-//!    sensor configuration ([`super::descent`]), in parallel in the same way; they may do a
-//!    twelfth of the schedule's candidates in analyses, which replace the first levels.
+//!    once every sample has one, so a step stays short at any N. Beside the samples, a
+//!    multi-chain annealing run does `descents` cost descents of the sensor configuration
+//!    ([`super::descent`]), in parallel in the same way; they may do a twelfth of the
+//!    schedule's candidates in analyses, which replace the first levels.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
 //! 4. The warm-start designs (when the run is created), the samples and the descents' ends
