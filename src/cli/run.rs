@@ -437,6 +437,22 @@ struct Bar {
     bar: Option<ProgressBar>,
     last: Option<Instant>,
     logged: Option<Duration>,
+    /// The bar shows the schedule (bar and ETA): off before and during the start-up, which
+    /// has no share of the schedule to show.
+    scheduled: bool,
+}
+
+/// The bar's look: the clock and the message, with the bar and the estimated time left once
+/// the schedule runs.
+fn bar_style(scheduled: bool) -> ProgressStyle {
+    let template = if scheduled {
+        "{elapsed_precise} [{bar:20}] {msg}  ETA {eta}"
+    } else {
+        "{elapsed_precise} {msg}"
+    };
+    ProgressStyle::with_template(template)
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ")
 }
 
 /// When a run without a terminal writes its first status line, and how often after that.
@@ -447,11 +463,7 @@ impl Bar {
     fn new() -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(0);
-            let style =
-                ProgressStyle::with_template("{elapsed_precise} [{bar:20}] {msg}  ETA {eta}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar())
-                    .progress_chars("=> ");
-            bar.set_style(style);
+            bar.set_style(bar_style(false));
             // The clock keeps ticking while one step takes long (a step of a 60-UAV start-up
             // is one analysis of a 360-state filter, tens of seconds): the run never looks
             // hung.
@@ -462,6 +474,7 @@ impl Bar {
             bar,
             last: None,
             logged: None,
+            scheduled: false,
         }
     }
 
@@ -489,6 +502,11 @@ impl Bar {
         }
         self.last = Some(Instant::now());
         let p = a.progress();
+        let scheduled = p.phase != Phase::Sampling;
+        if scheduled != self.scheduled {
+            self.scheduled = scheduled;
+            bar.set_style(bar_style(scheduled));
+        }
         bar.set_length(p.total_candidates);
         bar.set_position(p.candidates);
         bar.set_message(status_text(a, reference, elapsed));
