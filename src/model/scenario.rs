@@ -1245,14 +1245,7 @@ impl RawOptimizer {
             o.seed = x as u64;
         }
         if let Some(n) = &self.chains {
-            o.chains = count(site, "optimizer.chains", n, 1)?;
-            if o.chains > MAX_CHAINS {
-                return Err(site.at(
-                    "optimizer.chains",
-                    n.span(),
-                    format!("must be at most {MAX_CHAINS}, got {}", o.chains),
-                ));
-            }
+            o.chains = count_at_most(site, "optimizer.chains", n, 1, MAX_CHAINS)?;
         }
         if let Some(n) = &self.neighbourhood {
             o.neighbourhood = Neighbourhood::parse(n.get_ref()).ok_or_else(|| {
@@ -1276,26 +1269,34 @@ impl RawOptimizer {
             })?;
         }
         if let Some(n) = &self.population {
-            o.population = count(site, "optimizer.population", n, 4)?;
-            if o.population > MAX_POPULATION {
-                return Err(site.at(
-                    "optimizer.population",
-                    n.span(),
-                    format!("must be at most {MAX_POPULATION}, got {}", o.population),
-                ));
-            }
+            o.population = count_at_most(site, "optimizer.population", n, 4, MAX_POPULATION)?;
         }
         if let Some(n) = &self.descents {
-            o.descents = count(site, "optimizer.descents", n, 0)?;
-            if o.descents > MAX_DESCENTS {
-                return Err(site.at(
-                    "optimizer.descents",
-                    n.span(),
-                    format!("must be at most {MAX_DESCENTS}, got {}", o.descents),
-                ));
-            }
+            o.descents = count_at_most(site, "optimizer.descents", n, 0, MAX_DESCENTS)?;
         }
         Ok(o)
+    }
+}
+
+/// A whole number from `min` to `max` (a bound of coopnav's, tighter than [`count`]'s).
+fn count_at_most(
+    site: &ErrorSite,
+    key: &str,
+    v: &Spanned<i64>,
+    min: i64,
+    max: usize,
+) -> Result<usize, FileError> {
+    let x = *v.get_ref();
+    if x < min {
+        return Err(site.at(
+            key,
+            v.span(),
+            format!("must be a whole number from {min} to {max}, got {x}"),
+        ));
+    }
+    match usize::try_from(x) {
+        Ok(n) if n <= max => Ok(n),
+        _ => Err(site.at(key, v.span(), format!("must be at most {max}, got {x}"))),
     }
 }
 
@@ -1314,6 +1315,30 @@ fn count(site: &ErrorSite, key: &str, v: &Spanned<i64>, min: i64) -> Result<usiz
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounded_counts_name_their_own_bounds() {
+        let with = |line: &str| {
+            let text = PAPER_SCENARIO.replace("[optimizer]", &format!("[optimizer]\n{line}"));
+            Scenario::from_toml_str(&text, "x.toml").map(|s| s.optimizer.descents)
+        };
+        assert_eq!(with("descents = 10000").ok(), Some(10_000));
+        assert_eq!(with("descents = 0").ok(), Some(0));
+        for (line, says) in [
+            (
+                "descents = -1",
+                "must be a whole number from 0 to 10000, got -1",
+            ),
+            ("descents = 10001", "must be at most 10000, got 10001"),
+            ("chains = 0", "must be a whole number from 1 to 4096, got 0"),
+            ("population = 100001", "must be at most 100000, got 100001"),
+        ] {
+            match with(line) {
+                Err(e) => assert!(e.to_string().contains(says), "{line}: {e}"),
+                Ok(_) => panic!("{line} was accepted"),
+            }
+        }
+    }
 
     #[test]
     fn embedded_paper_scenario_is_table_4() {
