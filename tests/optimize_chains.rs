@@ -78,7 +78,7 @@ fn the_step_time_does_not_change_anything() {
             threads: 2,
             ..AnnealOptions::new(4, Neighbourhood::Adaptive)
         };
-        let default = anneal_with(&s, options);
+        let default = anneal_with(&s, options.clone());
         let starved = anneal_with(
             &s,
             AnnealOptions {

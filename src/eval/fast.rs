@@ -10,6 +10,7 @@
 //! Tests compare it with the reference on random designs and scenarios.
 
 use super::cache::BoundedCache;
+use super::cancel::CancelFlag;
 use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
@@ -91,6 +92,8 @@ pub struct Evaluator {
     rigid: Vec<bool>,
     caches: Arc<Caches>,
     stats: EvaluatorStats,
+    /// When set, an analysis in progress stops at its next epoch ([`CancelFlag`]).
+    cancel: Option<CancelFlag>,
 }
 
 /// The memos of [`Evaluator`], shared by the evaluators made with
@@ -140,6 +143,21 @@ impl Evaluator {
             scenario: scenario.clone(),
             caches: Arc::new(Caches::new()),
             stats: EvaluatorStats::default(),
+            cancel: None,
+        }
+    }
+
+    /// Sets the flag that cancels this evaluator's analyses (`None`: they always finish).
+    /// Once the flag is set, an analysis stops at its next epoch by unwinding with
+    /// [`Cancelled`](super::cancel::Cancelled); no unfinished result enters the caches.
+    pub fn set_cancel(&mut self, flag: Option<CancelFlag>) {
+        self.cancel = flag;
+    }
+
+    /// Unwinds when the cancel flag is set.
+    fn poll_cancel(&self) {
+        if let Some(c) = &self.cancel {
+            c.check();
         }
     }
 
@@ -155,6 +173,7 @@ impl Evaluator {
             rigid: self.rigid.clone(),
             caches: Arc::clone(&self.caches),
             stats: EvaluatorStats::default(),
+            cancel: self.cancel.clone(),
         }
     }
 
@@ -418,6 +437,7 @@ impl Evaluator {
                     let mut scratch = Scratch::default();
                     let mut stopped = false;
                     for k in settle..=last {
+                        self.poll_cancel();
                         if !invariant && k > settle {
                             plan = self.interaction_plan(st, fi, &orders, k);
                         }
@@ -543,6 +563,7 @@ impl Evaluator {
         };
         let mut settled = false;
         for k in 1..=horizon {
+            self.poll_cancel();
             propagate_upper(&mut p, dim, &self.f3, &self.q3);
             if k == 1 || !invariant {
                 rows.clear();

@@ -2,11 +2,13 @@
 //! (local + interaction), the objectives and the architecture class. No I/O.
 
 pub mod cache;
+pub mod cancel;
 pub mod dynamics;
 pub mod fast;
 pub mod reference;
 pub mod structure;
 
+pub use cancel::{CancelFlag, is_cancelled};
 pub use fast::Evaluator;
 pub use structure::{Architecture, BaselineStructure, baseline_structure};
 

@@ -80,15 +80,15 @@ use super::genetic::{Member, Population};
 use super::hypervolume::hypervolume;
 use super::reference::reference_point;
 use super::store::{DEFAULT_STORE_BYTES, Store};
-use crate::eval::{Evaluation, Evaluator};
+use crate::eval::{CancelFlag, Evaluation, Evaluator, is_cancelled};
 use crate::model::{Algorithm, Design, Neighbourhood, Scenario};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use std::collections::VecDeque;
-use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
@@ -120,6 +120,10 @@ pub enum AnnealError {
         child: usize,
         message: String,
     },
+    /// The cancel flag ([`AnnealOptions::cancel`]) was set: the step in progress was
+    /// abandoned and the run is as it was before it; it goes on once the flag is cleared.
+    #[error("cancelled")]
+    Cancelled,
     /// The thread pool could not be built.
     #[error("cannot start the optimizer's threads: {0}")]
     Threads(String),
@@ -134,7 +138,7 @@ fn fmt_ratios(r: &[f64]) -> String {
 }
 
 /// How to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AnnealOptions {
     pub seed: u64,
     pub neighbourhood: Neighbourhood,
@@ -147,6 +151,10 @@ pub struct AnnealOptions {
     /// How long a multi-chain step computes ahead at most (default [`LOOK_AHEAD_TIME`]):
     /// it bounds how long a step takes, never what the run does.
     pub step_time: Duration,
+    /// When this flag is set, the analyses in progress stop and the step returns
+    /// [`AnnealError::Cancelled`], leaving the run as it was before it (default: none, a step
+    /// always finishes).
+    pub cancel: Option<CancelFlag>,
 }
 
 impl AnnealOptions {
@@ -158,6 +166,7 @@ impl AnnealOptions {
             threads: 0,
             lazy: true,
             step_time: LOOK_AHEAD_TIME,
+            cancel: None,
         }
     }
 }
@@ -347,6 +356,8 @@ pub struct Annealer {
     descent_analyses: u64,
     /// [`AnnealOptions::step_time`].
     step_time: Duration,
+    /// [`AnnealOptions::cancel`].
+    cancel: Option<CancelFlag>,
 }
 
 /// The state of an `nsga2` run beside the annealer's shared parts (archive, store, counters).
@@ -375,23 +386,32 @@ struct Ahead {
     outcome: Outcome,
 }
 
-/// Runs `f` on every item in parallel; a panic becomes `Err((index, message))` of the first
-/// item (in item order) that panicked, after every item has run.
+/// Runs `f` on every item in parallel; after every item has run, a panic becomes
+/// [`ItemFailure::Panicked`] of the first item (in item order) that panicked, and otherwise a
+/// cancelled item [`ItemFailure::Cancelled`].
 fn par_guarded<T: Send, R: Send>(
     pool: &rayon::ThreadPool,
     items: &mut [T],
     f: impl Fn(usize, &mut T) -> R + Sync,
-) -> Result<Vec<R>, (usize, String)> {
-    let results: Vec<Result<R, String>> = pool.install(|| {
+) -> Result<Vec<R>, ItemFailure> {
+    let results: Vec<Result<R, Box<dyn std::any::Any + Send>>> = pool.install(|| {
         items
             .par_iter_mut()
             .enumerate()
-            .map(|(k, t)| catch_unwind(AssertUnwindSafe(|| f(k, t))).map_err(panic_message))
+            .map(|(k, t)| catch_unwind(AssertUnwindSafe(|| f(k, t))))
             .collect()
     });
     let mut out = Vec::with_capacity(results.len());
+    let mut cancelled = false;
     for (k, r) in results.into_iter().enumerate() {
-        out.push(r.map_err(|m| (k, m))?);
+        match r {
+            Ok(x) => out.push(x),
+            Err(p) if is_cancelled(p.as_ref()) => cancelled = true,
+            Err(p) => return Err(ItemFailure::Panicked(k, panic_message(p))),
+        }
+    }
+    if cancelled {
+        return Err(ItemFailure::Cancelled);
     }
     Ok(out)
 }
@@ -484,6 +504,10 @@ fn look_ahead(
                             }
                             lock(&taken).push((j, Ok(steps)));
                         }
+                        // A cancelled job took no step: the round is not committed.
+                        Err(p) if is_cancelled(p.as_ref()) => {
+                            lock(&taken).push((j, Ok(VecDeque::new())));
+                        }
                         Err(p) => lock(&taken).push((j, Err(panic_message(p)))),
                     }
                     running.fetch_sub(1, Ordering::SeqCst);
@@ -493,7 +517,8 @@ fn look_ahead(
                     let Some((j, mut chain)) = lock(&finished).pop() else {
                         return;
                     };
-                    // A panic here is dropped: the step is taken again when it is due.
+                    // A panic (or a cancellation) here is dropped: the step is taken again when
+                    // it is due.
                     let r = catch_unwind(AssertUnwindSafe(|| {
                         chain.restart(next.encoding, next.archive);
                         let start = chain.clone();
@@ -556,6 +581,7 @@ fn slots_ahead(
     let busy = AtomicUsize::new(0);
     let stepped = AtomicUsize::new(0);
     let panics = Mutex::new(Vec::new());
+    let cancelled = AtomicBool::new(false);
     pool.scope(|s| {
         for _ in 0..pool.current_num_threads() {
             s.spawn(|_| {
@@ -566,7 +592,7 @@ fn slots_ahead(
                         let may = t < time
                             || stepped.load(Ordering::SeqCst) == 0
                             || (busy.load(Ordering::SeqCst) > 0 && t < 10 * time);
-                        if !may || !lock(&panics).is_empty() {
+                        if !may || !lock(&panics).is_empty() || cancelled.load(Ordering::SeqCst) {
                             return;
                         }
                         let Some(k) = (0..w.len())
@@ -588,6 +614,11 @@ fn slots_ahead(
                         Ok(out) => {
                             w[k].taken.push((slot.clone(), out));
                             w[k].slot = slot;
+                        }
+                        // A cancelled step is dropped (the slot is as before it).
+                        Err(p) if is_cancelled(p.as_ref()) => {
+                            cancelled.store(true, Ordering::SeqCst);
+                            return;
                         }
                         Err(p) => {
                             lock(&panics).push((k, panic_message(p)));
@@ -613,6 +644,27 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
         Ok(g) => g,
         Err(p) => p.into_inner(),
     }
+}
+
+/// Runs `f`; a cancellation ([`AnnealOptions::cancel`]) becomes `Err(AnnealError::Cancelled)`,
+/// a panic goes on unwinding.
+fn cancellable<R>(f: impl FnOnce() -> R) -> Result<R, AnnealError> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
+        if is_cancelled(p.as_ref()) {
+            AnnealError::Cancelled
+        } else {
+            resume_unwind(p)
+        }
+    })
+}
+
+/// Why an item of [`par_guarded`] did not finish.
+#[derive(Debug, PartialEq)]
+enum ItemFailure {
+    /// Some item's analysis was cancelled.
+    Cancelled,
+    /// Item `.0` (the first in item order that panicked) panicked with message `.1`.
+    Panicked(usize, String),
 }
 
 /// The text of a panic payload.
@@ -667,7 +719,13 @@ impl Annealer {
         warm_start: &[Design],
         store: Store,
     ) -> Result<Self, AnnealError> {
-        let richest = richest_evaluation(&mut Evaluator::new(scenario))?;
+        let cancel = options.cancel.clone();
+        let fresh = || {
+            let mut e = Evaluator::new(scenario);
+            e.set_cancel(cancel.clone());
+            e
+        };
+        let richest = cancellable(|| richest_evaluation(&mut fresh()))??;
         let settings = &scenario.optimizer;
         let total_levels = count_levels(
             settings.initial_temperature,
@@ -722,7 +780,7 @@ impl Annealer {
         let per_thread = if chain_count == 1 {
             Vec::new()
         } else {
-            let first = Evaluator::new(scenario);
+            let first = fresh();
             let mut evaluators: Vec<Evaluator> = (1..pool.current_num_threads())
                 .map(|_| first.sharing_caches())
                 .collect();
@@ -775,7 +833,9 @@ impl Annealer {
             }),
             descent_analyses: 0,
             step_time: options.step_time,
+            cancel,
         };
+        a.single.set_cancel(a.cancel.clone());
         if descents > 0 {
             // Every descent starts at the richest design: the analysis of the check above,
             // already counted, stands for all of them.
@@ -802,7 +862,7 @@ impl Annealer {
             let genome = a.encoding.encode(d);
             let design = a.encoding.decode(&genome);
             let single = &mut a.single;
-            let evaluation = a.pool.install(|| single.evaluate(&design));
+            let evaluation = cancellable(|| a.pool.install(|| single.evaluate(&design)))?;
             let canonical = a.encoding.encode(&design);
             a.record(&canonical, &evaluation);
             // Offered now (before any sample, as always), so the archive shows them during
@@ -810,6 +870,15 @@ impl Annealer {
             a.offer(canonical, evaluation);
         }
         Ok(a)
+    }
+
+    /// Replaces the cancel flag ([`AnnealOptions::cancel`]) from the next analysis on.
+    pub fn set_cancel(&mut self, flag: Option<CancelFlag>) {
+        self.single.set_cancel(flag.clone());
+        for e in &self.per_thread {
+            lock(e).set_cancel(flag.clone());
+        }
+        self.cancel = flag;
     }
 
     fn record(&mut self, canonical: &[u8], evaluation: &Evaluation) {
@@ -848,14 +917,19 @@ impl Annealer {
     fn sample_step(&mut self) -> Result<(), AnnealError> {
         let (scenario, encoding) = (&self.scenario, &self.encoding);
         let results = if self.chain_count == 1 {
-            let (single, slots) = (&mut self.single, &mut self.slots);
+            // On a copy, so that a cancelled step leaves the sample as it was.
+            let (single, mut slot) = (&mut self.single, self.slots[0].clone());
             let r = self.pool.install(|| {
                 catch_unwind(AssertUnwindSafe(|| {
-                    slots[0].repair_step(scenario, encoding, &mut |d| single.evaluate(d))
+                    slot.repair_step(scenario, encoding, &mut |d| single.evaluate(d))
                 }))
             });
             match r {
-                Ok(v) => vec![v],
+                Ok(v) => {
+                    self.slots[0] = slot;
+                    vec![v]
+                }
+                Err(p) if is_cancelled(p.as_ref()) => return Err(AnnealError::Cancelled),
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
@@ -927,6 +1001,9 @@ impl Annealer {
             }
         }
         if self.slots.iter().zip(&self.slots_ahead).any(dry) {
+            if self.cancel.as_ref().is_some_and(CancelFlag::is_set) {
+                return Err(AnnealError::Cancelled);
+            }
             return Ok(None);
         }
         let mut results = Vec::with_capacity(self.slots.len());
@@ -1100,7 +1177,9 @@ impl Annealer {
         });
         let analysed = match analysed {
             Ok(v) => v,
-            Err((j, message)) => {
+            // Nothing recorded: the next step analyses the same children again.
+            Err(ItemFailure::Cancelled) => return Err(AnnealError::Cancelled),
+            Err(ItemFailure::Panicked(j, message)) => {
                 self.phase = Phase::Finished;
                 return Err(AnnealError::ChildPanicked {
                     generation: pop.generation,
@@ -1182,12 +1261,17 @@ impl Annealer {
                 neighbourhood: self.neighbourhood,
                 order: self.order,
             };
-            let (single, chain) = (&mut self.single, &mut self.chains[0]);
+            // On a copy, so that a cancelled step leaves the chain as it was.
+            let (single, mut chain) = (&mut self.single, self.chains[0].clone());
             let r = self
                 .pool
                 .install(|| catch_unwind(AssertUnwindSafe(|| chain.propose(&ctx, single))));
             match r {
-                Ok(o) => vec![Some(o)],
+                Ok(o) => {
+                    self.chains[0] = chain;
+                    vec![Some(o)]
+                }
+                Err(p) if is_cancelled(p.as_ref()) => return Err(AnnealError::Cancelled),
                 Err(p) => return Err(self.fail(0, panic_message(p))),
             }
         } else {
@@ -1268,6 +1352,10 @@ impl Annealer {
             }
             for (j, next) in extended {
                 self.next_level[jobs[j].c] = Some(next);
+            }
+            // Only a cancelled job can end without a step.
+            if (0..self.chain_count).any(|c| round < quotas[c] && self.ahead[c].is_empty()) {
+                return Err(AnnealError::Cancelled);
             }
         }
         // Every chain with a step in this round has it in front; the others have none.
@@ -1541,7 +1629,8 @@ impl Annealer {
             }
             let design = a.encoding.decode(genome);
             let single = &mut a.single;
-            let evaluation = a.pool.install(|| single.evaluate(&design));
+            let evaluation = cancellable(|| a.pool.install(|| single.evaluate(&design)))
+                .map_err(|e| e.to_string())?;
             if !a.offer(genome.clone(), evaluation) {
                 return Err(format!(
                     "archive member {} is not a feasible, non-dominated design",
@@ -1868,7 +1957,7 @@ mod tests {
             assert!(k != 3 && k != 4, "item {k} fails");
             k
         });
-        assert_eq!(r, Err((3, "item 3 fails".to_string())));
+        assert_eq!(r, Err(ItemFailure::Panicked(3, "item 3 fails".to_string())));
         assert_eq!(items, vec![1; 6]);
         let ok = par_guarded(&pool, &mut items, |k, _| 2 * k);
         assert_eq!(ok, Ok(vec![0, 2, 4, 6, 8, 10]));

@@ -3,7 +3,7 @@
 //! baseline's topology, so the result is exactly [`Evaluator::evaluate`]'s (a test checks it);
 //! only the wall time changes.
 
-use crate::eval::{BaselineEvaluation, Evaluation, Evaluator};
+use crate::eval::{BaselineEvaluation, CancelFlag, Evaluation, Evaluator};
 use crate::model::{Design, Scenario};
 use rayon::prelude::*;
 
@@ -31,6 +31,13 @@ impl SplitEvaluator {
             scenario: scenario.clone(),
             weights: scenario.normalized_weights(),
             parts,
+        }
+    }
+
+    /// Sets the flag that cancels the analyses ([`Evaluator::set_cancel`]).
+    pub fn set_cancel(&mut self, flag: Option<CancelFlag>) {
+        for e in &mut self.parts {
+            e.set_cancel(flag.clone());
         }
     }
 
