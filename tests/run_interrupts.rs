@@ -25,6 +25,27 @@ fn long_scenario(dir: &Path) -> PathBuf {
     path
 }
 
+/// The small scenario with four UAVs and a million epochs: the check of its richest design
+/// alone takes seconds (6 to 12 s in a release build on a 2-core machine).
+fn slow_check_scenario(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/opt-2uav.toml"
+    ))
+    .unwrap()
+    .replace("horizon_steps = 60", "horizon_steps = 1000000")
+    .replace("settle_steps = 30", "settle_steps = 999990")
+    .replace(
+        "[sensors.gnss]",
+        "[[agent]]\nname = \"C\"\nstate = [0.0, 5.0, 1.0, 0.0, -1.0, 0.0]\n\
+         initial_variance = 5.0\n\n[[agent]]\nname = \"D\"\n\
+         state = [6.0, 5.0, -1.0, 0.0, 0.0, 0.5]\ninitial_variance = 5.0\n\n[sensors.gnss]",
+    );
+    let path = dir.join("slow.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 fn spawn(args: &[&str]) -> Child {
     Command::new(BIN)
         .args(args)
@@ -130,6 +151,41 @@ fn sigint_and_sigterm_save_a_whole_incomplete_archive() {
             );
         }
     }
+}
+
+#[test]
+fn a_signal_stops_the_check_of_the_richest_design_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = slow_check_scenario(dir.path());
+    let outdir = tempfile::tempdir().unwrap();
+    let out = outdir.path().join("a.toml");
+    let child = spawn(&[
+        "run",
+        "--scenario",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // The destination is claimed just before the check starts.
+    wait_for(&out);
+    std::thread::sleep(Duration::from_millis(300));
+    let sent = Instant::now();
+    signal(&child, "INT");
+    let o = finish(child);
+    let answered = sent.elapsed();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{stderr}");
+    // Not "at level 0 of 11", which a check that ran to its end would report.
+    assert!(
+        stderr.contains("interrupted by SIGINT before the run started; nothing was written"),
+        "{stderr} (after {answered:?})"
+    );
+    // The claim's placeholder is gone; nothing else was left.
+    assert!(
+        names(outdir.path()).is_empty(),
+        "{:?}",
+        names(outdir.path())
+    );
 }
 
 #[test]

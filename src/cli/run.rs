@@ -8,7 +8,9 @@ use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::read_text;
 use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
 use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
-use crate::optimize::{AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume};
+use crate::optimize::{
+    AnnealError, AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -68,6 +70,7 @@ pub fn run(args: RunArgs) -> CliResult {
     let (seed, neighbourhood) = (plan.seed, plan.neighbourhood);
     let options = AnnealOptions {
         threads: args.threads.map_or(0, |t| t as usize),
+        cancel: Some(interrupt.cancel_flag().clone()),
         ..AnnealOptions::new(seed, neighbourhood)
     };
     let start = Instant::now();
@@ -76,15 +79,30 @@ pub fn run(args: RunArgs) -> CliResult {
         "scenario `{}`: checking that the richest design meets the requirements",
         scenario.name
     ));
-    let mut annealer = match &plan.state {
+    let started = match &plan.state {
         None => Annealer::new(scenario, options)
-            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?,
+            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name))),
         Some(state) => Annealer::resume(scenario, options, state).map_err(|e| {
             CliError::input(format!(
                 "{}: cannot resume: {e}",
                 args.resume.as_deref().unwrap_or(Path::new("")).display()
             ))
-        })?,
+        }),
+    };
+    let mut annealer = match (started, interrupt.received()) {
+        (Ok(a), _) => a,
+        // The signal cancelled the analysis of the start: there is nothing to save.
+        (Err(_), Some(sig)) => {
+            bar.clear();
+            return Err(CliError {
+                message: format!(
+                    "interrupted by {} before the run started; nothing was written",
+                    signal_name(sig)
+                ),
+                code: exit_code(sig),
+            });
+        }
+        (Err(e), None) => return Err(e),
     };
     let reference = plan
         .reference_point
@@ -112,6 +130,8 @@ pub fn run(args: RunArgs) -> CliResult {
         match annealer.step() {
             Ok(true) => {}
             Ok(false) => break,
+            // Only a signal sets the cancel flag; the loop's next turn sees it.
+            Err(AnnealError::Cancelled) => {}
             Err(e) => {
                 bar.clear();
                 return Err(CliError::failure(format!(
