@@ -4,7 +4,7 @@
 //! the reader; snapshots are rate-limited to about 20 per second plus one on every state change;
 //! an error or panic inside the worker reaches the reader as `RunState::Failed`.
 
-use crate::eval::{Evaluation, Evaluator};
+use crate::eval::{CancelFlag, Evaluation, Evaluator};
 use crate::model::{Design, Neighbourhood, Scenario};
 use crate::optimize::annealer::panic_message;
 use crate::optimize::archive::Archive;
@@ -107,8 +107,23 @@ pub struct WorkerOptions {
 #[derive(Debug)]
 pub struct WorkerHandle {
     pub snapshots: Receiver<Snapshot>,
-    pub commands: Sender<Command>,
+    commands: Sender<Command>,
+    /// Set by [`WorkerHandle::send`] for a command that interrupts the run, so that the
+    /// analyses of the step in progress stop at their next epoch.
+    cancel: CancelFlag,
     pub thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl WorkerHandle {
+    /// Sends `command`. Every command but `Resume` first cancels the step in progress (the run
+    /// is left as it was before that step), so that it is answered within about one epoch of
+    /// one analysis, not one whole step. `false` when the worker has ended.
+    pub fn send(&self, command: Command) -> bool {
+        if !matches!(command, Command::Resume) {
+            self.cancel.set();
+        }
+        self.commands.send(command).is_ok()
+    }
 }
 
 /// Smallest interval between two progress snapshots (state changes are sent at once).
@@ -146,6 +161,8 @@ fn start(scenario: Scenario, options: WorkerOptions, opened: Option<Vec<Design>>
         last: idle_snapshot(Arc::new(scenario.clone()), RunState::Starting),
     };
     let fallback = outbox.last.clone();
+    let cancel = CancelFlag::new();
+    let worker_cancel = cancel.clone();
     let spawned = std::thread::Builder::new()
         .name("coopnav-optimizer".to_string())
         .spawn(move || {
@@ -154,6 +171,7 @@ fn start(scenario: Scenario, options: WorkerOptions, opened: Option<Vec<Design>>
                     out,
                     commands: cmd_rx,
                     options,
+                    cancel: worker_cancel,
                 };
                 match opened {
                     None => worker.main(scenario),
@@ -176,6 +194,7 @@ fn start(scenario: Scenario, options: WorkerOptions, opened: Option<Vec<Design>>
     WorkerHandle {
         snapshots,
         commands,
+        cancel,
         thread,
     }
 }
@@ -269,6 +288,9 @@ struct Worker<'a> {
     out: &'a mut Outbox,
     commands: Receiver<Command>,
     options: WorkerOptions,
+    /// Set by the handle before a command that interrupts the run; cleared here when a run
+    /// starts or resumes.
+    cancel: CancelFlag,
 }
 
 /// How far back the evaluation rate looks.
@@ -526,6 +548,8 @@ impl Worker<'_> {
     /// One run: start-up, annealing, then waiting for a command.
     fn run_once(&mut self, scenario: &Scenario, warm: &[Design], store: &mut Store) -> Next {
         let shared = Arc::new(scenario.clone());
+        // The command that led here (a restart) is handled.
+        self.cancel.clear();
         if warm.is_empty() {
             self.out
                 .publish(idle_snapshot(Arc::clone(&shared), RunState::Starting));
@@ -543,7 +567,12 @@ impl Worker<'_> {
             ..AnnealOptions::new(self.options.seed, self.options.neighbourhood)
         };
         let mut annealer = match Annealer::warm_started(scenario, options, warm, taken) {
-            Ok(a) => a,
+            Ok(mut a) => {
+                // From here on a command stops the analyses of the step in progress (the
+                // check and the warm start above always finish: the store went into them).
+                a.set_cancel(Some(self.cancel.clone()));
+                a
+            }
             Err(e) => {
                 *store = Store::new(scenario, DEFAULT_STORE_BYTES);
                 let state = match e {
@@ -560,8 +589,16 @@ impl Worker<'_> {
         let s = view.snapshot(&annealer, live(&annealer));
         self.out.publish(s);
         let mut last = Instant::now();
+        let mut cancelled = false;
         let next = loop {
-            match self.commands.try_recv() {
+            // After a cancelled step a command is on its way: wait for it.
+            let command = if cancelled {
+                self.commands.recv().map_err(|_| TryRecvError::Disconnected)
+            } else {
+                self.commands.try_recv()
+            };
+            cancelled = false;
+            match command {
                 Ok(Command::Pause) => {
                     view.active += view.resumed.elapsed();
                     let s = view.snapshot(&annealer, RunState::Paused);
@@ -574,6 +611,7 @@ impl Worker<'_> {
                         }
                         Some(next) => break next,
                         None => {
+                            self.cancel.clear();
                             view.resumed = Instant::now();
                             let s = view.snapshot(&annealer, live(&annealer));
                             self.out.publish(s);
@@ -595,6 +633,10 @@ impl Worker<'_> {
             }
             let before = annealer.phase();
             let stepped = annealer.step();
+            if matches!(stepped, Err(AnnealError::Cancelled)) {
+                cancelled = true;
+                continue;
+            }
             if !matches!(stepped, Ok(true)) {
                 view.active += view.resumed.elapsed();
                 let state = match stepped {
@@ -727,27 +769,23 @@ mod tests {
         until(&h, |s| *s == RunState::Finished);
         // Warm continue twice, then cold with seed 5, twice: the same archive both times.
         for _ in 0..2 {
-            h.commands
-                .send(Command::Restart {
-                    scenario: sc.clone(),
-                    warm_start: Vec::new(),
-                })
-                .unwrap();
+            assert!(h.send(Command::Restart {
+                scenario: sc.clone(),
+                warm_start: Vec::new(),
+            }));
             // The previous Finished was taken and the idle worker sends nothing: the next
             // Finished is the new run's.
             until(&h, |s| *s == RunState::Finished);
         }
         for _ in 0..2 {
-            h.commands
-                .send(Command::ColdRestart {
-                    scenario: sc.clone(),
-                    seed: 5,
-                })
-                .unwrap();
+            assert!(h.send(Command::ColdRestart {
+                scenario: sc.clone(),
+                seed: 5,
+            }));
             let s = until(&h, |s| *s == RunState::Finished);
             assert_eq!(objectives(&s.archive), want);
         }
-        h.commands.send(Command::Stop).unwrap();
+        assert!(h.send(Command::Stop));
         h.thread.unwrap().join().unwrap();
     }
 
@@ -778,10 +816,10 @@ mod tests {
         );
         assert!(first.archive.iter().all(|m| m.evaluation.feasible()));
         assert!(first.hypervolume > 0.0 || first.archive.len() == 1);
-        h.commands.send(Command::Resume).unwrap();
+        assert!(h.send(Command::Resume));
         let s = until(&h, |s| *s == RunState::Finished);
         assert!(!s.archive.is_empty());
-        h.commands.send(Command::Stop).unwrap();
+        assert!(h.send(Command::Stop));
         h.thread.unwrap().join().unwrap();
     }
 

@@ -43,7 +43,7 @@ fn via_worker(seed: u64, nb: Neighbourhood, eager: bool) -> Vec<(Design, [f64; 3
             _ => {}
         }
     };
-    h.commands.send(coopnav::worker::Command::Stop).unwrap();
+    assert!(h.send(coopnav::worker::Command::Stop));
     h.thread.unwrap().join().unwrap();
     last.archive
         .iter()

@@ -42,7 +42,7 @@ fn opts() -> WorkerOptions {
 fn pause_stops_evaluation() {
     let h = spawn(long_scenario(), opts());
     until(&h, |s| s.state == RunState::Running && s.evaluated > 50);
-    h.commands.send(Command::Pause).unwrap();
+    assert!(h.send(Command::Pause));
     let paused = until(&h, |s| s.state == RunState::Paused);
     // While paused nothing is sent and nothing is evaluated: stopping now reports the count
     // the pause reported.
@@ -51,7 +51,7 @@ fn pause_stops_evaluation() {
         h.snapshots.try_recv().is_err(),
         "a snapshot arrived while paused"
     );
-    h.commands.send(Command::Stop).unwrap();
+    assert!(h.send(Command::Stop));
     let last = until(&h, |s| s.state == RunState::Finished);
     assert_eq!(last.evaluated, paused.evaluated);
     h.thread.unwrap().join().unwrap();
@@ -61,13 +61,13 @@ fn pause_stops_evaluation() {
 fn resume_continues_from_the_pause() {
     let h = spawn(long_scenario(), opts());
     until(&h, |s| s.state == RunState::Running && s.evaluated > 50);
-    h.commands.send(Command::Pause).unwrap();
+    assert!(h.send(Command::Pause));
     let paused = until(&h, |s| s.state == RunState::Paused);
-    h.commands.send(Command::Resume).unwrap();
+    assert!(h.send(Command::Resume));
     let resumed = until(&h, |s| s.state == RunState::Running);
     assert!(resumed.evaluated >= paused.evaluated);
     until(&h, |s| s.evaluated > paused.evaluated + 20);
-    h.commands.send(Command::Stop).unwrap();
+    assert!(h.send(Command::Stop));
     h.thread.unwrap().join().unwrap();
 }
 
@@ -75,7 +75,7 @@ fn resume_continues_from_the_pause() {
 fn stop_ends_the_thread() {
     let h = spawn(long_scenario(), opts());
     until(&h, |s| s.state == RunState::Running);
-    h.commands.send(Command::Stop).unwrap();
+    assert!(h.send(Command::Stop));
     let last = until(&h, |s| s.state == RunState::Finished);
     assert!(last.evaluated > 0);
     h.thread.unwrap().join().unwrap();
@@ -91,12 +91,10 @@ fn restart_takes_the_edited_scenario() {
     let mut edited = long_scenario();
     edited.baselines[0].requirement = [0.4; 6];
     edited.baselines[1].weight = 5.0;
-    h.commands
-        .send(Command::Restart {
-            scenario: edited.clone(),
-            warm_start: vec![],
-        })
-        .unwrap();
+    assert!(h.send(Command::Restart {
+        scenario: edited.clone(),
+        warm_start: vec![],
+    }));
     // First the front of stored designs under the edited scenario (state Starting), then the
     // new run; an unread snapshot is replaced by a newer one, so the reader may see either.
     let front = until(&h, |s| *s.scenario == edited);
@@ -120,7 +118,7 @@ fn restart_takes_the_edited_scenario() {
         assert!((comm - e.communication_cost).abs() < 1e-9);
         assert!(e.feasible());
     }
-    h.commands.send(Command::Stop).unwrap();
+    assert!(h.send(Command::Stop));
     h.thread.unwrap().join().unwrap();
 }
 
@@ -140,13 +138,11 @@ fn impossible_requirements_are_reported_not_looped() {
         _ => unreachable!(),
     }
     // It can still be restarted with a feasible scenario.
-    h.commands
-        .send(Command::Restart {
-            scenario: common::small_scenario(),
-            warm_start: vec![],
-        })
-        .unwrap();
+    assert!(h.send(Command::Restart {
+        scenario: common::small_scenario(),
+        warm_start: vec![],
+    }));
     until(&h, |s| s.state == RunState::Finished);
-    h.commands.send(Command::Stop).unwrap();
+    assert!(h.send(Command::Stop));
     h.thread.unwrap().join().unwrap();
 }

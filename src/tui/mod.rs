@@ -305,7 +305,7 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     let (signals, signal_handle) = match spawn_signals() {
         Ok(s) => s,
         Err(e) => {
-            let _ = worker.commands.send(Command::Stop);
+            let _ = worker.send(Command::Stop);
             return Err(e);
         }
     };
@@ -314,7 +314,7 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
         Err(e) => {
             // Undo whatever part of the set-up succeeded.
             ratatui::restore();
-            let _ = worker.commands.send(Command::Stop);
+            let _ = worker.send(Command::Stop);
             return Err(e);
         }
     };
@@ -328,7 +328,7 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     // A blank alternate screen before leaving it: some multiplexers (tmux 3.3 after the
     // window grew) otherwise leak its last picture into the main screen.
     let _ = terminal.clear();
-    let _ = worker.commands.send(Command::Stop);
+    let _ = worker.send(Command::Stop);
     stop.store(true, Ordering::Relaxed);
     // Not joined: when the terminal is gone (an SSH drop, a killed tmux) crossterm's read
     // loops on end-of-file inside `poll` and never returns to look at `stop`; joining it
@@ -437,7 +437,7 @@ fn event_loop(
         for effect in effects {
             match effect {
                 Effect::Send(c) => {
-                    let _ = worker.commands.send(c);
+                    let _ = worker.send(c);
                 }
                 Effect::Simulate { design, scenario } => {
                     simulation = spawn_simulation(design, scenario);
