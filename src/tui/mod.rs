@@ -33,6 +33,8 @@ const FRAME: Duration = Duration::from_millis(33);
 /// The name (prefix) of the Monte Carlo thread and of its rayon pool's threads: their panics
 /// are caught and shown in the panel, so the panic hook leaves the terminal alone for them.
 const SIMULATION_THREAD: &str = "coopnav-simulate";
+/// How long quitting waits for the optimizer's thread to end.
+const WORKER_EXIT_WAIT: Duration = Duration::from_secs(1);
 
 /// Wraps the panic hook (ratatui's, which restores the terminal) so that it stays silent for
 /// panics of the simulation threads: `catch_unwind` turns those into a message in the panel.
@@ -336,7 +338,17 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     drop(input_thread);
     drop(guard);
     if let Some(t) = worker.thread {
-        let _ = t.join();
+        // Stop cancels the step in progress, so the worker usually ends at once. It does not
+        // cancel the requirements check, the warm start or the re-evaluation of the store at
+        // the beginning of a restart (long at large N): wait a little, never longer. The worker
+        // holds no file, so the process may end under it.
+        let until = Instant::now() + WORKER_EXIT_WAIT;
+        while !t.is_finished() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if t.is_finished() {
+            let _ = t.join();
+        }
     }
     result
 }
