@@ -10,8 +10,7 @@ use crate::optimize::annealer::panic_message;
 use crate::optimize::archive::Archive;
 use crate::optimize::store::DEFAULT_STORE_BYTES;
 use crate::optimize::{
-    AnnealError, AnnealOptions, Annealer, Phase, Solution, Store, check_satisfiable, hypervolume,
-    reference_point,
+    AnnealError, AnnealOptions, Annealer, Phase, Solution, Store, hypervolume, reference_point,
 };
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -262,6 +261,8 @@ fn live(a: &Annealer) -> RunState {
 /// What a command asks of the run loop.
 enum Next {
     Stop,
+    /// The same run again (its start was cancelled by a pause, then resumed).
+    Again,
     Restart(Box<Scenario>, Vec<Design>),
     Cold(Box<Scenario>),
 }
@@ -465,6 +466,7 @@ impl Worker<'_> {
             let next = self.run_once(&scenario, &warm, &mut store);
             match next {
                 Next::Stop => return,
+                Next::Again => {}
                 Next::Cold(fresh) => {
                     store = Store::new(&fresh, DEFAULT_STORE_BYTES);
                     warm = Vec::new();
@@ -554,28 +556,19 @@ impl Worker<'_> {
             self.out
                 .publish(idle_snapshot(Arc::clone(&shared), RunState::Starting));
         }
-        if let Err(e) = check_satisfiable(scenario) {
-            self.out.publish(idle_snapshot(
-                Arc::clone(&shared),
-                RunState::Infeasible(infeasible_message(scenario, &e)),
-            ));
-            return self.wait_idle();
-        }
         let taken = std::mem::replace(store, Store::new(scenario, 0));
         let options = AnnealOptions {
             threads: self.options.threads,
+            cancel: Some(self.cancel.clone()),
             ..AnnealOptions::new(self.options.seed, self.options.neighbourhood)
         };
         let mut annealer = match Annealer::warm_started(scenario, options, warm, taken) {
-            Ok(mut a) => {
-                // From here on a command stops the analyses of the step in progress (the
-                // check and the warm start above always finish: the store went into them).
-                a.set_cancel(Some(self.cancel.clone()));
-                a
-            }
-            Err(e) => {
-                *store = Store::new(scenario, DEFAULT_STORE_BYTES);
+            Ok(a) => a,
+            Err((e, kept)) => {
+                // The store comes back, so a later restart still sees every design.
+                *store = *kept;
                 let state = match e {
+                    AnnealError::Cancelled => return self.cancelled_start(),
                     AnnealError::Infeasible { .. } => {
                         RunState::Infeasible(infeasible_message(scenario, &e))
                     }
@@ -657,6 +650,43 @@ impl Worker<'_> {
         };
         *store = annealer.into_store();
         next
+    }
+
+    /// A command cancelled the start of a run (the check of the requirements or the warm
+    /// start): Stop and restarts are served at once; a pause shows what was shown before as
+    /// paused, and Resume then starts the same run again.
+    fn cancelled_start(&mut self) -> Next {
+        let shown = |out: &mut Outbox, state| {
+            let mut s = out.last.clone();
+            s.state = state;
+            s.evals_per_sec = 0.0;
+            out.publish(s);
+        };
+        loop {
+            match self.commands.recv() {
+                Ok(Command::Stop) | Err(_) => {
+                    shown(self.out, RunState::Finished);
+                    return Next::Stop;
+                }
+                Ok(Command::Resume) => return Next::Again,
+                Ok(Command::Pause) => {
+                    shown(self.out, RunState::Paused);
+                    return match self.wait_paused() {
+                        None => Next::Again,
+                        Some(Next::Stop) => {
+                            shown(self.out, RunState::Finished);
+                            Next::Stop
+                        }
+                        Some(next) => next,
+                    };
+                }
+                Ok(c) => {
+                    if let Some(next) = self.restart(c) {
+                        return next;
+                    }
+                }
+            }
+        }
     }
 
     /// Blocks while paused: `None` on Resume, the next step on Stop or Restart.

@@ -23,12 +23,7 @@ struct Outcome {
 
 fn outcome(a: &Annealer) -> Outcome {
     Outcome {
-        archive: a
-            .archive()
-            .members()
-            .iter()
-            .map(|m| (m.item.design.clone(), m.objectives))
-            .collect(),
+        archive: common::archive_points(a),
         chains: a.chains().to_vec(),
         stats: a.stats(),
     }

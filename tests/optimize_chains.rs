@@ -31,12 +31,7 @@ fn anneal_with(s: &Scenario, options: AnnealOptions) -> Outcome {
     a.run().unwrap();
     assert!(a.finished());
     Outcome {
-        archive: a
-            .archive()
-            .members()
-            .iter()
-            .map(|m| (m.item.design.clone(), m.objectives))
-            .collect(),
+        archive: common::archive_points(&a),
         chains: a.chains().to_vec(),
         stats: a.stats(),
     }

@@ -146,3 +146,22 @@ fn impossible_requirements_are_reported_not_looped() {
     assert!(h.send(Command::Stop));
     h.thread.unwrap().join().unwrap();
 }
+
+#[test]
+fn a_pause_cancels_the_start_of_a_run_and_resume_starts_it_again() {
+    let slow = Scenario::from_toml_str(&common::slow_start_scenario_text(), "slow.toml").unwrap();
+    let h = spawn(slow, opts());
+    until(&h, |s| s.state == RunState::Starting);
+    assert!(h.send(Command::Pause));
+    let paused = until(&h, |s| s.state == RunState::Paused);
+    // The check of the richest design was cancelled: the run never began (a run that had
+    // begun counts that check as its first evaluation).
+    assert_eq!(paused.evaluated, 0);
+    assert!(h.send(Command::Resume));
+    until(&h, |s| s.state == RunState::Starting);
+    // The second start is cancelled too: Stop ends the thread at once, as finished.
+    assert!(h.send(Command::Stop));
+    let last = until(&h, |s| s.state == RunState::Finished);
+    assert_eq!(last.evaluated, 0);
+    h.thread.unwrap().join().unwrap();
+}

@@ -3,6 +3,8 @@
 //! claimed before the run, so a second run on it, a device or a directory is refused at once.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests panic on a broken invariant
 
+mod common;
+
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
 use coopnav::model::archive_file::archive_from_toml_str;
@@ -25,24 +27,10 @@ fn long_scenario(dir: &Path) -> PathBuf {
     path
 }
 
-/// The small scenario with four UAVs and a million epochs: the check of its richest design
-/// alone takes seconds (6 to 12 s in a release build on a 2-core machine).
+/// The scenario of [`common::slow_start_scenario_text`] in `dir`.
 fn slow_check_scenario(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/opt-2uav.toml"
-    ))
-    .unwrap()
-    .replace("horizon_steps = 60", "horizon_steps = 1000000")
-    .replace("settle_steps = 30", "settle_steps = 999990")
-    .replace(
-        "[sensors.gnss]",
-        "[[agent]]\nname = \"C\"\nstate = [0.0, 5.0, 1.0, 0.0, -1.0, 0.0]\n\
-         initial_variance = 5.0\n\n[[agent]]\nname = \"D\"\n\
-         state = [6.0, 5.0, -1.0, 0.0, 0.0, 0.5]\ninitial_variance = 5.0\n\n[sensors.gnss]",
-    );
     let path = dir.join("slow.toml");
-    std::fs::write(&path, text).unwrap();
+    std::fs::write(&path, common::slow_start_scenario_text()).unwrap();
     path
 }
 

@@ -709,23 +709,29 @@ impl Annealer {
             &[],
             Store::new(scenario, DEFAULT_STORE_BYTES),
         )
+        .map_err(|(e, _)| e)
     }
 
     /// Starts a run whose archive is seeded with `warm_start` designs (re-evaluated under
     /// `scenario`) and which records into `store` (retargeted to `scenario` by the caller).
+    /// When the run cannot start (no design can be feasible, a cancellation, no threads), the
+    /// error comes with the store, holding what it held and the warm-start designs evaluated.
     pub fn warm_started(
         scenario: &Scenario,
         options: AnnealOptions,
         warm_start: &[Design],
         store: Store,
-    ) -> Result<Self, AnnealError> {
+    ) -> Result<Self, (AnnealError, Box<Store>)> {
         let cancel = options.cancel.clone();
         let fresh = || {
             let mut e = Evaluator::new(scenario);
             e.set_cancel(cancel.clone());
             e
         };
-        let richest = cancellable(|| richest_evaluation(&mut fresh()))??;
+        let richest = match cancellable(|| richest_evaluation(&mut fresh())) {
+            Ok(Ok(r)) => r,
+            Ok(Err(e)) | Err(e) => return Err((e, Box::new(store))),
+        };
         let settings = &scenario.optimizer;
         let total_levels = count_levels(
             settings.initial_temperature,
@@ -737,11 +743,14 @@ impl Annealer {
         } else {
             options.threads
         };
-        let pool = rayon::ThreadPoolBuilder::new()
+        let pool = match rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .thread_name(|k| format!("coopnav-anneal-{k}"))
             .build()
-            .map_err(|e| AnnealError::Threads(e.to_string()))?;
+        {
+            Ok(p) => p,
+            Err(e) => return Err((AnnealError::Threads(e.to_string()), Box::new(store))),
+        };
         let genetic = settings.algorithm == Algorithm::Nsga2;
         let chain_count = if genetic { 0 } else { settings.chains.max(1) };
         let count = if genetic {
@@ -862,7 +871,10 @@ impl Annealer {
             let genome = a.encoding.encode(d);
             let design = a.encoding.decode(&genome);
             let single = &mut a.single;
-            let evaluation = cancellable(|| a.pool.install(|| single.evaluate(&design)))?;
+            let evaluation = match cancellable(|| a.pool.install(|| single.evaluate(&design))) {
+                Ok(e) => e,
+                Err(e) => return Err((e, Box::new(a.into_store()))),
+            };
             let canonical = a.encoding.encode(&design);
             a.record(&canonical, &evaluation);
             // Offered now (before any sample, as always), so the archive shows them during
@@ -888,7 +900,8 @@ impl Annealer {
 
     /// One step: one repair evaluation of every pending start-up sample, or one candidate of
     /// every chain that still has candidates in this level. `Ok(false)` once the schedule has
-    /// ended; an error when a chain panicked (the run is then over).
+    /// ended; an error when a chain panicked (the run is then over), or
+    /// [`AnnealError::Cancelled`] (the step was dropped; the run can go on).
     pub fn step(&mut self) -> Result<bool, AnnealError> {
         match self.phase {
             Phase::Finished => Ok(false),
@@ -1669,14 +1682,8 @@ impl Annealer {
     }
 }
 
-/// Whether any design can be feasible: the richest design ([`Design::richest`]) is evaluated;
-/// when it misses a requirement, so does every design, and the error gives its worst ratio
-/// per baseline.
-pub fn check_satisfiable(scenario: &Scenario) -> Result<(), AnnealError> {
-    richest_evaluation(&mut Evaluator::new(scenario)).map(|_| ())
-}
-
-/// The richest design's evaluation, or the error of [`check_satisfiable`].
+/// The richest design's evaluation ([`Design::richest`]). When it misses a requirement, so
+/// does every design: the error gives its worst ratio per baseline.
 fn richest_evaluation(evaluator: &mut Evaluator) -> Result<Evaluation, AnnealError> {
     let design = Design::richest(evaluator.scenario());
     let richest = evaluator.evaluate(&design);

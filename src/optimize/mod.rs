@@ -23,9 +23,7 @@ pub mod neighbourhood;
 pub mod reference;
 pub mod store;
 
-pub use annealer::{
-    AnnealError, AnnealOptions, Annealer, Phase, Progress, Stats, check_satisfiable,
-};
+pub use annealer::{AnnealError, AnnealOptions, Annealer, Phase, Progress, Stats};
 pub use archive::{Archive, Insertion};
 pub use chain::Chain;
 pub use encoding::Encoding;

@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 use coopnav::model::{Design, Scenario, SensorConfig, Topology};
+use coopnav::optimize::Annealer;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -72,4 +73,30 @@ pub fn paper_design(s: &Scenario, name: &str) -> Design {
     let path = format!("{}/docs/designs/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).expect("design file");
     Design::from_toml_str(&text, &path, s).expect("design")
+}
+
+/// A run's archive: each member's design and objectives, in member order.
+pub fn archive_points(a: &Annealer) -> Vec<(Design, [f64; 3])> {
+    a.archive()
+        .members()
+        .iter()
+        .map(|m| (m.item.design.clone(), m.objectives))
+        .collect()
+}
+
+/// The text of the small optimizer scenario with four UAVs and a million epochs: the check of
+/// its richest design, the first thing a run does, takes seconds (6 to 12 s in a release
+/// build on a 2-core machine).
+pub fn slow_start_scenario_text() -> String {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/opt-2uav.toml");
+    std::fs::read_to_string(path)
+        .unwrap()
+        .replace("horizon_steps = 60", "horizon_steps = 1000000")
+        .replace("settle_steps = 30", "settle_steps = 999990")
+        .replace(
+            "[sensors.gnss]",
+            "[[agent]]\nname = \"C\"\nstate = [0.0, 5.0, 1.0, 0.0, -1.0, 0.0]\n\
+             initial_variance = 5.0\n\n[[agent]]\nname = \"D\"\n\
+             state = [6.0, 5.0, -1.0, 0.0, 0.0, 0.5]\ninitial_variance = 5.0\n\n[sensors.gnss]",
+        )
 }
