@@ -217,11 +217,16 @@ fn explore_export_and_quit_at_80x24() {
     // Monte Carlo in the background: the panel shows progress, then the result.
     s.press(b"m");
     s.wait_for("the Monte Carlo panel", |t| t.contains("[Monte Carlo]"));
+    // Both baselines' results (a frame read while it is being drawn can hold only one).
     let text = s.wait_for("the Monte Carlo result", |t| {
-        t.contains("requirement in simulation") || t.contains("panicked")
+        t.matches("filters consistent: ").count() == 2 || t.contains("panicked")
     });
     assert!(!text.contains("panicked"), "{text}");
-    assert_eq!(text.matches("filters consistent: ").count(), 2, "{text}");
+    assert_eq!(
+        text.matches("requirement in simulation").count(),
+        2,
+        "{text}"
+    );
     s.press(b"\x1b");
     s.wait_for("the panel to close", |t| !t.contains("[Monte Carlo]"));
 
