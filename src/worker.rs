@@ -462,38 +462,54 @@ impl Worker<'_> {
     /// Runs, then serves restarts until Stop.
     fn serve(mut self, scenario: Scenario, warm: Vec<Design>, store: Store) {
         let (mut scenario, mut warm, mut store) = (scenario, warm, store);
+        let mut next = self.run_once(&scenario, &warm, &mut store);
         loop {
-            let next = self.run_once(&scenario, &warm, &mut store);
-            match next {
+            next = match next {
                 Next::Stop => return,
-                Next::Again => {}
+                Next::Again => self.run_once(&scenario, &warm, &mut store),
                 Next::Cold(fresh) => {
                     store = Store::new(&fresh, DEFAULT_STORE_BYTES);
                     warm = Vec::new();
                     scenario = *fresh;
+                    self.run_once(&scenario, &warm, &mut store)
                 }
                 Next::Restart(edited, designs) => {
+                    // The restart command is handled: from here on a new one cancels.
+                    self.cancel.clear();
                     if store.retarget(&edited).is_err() {
                         store = Store::new(&edited, DEFAULT_STORE_BYTES);
                     }
-                    let front = store.front();
-                    let shared = Arc::new((*edited).clone());
-                    let mut first = idle_snapshot(Arc::clone(&shared), RunState::Starting);
-                    first.hypervolume = hypervolume(
-                        &front
-                            .iter()
-                            .map(|s| s.evaluation.objectives())
-                            .collect::<Vec<_>>(),
-                        first.reference_point,
-                    );
-                    first.archive = Arc::new(members_of(&front));
-                    self.out.publish(first);
-                    warm = front.into_iter().map(|s| s.design).collect();
-                    warm.extend(designs);
-                    scenario = *edited;
+                    match store.front_cancellable(&self.cancel) {
+                        Some(front) => {
+                            self.show_front(&edited, &front);
+                            warm = front.into_iter().map(|s| s.design).collect();
+                            warm.extend(designs);
+                            scenario = *edited;
+                            self.run_once(&scenario, &warm, &mut store)
+                        }
+                        // Stopped while the front was evaluated: a resume does it again.
+                        None => match self.cancelled_start() {
+                            Next::Again => Next::Restart(edited, designs),
+                            other => other,
+                        },
+                    }
                 }
-            }
+            };
         }
+    }
+
+    /// The first snapshot of a restart: the front of every stored design under `scenario`.
+    fn show_front(&mut self, scenario: &Scenario, front: &[Solution]) {
+        let mut first = idle_snapshot(Arc::new(scenario.clone()), RunState::Starting);
+        first.hypervolume = hypervolume(
+            &front
+                .iter()
+                .map(|s| s.evaluation.objectives())
+                .collect::<Vec<_>>(),
+            first.reference_point,
+        );
+        first.archive = Arc::new(members_of(front));
+        self.out.publish(first);
     }
 
     /// Shows `designs` (an opened archive) evaluated under `scenario`, paused; Resume or a
@@ -652,9 +668,10 @@ impl Worker<'_> {
         next
     }
 
-    /// A command cancelled the start of a run (the check of the requirements or the warm
-    /// start): Stop and restarts are served at once; a pause shows what was shown before as
-    /// paused, and Resume then starts the same run again.
+    /// A command cancelled the start of a run (the front a restart shows, the check of the
+    /// requirements or the warm start): Stop and restarts are served at once; a pause shows
+    /// what was shown before as paused, and Resume then starts the same run again (shown as
+    /// starting at once).
     fn cancelled_start(&mut self) -> Next {
         let shown = |out: &mut Outbox, state| {
             let mut s = out.last.clone();
@@ -668,11 +685,17 @@ impl Worker<'_> {
                     shown(self.out, RunState::Finished);
                     return Next::Stop;
                 }
-                Ok(Command::Resume) => return Next::Again,
+                Ok(Command::Resume) => {
+                    shown(self.out, RunState::Starting);
+                    return Next::Again;
+                }
                 Ok(Command::Pause) => {
                     shown(self.out, RunState::Paused);
                     return match self.wait_paused() {
-                        None => Next::Again,
+                        None => {
+                            shown(self.out, RunState::Starting);
+                            Next::Again
+                        }
                         Some(Next::Stop) => {
                             shown(self.out, RunState::Finished);
                             Next::Stop

@@ -16,7 +16,7 @@
 use super::Solution;
 use super::archive::Archive;
 use super::encoding::Encoding;
-use crate::eval::{Evaluation, Evaluator};
+use crate::eval::{CancelFlag, Evaluation, Evaluator, is_cancelled};
 use crate::model::Scenario;
 use std::collections::HashMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
@@ -261,6 +261,21 @@ impl Store {
     /// evaluated (architectures, variances) by a fresh evaluator. Members are in the order in
     /// which they were first stored.
     pub fn front(&self) -> Vec<Solution> {
+        self.front_with(None)
+    }
+
+    /// [`Store::front`], or `None` when `flag` is set before the evaluations end.
+    pub fn front_cancellable(&self, flag: &CancelFlag) -> Option<Vec<Solution>> {
+        let run = std::panic::AssertUnwindSafe(|| self.front_with(Some(flag.clone())));
+        match std::panic::catch_unwind(run) {
+            Ok(front) => Some(front),
+            Err(p) if is_cancelled(p.as_ref()) => None,
+            Err(p) => std::panic::resume_unwind(p),
+        }
+    }
+
+    /// The front, its members evaluated by an evaluator with `cancel`.
+    fn front_with(&self, cancel: Option<CancelFlag>) -> Vec<Solution> {
         let weights = self.scenario.normalized_weights();
         let mut archive: Archive<usize> = Archive::new();
         for k in 0..self.len() {
@@ -270,6 +285,7 @@ impl Store {
         let mut idx: Vec<usize> = archive.members().iter().map(|m| m.item).collect();
         idx.sort_unstable();
         let mut evaluator = Evaluator::new(&self.scenario);
+        evaluator.set_cancel(cancel);
         idx.into_iter()
             .map(|k| {
                 let genome = self.genome(k).to_vec();
@@ -298,6 +314,27 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn a_cancelled_front_is_none_and_an_uncancelled_one_is_the_front() {
+        let s = Scenario::paper();
+        let e = Encoding::new(&s);
+        let mut store = Store::new(&s, DEFAULT_STORE_BYTES);
+        let mut ev = Evaluator::new(&s);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let richest = e.encode(&crate::model::Design::richest(&s));
+        store.record(&richest, &ev.evaluate(&e.decode(&richest)));
+        for _ in 0..30 {
+            let g = e.canonical(&e.random(&mut rng));
+            store.record(&g, &ev.evaluate(&e.decode(&g)));
+        }
+        let front = store.front();
+        assert!(!front.is_empty());
+        let flag = CancelFlag::new();
+        assert_eq!(store.front_cancellable(&flag), Some(front));
+        flag.set();
+        assert_eq!(store.front_cancellable(&flag), None);
+    }
 
     #[test]
     fn record_deduplicates_and_respects_the_bound() {

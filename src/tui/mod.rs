@@ -339,9 +339,9 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     drop(guard);
     if let Some(t) = worker.thread {
         // Stop cancels the analyses in progress, so the worker usually ends at once. It does
-        // not cancel what a restart does first (re-ranking the store, evaluating the front it
-        // shows; seconds at large N): wait a little, never longer. The worker holds no file,
-        // so the process may end under it.
+        // not cancel re-ranking the store after an edit (every stored design analysed again;
+        // long at large N): wait a little, never longer. The worker holds no file, so the
+        // process may end under it.
         let until = Instant::now() + WORKER_EXIT_WAIT;
         while !t.is_finished() && Instant::now() < until {
             std::thread::sleep(Duration::from_millis(5));
