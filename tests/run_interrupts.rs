@@ -142,38 +142,37 @@ fn sigint_and_sigterm_save_a_whole_incomplete_archive() {
 }
 
 #[test]
-fn a_signal_stops_the_check_of_the_richest_design_at_once() {
+fn a_signal_during_the_check_of_the_richest_design_still_saves_an_incomplete_archive() {
     let dir = tempfile::tempdir().unwrap();
     let sc = slow_check_scenario(dir.path());
     let outdir = tempfile::tempdir().unwrap();
     let out = outdir.path().join("a.toml");
+    let ckpt = outdir.path().join("a.ckpt");
+    let (out_s, ckpt_s) = (out.to_str().unwrap(), ckpt.to_str().unwrap());
     let child = spawn(&[
         "run",
         "--scenario",
         sc.to_str().unwrap(),
         "--out",
-        out.to_str().unwrap(),
+        out_s,
+        "--checkpoint",
+        ckpt_s,
     ]);
-    // The destination is claimed just before the check starts.
-    wait_for(&out);
+    // The destinations are claimed just before the check starts (it takes seconds).
+    wait_for(&ckpt);
     std::thread::sleep(Duration::from_millis(300));
-    let sent = Instant::now();
     signal(&child, "INT");
     let o = finish(child);
-    let answered = sent.elapsed();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{stderr}");
-    // Not "at level 0 of 11", which a check that ran to its end would report.
-    assert!(
-        stderr.contains("interrupted by SIGINT before the run started; nothing was written"),
-        "{stderr} (after {answered:?})"
-    );
-    // The claim's placeholder is gone; nothing else was left.
-    assert!(
-        names(outdir.path()).is_empty(),
-        "{:?}",
-        names(outdir.path())
-    );
+    assert!(stderr.contains("interrupted by SIGINT"), "{stderr}");
+    // What any stopped run leaves: a whole, incomplete archive and a checkpoint to resume.
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.parse::<toml::Table>().is_ok(), "{text}");
+    assert!(text.contains("complete = false"), "{text}");
+    let checkpoint = std::fs::read_to_string(&ckpt).unwrap();
+    assert!(checkpoint.contains("coopnav-checkpoint"), "{checkpoint}");
+    assert_eq!(names(outdir.path()), vec!["a.ckpt", "a.toml"]);
 }
 
 #[test]

@@ -68,9 +68,11 @@ pub fn run(args: RunArgs) -> CliResult {
     };
     let scenario = &plan.scenario;
     let (seed, neighbourhood) = (plan.seed, plan.neighbourhood);
+    // No cancel flag while the run is made: a signal during the check of the richest design
+    // (or the re-evaluation of a resumed archive) waits for it, so that the run can then save
+    // what a stopped run saves (an empty, incomplete archive; a checkpoint to resume from).
     let options = AnnealOptions {
         threads: args.threads.map_or(0, |t| t as usize),
-        cancel: Some(interrupt.cancel_flag().clone()),
         ..AnnealOptions::new(seed, neighbourhood)
     };
     let start = Instant::now();
@@ -79,31 +81,18 @@ pub fn run(args: RunArgs) -> CliResult {
         "scenario `{}`: checking that the richest design meets the requirements",
         scenario.name
     ));
-    let started = match &plan.state {
+    let mut annealer = match &plan.state {
         None => Annealer::new(scenario, options)
-            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name))),
+            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name)))?,
         Some(state) => Annealer::resume(scenario, options, state).map_err(|e| {
             CliError::input(format!(
                 "{}: cannot resume: {e}",
                 args.resume.as_deref().unwrap_or(Path::new("")).display()
             ))
-        }),
+        })?,
     };
-    let mut annealer = match (started, interrupt.received()) {
-        (Ok(a), _) => a,
-        // The signal cancelled the analysis of the start: there is nothing to save.
-        (Err(_), Some(sig)) => {
-            bar.clear();
-            return Err(CliError {
-                message: format!(
-                    "interrupted by {} before the run started; nothing was written",
-                    signal_name(sig)
-                ),
-                code: exit_code(sig),
-            });
-        }
-        (Err(e), None) => return Err(e),
-    };
+    // From here on a signal stops the analyses of the step in progress.
+    annealer.set_cancel(Some(interrupt.cancel_flag().clone()));
     let reference = plan
         .reference_point
         .unwrap_or_else(|| annealer.reference_point());
