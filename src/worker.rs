@@ -481,7 +481,11 @@ impl Worker<'_> {
                     }
                     match store.front_cancellable(&self.cancel) {
                         Some(front) => {
-                            self.show_front(&edited, &front);
+                            self.publish_front(
+                                Arc::new((*edited).clone()),
+                                members_of(&front),
+                                RunState::Starting,
+                            );
                             warm = front.into_iter().map(|s| s.design).collect();
                             warm.extend(designs);
                             scenario = *edited;
@@ -498,26 +502,14 @@ impl Worker<'_> {
         }
     }
 
-    /// The first snapshot of a restart: the front of every stored design under `scenario`.
-    fn show_front(&mut self, scenario: &Scenario, front: &[Solution]) {
-        let mut first = idle_snapshot(Arc::new(scenario.clone()), RunState::Starting);
-        first.hypervolume = hypervolume(
-            &front
-                .iter()
-                .map(|s| s.evaluation.objectives())
-                .collect::<Vec<_>>(),
-            first.reference_point,
-        );
-        first.archive = Arc::new(members_of(front));
-        self.out.publish(first);
-    }
-
-    /// Shows `designs` (an opened archive) evaluated under `scenario`, paused; Resume or a
-    /// Restart continues warm from them, ColdRestart starts afresh.
-    fn explore(mut self, scenario: Scenario, designs: Vec<Design>) {
-        let shared = Arc::new(scenario.clone());
-        let members = front_of(&scenario, &designs);
-        let mut first = idle_snapshot(Arc::clone(&shared), RunState::Paused);
+    /// A snapshot in `state` that shows `members` (a front) and their hypervolume.
+    fn publish_front(
+        &mut self,
+        scenario: Arc<Scenario>,
+        members: Vec<ArchiveMember>,
+        state: RunState,
+    ) {
+        let mut first = idle_snapshot(scenario, state);
         first.hypervolume = hypervolume(
             &members
                 .iter()
@@ -527,6 +519,13 @@ impl Worker<'_> {
         );
         first.archive = Arc::new(members);
         self.out.publish(first);
+    }
+
+    /// Shows `designs` (an opened archive) evaluated under `scenario`, paused; Resume or a
+    /// Restart continues warm from them, ColdRestart starts afresh.
+    fn explore(mut self, scenario: Scenario, designs: Vec<Design>) {
+        let members = front_of(&scenario, &designs);
+        self.publish_front(Arc::new(scenario.clone()), members, RunState::Paused);
         let store = Store::new(&scenario, DEFAULT_STORE_BYTES);
         loop {
             match self.commands.recv() {
