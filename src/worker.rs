@@ -669,8 +669,7 @@ impl Worker<'_> {
 
     /// A command cancelled the start of a run (the front a restart shows, the check of the
     /// requirements or the warm start): Stop and restarts are served at once; a pause shows
-    /// what was shown before as paused, and Resume then starts the same run again (shown as
-    /// starting at once).
+    /// what was shown before as paused, and Resume then starts the same run again.
     fn cancelled_start(&mut self) -> Next {
         let shown = |out: &mut Outbox, state| {
             let mut s = out.last.clone();
@@ -684,17 +683,13 @@ impl Worker<'_> {
                     shown(self.out, RunState::Finished);
                     return Next::Stop;
                 }
-                Ok(Command::Resume) => {
-                    shown(self.out, RunState::Starting);
-                    return Next::Again;
-                }
+                Ok(Command::Resume) => return Next::Again,
                 Ok(Command::Pause) => {
                     shown(self.out, RunState::Paused);
                     return match self.wait_paused() {
-                        None => {
-                            shown(self.out, RunState::Starting);
-                            Next::Again
-                        }
+                        // The run's own first snapshot says Starting, sent after it has
+                        // cleared the flag: a command sent after that one cancels again.
+                        None => Next::Again,
                         Some(Next::Stop) => {
                             shown(self.out, RunState::Finished);
                             Next::Stop
