@@ -35,6 +35,14 @@ fn compare(s: &Scenario, designs: usize, seed: u64) {
             assert_eq!(q, &fast, "design {k}");
         }
         assert_eq!(check.feasible(&d), slow.feasible(), "design {k}");
+        let per_baseline = check.feasible_baselines(&d);
+        for (b, r) in per_baseline.iter().enumerate() {
+            let full = &fast.baselines[b];
+            assert_eq!(r.is_some(), full.feasible(), "design {k} baseline {b}");
+            if let Some(r) = r {
+                assert_eq!(r, full, "design {k} baseline {b}");
+            }
+        }
         // After the check, the full evaluation from its caches is still exact.
         assert_eq!(check.evaluate(&d), fast, "design {k}");
         assert_eq!(ev.evaluate_if_feasible(&d).is_some(), slow.feasible());

@@ -91,8 +91,10 @@ fn the_step_time_does_not_change_anything() {
 #[test]
 fn chains_spend_the_scenario_budget() {
     let mut s = with_chains(common::small_scenario(), 3);
-    // Cost descents would take the place of the first levels (see the next test).
+    // Cost descents and the polish's budget would take the place of the first levels (see
+    // the next test).
     s.optimizer.descents = 0;
+    s.optimizer.polish = false;
     let o = anneal(&s, 2, Neighbourhood::Adaptive, 2, true);
     // 11 levels of 20 candidates, shared 7 + 7 + 6 per level.
     assert_eq!(o.stats.candidates, 11 * 20);
@@ -143,6 +145,8 @@ fn progress_goes_through_the_phases() {
     assert_eq!((p.descents_done, p.descents), (0, 15));
     let mut seen_levels = Vec::new();
     let mut start_up_analyses = 0;
+    // Analyses when the polish began (the step that ends the last level starts it).
+    let (mut polish_steps, mut annealed) = (0, None);
     while a.step().unwrap() {
         let p = a.progress();
         assert!(p.samples_found <= p.samples_wanted);
@@ -153,13 +157,24 @@ fn progress_goes_through_the_phases() {
         if p.phase == Phase::Annealing && seen_levels.last() != Some(&p.level) {
             seen_levels.push(p.level);
         }
+        if p.phase == Phase::Polishing {
+            annealed.get_or_insert(p.evaluations);
+            assert_eq!(p.level, 11, "the polish follows the last level");
+            assert!(p.polish_walks > 0 && p.polish_done <= p.polish_walks);
+            polish_steps += 1;
+        }
     }
-    // The descents take the place of the first levels: one level of 20 candidates per 20
-    // analyses, rounded. Their share is 220 / 12 = 18 analyses; they stop after the round
-    // (one analysis of each of the 15) that reaches it, so they do 18 to 32.
+    assert!(polish_steps > 0, "no polish step");
+    // The polish's budget is 220 / 12 = 18 analyses.
+    let polished = a.progress().evaluations - annealed.unwrap();
+    assert!((1..=18).contains(&polished), "{polished} polish analyses");
+    // The descents and the polish take the place of the first levels: one level of 20
+    // candidates per 20 analyses, rounded. The descents' share is 220 / 12 = 18 analyses; they
+    // stop after the round (one analysis of each of the 15) that reaches it, so they do 18 to
+    // 32; with the polish's 18, 36 to 50.
     let first = seen_levels[0];
     assert!(
-        (1..=2).contains(&first),
+        (2..=3).contains(&first),
         "annealing started at level {first}"
     );
     assert!(
@@ -185,9 +200,11 @@ fn archives_record(chains: usize) -> String {
     ] {
         let mut s = with_chains(s, chains);
         if chains > 1 {
-            // The record predates the cost descents; without them the annealer is unchanged.
-            // One chain keeps the default descents: it never runs any (Algorithm 1 exactly).
+            // The record predates the cost descents and the topology polish; without them the
+            // annealer is unchanged. One chain keeps the defaults: it never runs either
+            // (Algorithm 1 exactly).
             s.optimizer.descents = 0;
+            s.optimizer.polish = false;
         }
         let enc = Encoding::new(&s);
         for nb in [Neighbourhood::Adaptive, Neighbourhood::Paper] {
@@ -270,6 +287,24 @@ fn the_chains_key_is_read_and_checked() {
 }
 
 #[test]
+fn the_polish_key_is_read_and_checked() {
+    assert!(common::small_scenario().optimizer.polish);
+    let with = |v: &str| small_with("polish", v);
+    for (text, on) in [("false", false), ("true", true)] {
+        let s = Scenario::from_toml_str(&with(text), "x.toml").unwrap();
+        assert_eq!(s.optimizer.polish, on);
+    }
+    for bad in ["0", "1", "\"yes\""] {
+        let e = Scenario::from_toml_str(&with(bad), "x.toml").unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("polish") && text.contains("x.toml"),
+            "{bad}: {text}"
+        );
+    }
+}
+
+#[test]
 fn the_descents_key_is_read_and_checked() {
     assert_eq!(common::small_scenario().optimizer.descents, 15);
     let with = |v: &str| small_with("descents", v);
@@ -317,7 +352,7 @@ fn one_step_lower(sc: &coopnav::model::SensorConfig) -> Vec<coopnav::model::Sens
 /// The cost descents of the start-up put a minimal feasible SC into the archive: its richest
 /// completion meets the requirements and that of every one-step lowering does not, by the
 /// plain reference evaluator. The annealing then starts at a later level; without descents
-/// at the first.
+/// (and without the polish, whose budget also replaces levels) at the first.
 #[test]
 fn cost_descents_reach_a_minimal_feasible_sc() {
     let mut s = with_chains(Scenario::paper(), 8);
@@ -349,9 +384,53 @@ fn cost_descents_reach_a_minimal_feasible_sc() {
     assert!(minimal, "no minimal feasible SC in the start-up's archive");
 
     s.optimizer.descents = 0;
+    s.optimizer.polish = false;
     let mut b = Annealer::new(&s, AnnealOptions::new(4, Neighbourhood::Adaptive)).unwrap();
     while b.phase() == Phase::Sampling {
         b.step().unwrap();
     }
     assert_eq!(b.progress().level, 0);
+}
+
+/// The topology polish ends a multi-chain run. A state saved during it resumes to the archive,
+/// chains and counters of the uninterrupted run (the polish is taken again from its start), and
+/// the polish only adds: every member before it is weakly dominated by one after it.
+#[test]
+fn a_run_saved_during_the_polish_resumes_to_the_uninterrupted_one() {
+    let mut s = with_chains(Scenario::paper(), 4);
+    s.optimizer.inner_iterations = 10;
+    let options = |threads| AnnealOptions {
+        threads,
+        ..AnnealOptions::new(2, Neighbourhood::Adaptive)
+    };
+    let whole = anneal_with(&s, options(2));
+    let mut a = Annealer::new(&s, options(1)).unwrap();
+    let (mut before, mut saved, mut polish_steps) = (None, None, 0);
+    while a.step().unwrap() {
+        if a.phase() == Phase::Polishing {
+            before.get_or_insert_with(|| a.archive().points());
+            polish_steps += 1;
+            if polish_steps == 3 {
+                saved = a.checkpoint_state();
+            }
+        }
+    }
+    assert!(polish_steps > 3, "{polish_steps} polish steps");
+    let state = saved.unwrap();
+    assert!(!state.finished);
+    let text = serde_json::to_string(&state).unwrap();
+    let back: coopnav::optimize::checkpoint::AnnealerState = serde_json::from_str(&text).unwrap();
+    let mut resumed = Annealer::resume(&s, options(2), &back).unwrap();
+    assert_eq!(resumed.phase(), Phase::Polishing);
+    resumed.run().unwrap();
+    assert_eq!(common::archive_points(&resumed), whole.archive);
+    assert_eq!(resumed.chains(), &whole.chains[..]);
+    assert_eq!(resumed.stats(), whole.stats);
+    let after = a.archive().points();
+    for p in before.unwrap() {
+        assert!(
+            after.iter().any(|q| (0..3).all(|k| q[k] <= p[k])),
+            "{p:?} lost by the polish"
+        );
+    }
 }

@@ -572,6 +572,10 @@ fn progress_text(p: &Progress, hv: f64, search: &str, threads: usize, elapsed: D
             },
             p.evaluations + p.evaluations_ahead
         ),
+        Phase::Polishing => format!(
+            "topology polish: {}/{} walks  {} evals ({:.0}/s, {} threads)  archive {}  HV {:.6e}",
+            p.polish_done, p.polish_walks, p.evaluations, rate, threads, p.archive, hv
+        ),
         Phase::Annealing | Phase::Finished => format!(
             "{}  {} evals ({:.0}/s, {search}, {} threads)  archive {}  HV {:.6e}",
             if search.starts_with("nsga2") {

@@ -265,6 +265,22 @@ impl Evaluator {
         e.feasible().then_some(e)
     }
 
+    /// Per baseline of `design`, its result when that baseline meets its requirement and
+    /// `None` when it does not: exactly `evaluate(design).baselines[b]` where it is feasible,
+    /// but each baseline's analysis stops at its first failing epoch. Counts one evaluation.
+    pub fn feasible_baselines(&mut self, design: &Design) -> Vec<Option<BaselineEvaluation>> {
+        self.stats.evaluations += 1;
+        design
+            .topologies
+            .iter()
+            .enumerate()
+            .map(|(b, t)| {
+                let (r, _) = self.evaluate_baseline(b, design, t, true);
+                r.feasible().then_some(r)
+            })
+            .collect()
+    }
+
     /// Whether a design is feasible: `self.evaluate(design).feasible()`, with the early exits
     /// of [`Evaluator::evaluate_if_feasible`].
     pub fn feasible(&mut self, design: &Design) -> bool {

@@ -320,6 +320,8 @@ pub struct OptimizerSettings {
     /// coopnav's own key: cost descents of the sensor configuration in the start-up of a
     /// multi-chain annealing run (0: none).
     pub descents: usize,
+    /// coopnav's own key: the topology polish that ends a multi-chain annealing run.
+    pub polish: bool,
 }
 
 /// Default number of cost descents.
@@ -352,6 +354,7 @@ impl Default for OptimizerSettings {
             algorithm: Algorithm::default(),
             population: DEFAULT_POPULATION,
             descents: DEFAULT_DESCENTS,
+            polish: true,
         }
     }
 }
@@ -511,6 +514,7 @@ struct RawOptimizer {
     algorithm: Option<Spanned<String>>,
     population: Option<Spanned<i64>>,
     descents: Option<Spanned<i64>>,
+    polish: Option<bool>,
 }
 
 /// A finite number > 0.
@@ -1273,6 +1277,9 @@ impl RawOptimizer {
         }
         if let Some(n) = &self.descents {
             o.descents = count_at_most(site, "optimizer.descents", n, 0, MAX_DESCENTS)?;
+        }
+        if let Some(p) = self.polish {
+            o.polish = p;
         }
         Ok(o)
     }

@@ -78,6 +78,7 @@ use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::genetic::{Member, Population};
 use super::hypervolume::hypervolume;
+use super::polish::Polish;
 use super::reference::reference_point;
 use super::store::{DEFAULT_STORE_BYTES, Store};
 use crate::eval::{CancelFlag, Evaluation, Evaluator, is_cancelled};
@@ -100,6 +101,10 @@ const REPAIR_AHEAD: usize = 16;
 const DESCENT_AHEAD: usize = 1;
 /// First stream number of the start-up samples of a multi-chain run (chains use 1..=C).
 const SAMPLE_STREAMS: u64 = 1 << 32;
+/// The stream of the topology polish (its host orders and walk orders).
+const POLISH_STREAM: u64 = 3 << 32;
+/// The topology polish may do this share of the schedule's candidates (1 / POLISH_SHARE).
+const POLISH_SHARE: u64 = 12;
 
 /// Why a run cannot start or go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -120,6 +125,9 @@ pub enum AnnealError {
         child: usize,
         message: String,
     },
+    /// An analysis of the topology polish panicked; the run is over.
+    #[error("walk {} of the topology polish panicked: {message}", .walk + 1)]
+    PolishPanicked { walk: usize, message: String },
     /// The cancel flag ([`AnnealOptions::cancel`]) was set: the step in progress was
     /// abandoned and the run is as it was before it; it goes on once the flag is cleared.
     #[error("cancelled")]
@@ -178,6 +186,8 @@ pub enum Phase {
     Sampling,
     /// The temperature schedule.
     Annealing,
+    /// The topology polish after the last level (multi-chain annealing runs).
+    Polishing,
     /// The schedule has ended (or a chain failed).
     Finished,
 }
@@ -206,6 +216,9 @@ pub struct Progress {
     pub evaluations_ahead: u64,
     /// Archive members.
     pub archive: usize,
+    /// Topology polish: walks finished, of `polish_walks` (0 until it starts).
+    pub polish_done: usize,
+    pub polish_walks: usize,
 }
 
 /// The energy direction of chain `c` of `count`: chain 0 weighs the three normalised
@@ -354,6 +367,11 @@ pub struct Annealer {
     genetic: Option<Genetic>,
     /// Analyses done by the start-up's cost descents.
     descent_analyses: u64,
+    /// Analyses the topology polish may do (0: the run has none).
+    polish_budget: u64,
+    /// The polish under way, and the run's state at its start (what a checkpoint holds while
+    /// it runs: a resumed run polishes again from there).
+    polish: Option<(Polish, AnnealerState)>,
     /// [`AnnealOptions::step_time`].
     step_time: Duration,
     /// [`AnnealOptions::cancel`].
@@ -841,6 +859,12 @@ impl Annealer {
                 batch: threads,
             }),
             descent_analyses: 0,
+            polish_budget: if genetic || chain_count == 1 || !settings.polish {
+                0
+            } else {
+                budget / POLISH_SHARE
+            },
+            polish: None,
             step_time: options.step_time,
             cancel,
         };
@@ -911,6 +935,10 @@ impl Annealer {
             }
             Phase::Annealing => {
                 self.anneal_step()?;
+                Ok(true)
+            }
+            Phase::Polishing => {
+                self.polish_step()?;
                 Ok(true)
             }
         }
@@ -1041,11 +1069,13 @@ impl Annealer {
         for (g, e) in samples.iter().cloned().chain(descended) {
             self.offer(g, e);
         }
-        // The descents' analyses take the place of the first (hottest) levels.
+        // The descents' analyses and the polish's budget take the place of the first
+        // (hottest) levels.
         let inner = self.scenario.optimizer.inner_iterations.max(1) as u64;
-        let skipped = usize::try_from((self.descent_analyses + inner / 2) / inner)
-            .unwrap_or(usize::MAX)
-            .min(self.total_levels.saturating_sub(1));
+        let skipped =
+            usize::try_from((self.descent_analyses + self.polish_budget + inner / 2) / inner)
+                .unwrap_or(usize::MAX)
+                .min(self.total_levels.saturating_sub(1));
         for _ in 0..skipped {
             self.level += 1;
             self.temperature *= self.scenario.optimizer.cooling;
@@ -1402,10 +1432,86 @@ impl Annealer {
         self.level += 1;
         self.temperature *= self.scenario.optimizer.cooling;
         if self.level >= self.total_levels {
-            self.phase = Phase::Finished;
+            self.begin_polish();
             return;
         }
         self.restart_chains();
+    }
+
+    /// After the last level: starts the topology polish of the archive, or ends the run when
+    /// it has none.
+    fn begin_polish(&mut self) {
+        if self.polish_budget == 0 || self.archive.is_empty() {
+            self.phase = Phase::Finished;
+            return;
+        }
+        let state = self.state(false);
+        let members: Vec<(&Design, &Evaluation)> = self
+            .archive
+            .members()
+            .iter()
+            .map(|m| (&m.item.design, &m.item.evaluation))
+            .collect();
+        let polish = Polish::new(
+            &self.scenario,
+            &members,
+            self.polish_budget,
+            self.chain_count,
+            &mut stream(self.seed, POLISH_STREAM),
+        );
+        self.polish = Some((polish, state));
+        self.phase = Phase::Polishing;
+    }
+
+    /// One step of the topology polish: the next analysis of every walk under way (as many
+    /// as the budget has left), in parallel on copies; committed in walk order. When nothing
+    /// is left, the combined designs are offered to the archive and the run ends.
+    fn polish_step(&mut self) -> Result<(), AnnealError> {
+        let Some((polish, _)) = &self.polish else {
+            self.phase = Phase::Finished;
+            return Ok(());
+        };
+        if !polish.finished() {
+            let mut walks = polish.next_walks();
+            let (scenario, weights) = (&self.scenario, &self.weights);
+            let on = OnThread(&self.per_thread);
+            let steps = match par_guarded(&self.pool, &mut walks, |_, w| {
+                w.step(scenario, weights, |d| on.with(|e| e.feasible_baselines(d)))
+            }) {
+                Ok(steps) => steps,
+                Err(ItemFailure::Cancelled) => return Err(AnnealError::Cancelled),
+                Err(ItemFailure::Panicked(walk, message)) => {
+                    self.phase = Phase::Finished;
+                    return Err(AnnealError::PolishPanicked { walk, message });
+                }
+            };
+            for step in &steps {
+                if step.analysed {
+                    self.stats.evaluations += 1;
+                }
+                // The store keeps the feasible designs analysed, as in the rest of the run.
+                if let Some((design, e)) = &step.feasible {
+                    self.store.record(&self.encoding.encode(design), e);
+                }
+            }
+            if let Some((polish, _)) = &mut self.polish {
+                polish.commit(walks, steps, self.chain_count);
+                if !polish.finished() {
+                    return Ok(());
+                }
+            }
+        }
+        if let Some((polish, _)) = self.polish.take() {
+            for (design, e) in polish.designs(&self.scenario, &self.weights) {
+                let canonical = self.encoding.encode(&design);
+                self.store.record(&canonical, &e);
+                if self.offer(canonical, e) {
+                    self.stats.insertions += 1;
+                }
+            }
+        }
+        self.phase = Phase::Finished;
+        Ok(())
     }
 
     /// Every chain restarts from an archive member, in chain order, each with its own stream.
@@ -1478,6 +1584,8 @@ impl Annealer {
                 .map(|(_, done)| done.len() as u64)
                 .sum(),
             archive: self.archive.len(),
+            polish_done: self.polish.as_ref().map_or(0, |(p, _)| p.walks().0),
+            polish_walks: self.polish.as_ref().map_or(0, |(p, _)| p.walks().1),
         }
     }
 
@@ -1577,15 +1685,22 @@ impl Annealer {
 
 /// Checkpoints (see [`super::checkpoint`]).
 impl Annealer {
-    /// The state a checkpoint needs; `None` during start-up (a resumed run redoes it).
+    /// The state a checkpoint needs; `None` during start-up (a resumed run redoes it). During
+    /// the topology polish, the state at its start (a resumed run polishes again).
     pub fn checkpoint_state(&self) -> Option<AnnealerState> {
-        if self.phase == Phase::Sampling {
-            return None;
+        match (&self.phase, &self.polish) {
+            (Phase::Sampling, _) => None,
+            (Phase::Polishing, Some((_, state))) => Some(state.clone()),
+            _ => Some(self.state(self.phase == Phase::Finished)),
         }
-        Some(AnnealerState {
+    }
+
+    /// The run's state as a checkpoint holds it.
+    fn state(&self, finished: bool) -> AnnealerState {
+        AnnealerState {
             level: self.level,
             round: self.round,
-            finished: self.phase == Phase::Finished,
+            finished,
             temperature: self.temperature,
             energy_weights: self.energy_weights,
             stats: self.stats,
@@ -1597,7 +1712,7 @@ impl Annealer {
                 .map(|m| m.item.genome.clone())
                 .collect(),
             population: self.population().cloned(),
-        })
+        }
     }
 
     /// Continues a run of `scenario` and `options` from a checkpoint's `state`: the archive
@@ -1678,6 +1793,10 @@ impl Annealer {
         } else {
             Phase::Annealing
         };
+        if a.phase == Phase::Annealing && a.genetic.is_none() && a.level >= a.total_levels {
+            // Saved during the polish: the annealing had ended.
+            a.begin_polish();
+        }
         Ok(a)
     }
 }

@@ -7,6 +7,7 @@
 //! - [`annealer`]: Algorithm 1 with one or several chains; [`chain`]: one chain as a value;
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
 //! - [`descent`]: cost descents of the sensor configuration (multi-chain start-up);
+//! - [`polish`]: the topology polish that ends a multi-chain annealing run;
 //! - [`checkpoint`]: a run's resumable state as data;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
@@ -20,6 +21,7 @@ pub mod evaluation;
 pub mod genetic;
 pub mod hypervolume;
 pub mod neighbourhood;
+pub mod polish;
 pub mod reference;
 pub mod store;
 
