@@ -51,6 +51,8 @@ pub struct Snapshot {
     /// Temperature level reached, of `total_steps`.
     pub step: usize,
     pub total_steps: usize,
+    /// During the topology polish that ends an annealing run: (analyses done, at most).
+    pub polish: Option<(u64, u64)>,
     /// Candidates evaluated so far in this run.
     pub evaluated: u64,
     /// Accepted moves / candidates, over the run.
@@ -215,6 +217,7 @@ fn idle_snapshot(scenario: Arc<Scenario>, state: RunState) -> Snapshot {
         temperature: 0.0,
         step: 0,
         total_steps: 0,
+        polish: None,
         evaluated: 0,
         acceptance_rate: 0.0,
         feasible_rate: 0.0,
@@ -440,6 +443,10 @@ impl RunView {
             temperature: a.temperature(),
             step: a.level(),
             total_steps: a.total_levels(),
+            polish: (a.phase() == Phase::Polishing).then(|| {
+                let p = a.progress();
+                (p.polish_analyses, p.polish_budget)
+            }),
             evaluated: stats.evaluations,
             acceptance_rate: stats.acceptance_rate(),
             feasible_rate: stats.feasible_rate(),

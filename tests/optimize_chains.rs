@@ -160,7 +160,8 @@ fn progress_goes_through_the_phases() {
         if p.phase == Phase::Polishing {
             annealed.get_or_insert(p.evaluations);
             assert_eq!(p.level, 11, "the polish follows the last level");
-            assert!(p.polish_walks > 0 && p.polish_done <= p.polish_walks);
+            assert_eq!(p.polish_budget, 18);
+            assert!(p.polish_analyses <= p.polish_budget);
             polish_steps += 1;
         }
     }

@@ -573,8 +573,8 @@ fn progress_text(p: &Progress, hv: f64, search: &str, threads: usize, elapsed: D
             p.evaluations + p.evaluations_ahead
         ),
         Phase::Polishing => format!(
-            "topology polish: {}/{} walks  {} evals ({:.0}/s, {} threads)  archive {}  HV {:.6e}",
-            p.polish_done, p.polish_walks, p.evaluations, rate, threads, p.archive, hv
+            "topology polish {}/{}  {} evals ({:.0}/s, {} threads)  archive {}  HV {:.6e}",
+            p.polish_analyses, p.polish_budget, p.evaluations, rate, threads, p.archive, hv
         ),
         Phase::Annealing | Phase::Finished => format!(
             "{}  {} evals ({:.0}/s, {search}, {} threads)  archive {}  HV {:.6e}",

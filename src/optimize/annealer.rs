@@ -216,9 +216,9 @@ pub struct Progress {
     pub evaluations_ahead: u64,
     /// Archive members.
     pub archive: usize,
-    /// Topology polish: walks finished, of `polish_walks` (0 until it starts).
-    pub polish_done: usize,
-    pub polish_walks: usize,
+    /// Topology polish: analyses done, of at most `polish_budget` (0 until it starts).
+    pub polish_analyses: u64,
+    pub polish_budget: u64,
 }
 
 /// The energy direction of chain `c` of `count`: chain 0 weighs the three normalised
@@ -1584,8 +1584,8 @@ impl Annealer {
                 .map(|(_, done)| done.len() as u64)
                 .sum(),
             archive: self.archive.len(),
-            polish_done: self.polish.as_ref().map_or(0, |(p, _)| p.walks().0),
-            polish_walks: self.polish.as_ref().map_or(0, |(p, _)| p.walks().1),
+            polish_analyses: self.polish.as_ref().map_or(0, |(p, _)| p.progress().0),
+            polish_budget: self.polish.as_ref().map_or(0, |(p, _)| p.progress().1),
         }
     }
 

@@ -243,8 +243,6 @@ pub struct Polish {
     active: Vec<Walk>,
     budget: u64,
     spent: u64,
-    walks_total: usize,
-    walks_done: usize,
 }
 
 impl Polish {
@@ -338,7 +336,6 @@ impl Polish {
                 }
             }
         }
-        let walks_total = queue.len();
         let mut p = Self {
             scs,
             fronts,
@@ -346,8 +343,6 @@ impl Polish {
             active: Vec::new(),
             budget,
             spent: 0,
-            walks_total,
-            walks_done: 0,
         };
         p.refill(window.max(1));
         p
@@ -355,9 +350,7 @@ impl Polish {
 
     /// Replaces the finished walks by the next ones, keeping start order.
     fn refill(&mut self, window: usize) {
-        let before = self.active.len();
         self.active.retain(|w| !w.finished());
-        self.walks_done += before - self.active.len();
         while self.active.len() < window {
             match self.queue.pop_front() {
                 Some(w) => self.active.push(w),
@@ -393,9 +386,9 @@ impl Polish {
         self.refill(window.max(1));
     }
 
-    /// (walks finished, walks planned).
-    pub fn walks(&self) -> (usize, usize) {
-        (self.walks_done, self.walks_total)
+    /// (analyses done, budget).
+    pub fn progress(&self) -> (u64, u64) {
+        (self.spent, self.budget)
     }
 
     /// The designs the polish offers to the archive: per SC, the combinations of the

@@ -113,6 +113,7 @@ pub fn snapshot() -> Snapshot {
         temperature: 123.4,
         step: 42,
         total_steps: 148,
+        polish: None,
         evaluated: 4200,
         acceptance_rate: 0.31,
         feasible_rate: 0.12,

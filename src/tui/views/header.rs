@@ -78,19 +78,18 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
     ];
     if let Some(s) = &app.snapshot {
         spans.push(Span::raw(format!(" {} ", clock(s.elapsed))));
-        let unit = match s.scenario.optimizer.algorithm {
-            Algorithm::Annealing => "level ",
-            Algorithm::Nsga2 => "gen ",
+        // During the polish the bar shows its walks; the levels are all done.
+        let (unit, step, total) = match (s.polish, s.scenario.optimizer.algorithm) {
+            (Some((done, budget)), _) => ("polish ", done, budget),
+            (None, Algorithm::Annealing) => ("level ", s.step as u64, s.total_steps as u64),
+            (None, Algorithm::Nsga2) => ("gen ", s.step as u64, s.total_steps as u64),
         };
         spans.push(Span::styled(unit, muted()));
-        spans.push(Span::raw(format!("{}/{} ", s.step, s.total_steps)));
-        let bar = 10;
-        let full = (s.step * bar)
-            .checked_div(s.total_steps)
-            .unwrap_or(0)
-            .min(bar);
+        spans.push(Span::raw(format!("{step}/{total} ")));
+        let bar = 10u64;
+        let full = (step * bar).checked_div(total).unwrap_or(0).min(bar) as usize;
         spans.push(Span::styled("█".repeat(full), accent()));
-        spans.push(Span::styled("░".repeat(bar - full), muted()));
+        spans.push(Span::styled("░".repeat(bar as usize - full), muted()));
         if let Some(left) = time_left(s.elapsed, s.step, s.total_steps)
             && s.step < s.total_steps
         {

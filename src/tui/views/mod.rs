@@ -463,6 +463,23 @@ mod tests {
     }
 
     #[test]
+    fn the_header_shows_the_polish_after_the_levels() {
+        let mut a = app();
+        a.update(crate::tui::app::Event::Snapshot(Box::new(snapshot())));
+        let text = screen(&a, 80, 24);
+        assert!(text.contains("level 42/148"), "{text}");
+        let mut s = snapshot();
+        s.step = 148;
+        s.polish = Some((300, 1241));
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        let text = screen(&a, 80, 24);
+        assert!(
+            text.contains("polish 300/1241 ██░░░░░░░░") && !text.contains("level 148/148"),
+            "{text}"
+        );
+    }
+
+    #[test]
     fn five_uavs_render_at_both_sizes() {
         use crate::eval::{BaselineEvaluation, Evaluation, baseline_structure};
         use crate::model::Design;
