@@ -28,6 +28,10 @@ use std::collections::VecDeque;
 
 /// Host assignments tried per SC at most (all of them when there are fewer: 27 at N = 3).
 pub const HOSTS_PER_SC: usize = 32;
+/// Untried bits a walk's choice weighs at most: the first ones in the walk's order (all of
+/// them up to N = 4). The choice counts the costs of every bit it weighs and is not
+/// cancellable; weighing all 10,620 bits of a 60-UAV walk took 4–7 s, these take about 0.03 s.
+pub const CHOICE_WINDOW: usize = 64;
 
 /// One MT bit: (layer, i, j), 0-based.
 type Bit = (usize, usize, usize);
@@ -118,9 +122,10 @@ impl Walk {
         }
     }
 
-    /// The next bit to try (index into `untried`) and the blocks without it: the bit whose
-    /// removal saves the most weighted communication over the live baselines, then the most
-    /// computation; the first in the walk's order among equals. Also whether the removal
+    /// The next bit to try (index into `untried`) and the blocks without it: among the first
+    /// [`CHOICE_WINDOW`] untried bits, the one whose removal saves the most weighted
+    /// communication over the live baselines, then the most computation; the first in the
+    /// walk's order among equals. Also whether the removal
     /// changes any fusion (computation unchanged in every live baseline means the same
     /// measurements are fused by the same filters, so the analysis would be the same).
     fn choose(&self, scenario: &Scenario, weights: &[f64]) -> (usize, Vec<Topology>, bool) {
@@ -130,7 +135,7 @@ impl Walk {
         };
         let now: Vec<(u64, u64)> = self.current.iter().map(costs).collect();
         let mut best: Option<(f64, f64, usize, Vec<Topology>, bool)> = None;
-        for (k, &(layer, i, j)) in self.untried.iter().enumerate() {
+        for (k, &(layer, i, j)) in self.untried.iter().enumerate().take(CHOICE_WINDOW) {
             let mut cand = self.current.clone();
             let (mut comm, mut comp, mut changes) = (0.0, 0.0, false);
             for (b, t) in cand.iter_mut().enumerate() {
