@@ -13,9 +13,10 @@
 //!   measurement whose removal fails a requirement fails it after any further removal.
 //!
 //! A *thinning walk* takes one SC and one host assignment (the same in every baseline), starts
-//! from every MT bit the hardware allows and tries each bit once, the one that saves the most
-//! communication first (then computation; ties in the walk's random order). A bit whose removal
-//! keeps a baseline feasible is removed from that baseline. Every analysis is a step of its
+//! from every MT bit the hardware allows and tries each bit once: of the next
+//! [`CHOICE_WINDOW`] bits in the walk's random order, the one that saves the most communication
+//! first (then computation; ties in that order). A bit whose removal keeps a baseline feasible
+//! is removed from that baseline. Every analysis is a step of its
 //! own, so the annealer runs a window of walks in parallel and in a fixed order.
 
 use crate::eval::{BaselineEvaluation, Evaluation, baseline_structure};
