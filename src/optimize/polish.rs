@@ -479,6 +479,12 @@ mod tests {
                 let step = walk.step(&s, &w, |d| ev.feasible_baselines(d));
                 found.extend(step.found);
             }
+            if host == [0, 0, 0] {
+                // This SC's richest completion (centralized) meets both requirements, so the
+                // walk thins both baselines and removes something.
+                assert_eq!(walk.live, vec![true, true]);
+                assert!(found.len() > 2, "{} blocks", found.len());
+            }
             let mut check = Evaluator::new(&s);
             for (b, block) in &found {
                 let mut d = Design {
