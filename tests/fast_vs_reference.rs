@@ -2,7 +2,8 @@
 //! scenario (many with unobservable states, whose covariances reach 1e5 m^2) and of N = 12 and
 //! 20. Both use the Joseph form for the interaction update; they then agree to ~1e-12, far
 //! inside the bound here. The early-exit feasibility check and the cheap objectives must give
-//! exactly what the full evaluation gives.
+//! exactly what the full evaluation gives, and the portable analysis exactly what the AVX2
+//! one gives.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)] // tests panic on a broken invariant; index loops mirror the maths
 
 mod common;
@@ -17,6 +18,13 @@ fn compare(s: &Scenario, designs: usize, seed: u64) {
     // A second evaluator that only ever runs the early-exit check, so its caches hold what
     // the check alone computed.
     let mut check = Evaluator::new(s);
+    // The portable code, against the AVX2 build of the same analysis where the CPU has it:
+    // the same numbers bit for bit (compared by their `Debug` text, so NaN matches NaN).
+    let mut portable = Evaluator::new(s);
+    portable.set_avx2(false);
+    assert!(!portable.uses_avx2());
+    #[cfg(target_arch = "x86_64")]
+    assert_eq!(ev.uses_avx2(), std::arch::is_x86_feature_detected!("avx2"));
     let mut feasible = 0;
     for k in 0..designs {
         let d = match k % 4 {
@@ -26,6 +34,11 @@ fn compare(s: &Scenario, designs: usize, seed: u64) {
         let fast = ev.evaluate(&d);
         let slow = evaluate_reference(s, &d);
         same(&fast, &slow, k, &d);
+        assert_eq!(
+            format!("{:?}", portable.evaluate(&d)),
+            format!("{fast:?}"),
+            "design {k}: the portable and the AVX2 analyses differ"
+        );
         feasible += usize::from(slow.feasible());
         assert_eq!(fast.feasible(), slow.feasible(), "design {k}");
         assert_eq!(ev.objectives(&d), slow.objectives(), "design {k}");

@@ -43,6 +43,7 @@ pub fn run(args: BenchArgs) -> CliResult {
         ));
     }
     let mut evaluator = Evaluator::new(&scenario);
+    evaluator.set_avx2(!args.portable);
     let encoding = Encoding::new(&scenario);
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let start = Instant::now();
@@ -92,6 +93,12 @@ pub fn run(args: BenchArgs) -> CliResult {
             stats.baseline_hits, stats.baseline_misses, stats.local_hits, stats.local_misses
         );
     }
+    let code = if evaluator.uses_avx2() {
+        "AVX2"
+    } else {
+        "portable"
+    };
+    let _ = writeln!(out, "analysis code: {code}");
     let _ = writeln!(out, "evaluations/s: {:.0}", count as f64 / elapsed);
     output::print(&out)
 }

@@ -285,6 +285,10 @@ pub struct BenchArgs {
     /// Time the early-exit feasibility check instead of the full evaluation.
     #[arg(long)]
     pub feasibility: bool,
+    /// Keep the analyses on the portable code, without the AVX2 instructions used when the
+    /// CPU has them (the same numbers; to measure what the vector instructions give).
+    #[arg(long)]
+    pub portable: bool,
 }
 
 /// Arguments of `coopnav plot`.

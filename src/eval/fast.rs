@@ -94,6 +94,8 @@ pub struct Evaluator {
     stats: EvaluatorStats,
     /// When set, an analysis in progress stops at its next epoch ([`CancelFlag`]).
     cancel: Option<CancelFlag>,
+    /// The analyses may use AVX2 (the CPU has it, and it was not switched off).
+    avx2: bool,
 }
 
 /// The memos of [`Evaluator`], shared by the evaluators made with
@@ -115,6 +117,18 @@ impl Caches {
             baseline: Mutex::new(BoundedCache::new(BASELINE_CACHE_BYTES)),
             interaction: Mutex::new(BoundedCache::new(INTERACTION_CACHE_BYTES)),
         }
+    }
+}
+
+/// Whether the CPU running this has AVX2.
+fn avx2_present() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -144,6 +158,7 @@ impl Evaluator {
             caches: Arc::new(Caches::new()),
             stats: EvaluatorStats::default(),
             cancel: None,
+            avx2: avx2_present(),
         }
     }
 
@@ -174,7 +189,19 @@ impl Evaluator {
             caches: Arc::clone(&self.caches),
             stats: EvaluatorStats::default(),
             cancel: self.cancel.clone(),
+            avx2: self.avx2,
         }
+    }
+
+    /// Lets the analyses use AVX2 when the CPU has it (the default), or keeps them on the
+    /// portable code. The numbers are the same bit for bit either way; only the speed differs.
+    pub fn set_avx2(&mut self, allowed: bool) {
+        self.avx2 = allowed && avx2_present();
+    }
+
+    /// Whether the analyses use AVX2.
+    pub fn uses_avx2(&self) -> bool {
+        self.avx2
     }
 
     /// The scenario this evaluator is bound to.
@@ -342,8 +369,42 @@ impl Evaluator {
 
     /// The covariance analysis of one baseline. With `stop_early` it returns as soon as a
     /// ratio fails (the result, incomplete, is then infeasible); the flag says whether the
-    /// result is complete.
+    /// result is complete. Runs [`Evaluator::analyse_portable`] compiled for AVX2 when the
+    /// evaluator may use it.
     fn analyse(
+        &mut self,
+        b: usize,
+        st: &BaselineStructure,
+        stop_early: bool,
+    ) -> (BaselineEvaluation, bool) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is only true when the CPU running this has AVX2
+            // (`is_x86_feature_detected!` in `Evaluator::new` and `set_avx2`).
+            return unsafe { self.analyse_avx2(b, st, stop_early) };
+        }
+        self.analyse_portable(b, st, stop_early)
+    }
+
+    /// [`Evaluator::analyse_portable`] with the vector instructions of AVX2 allowed. The same
+    /// operations in the same order, only wider: no fused multiply-add (Rust never contracts
+    /// `a * b + c`) and no reassociation, so every number is the same bit for bit
+    /// (`tests/fast_vs_reference.rs` compares the two on every shipped scenario).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn analyse_avx2(
+        &mut self,
+        b: usize,
+        st: &BaselineStructure,
+        stop_early: bool,
+    ) -> (BaselineEvaluation, bool) {
+        self.analyse_portable(b, st, stop_early)
+    }
+
+    /// The analysis of [`Evaluator::analyse`] for any CPU; inlined into
+    /// [`Evaluator::analyse_avx2`] so that its loops are compiled for AVX2 there.
+    #[inline(always)]
+    fn analyse_portable(
         &mut self,
         b: usize,
         st: &BaselineStructure,
@@ -510,9 +571,9 @@ impl Evaluator {
         }
     }
 
-    /// The local recursion of filter `fi`, from the cache when it was run before.
     /// The local recursion of filter `fi` (its cache key `key`), from the cache when it was run
     /// before.
+    #[inline(always)]
     fn local_run(
         &mut self,
         st: &BaselineStructure,
@@ -538,6 +599,7 @@ impl Evaluator {
     /// Runs filter `fi`'s local recursion. With `keep_window` every posterior of the window is
     /// kept (an interaction update needs them); otherwise only the window maxima of every
     /// baseline are (the filter has no interaction and no other filter uses its estimates).
+    #[inline(always)]
     fn run_local(&self, st: &BaselineStructure, fi: usize, keep_window: bool) -> LocalRun {
         let f = &st.filters[fi];
         let order = f.members();
@@ -654,6 +716,7 @@ impl Evaluator {
     }
 
     /// The interaction measurements of filter `fi` at epoch `k`, as sparse rows.
+    #[inline(always)]
     fn interaction_plan(
         &self,
         st: &BaselineStructure,
@@ -724,6 +787,7 @@ const SUM_START: f64 = -0.0;
 
 /// `acc[j] = sum_q coefficient(q) * rows[q * dim + j]`, each sum taken over `q = 0..m` in
 /// order (the same bits as `(0..m).map(..).sum()` per entry), a row at a time.
+#[inline(always)]
 fn products_along_row(
     rows: &[f64],
     dim: usize,
@@ -752,6 +816,7 @@ impl InteractionPlan {
     ///
     /// The products run along rows (vectorisable) but add every sum's terms in the order of
     /// the plain formula, so the results are the same bits as a loop over single entries.
+    #[inline(always)]
     fn update(&self, runs: &[Arc<LocalRun>], offset: usize, w: &mut Scratch) {
         let dim = self.dim;
         let pl = runs[self.fi].at(offset);
@@ -890,6 +955,7 @@ impl InteractionPlan {
 
 /// X = S^+ B for a symmetric m x m S (row-major) and B given as m rows of length `width`, with
 /// the pseudo-inverse of [`crate::eval::pseudo_inverse`].
+#[inline(always)]
 fn pseudo_solve(s: &[f64], m: usize, b: &[f64], width: usize, x: &mut Vec<f64>) {
     let inv = crate::eval::pseudo_inverse(&nalgebra::DMatrix::from_row_slice(m, m, s));
     x.clear();
@@ -910,6 +976,7 @@ fn pseudo_solve(s: &[f64], m: usize, b: &[f64], width: usize, x: &mut Vec<f64>) 
 }
 
 /// Replaces a square matrix by the mean of it and its transpose.
+#[inline(always)]
 fn symmetrize(p: &mut [f64], dim: usize) {
     for i in 0..dim {
         for j in i + 1..dim {
@@ -923,6 +990,7 @@ fn symmetrize(p: &mut [f64], dim: usize) {
 /// The Cholesky factor L (row-major, lower) of a symmetric positive definite S (m x m,
 /// row-major). Returns the squared spread of its pivots (max L_ii / min L_ii)^2, a cheap lower
 /// estimate of S's condition number, or `None` when S is not positive definite.
+#[inline(always)]
 fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
     l.clear();
     l.resize(m * m, 0.0);
@@ -949,6 +1017,7 @@ fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
 }
 
 /// X <- L^-1 X for the Cholesky factor L (m x m) and X given as m rows of length `width`.
+#[inline(always)]
 fn forward_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
     for i in 0..m {
         for k in 0..i {
@@ -971,6 +1040,7 @@ fn forward_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
 }
 
 /// X <- L^-T X (see [`forward_substitute`]).
+#[inline(always)]
 fn back_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
     for i in (0..m).rev() {
         for k in i + 1..m {
@@ -1021,6 +1091,7 @@ impl WindowMax {
     }
 
     /// Adds the block of member `slot` of a dim x dim covariance.
+    #[inline(always)]
     fn add(&mut self, p: &[f64], dim: usize, slot: usize) {
         let base = 6 * slot;
         for d in 0..6 {
@@ -1105,6 +1176,7 @@ fn local_entries(
 /// 3-state axis block: every 3x3 block B_IJ (I <= J) becomes F B_IJ F^T (+ Q when I = J).
 /// Off the diagonal, T = F B runs along the block row's three rows (contiguous) and then
 /// T F^T along each row; every entry sees the same operations as in a block-by-block product.
+#[inline(always)]
 fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 3]) {
     let (a, b, c) = (f[0][1], f[0][2], f[1][2]);
     for bi in 0..dim / 3 {
@@ -1154,6 +1226,7 @@ fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 
 
 /// Fuses one scalar measurement row h (sparse) with noise `var`: P <- P - P h h^T P / s,
 /// reading and writing only the upper triangle of the symmetric P (see [`mirror_upper`]).
+#[inline(always)]
 fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, ph: &mut [f64]) {
     if h.is_empty() {
         return;
@@ -1198,6 +1271,7 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
 /// spread approaches 1 / epsilon. Here the rounding errors of `B = P - P h k^T` along h are
 /// removed again by the second factor (first-order insensitivity), and `var k k^T` carries the
 /// posterior along h.
+#[inline(always)]
 fn joseph_scalar_upper(
     p: &mut [f64],
     dim: usize,
@@ -1235,12 +1309,14 @@ fn joseph_scalar_upper(
 type Row = (Vec<(usize, f64)>, f64);
 
 /// The largest diagonal entry of P (NaN when one is NaN).
+#[inline(always)]
 fn max_diagonal(p: &[f64], dim: usize) -> f64 {
     (0..dim).fold(0.0f64, |m, i| worst(m, p[i * dim + i]))
 }
 
 /// The largest h^T P h / var over `rows` (P symmetric, read from its upper triangle): how many
 /// times the prior along a measured direction exceeds the measurement's variance.
+#[inline(always)]
 fn prior_spread(p: &[f64], dim: usize, rows: &[Row]) -> f64 {
     rows.iter().fold(0.0f64, |m, (h, var)| {
         let mut x = 0.0;
@@ -1263,6 +1339,7 @@ fn prior_spread(p: &[f64], dim: usize, rows: &[Row]) -> f64 {
 /// compressed only when their information scales |h|^2 / var lie within
 /// [`COMPRESS_SCALE_SPREAD`] of each other; otherwise they are kept and fused one by one
 /// (a UWB variance of 1e-15 beside a GNSS one of 1 m^2 would lose the GNSS information).
+#[inline(always)]
 fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
     let npos = 2 * members;
     if rows.len() <= npos {
@@ -1308,6 +1385,7 @@ fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
 }
 
 /// Copies the upper triangle of P onto the lower one.
+#[inline(always)]
 fn mirror_upper(p: &mut [f64], dim: usize) {
     for r in 1..dim {
         for c in 0..r {
@@ -1316,6 +1394,7 @@ fn mirror_upper(p: &mut [f64], dim: usize) {
     }
 }
 
+#[inline(always)]
 fn at_fixed_point(p: &[f64], previous: &[f64]) -> bool {
     if p.iter().any(|x| !x.is_finite()) {
         return false;
