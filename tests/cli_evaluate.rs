@@ -267,6 +267,47 @@ fn bench_prints_evaluations_per_second_last() {
     assert!(rate > 0.0);
 }
 
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The line before the rate names the analysis code: `portable` when asked for, and on this
+/// CPU otherwise what it has.
+#[test]
+fn bench_names_the_analysis_code() {
+    for (flags, expected) in [
+        (&["--portable"][..], "portable"),
+        (&[][..], if has_avx2() { "AVX2" } else { "portable" }),
+    ] {
+        let mut args = vec![
+            "bench",
+            "--scenario",
+            PAPER,
+            "--designs",
+            "tests/data/paper-fc.toml",
+            "--seconds",
+            "0.1",
+        ];
+        args.extend_from_slice(flags);
+        let o = coopnav(&args);
+        assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
+        let out = String::from_utf8_lossy(&o.stdout);
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(
+            lines[lines.len() - 2],
+            format!("analysis code: {expected}"),
+            "{flags:?}: {out}"
+        );
+    }
+}
+
 #[test]
 fn bench_walks_and_checks_feasibility() {
     for flags in [

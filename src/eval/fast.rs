@@ -402,7 +402,9 @@ impl Evaluator {
     }
 
     /// The analysis of [`Evaluator::analyse`] for any CPU; inlined into
-    /// [`Evaluator::analyse_avx2`] so that its loops are compiled for AVX2 there.
+    /// [`Evaluator::analyse_avx2`] so that its loops are compiled for AVX2 there. The functions
+    /// it calls are `#[inline(always)]` for the same reason: a call that is not inlined runs
+    /// the portable code (a first build without them put one AVX2 instruction in `local_run`).
     #[inline(always)]
     fn analyse_portable(
         &mut self,
