@@ -350,14 +350,16 @@ fn one_step_lower(sc: &coopnav::model::SensorConfig) -> Vec<coopnav::model::Sens
     out
 }
 
-/// The cost descents of the start-up put a minimal feasible SC into the archive: its richest
-/// completion meets the requirements and that of every one-step lowering does not, by the
-/// plain reference evaluator. The annealing then starts at a later level; without descents
-/// (and without the polish, whose budget also replaces levels) at the first.
+/// The cost descents of the start-up reach a minimal feasible SC and offer it to the archive:
+/// its richest completion meets the requirements and that of every one-step lowering does not,
+/// by the plain reference evaluator, and the start-up's archive holds it or a member at least
+/// as good in every objective (a repaired sample can dominate it). The annealing then starts
+/// at a later level; without descents (and without the polish, whose budget also replaces
+/// levels) at the first.
 #[test]
 fn cost_descents_reach_a_minimal_feasible_sc() {
     let mut s = with_chains(Scenario::paper(), 8);
-    s.optimizer.descents = 2;
+    s.optimizer.descents = 6;
     // The richest completion of an SC: every measurement its hardware allows, one filter.
     let completion = |sc: &coopnav::model::SensorConfig| {
         let mut d = Design::richest(&s);
@@ -376,13 +378,33 @@ fn cost_descents_reach_a_minimal_feasible_sc() {
         a.progress().level > 0,
         "the descents' analyses replace levels"
     );
-    let minimal = a.archive().members().iter().any(|m| {
-        let sc = &m.item.design.sc;
-        m.item.design == completion(sc)
-            && richest(sc)
-            && one_step_lower(sc).iter().all(|x| !richest(x))
-    });
-    assert!(minimal, "no minimal feasible SC in the start-up's archive");
+    // A minimal SC the descents reached (its richest completion was analysed, so it is in the
+    // store) and offered: it is in the archive or weakly dominated by a member.
+    let enc = Encoding::new(&s);
+    let mut ev = coopnav::eval::Evaluator::new(&s);
+    let reached: Vec<Design> = a
+        .store()
+        .genomes()
+        .map(|g| enc.decode(g))
+        .filter(|d| {
+            *d == completion(&d.sc)
+                && richest(&d.sc)
+                && one_step_lower(&d.sc).iter().all(|x| !richest(x))
+        })
+        .collect();
+    assert!(!reached.is_empty(), "no minimal feasible SC reached");
+    for d in &reached {
+        let o = ev.evaluate(d).objectives();
+        let covered = a.archive().members().iter().any(|m| {
+            let p = m.item.evaluation.objectives();
+            (0..3).all(|k| p[k] <= o[k])
+        });
+        assert!(
+            covered,
+            "{:?} is neither in the archive nor dominated",
+            d.sc
+        );
+    }
 
     s.optimizer.descents = 0;
     s.optimizer.polish = false;

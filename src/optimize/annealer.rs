@@ -1063,7 +1063,9 @@ impl Annealer {
         let mut descended = Vec::new();
         for s in &mut self.slots {
             samples.append(&mut s.found);
-            descended.extend(s.descent.as_ref().map(|d| d.result(&self.encoding)));
+            if let Some(d) = &s.descent {
+                descended.extend(d.results(&self.encoding));
+            }
         }
         self.energy_weights = energy_weights(&samples);
         for (g, e) in samples.iter().cloned().chain(descended) {

@@ -10,30 +10,34 @@
 //! From the richest design a descent takes, in a random order, one-step *lowerings* of the SC
 //! (a GNSS or vision level down by one, the UWB of one UAV removed, the common UWB level down
 //! by one) and moves to the first one that is feasible, until no lowering is: a minimal
-//! feasible SC. Then it is kicked a few times (iterated local search): two random one-step
-//! raises, then the same descent; the kicked descent's end replaces the descent's result when
-//! it is no dearer. Every analysis is a step of its own, so the annealer can run descents in
-//! parallel and in a fixed order, like the start-up repair.
+//! feasible SC. Then it is kicked a few times (iterated local search): three random one-step
+//! raises, then the same descent; the kicked descent's end is where the next kick starts when
+//! it is no dearer. Every end (a minimal feasible SC) is offered to the archive. Every
+//! analysis is a step of its own, so the annealer can run descents in parallel and in a fixed
+//! order, like the start-up repair.
+//!
+//! A descent remembers what it has analysed and uses the same closure to skip analyses: an SC
+//! below (or equal to) one found infeasible is infeasible, an SC found feasible is not analysed
+//! again, and a kicked SC (a raise of a feasible one) is feasible. About half of the analyses
+//! of a kicked descent were such repeats, so the same budget now carries more kicks.
 
 use super::encoding::{Encoding, GeneKind};
 use crate::eval::Evaluation;
-use crate::model::{Design, Scenario};
+use crate::model::{Design, Scenario, SensorConfig};
 use rand::Rng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 /// Kicks (random raises followed by a descent) after the first descent.
-pub const KICKS: usize = 3;
+pub const KICKS: usize = 10;
 /// One-step raises per kick.
-const RAISES_PER_KICK: usize = 2;
+const RAISES_PER_KICK: usize = 3;
 
-/// What the next analysis of a descent is for.
+/// Where a descent stands.
 #[derive(Debug, Clone, PartialEq)]
 enum Stage {
     /// Lowering `walk`; the genomes still to try are in `untried`.
     Lowering,
-    /// A kicked genome is to be analysed.
-    Kicked(Vec<u8>),
     Finished,
 }
 
@@ -43,14 +47,29 @@ pub struct Descent {
     rng: ChaCha8Rng,
     stage: Stage,
     /// The feasible genome being lowered (raw: the MT bits of missing hardware stay on, so
-    /// a raise restores the richest completion), its SC cost and evaluation.
-    walk: Option<(Vec<u8>, f64, Evaluation)>,
+    /// a raise restores the richest completion), its SC cost and evaluation (`None` for a
+    /// kicked genome: feasible by the closure, not analysed).
+    walk: Option<(Vec<u8>, f64, Option<Evaluation>)>,
     /// Lowerings of `walk` not tried yet, in the order they will be tried.
     untried: Vec<Vec<u8>>,
     /// The cheapest end of a descent so far (the point the kicks start from); the richest
     /// design before the first descent has ended.
     home: (Vec<u8>, f64, Evaluation),
     kicks_left: usize,
+    /// The minimal feasible SCs the descent has ended at, each once, in the order reached
+    /// (raw genomes).
+    ends: Vec<(Vec<u8>, Evaluation)>,
+    /// The SCs analysed and found infeasible: every SC below one of them is infeasible too.
+    infeasible: Vec<SensorConfig>,
+    /// The SCs analysed and found feasible, with their evaluations.
+    feasible: Vec<(SensorConfig, Evaluation)>,
+}
+
+/// Every level of `a` is at most that of `b` (UWB per UAV): `a`'s richest completion has a
+/// subset of `b`'s measurements, each no more precise.
+fn below(a: &SensorConfig, b: &SensorConfig) -> bool {
+    let le = |x: &[u8], y: &[u8]| x.iter().zip(y).all(|(p, q)| p <= q);
+    le(&a.gnss, &b.gnss) && le(&a.uwb, &b.uwb) && le(&a.vision, &b.vision)
 }
 
 impl Descent {
@@ -70,10 +89,13 @@ impl Descent {
         Self {
             rng,
             stage: Stage::Lowering,
-            walk: Some(top.clone()),
+            walk: Some((top.0.clone(), top.1, Some(top.2.clone()))),
             untried,
+            feasible: vec![(design.sc, top.2.clone())],
             home: top,
             kicks_left: KICKS,
+            infeasible: Vec::new(),
+            ends: Vec::new(),
         }
     }
 
@@ -87,16 +109,21 @@ impl Descent {
         self.stage = Stage::Finished;
     }
 
-    /// The cheapest feasible design the descent has reached: canonical genome and evaluation.
-    pub fn result(&self, encoding: &Encoding) -> (Vec<u8>, Evaluation) {
-        let cheapest = match &self.walk {
-            Some(w) if w.1 < self.home.1 => w,
-            _ => &self.home,
-        };
-        (
-            encoding.encode(&encoding.decode(&cheapest.0)),
-            cheapest.2.clone(),
-        )
+    /// The feasible designs the descent offers the archive (canonical genomes and
+    /// evaluations): every minimal feasible SC it ended at, in the order reached, then the
+    /// point it stopped at when that is cheaper than all of them (or the richest design, when
+    /// it has neither).
+    pub fn results(&self, encoding: &Encoding) -> Vec<(Vec<u8>, Evaluation)> {
+        let mut out: Vec<(&[u8], &Evaluation)> =
+            self.ends.iter().map(|(g, e)| (g.as_slice(), e)).collect();
+        match &self.walk {
+            Some((g, cost, Some(e))) if *cost < self.home.1 => out.push((g, e)),
+            _ if out.is_empty() => out.push((&self.home.0, &self.home.2)),
+            _ => {}
+        }
+        out.into_iter()
+            .map(|(g, e)| (encoding.encode(&encoding.decode(g)), e.clone()))
+            .collect()
     }
 
     /// One analysis: the genome analysed (canonical) and its evaluation when it is feasible
@@ -111,44 +138,67 @@ impl Descent {
         loop {
             let genome = match &self.stage {
                 Stage::Finished => return None,
-                Stage::Kicked(g) => g.clone(),
                 Stage::Lowering => match self.untried.pop() {
                     Some(g) => g,
                     None => {
-                        self.end_of_descent(encoding);
+                        self.end_of_descent(scenario, encoding);
                         continue;
                     }
                 },
             };
             let design = encoding.decode(&genome);
+            if self.infeasible.iter().any(|b| below(&design.sc, b)) {
+                continue;
+            }
+            if let Some((_, e)) = self.feasible.iter().find(|(f, _)| *f == design.sc) {
+                let e = e.clone();
+                self.move_to(genome, design.sc.cost(scenario), Some(e), encoding);
+                continue;
+            }
             let canonical = encoding.encode(&design);
             let evaluation = analyse(&design);
-            match (&self.stage, &evaluation) {
-                (_, Some(e)) => {
+            match &evaluation {
+                Some(e) => {
+                    self.feasible.push((design.sc.clone(), e.clone()));
                     let cost = design.sc.cost(scenario);
-                    self.walk = Some((genome.clone(), cost, e.clone()));
-                    self.untried = lowerings(encoding, &genome);
-                    self.untried.shuffle(&mut self.rng);
-                    self.stage = Stage::Lowering;
+                    self.move_to(genome, cost, Some(e.clone()), encoding);
                 }
-                (Stage::Kicked(_), None) => self.next_kick(encoding),
-                (_, None) => {}
+                None => self.infeasible.push(design.sc),
             }
             return Some((canonical, evaluation));
         }
     }
 
-    /// `walk` is a minimal feasible SC: it becomes `home` when no dearer, then the next kick.
-    fn end_of_descent(&mut self, encoding: &Encoding) {
-        if let Some(w) = self.walk.take()
-            && w.1 <= self.home.1
-        {
-            self.home = w;
-        }
-        self.next_kick(encoding);
+    /// Makes the feasible `genome` the walk's point and lowers it next.
+    fn move_to(
+        &mut self,
+        genome: Vec<u8>,
+        cost: f64,
+        evaluation: Option<Evaluation>,
+        encoding: &Encoding,
+    ) {
+        self.untried = lowerings(encoding, &genome);
+        self.untried.shuffle(&mut self.rng);
+        self.walk = Some((genome, cost, evaluation));
+        self.stage = Stage::Lowering;
     }
 
-    fn next_kick(&mut self, encoding: &Encoding) {
+    /// `walk` is a minimal feasible SC: it becomes `home` when no dearer, then the next kick.
+    fn end_of_descent(&mut self, scenario: &Scenario, encoding: &Encoding) {
+        if let Some((g, cost, Some(e))) = self.walk.take() {
+            if !self.ends.iter().any(|(x, _)| *x == g) {
+                self.ends.push((g.clone(), e.clone()));
+            }
+            if cost <= self.home.1 {
+                self.home = (g, cost, e);
+            }
+        }
+        self.next_kick(scenario, encoding);
+    }
+
+    /// Raises `home` at random and lowers from there (the raise of a feasible SC is feasible:
+    /// not analysed); finished when no kick is left.
+    fn next_kick(&mut self, scenario: &Scenario, encoding: &Encoding) {
         if self.kicks_left == 0 {
             self.stage = Stage::Finished;
             return;
@@ -158,8 +208,8 @@ impl Descent {
         for _ in 0..RAISES_PER_KICK {
             raise(encoding, &mut g, &mut self.rng);
         }
-        self.walk = None;
-        self.stage = Stage::Kicked(g);
+        let cost = encoding.decode(&g).sc.cost(scenario);
+        self.move_to(g, cost, None, encoding);
     }
 }
 
@@ -288,7 +338,9 @@ mod tests {
             {
                 analyses += 1;
             }
-            let (genome, evaluation) = d.result(&enc);
+            let results = d.results(&enc);
+            assert_eq!(results.len(), 1, "one end without kicks");
+            let (genome, evaluation) = results[0].clone();
             assert!(evaluation.feasible());
             assert!(analyses > 1);
             let design = enc.decode(&genome);
@@ -316,13 +368,65 @@ mod tests {
             while let Some((g, e)) = d.step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x)) {
                 ends.push((g, e.is_some()));
             }
-            let (g, _) = d.result(&enc);
-            (enc.decode(&g).sc.cost(&sc), ends)
+            let cheapest = d
+                .results(&enc)
+                .iter()
+                .map(|(g, _)| enc.decode(g).sc.cost(&sc))
+                .fold(f64::INFINITY, f64::min);
+            (cheapest, ends)
         };
         let (no_kicks, first) = run(0, &mut ev);
         let (kicked, with_kicks) = run(KICKS, &mut ev);
         assert!(kicked <= no_kicks);
         assert_eq!(&with_kicks[..first.len()], &first[..]);
         assert_eq!(run(KICKS, &mut ev).1, with_kicks);
+    }
+
+    /// With kicks, a descent analyses no SC twice and none that an earlier analysis decides
+    /// (below one found infeasible); it offers every end once, each the exact evaluation of a
+    /// minimal feasible SC (every lowering checked by the evaluator, the skipped ones too).
+    #[test]
+    fn kicked_descents_skip_only_what_the_closure_decides() {
+        let sc = paper();
+        let enc = Encoding::new(&sc);
+        let mut ev = Evaluator::new(&sc);
+        let mut fresh = Evaluator::new(&sc);
+        for seed in 1..4 {
+            let top = ev.evaluate(&Design::richest(&sc));
+            let mut d = Descent::new(stream(seed, 11), &sc, &enc, top);
+            let mut analysed: Vec<(SensorConfig, bool)> = Vec::new();
+            while let Some((g, e)) = d.step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x)) {
+                let x = enc.decode(&g).sc;
+                assert!(
+                    analysed.iter().all(|(y, _)| *y != x),
+                    "seed {seed}: {x:?} analysed twice"
+                );
+                assert!(
+                    !analysed.iter().any(|(y, f)| !f && below(&x, y)),
+                    "seed {seed}: {x:?} is below an SC found infeasible"
+                );
+                analysed.push((x, e.is_some()));
+            }
+            let results = d.results(&enc);
+            assert!(
+                results.len() > 1,
+                "seed {seed}: the kicks end somewhere new"
+            );
+            for (k, (g, e)) in results.iter().enumerate() {
+                let design = enc.decode(g);
+                assert!(
+                    results[..k].iter().all(|(h, _)| h != g),
+                    "an end offered twice"
+                );
+                assert_eq!(*e, fresh.evaluate(&design), "seed {seed}: end {k}");
+                assert!(e.feasible());
+                for l in lowerings(&enc, g) {
+                    assert!(
+                        !fresh.feasible(&enc.decode(&l)),
+                        "seed {seed}: end {k} not minimal"
+                    );
+                }
+            }
+        }
     }
 }
