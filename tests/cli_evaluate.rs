@@ -267,6 +267,21 @@ fn bench_prints_evaluations_per_second_last() {
     assert!(rate > 0.0);
 }
 
+/// `coopnav bench` on the paper scenario with one design file, for `seconds`, and `flags`.
+fn bench_paper(design: &str, seconds: &str, flags: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "bench",
+        "--scenario",
+        PAPER,
+        "--designs",
+        design,
+        "--seconds",
+        seconds,
+    ];
+    args.extend_from_slice(flags);
+    coopnav(&args)
+}
+
 fn has_avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -286,17 +301,7 @@ fn bench_names_the_analysis_code() {
         (&["--portable"][..], "portable"),
         (&[][..], if has_avx2() { "AVX2" } else { "portable" }),
     ] {
-        let mut args = vec![
-            "bench",
-            "--scenario",
-            PAPER,
-            "--designs",
-            "tests/data/paper-fc.toml",
-            "--seconds",
-            "0.1",
-        ];
-        args.extend_from_slice(flags);
-        let o = coopnav(&args);
+        let o = bench_paper("tests/data/paper-fc.toml", "0.1", flags);
         assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
         let out = String::from_utf8_lossy(&o.stdout);
         let lines: Vec<&str> = out.lines().collect();
@@ -315,17 +320,7 @@ fn bench_walks_and_checks_feasibility() {
         &["--feasibility"][..],
         &["--walk", "--feasibility"][..],
     ] {
-        let mut args = vec![
-            "bench",
-            "--scenario",
-            PAPER,
-            "--designs",
-            "tests/data/paper-richest.toml",
-            "--seconds",
-            "0.2",
-        ];
-        args.extend_from_slice(flags);
-        let o = coopnav(&args);
+        let o = bench_paper("tests/data/paper-richest.toml", "0.2", flags);
         assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
         let out = String::from_utf8_lossy(&o.stdout);
         // The richest design is feasible: a walk from it or the check of it finds feasible ones.
