@@ -218,10 +218,16 @@ fn spawn_front_validation(
 
 /// Restores the terminal when dropped, so that every exit path (including `?` on errors)
 /// leaves it as it was; the panic hook installed by `ratatui::try_init` covers panics.
+///
+/// It shows the cursor itself, before leaving the alternate screen: `ratatui::restore` does
+/// not, and the `Terminal` shows it only when dropped, after the wait for the worker, right
+/// before the process ends, where a pseudo-terminal's reader can miss it (a CI run of
+/// `tests/tui_pty.rs` once saw the alternate screen left and the cursor still hidden).
 struct TerminalGuard;
 
 impl Drop for TerminalGuard {
     fn drop(&mut self) {
+        let _ = crossterm::execute!(std::io::stdout(), crossterm::cursor::Show);
         ratatui::restore();
     }
 }
