@@ -8,11 +8,13 @@
 
 mod common;
 
-use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};
+use coopnav::eval::{Evaluation, Evaluator, EvaluatorStats, evaluate_reference};
 use coopnav::model::scenario::{PRECISION_SPREAD_LIMIT, precision_spread};
 use coopnav::model::{Design, Scenario};
 
-fn compare(s: &Scenario, designs: usize, seed: u64) {
+/// Compares `designs` random designs of `s`; returns the work counters of the full
+/// evaluator and of the early-exit one.
+fn compare(s: &Scenario, designs: usize, seed: u64) -> (EvaluatorStats, EvaluatorStats) {
     let mut rng = common::rng(seed);
     let mut ev = Evaluator::new(s);
     // A second evaluator that only ever runs the early-exit check, so its caches hold what
@@ -65,6 +67,7 @@ fn compare(s: &Scenario, designs: usize, seed: u64) {
         "{}: no feasible design among {designs}",
         s.name
     );
+    (ev.stats(), check.stats())
 }
 
 fn same(fast: &Evaluation, slow: &Evaluation, k: usize, d: &Design) {
@@ -106,7 +109,10 @@ fn shortened(mut s: Scenario, horizon: usize, settle: usize) -> Scenario {
 
 #[test]
 fn paper_scenario_random_designs() {
-    compare(&Scenario::paper(), 60, 7);
+    // The compared early-exit checks include filters whose recursion stopped at the first
+    // failing epoch.
+    let (_, check) = compare(&Scenario::paper(), 60, 7);
+    assert!(check.failed_locals > 0, "{check:?}");
 }
 
 #[test]
@@ -132,9 +138,17 @@ fn small_scenarios_with_fixed_points() {
 
 #[test]
 fn rigid_twelve_uav_grid() {
-    // The full horizon (fixed points reached) on few designs, then a short one on more.
-    compare(&load("scenarios/grid-12uav.toml"), 4, 12);
-    compare(&shortened(load("scenarios/grid-12uav.toml"), 40, 30), 8, 13);
+    // The full horizon on few designs, then a short one on more. The grid is rigid: every
+    // local recursion is time-invariant, and the compared results include recursions cut short
+    // by the bound on their later epochs.
+    let (full, check) = compare(&load("scenarios/grid-12uav.toml"), 4, 12);
+    let (short, short_check) =
+        compare(&shortened(load("scenarios/grid-12uav.toml"), 40, 30), 8, 13);
+    assert!(
+        full.bounded_tails + short.bounded_tails > 0,
+        "{full:?} {short:?}"
+    );
+    assert!(check.bounded_tails + short_check.bounded_tails > 0);
 }
 
 #[test]

@@ -32,6 +32,16 @@ const JOSEPH_SCALAR_SPREAD: f64 = 1e6;
 const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 /// Largest ratio between the information scales of rows that [`compress_rows`] merges.
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
+/// Relative amount added to each variance of the window's first posterior for the bound on
+/// the later ones ([`tail_is_bounded`]): the window maxima found from the bound are within
+/// about this of the true ones.
+const BOUND_SLACK: f64 = 1e-10;
+/// Rounding margin of that bound's check, relative to the variances: about thirty times the
+/// rounding measured in it (docs/model.md, "How the evaluator is made fast", point 11).
+const BOUND_MARGIN: f64 = 1e-13;
+/// Epochs of the window computed before the bound on the later ones applies
+/// ([`tail_is_bounded`]).
+const BOUND_EPOCHS: usize = 8;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
 /// Cache bounds in bytes (per set of caches, which the evaluators of one run share): local
@@ -78,6 +88,23 @@ pub struct EvaluatorStats {
     pub local_misses: u64,
     pub interaction_hits: u64,
     pub interaction_misses: u64,
+    /// Local recursions that stopped early in the window with their later epochs bounded
+    /// (docs/model.md, "How the evaluator is made fast", point 11).
+    pub bounded_tails: u64,
+    /// Local recursions that stopped at the first epoch failing the baseline that asked (not
+    /// cached).
+    pub failed_locals: u64,
+}
+
+/// How a local recursion ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LocalEnd {
+    /// At the horizon or at its fixed point: complete.
+    Complete,
+    /// Early, its later epochs proven bounded: complete.
+    Bounded,
+    /// At an epoch that fails the baseline that asked: incomplete.
+    Failed,
 }
 
 /// A reusable evaluator bound to one scenario. Not thread-safe; make one per thread (with
@@ -92,6 +119,9 @@ pub struct Evaluator {
     rigid: Vec<bool>,
     caches: Arc<Caches>,
     stats: EvaluatorStats,
+    /// Per baseline, how often it was the one that made [`Evaluator::evaluate_if_feasible`]
+    /// answer `None`: the order in which it tries uncached baselines.
+    failures: Vec<u64>,
     /// When set, an analysis in progress stops at its next epoch ([`CancelFlag`]).
     cancel: Option<CancelFlag>,
     /// The analyses may use AVX2 (the CPU has it, and it was not switched off).
@@ -157,6 +187,7 @@ impl Evaluator {
             scenario: scenario.clone(),
             caches: Arc::new(Caches::new()),
             stats: EvaluatorStats::default(),
+            failures: vec![0; scenario.baselines.len()],
             cancel: None,
             avx2: avx2_present(),
         }
@@ -188,6 +219,7 @@ impl Evaluator {
             rigid: self.rigid.clone(),
             caches: Arc::clone(&self.caches),
             stats: EvaluatorStats::default(),
+            failures: vec![0; self.scenario.baselines.len()],
             cancel: self.cancel.clone(),
             avx2: self.avx2,
         }
@@ -251,8 +283,8 @@ impl Evaluator {
     ///
     /// An infeasible design costs less: the analysis stops at the first UAV and epoch whose
     /// ratio fails (or is not a number), and skips the remaining filters and baselines. Filters
-    /// without interaction are analysed before those with, and baselines found in the cache
-    /// are looked at first. A feasible design is analysed completely and cached, so a later
+    /// without interaction are analysed before those with, baselines found in the cache are
+    /// looked at first, and the others in the order of how often each failed this check. A feasible design is analysed completely and cached, so a later
     /// [`Evaluator::evaluate`] of it is a cache hit.
     pub fn evaluate_if_feasible(&mut self, design: &Design) -> Option<Evaluation> {
         self.stats.evaluations += 1;
@@ -262,9 +294,13 @@ impl Evaluator {
         }
         let nb = design.topologies.len();
         let mut results: Vec<Option<BaselineEvaluation>> = vec![None; nb];
-        // Cached baselines first: a cached failure ends the check for free.
+        // Cached baselines first: a cached failure ends the check for free. Then the others,
+        // those that failed most often first: the answer is the same in any order.
+        let mut order: Vec<usize> = (0..nb).collect();
+        order.sort_by_key(|&b| std::cmp::Reverse(self.failures.get(b).copied().unwrap_or(0)));
         for pass in [true, false] {
-            for (b, t) in design.topologies.iter().enumerate() {
+            for &b in &order {
+                let t = &design.topologies[b];
                 if results[b].is_some() {
                     continue;
                 }
@@ -279,6 +315,9 @@ impl Evaluator {
                     None => self.analyse_and_cache(b, &st, key, true).0,
                 };
                 if !result.feasible() {
+                    if let Some(count) = self.failures.get_mut(b) {
+                        *count += 1;
+                    }
                     return None;
                 }
                 results[b] = Some(result);
@@ -442,7 +481,7 @@ impl Evaluator {
 
         let mut uav_ratio = vec![f64::NEG_INFINITY; n];
         let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
-        let fails = |t: &WindowMax| t.ratio.is_nan() || t.ratio > 1.0;
+        let fails = WindowMax::fails;
         // Filters without interaction first: they are cheaper and need no other filter.
         let mut order: Vec<usize> = (0..nf).collect();
         order.sort_by_key(|&fi| !st.filters[fi].interaction.is_empty());
@@ -460,7 +499,8 @@ impl Evaluator {
             };
             for &g in partners.iter().chain(std::iter::once(&fi)) {
                 if !have[g] {
-                    runs[g] = self.local_run(st, g, &keys[g], keep_window[g]);
+                    let stop_for = stop_early.then_some(b);
+                    runs[g] = self.local_run(st, g, &keys[g], keep_window[g], stop_for);
                     have[g] = true;
                 }
             }
@@ -582,6 +622,7 @@ impl Evaluator {
         fi: usize,
         key: &[u64],
         keep_window: bool,
+        stop_for: Option<usize>,
     ) -> Arc<LocalRun> {
         let mut key = key.to_vec();
         key.push(u64::from(keep_window));
@@ -591,7 +632,16 @@ impl Evaluator {
             return hit;
         }
         self.stats.local_misses += 1;
-        let run = Arc::new(self.run_local(st, fi, keep_window));
+        let (run, end) = self.run_local(st, fi, keep_window, stop_for);
+        let run = Arc::new(run);
+        match end {
+            LocalEnd::Complete => {}
+            LocalEnd::Bounded => self.stats.bounded_tails += 1,
+            LocalEnd::Failed => {
+                self.stats.failed_locals += 1;
+                return run;
+            }
+        }
         let bytes = run.mats.len() * std::mem::size_of::<f64>()
             + run.summaries.len() * (run.dim / 6) * std::mem::size_of::<WindowMax>();
         memo(&self.caches.local).insert(key, Arc::clone(&run), bytes);
@@ -602,7 +652,13 @@ impl Evaluator {
     /// kept (an interaction update needs them); otherwise only the window maxima of every
     /// baseline are (the filter has no interaction and no other filter uses its estimates).
     #[inline(always)]
-    fn run_local(&self, st: &BaselineStructure, fi: usize, keep_window: bool) -> LocalRun {
+    fn run_local(
+        &self,
+        st: &BaselineStructure,
+        fi: usize,
+        keep_window: bool,
+        stop_for: Option<usize>,
+    ) -> (LocalRun, LocalEnd) {
         let f = &st.filters[fi];
         let order = f.members();
         let dim = 6 * order.len();
@@ -642,6 +698,8 @@ impl Evaluator {
                 .collect()
         };
         let mut settled = false;
+        let mut bounded = false;
+        let mut end = LocalEnd::Complete;
         for k in 1..=horizon {
             self.poll_cancel();
             propagate_upper(&mut p, dim, &self.f3, &self.q3);
@@ -661,22 +719,7 @@ impl Evaluator {
                     worst(m, l1 * l1 / var)
                 });
             }
-            // The compressed rows mix the states of every member; they are used only while the
-            // prior along every measured direction stays within COMPRESS_PRIOR_SPREAD of the
-            // measurement variance (docs/model.md, "Precision"). h^T P h <= |h|_1^2 max_i P_ii
-            // settles it in O(dim) at most epochs.
-            let fused = match &packed {
-                Some(c)
-                    if l1_scale * max_diagonal(&p, dim) <= COMPRESS_PRIOR_SPREAD
-                        || prior_spread(&p, dim, &rows) <= COMPRESS_PRIOR_SPREAD =>
-                {
-                    c
-                }
-                _ => &rows,
-            };
-            for (h, var) in fused {
-                scalar_update_upper(&mut p, dim, h, *var, &mut ph);
-            }
+            fuse_local(&mut p, dim, &rows, packed.as_deref(), l1_scale, &mut ph);
             // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
             // over one epoch); finding it a few epochs late changes nothing.
             let converged =
@@ -697,9 +740,34 @@ impl Evaluator {
                         t.add(&p, dim, slot);
                     }
                 }
+                // A member of the asking baseline fails: its answer is known.
+                if stop_for.is_some_and(|b| trackers[b].iter().any(WindowMax::fails)) {
+                    end = LocalEnd::Failed;
+                    break;
+                }
             }
             if converged {
                 settled = true;
+                break;
+            }
+            // A time-invariant recursion whose later posteriors are proven bounded by its
+            // first BOUND_EPOCHS ones in the window has its window maxima there, to within a
+            // factor 1 + BOUND_SLACK (docs/model.md, "How the evaluator is made fast", point 11).
+            if invariant && !keep_window && k == settle && settle + BOUND_EPOCHS <= horizon {
+                let (f3, q3) = (&self.f3, &self.q3);
+                let step = |x: &mut [f64], ph: &mut [f64]| {
+                    propagate_upper(x, dim, f3, q3);
+                    fuse_local(x, dim, &rows, packed.as_deref(), l1_scale, ph);
+                };
+                bounded = tail_is_bounded(&p, dim, step, &mut ph);
+            }
+            if bounded
+                && k + 1 == settle + BOUND_EPOCHS
+                && trackers.iter().flatten().all(|t| {
+                    t.ratio.is_finite() && (t.ratio > 1.0 || t.ratio * (1.0 + BOUND_SLACK) <= 1.0)
+                })
+            {
+                end = LocalEnd::Bounded;
                 break;
             }
         }
@@ -709,12 +777,13 @@ impl Evaluator {
             mats.extend_from_slice(&p);
             trackers.into_iter().map(OnceLock::from).collect()
         };
-        LocalRun {
+        let run = LocalRun {
             dim,
             mats,
             settled,
             summaries,
-        }
+        };
+        (run, end)
     }
 
     /// The interaction measurements of filter `fi` at epoch `k`, as sparse rows.
@@ -1092,6 +1161,11 @@ impl WindowMax {
         }
     }
 
+    /// Whether the maximum so far fails the requirement (or is not a number).
+    fn fails(&self) -> bool {
+        self.ratio.is_nan() || self.ratio > 1.0
+    }
+
     /// Adds the block of member `slot` of a dim x dim covariance.
     #[inline(always)]
     fn add(&mut self, p: &[f64], dim: usize, slot: usize) {
@@ -1224,6 +1298,78 @@ fn propagate_upper(p: &mut [f64], dim: usize, f: &[[f64; 3]; 3], q: &[[f64; 3]; 
             }
         }
     }
+}
+
+/// Fuses a filter's local rows into P (upper triangle): the compressed rows `packed` when they
+/// exist and may be used at this prior, else the rows one by one.
+#[inline(always)]
+fn fuse_local(
+    p: &mut [f64],
+    dim: usize,
+    rows: &[Row],
+    packed: Option<&[Row]>,
+    l1_scale: f64,
+    ph: &mut [f64],
+) {
+    // The compressed rows mix the states of every member; they are used only while the prior
+    // along every measured direction stays within COMPRESS_PRIOR_SPREAD of the measurement
+    // variance (docs/model.md, "Precision"). h^T P h <= |h|_1^2 max_i P_ii settles it in
+    // O(dim) at most epochs.
+    let fused = match packed {
+        Some(c)
+            if l1_scale * max_diagonal(p, dim) <= COMPRESS_PRIOR_SPREAD
+                || prior_spread(p, dim, rows) <= COMPRESS_PRIOR_SPREAD =>
+        {
+            c
+        }
+        _ => rows,
+    };
+    for (h, var) in fused {
+        scalar_update_upper(p, dim, h, *var, ph);
+    }
+}
+
+/// Whether the time-invariant recursion `step` (one epoch: propagation and local update, on
+/// the upper triangle) is proven to keep every posterior after `p` (mirrored) below
+/// `(1 + BOUND_SLACK)` times the largest of the next [`BOUND_EPOCHS`] ones, in the Loewner
+/// order (docs/model.md, "How the evaluator is made fast", point 11).
+///
+/// The map R = `step` is monotone (P <= P' gives R(P) <= R(P')) and sub-homogeneous
+/// (R(a P) <= a R(P) for a >= 1: a Q >= Q, and the update's information is not scaled). With
+/// X = (1 + BOUND_SLACK) P and j = BOUND_EPOCHS, when X - R^j(X) is positive definite (checked
+/// with a rounding margin), induction gives P_(k + m j + i) <= R^i(X) <= (1 + BOUND_SLACK)
+/// P_(k + i) for every m >= 0 and i < j.
+#[inline(always)]
+fn tail_is_bounded(
+    p: &[f64],
+    dim: usize,
+    step: impl Fn(&mut [f64], &mut [f64]),
+    ph: &mut [f64],
+) -> bool {
+    let diagonal: Vec<f64> = (0..dim).map(|i| p[i * dim + i]).collect();
+    if diagonal.iter().any(|d| !(d.is_finite() && *d > 0.0)) || p.iter().any(|x| !x.is_finite()) {
+        return false;
+    }
+    let x: Vec<f64> = p.iter().map(|v| v * (1.0 + BOUND_SLACK)).collect();
+    let mut next = x.clone();
+    for _ in 0..BOUND_EPOCHS {
+        step(&mut next, ph);
+    }
+    // E = X - R^j(X), scaled by the diagonal of P, less the rounding margin, on both triangles.
+    let scale: Vec<f64> = diagonal.iter().map(|d| 1.0 / d.sqrt()).collect();
+    let mut e = vec![0.0; dim * dim];
+    for i in 0..dim {
+        for j in i..dim {
+            let v = (x[i * dim + j] - next[i * dim + j]) * scale[i] * scale[j];
+            e[i * dim + j] = v;
+            e[j * dim + i] = v;
+        }
+    }
+    for i in 0..dim {
+        e[i * dim + i] -= BOUND_MARGIN;
+    }
+    let mut factor = Vec::new();
+    cholesky(&e, dim, &mut factor).is_some()
 }
 
 /// Fuses one scalar measurement row h (sparse) with noise `var`: P <- P - P h h^T P / s,
@@ -1407,4 +1553,92 @@ fn at_fixed_point(p: &[f64], previous: &[f64]) -> bool {
         .zip(previous)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     change <= FIXED_POINT_TOLERANCE * scale
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)] // tests panic on a broken invariant
+
+    use super::*;
+    use crate::eval::dynamics::{process_noise, transition};
+
+    /// One UAV's local recursion (6 states) with the given rows on its position states.
+    fn step_with(rows: Vec<Row>) -> impl Fn(&mut [f64], &mut [f64]) {
+        let (f3, q3) = (transition(0.1), process_noise(0.1, 0.01));
+        move |p: &mut [f64], ph: &mut [f64]| {
+            propagate_upper(p, 6, &f3, &q3);
+            fuse_local(p, 6, &rows, None, 0.0, ph);
+        }
+    }
+
+    /// The posterior after `k` epochs from 5 I, mirrored.
+    fn after(step: &impl Fn(&mut [f64], &mut [f64]), k: usize) -> Vec<f64> {
+        let mut p = vec![0.0; 36];
+        for d in 0..6 {
+            p[7 * d] = 5.0;
+        }
+        let mut ph = vec![0.0; 6];
+        for _ in 0..k {
+            step(&mut p, &mut ph);
+        }
+        mirror_upper(&mut p, 6);
+        p
+    }
+
+    fn smallest_eigenvalue(m: &[f64]) -> f64 {
+        let m = nalgebra::DMatrix::from_row_slice(6, 6, m);
+        m.symmetric_eigenvalues().min()
+    }
+
+    #[test]
+    fn a_bounded_tail_stays_below_its_first_epochs_for_thousands_of_epochs() {
+        // GNSS fixes of 0.5 m^2 on both axes: observable, P falls from 5 I towards its limit.
+        let step = step_with(vec![(vec![(0, 1.0)], 0.5), (vec![(3, 1.0)], 0.5)]);
+        let settle = 100;
+        let first = after(&step, settle);
+        assert!(tail_is_bounded(&first, 6, &step, &mut [0.0; 6]));
+        // The claim, checked by brute force: (1 + slack) P_(settle + i) - P_k >= 0 for every
+        // later k, with i = (k - settle) mod BOUND_EPOCHS (to rounding).
+        let window: Vec<Vec<f64>> = (0..BOUND_EPOCHS)
+            .map(|i| after(&step, settle + i))
+            .collect();
+        let mut p = first.clone();
+        let mut ph = vec![0.0; 6];
+        for k in settle + 1..settle + 3000 {
+            step(&mut p, &mut ph);
+            mirror_upper(&mut p, 6);
+            let bound = &window[(k - settle) % BOUND_EPOCHS];
+            let gap: Vec<f64> = bound
+                .iter()
+                .zip(&p)
+                .map(|(b, x)| b * (1.0 + BOUND_SLACK) - x)
+                .collect();
+            assert!(smallest_eigenvalue(&gap) >= -1e-15, "epoch {k}");
+        }
+    }
+
+    #[test]
+    fn a_growing_covariance_is_never_bounded() {
+        // No fix at all: every variance grows without bound.
+        let blind = step_with(Vec::new());
+        assert!(!tail_is_bounded(
+            &after(&blind, 100),
+            6,
+            &blind,
+            &mut [0.0; 6]
+        ));
+        // Fixes on x only: y drifts, however well x is known.
+        let half = step_with(vec![(vec![(0, 1.0)], 0.5)]);
+        assert!(!tail_is_bounded(
+            &after(&half, 100),
+            6,
+            &half,
+            &mut [0.0; 6]
+        ));
+        // Not a number, or a variance at 0, proves nothing.
+        let gnss = step_with(vec![(vec![(0, 1.0)], 0.5), (vec![(3, 1.0)], 0.5)]);
+        let mut broken = after(&gnss, 100);
+        broken[7] = f64::NAN;
+        assert!(!tail_is_bounded(&broken, 6, &gnss, &mut [0.0; 6]));
+    }
 }

@@ -9,7 +9,7 @@ pub mod reference;
 pub mod structure;
 
 pub use cancel::{CancelFlag, is_cancelled};
-pub use fast::Evaluator;
+pub use fast::{Evaluator, EvaluatorStats};
 pub use structure::{Architecture, BaselineStructure, baseline_structure};
 
 use crate::model::{Criterion, Design, Scenario};
