@@ -32,9 +32,9 @@ const JOSEPH_SCALAR_SPREAD: f64 = 1e6;
 const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 /// Largest ratio between the information scales of rows that [`compress_rows`] merges.
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
-/// Relative amount added to each variance of the window's first posterior for the bound on
-/// the later ones ([`tail_is_bounded`]): the window maxima found from the bound are within
-/// about this of the true ones.
+/// The bound on a recursion's later posteriors is (1 + BOUND_SLACK) times its first ones in
+/// the window ([`tail_is_bounded`]): the window maxima found from it are within this factor
+/// of the true ones.
 const BOUND_SLACK: f64 = 1e-10;
 /// Rounding margin of that bound's check, relative to the variances: about thirty times the
 /// rounding measured in it (docs/model.md, "How the evaluator is made fast", point 11).
@@ -763,9 +763,10 @@ impl Evaluator {
             }
             if bounded
                 && k + 1 == settle + BOUND_EPOCHS
-                && trackers.iter().flatten().all(|t| {
-                    t.ratio.is_finite() && (t.ratio > 1.0 || t.ratio * (1.0 + BOUND_SLACK) <= 1.0)
-                })
+                && trackers
+                    .iter()
+                    .flatten()
+                    .all(|t| t.decided_within(BOUND_SLACK))
             {
                 end = LocalEnd::Bounded;
                 break;
@@ -1164,6 +1165,11 @@ impl WindowMax {
     /// Whether the maximum so far fails the requirement (or is not a number).
     fn fails(&self) -> bool {
         self.ratio.is_nan() || self.ratio > 1.0
+    }
+
+    /// Whether the maximum so far and `1 + slack` times it give the same pass or fail.
+    fn decided_within(&self, slack: f64) -> bool {
+        self.ratio.is_finite() && (self.ratio > 1.0 || self.ratio * (1.0 + slack) <= 1.0)
     }
 
     /// Adds the block of member `slot` of a dim x dim covariance.
@@ -1614,6 +1620,23 @@ mod tests {
                 .map(|(b, x)| b * (1.0 + BOUND_SLACK) - x)
                 .collect();
             assert!(smallest_eigenvalue(&gap) >= -1e-15, "epoch {k}");
+        }
+    }
+
+    #[test]
+    fn a_bound_decides_only_ratios_clear_of_the_requirement_by_its_slack() {
+        let mut t = WindowMax::new(&Scenario::paper().baselines[0]);
+        for (ratio, decided) in [
+            (0.5, true),
+            (1.0, false),
+            (1.0 - 1e-11, false),
+            (1.0 + 1e-12, true),
+            (2.0, true),
+            (f64::NAN, false),
+            (f64::INFINITY, false),
+        ] {
+            t.ratio = ratio;
+            assert_eq!(t.decided_within(1e-10), decided, "ratio {ratio}");
         }
     }
 
