@@ -1385,17 +1385,7 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
     if h.is_empty() {
         return;
     }
-    // ph = P h, column c of P read as its upper part: rows r < c from column c, rows r >= c
-    // from row c.
-    ph.fill(0.0);
-    for &(c, v) in h {
-        for (r, out) in ph.iter_mut().enumerate().take(c) {
-            *out += p[r * dim + c] * v;
-        }
-        for (out, x) in ph[c..].iter_mut().zip(&p[c * dim + c..(c + 1) * dim]) {
-            *out += x * v;
-        }
-    }
+    gather_upper(p, dim, h, ph);
     let hph: f64 = h.iter().map(|&(c, v)| ph[c] * v).sum();
     let s = hph + var;
     if s <= 0.0 || !s.is_finite() {
@@ -1413,6 +1403,36 @@ fn scalar_update_upper(p: &mut [f64], dim: usize, h: &[(usize, f64)], var: f64, 
         let row = &mut p[r * dim + r..(r + 1) * dim];
         for (x, &pc) in row.iter_mut().zip(&ph[r..]) {
             *x -= pr * pc;
+        }
+    }
+}
+
+/// ph = P h for the symmetric P stored in its upper triangle: column c read as rows r < c
+/// from column c, rows r >= c from row c. Each entry of ph adds its terms in the order of h,
+/// the same bits as a loop over h's entries one at a time.
+#[inline(always)]
+fn gather_upper(p: &[f64], dim: usize, h: &[(usize, f64)], ph: &mut [f64]) {
+    // The entries go in groups of four: above the group's smallest column, the four terms of
+    // a row are added in one pass over the rows, reading each row once.
+    ph.fill(0.0);
+    for group in h.chunks(4) {
+        let from = match *group {
+            [(c0, v0), (c1, v1), (c2, v2), (c3, v3)] => {
+                let top = c0.min(c1).min(c2).min(c3);
+                for (out, row) in ph[..top].iter_mut().zip(p.chunks_exact(dim)) {
+                    *out = *out + row[c0] * v0 + row[c1] * v1 + row[c2] * v2 + row[c3] * v3;
+                }
+                top
+            }
+            _ => 0,
+        };
+        for &(c, v) in group {
+            for (r, out) in ph.iter_mut().enumerate().take(c).skip(from) {
+                *out += p[r * dim + c] * v;
+            }
+            for (out, x) in ph[c..].iter_mut().zip(&p[c * dim + c..(c + 1) * dim]) {
+                *out += x * v;
+            }
         }
     }
 }
@@ -1663,5 +1683,38 @@ mod tests {
         let mut broken = after(&gnss, 100);
         broken[7] = f64::NAN;
         assert!(!tail_is_bounded(&broken, 6, &gnss, &mut [0.0; 6]));
+    }
+
+    #[test]
+    fn the_grouped_product_gives_the_bits_of_one_entry_at_a_time() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let dim = 18;
+        for _ in 0..200 {
+            // A random upper triangle (the lower one holds garbage that must not be read)
+            // and a row of 1 to 9 entries in any order, columns possibly repeated.
+            let p: Vec<f64> = (0..dim * dim)
+                .map(|i| {
+                    if i % dim >= i / dim {
+                        rng.random_range(-3.0..3.0)
+                    } else {
+                        f64::NAN
+                    }
+                })
+                .collect();
+            let h: Vec<(usize, f64)> = (0..rng.random_range(1..10))
+                .map(|_| (rng.random_range(0..dim), rng.random_range(-2.0..2.0)))
+                .collect();
+            let mut plain = vec![0.0; dim];
+            for &(c, v) in &h {
+                for (r, out) in plain.iter_mut().enumerate() {
+                    *out += p[r.min(c) * dim + r.max(c)] * v;
+                }
+            }
+            let mut grouped = vec![1.0; dim];
+            gather_upper(&p, dim, &h, &mut grouped);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&grouped), bits(&plain), "{h:?}");
+        }
     }
 }
