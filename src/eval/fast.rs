@@ -851,6 +851,13 @@ struct Scratch {
     kn: Vec<f64>,
     out: Vec<f64>,
     acc: Vec<f64>,
+    /// The distinct columns of the own rows, A at those columns (one column of length dim
+    /// each), and one row's entries as (offset in `a_cols`, value).
+    cols: Vec<usize>,
+    a_cols: Vec<f64>,
+    at: Vec<(usize, f64)>,
+    /// Per row i, the sums of A and of (KN - A H^T)^T K^T on its block's six columns.
+    blocks: Vec<([f64; 6], [f64; 6])>,
 }
 
 /// The neutral element `Iterator::sum` starts an f64 sum from (negative zero, so that a sum of
@@ -878,8 +885,8 @@ fn products_along_row(
 }
 
 impl InteractionPlan {
-    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out` (with the
-    /// short form its members' 6 x 6 diagonal blocks only, the rest zero): the short form
+    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out` (its
+    /// members' 6 x 6 diagonal blocks only, the rest zero, unless no row measures it): the short form
     /// `P - P H^T S^-1 H P` when S is well conditioned, else the Joseph form
     /// `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T + R`,
     /// equal to it but first-order insensitive to errors in K: S is ill-conditioned when two
@@ -987,41 +994,101 @@ impl InteractionPlan {
             // for any gain.
             pseudo_solve(&w.s_mat, m, &w.pht, dim, &mut w.kt);
         }
-        // A = P - K (PH^T)^T, kept in `out`: the short form.
-        w.out.extend_from_slice(pl);
+        joseph_blocks(pl, dim, m, &self.own_rows, w);
+    }
+}
+
+/// The Joseph form's P+ = A - (A H^T) K^T + K N K^T with A = P - K (PH^T)^T, on the members'
+/// 6 x 6 diagonal blocks only (the rest of `w.out` zero): P is `pl`, and `w` holds PH^T, K^T
+/// and N (m rows each). A H^T reads A in the own rows' columns only, so A is formed there and
+/// on the blocks. Every entry formed adds its terms in the order of the whole row-by-row
+/// products, so it has their bits.
+#[inline(always)]
+fn joseph_blocks(
+    pl: &[f64],
+    dim: usize,
+    m: usize,
+    own_rows: &[Vec<(usize, f64)>],
+    w: &mut Scratch,
+) {
+    // A's column c for every row i at once: A_ic = P_ic - sum_q K^T_qi (PH^T)_qc.
+    w.cols.clear();
+    for &(c, _) in own_rows.iter().flatten() {
+        if !w.cols.contains(&c) {
+            w.cols.push(c);
+        }
+    }
+    w.a_cols.clear();
+    for &c in &w.cols {
+        products_along_row(&w.kt, dim, m, |q| w.pht[q * dim + c], &mut w.acc);
+        w.a_cols
+            .extend((0..dim).map(|i| pl[i * dim + c] - w.acc[i]));
+    }
+    // A H^T (m rows of length dim), each entry's terms in the order of its row.
+    w.aht.clear();
+    for row in own_rows {
+        w.at.clear();
+        w.at.extend(row.iter().map(|&(c, v)| {
+            // Every column of a row is in `cols`, built from these rows.
+            let k = w.cols.iter().position(|&x| x == c).unwrap_or(0);
+            (k * dim, v)
+        }));
         for i in 0..dim {
-            products_along_row(&w.pht, dim, m, |q| w.kt[q * dim + i], &mut w.acc);
-            for (o, &x) in w.out[i * dim..(i + 1) * dim].iter_mut().zip(&w.acc) {
-                *o -= x;
+            w.aht
+                .push(w.at.iter().map(|&(k, v)| w.a_cols[k + i] * v).sum());
+        }
+    }
+    // KN (m rows of length dim): row t is sum_q N_qt K^T row q.
+    w.kn.clear();
+    w.kn.resize(m * dim, SUM_START);
+    for (t, out) in w.kn.chunks_exact_mut(dim).enumerate() {
+        for (q, kt) in w.kt.chunks_exact(dim).enumerate() {
+            let n = w.noise[q * m + t];
+            for (o, &k) in out.iter_mut().zip(kt) {
+                *o += k * n;
             }
         }
-        // P+ = A - (A H^T) K^T + K N K^T
-        w.aht.clear();
-        for row in &self.own_rows {
-            for i in 0..dim {
-                w.aht
-                    .push(row.iter().map(|&(c, v)| w.out[i * dim + c] * v).sum());
+    }
+    // The blocks of P+: row i's six entries in its block, summed over q in order (rows
+    // side by side, so the sums do not wait on each other), then made symmetric.
+    w.blocks.clear();
+    w.blocks.resize(dim, ([SUM_START; 6], [SUM_START; 6]));
+    for q in 0..m {
+        let (kt, pht) = (
+            &w.kt[q * dim..(q + 1) * dim],
+            &w.pht[q * dim..(q + 1) * dim],
+        );
+        let (kn, aht) = (
+            &w.kn[q * dim..(q + 1) * dim],
+            &w.aht[q * dim..(q + 1) * dim],
+        );
+        for (i, (a, x)) in w.blocks.iter_mut().enumerate() {
+            let block = i - i % 6;
+            let (k, c) = (kt[i], kn[i] - aht[i]);
+            let (pb, kb) = (&pht[block..block + 6], &kt[block..block + 6]);
+            for jj in 0..6 {
+                a[jj] += k * pb[jj];
+                x[jj] += c * kb[jj];
             }
         }
-        // KN (m rows of length dim): row t is sum_q N_qt K^T row q.
-        w.kn.clear();
-        w.kn.resize(m * dim, SUM_START);
-        for (t, out) in w.kn.chunks_exact_mut(dim).enumerate() {
-            for (q, kt) in w.kt.chunks_exact(dim).enumerate() {
-                let n = w.noise[q * m + t];
-                for (o, &k) in out.iter_mut().zip(kt) {
-                    *o += k * n;
-                }
+    }
+    w.out.clear();
+    w.out.resize(dim * dim, 0.0);
+    for (i, (a, x)) in w.blocks.iter().enumerate() {
+        let block = i - i % 6;
+        for jj in 0..6 {
+            w.out[i * dim + block + jj] = (pl[i * dim + block + jj] - a[jj]) + x[jj];
+        }
+    }
+    for block in (0..dim).step_by(6) {
+        let cols = block..block + 6;
+        for i in cols.clone() {
+            for j in i + 1..cols.end {
+                let v = 0.5 * (w.out[i * dim + j] + w.out[j * dim + i]);
+                w.out[i * dim + j] = v;
+                w.out[j * dim + i] = v;
             }
         }
-        for i in 0..dim {
-            let coefficient = |q: usize| w.kn[q * dim + i] - w.aht[q * dim + i];
-            products_along_row(&w.kt, dim, m, coefficient, &mut w.acc);
-            for (o, &x) in w.out[i * dim..(i + 1) * dim].iter_mut().zip(&w.acc) {
-                *o += x;
-            }
-        }
-        symmetrize(&mut w.out, dim);
     }
 }
 
@@ -1047,39 +1114,47 @@ fn pseudo_solve(s: &[f64], m: usize, b: &[f64], width: usize, x: &mut Vec<f64>) 
     }
 }
 
-/// Replaces a square matrix by the mean of it and its transpose.
-#[inline(always)]
-fn symmetrize(p: &mut [f64], dim: usize) {
-    for i in 0..dim {
-        for j in i + 1..dim {
-            let x = 0.5 * (p[i * dim + j] + p[j * dim + i]);
-            p[i * dim + j] = x;
-            p[j * dim + i] = x;
-        }
-    }
-}
-
 /// The Cholesky factor L (row-major, lower) of a symmetric positive definite S (m x m,
 /// row-major). Returns the squared spread of its pivots (max L_ii / min L_ii)^2, a cheap lower
 /// estimate of S's condition number, or `None` when S is not positive definite.
+///
+/// Column by column: L_jj from row j, then L_ij = (S_ij - sum_k<j L_ik L_jk) / L_jj for the
+/// rows below, four rows at a time (four independent sums, each in the order k = 0..j, so the
+/// same bits as the row-by-row recurrence).
 #[inline(always)]
 fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
     l.clear();
     l.resize(m * m, 0.0);
-    for i in 0..m {
-        for j in 0..=i {
+    for j in 0..m {
+        let mut v = s[j * m + j];
+        for k in 0..j {
+            v -= l[j * m + k] * l[j * m + k];
+        }
+        if v.is_nan() || v <= 0.0 || v.is_infinite() {
+            return None;
+        }
+        let d = v.sqrt();
+        l[j * m + j] = d;
+        let mut i = j + 1;
+        while i + 4 <= m {
+            let mut v = [0, 1, 2, 3].map(|t| s[(i + t) * m + j]);
+            for k in 0..j {
+                let b = l[j * m + k];
+                for (t, x) in v.iter_mut().enumerate() {
+                    *x -= l[(i + t) * m + k] * b;
+                }
+            }
+            for (t, x) in v.iter().enumerate() {
+                l[(i + t) * m + j] = x / d;
+            }
+            i += 4;
+        }
+        for i in i..m {
             let mut v = s[i * m + j];
             for k in 0..j {
                 v -= l[i * m + k] * l[j * m + k];
             }
-            if i == j {
-                if v.is_nan() || v <= 0.0 || v.is_infinite() {
-                    return None;
-                }
-                l[i * m + i] = v.sqrt();
-            } else {
-                l[i * m + j] = v / l[j * m + j];
-            }
+            l[i * m + j] = v / d;
         }
     }
     let (lo, hi) = (0..m).fold((f64::INFINITY, 0.0f64), |(lo, hi), i| {
@@ -1715,6 +1790,136 @@ mod tests {
             gather_upper(&p, dim, &h, &mut grouped);
             let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&grouped), bits(&plain), "{h:?}");
+        }
+    }
+
+    /// The row-by-row Cholesky recurrence, the plain formula.
+    fn plain_cholesky(s: &[f64], m: usize) -> Option<Vec<f64>> {
+        let mut l = vec![0.0; m * m];
+        for i in 0..m {
+            for j in 0..=i {
+                let mut v = s[i * m + j];
+                for k in 0..j {
+                    v -= l[i * m + k] * l[j * m + k];
+                }
+                if i == j {
+                    if !(v > 0.0 && v.is_finite()) {
+                        return None;
+                    }
+                    l[i * m + i] = v.sqrt();
+                } else {
+                    l[i * m + j] = v / l[j * m + j];
+                }
+            }
+        }
+        Some(l)
+    }
+
+    #[test]
+    fn the_cholesky_factor_by_columns_has_the_bits_of_the_row_recurrence() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut factored = 0;
+        for trial in 0..300 {
+            let m = rng.random_range(1..14);
+            // S = B B^T + shift I: positive definite for a positive shift, often not for a
+            // negative one.
+            let b: Vec<f64> = (0..m * m).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let shift = if trial % 3 == 0 { -0.5 } else { 1e-3 };
+            let s: Vec<f64> = (0..m * m)
+                .map(|x| {
+                    let (i, j) = (x / m, x % m);
+                    let dot: f64 = (0..m).map(|k| b[i * m + k] * b[j * m + k]).sum();
+                    dot + if i == j { shift } else { 0.0 }
+                })
+                .collect();
+            let mut l = Vec::new();
+            let by_columns = cholesky(&s, m, &mut l);
+            match plain_cholesky(&s, m) {
+                Some(plain) => {
+                    factored += 1;
+                    assert!(by_columns.is_some(), "m = {m}");
+                    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&l), bits(&plain), "m = {m}");
+                }
+                None => assert!(by_columns.is_none(), "m = {m}"),
+            }
+        }
+        assert!((100..300).contains(&factored), "{factored}");
+    }
+
+    #[test]
+    fn the_joseph_blocks_have_the_bits_of_the_whole_products() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut x = |rng: &mut rand_chacha::ChaCha8Rng| rng.random_range(-2.0..2.0);
+        for _ in 0..50 {
+            let dim = 6 * rng.random_range(1..5);
+            let m = rng.random_range(1..7);
+            let mut pl = vec![0.0; dim * dim];
+            for i in 0..dim {
+                for j in i..dim {
+                    let v = x(&mut rng);
+                    pl[i * dim + j] = v;
+                    pl[j * dim + i] = v;
+                }
+            }
+            let mut w = Scratch::default();
+            w.pht = (0..m * dim).map(|_| x(&mut rng)).collect();
+            w.kt = (0..m * dim).map(|_| x(&mut rng)).collect();
+            w.noise = (0..m * m).map(|_| x(&mut rng)).collect();
+            let own_rows: Vec<Vec<(usize, f64)>> = (0..m)
+                .map(|_| {
+                    (0..rng.random_range(0..4))
+                        .map(|_| (rng.random_range(0..dim), x(&mut rng)))
+                        .collect()
+                })
+                .collect();
+            // The whole products, entry by entry, each sum in the order q = 0..m.
+            let sum = |f: &dyn Fn(usize) -> f64| (0..m).map(f).sum::<f64>();
+            let (kt, pht, noise) = (&w.kt, &w.pht, &w.noise);
+            let a: Vec<f64> = (0..dim * dim)
+                .map(|e| {
+                    let (i, j) = (e / dim, e % dim);
+                    pl[e] - sum(&|q| kt[q * dim + i] * pht[q * dim + j])
+                })
+                .collect();
+            let aht: Vec<f64> = (0..m * dim)
+                .map(|e| {
+                    let (q, i) = (e / dim, e % dim);
+                    own_rows[q].iter().map(|&(c, v)| a[i * dim + c] * v).sum()
+                })
+                .collect();
+            let kn: Vec<f64> = (0..m * dim)
+                .map(|e| {
+                    let (t, i) = (e / dim, e % dim);
+                    sum(&|q| kt[q * dim + i] * noise[q * m + t])
+                })
+                .collect();
+            let mut full: Vec<f64> = (0..dim * dim)
+                .map(|e| {
+                    let (i, j) = (e / dim, e % dim);
+                    a[e] + sum(&|q| (kn[q * dim + i] - aht[q * dim + i]) * kt[q * dim + j])
+                })
+                .collect();
+            for i in 0..dim {
+                for j in i + 1..dim {
+                    let v = 0.5 * (full[i * dim + j] + full[j * dim + i]);
+                    full[i * dim + j] = v;
+                    full[j * dim + i] = v;
+                }
+            }
+            joseph_blocks(&pl, dim, m, &own_rows, &mut w);
+            for i in 0..dim {
+                for j in 0..dim {
+                    let want = if i / 6 == j / 6 {
+                        full[i * dim + j]
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(w.out[i * dim + j].to_bits(), want.to_bits(), "{i} {j}");
+                }
+            }
         }
     }
 }
