@@ -885,8 +885,8 @@ fn products_along_row(
 }
 
 impl InteractionPlan {
-    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out` (its
-    /// members' 6 x 6 diagonal blocks only, the rest zero, unless no row measures it): the short form
+    /// P_f^+ (docs/spec.md §4 step 3) at window offset `offset` into `scratch.out` (only its
+    /// members' 6 x 6 diagonal blocks, the rest zero; P itself when no row applies): the short form
     /// `P - P H^T S^-1 H P` when S is well conditioned, else the Joseph form
     /// `(I - K H) P (I - K H)^T + K N K^T` with `K = P H^T S^-1`, `N = H_for P_for H_for^T + R`,
     /// equal to it but first-order insensitive to errors in K: S is ill-conditioned when two
@@ -1852,7 +1852,7 @@ mod tests {
     fn the_joseph_blocks_have_the_bits_of_the_whole_products() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut x = |rng: &mut rand_chacha::ChaCha8Rng| rng.random_range(-2.0..2.0);
+        let x = |rng: &mut rand_chacha::ChaCha8Rng| rng.random_range(-2.0..2.0);
         for _ in 0..50 {
             let dim = 6 * rng.random_range(1..5);
             let m = rng.random_range(1..7);
@@ -1864,10 +1864,12 @@ mod tests {
                     pl[j * dim + i] = v;
                 }
             }
-            let mut w = Scratch::default();
-            w.pht = (0..m * dim).map(|_| x(&mut rng)).collect();
-            w.kt = (0..m * dim).map(|_| x(&mut rng)).collect();
-            w.noise = (0..m * m).map(|_| x(&mut rng)).collect();
+            let mut w = Scratch {
+                pht: (0..m * dim).map(|_| x(&mut rng)).collect(),
+                kt: (0..m * dim).map(|_| x(&mut rng)).collect(),
+                noise: (0..m * m).map(|_| x(&mut rng)).collect(),
+                ..Scratch::default()
+            };
             let own_rows: Vec<Vec<(usize, f64)>> = (0..m)
                 .map(|_| {
                     (0..rng.random_range(0..4))
