@@ -170,16 +170,13 @@ fn progress_goes_through_the_phases() {
     let polished = a.progress().evaluations - annealed.unwrap();
     assert!((1..=18).contains(&polished), "{polished} polish analyses");
     // The descents and the polish take the place of the first levels: one level of 20
-    // candidates per 20 analyses, rounded. The descents' share is 220 / 12 = 18 analyses; they
-    // stop after the round (one analysis of each of the 15) that reaches it, so they do 18 to
-    // 32; with the polish's 18, 36 to 50.
+    // candidates per 20 analyses, rounded. The descents' share is 220 / 3 = 73 analyses; they
+    // stop after the round (one analysis of each of the 15) that reaches it, so they do 73 to
+    // 87; with the polish's 18, 91 to 105: level 5.
     let first = seen_levels[0];
+    assert_eq!(first, 5, "annealing started at level {first}");
     assert!(
-        (2..=3).contains(&first),
-        "annealing started at level {first}"
-    );
-    assert!(
-        start_up_analyses > 18,
+        start_up_analyses > 73,
         "samples and descents: {start_up_analyses} analyses"
     );
     assert_eq!(seen_levels, (first..11).collect::<Vec<_>>());

@@ -59,7 +59,7 @@
 //!    call computes ahead for about [`AnnealOptions::step_time`] and commits a step only
 //!    once every sample has one, so a step stays short at any N. Beside the samples, a
 //!    multi-chain annealing run does `descents` cost descents of the sensor configuration
-//!    ([`super::descent`]), in parallel in the same way; they may do a twelfth of the
+//!    ([`super::descent`]), in parallel in the same way; they may do up to a third of the
 //!    schedule's candidates in analyses, which replace the first levels.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
@@ -105,6 +105,9 @@ const SAMPLE_STREAMS: u64 = 1 << 32;
 const POLISH_STREAM: u64 = 3 << 32;
 /// The topology polish may do this share of the schedule's candidates (1 / POLISH_SHARE).
 const POLISH_SHARE: u64 = 12;
+/// The cost descents may do at most this share of the schedule's candidates
+/// (1 / DESCENT_SHARE); where they end sooner, the annealing keeps the rest.
+const DESCENT_SHARE: u64 = 3;
 
 /// Why a run cannot start or go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -1174,9 +1177,9 @@ impl Annealer {
             .entered()
     }
 
-    /// Analyses the cost descents may do: a twelfth of the schedule's candidates.
+    /// Analyses the cost descents may do: a third of the schedule's candidates.
     fn descent_budget(&self) -> u64 {
-        (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64 / 12
+        (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64 / DESCENT_SHARE
     }
 
     /// Candidates chain `c` does per level.

@@ -29,7 +29,7 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 /// Kicks (random raises followed by a descent) after the first descent.
-pub const KICKS: usize = 10;
+pub const KICKS: usize = 15;
 /// One-step raises per kick.
 const RAISES_PER_KICK: usize = 3;
 
