@@ -51,6 +51,9 @@ fn scenarios() -> Vec<(&'static str, Scenario)> {
     let mut genetic = common::small_scenario();
     genetic.optimizer.algorithm = Algorithm::Nsga2;
     genetic.optimizer.population = 12;
+    // A run long enough (about a hundred steps) for the canceller's random moments to fall
+    // inside it.
+    genetic.optimizer.inner_iterations = 100;
     vec![
         ("four chains", chains),
         ("one chain", one),
