@@ -92,53 +92,76 @@ fn sigint_and_sigterm_save_a_whole_incomplete_archive() {
     let sc = long_scenario(dir.path());
     let scenario = Scenario::load(&sc).unwrap();
     for (sig, code) in [("TERM", 143), ("INT", 130)] {
-        let outdir = tempfile::tempdir().unwrap();
-        let out = outdir.path().join("a.toml");
-        let child = spawn(&[
-            "run",
-            "--scenario",
-            sc.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--json",
-        ]);
-        wait_for(&out);
-        std::thread::sleep(Duration::from_millis(300));
-        signal(&child, sig);
-        let o = finish(child);
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(code), "{stderr}");
-        assert!(
-            stderr.contains(&format!("interrupted by SIG{sig}")),
-            "{stderr}"
-        );
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert_eq!(v["complete"], false);
-        // Only the archive is left: no temporary file.
-        assert_eq!(names(outdir.path()), vec!["a.toml"]);
-        let text = std::fs::read_to_string(&out).unwrap();
-        assert!(text.contains("complete = false"), "{text}");
-        let archive = archive_from_toml_str(&text, "a.toml", &scenario).unwrap();
-        assert_eq!(
-            archive.solutions.len() as u64,
-            v["archive_size"].as_u64().unwrap()
-        );
-        assert!(!archive.solutions.is_empty());
-        // The saved points are true: feasible, with the evaluator's objective values.
-        let mut ev = Evaluator::new(&scenario);
-        for s in &archive.solutions {
-            let e = ev.evaluate(&s.design);
-            assert!(e.feasible());
-            assert_eq!(
-                e.objectives(),
-                [
-                    s.sensor_cost,
-                    s.communication_cost,
-                    s.computation_complexity
-                ]
+        // The signal comes 300 ms after the run has claimed its destination. On a loaded
+        // machine the run may still be in its start-up then, with an empty archive: that
+        // archive is checked too, and the run is repeated with twice the wait, until one
+        // holds solutions to check.
+        let mut wait = Duration::from_millis(300);
+        while interrupted_run_saves_its_archive(&sc, &scenario, sig, code, wait) == 0 {
+            wait *= 2;
+            assert!(
+                wait <= Duration::from_secs(20),
+                "SIG{sig}: no run held a solution when interrupted"
             );
         }
     }
+}
+
+/// Runs `sc`, sends `sig` `wait` after the destination is claimed, checks the exit `code` and
+/// the whole, incomplete archive saved, and returns its number of solutions.
+fn interrupted_run_saves_its_archive(
+    sc: &Path,
+    scenario: &Scenario,
+    sig: &str,
+    code: i32,
+    wait: Duration,
+) -> usize {
+    let outdir = tempfile::tempdir().unwrap();
+    let out = outdir.path().join("a.toml");
+    let child = spawn(&[
+        "run",
+        "--scenario",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    wait_for(&out);
+    std::thread::sleep(wait);
+    signal(&child, sig);
+    let o = finish(child);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(code), "{stderr}");
+    assert!(
+        stderr.contains(&format!("interrupted by SIG{sig}")),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["complete"], false);
+    // Only the archive is left: no temporary file.
+    assert_eq!(names(outdir.path()), vec!["a.toml"]);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("complete = false"), "{text}");
+    let archive = archive_from_toml_str(&text, "a.toml", scenario).unwrap();
+    assert_eq!(
+        archive.solutions.len() as u64,
+        v["archive_size"].as_u64().unwrap()
+    );
+    // The saved points are true: feasible, with the evaluator's objective values.
+    let mut ev = Evaluator::new(scenario);
+    for s in &archive.solutions {
+        let e = ev.evaluate(&s.design);
+        assert!(e.feasible());
+        assert_eq!(
+            e.objectives(),
+            [
+                s.sensor_cost,
+                s.communication_cost,
+                s.computation_complexity
+            ]
+        );
+    }
+    archive.solutions.len()
 }
 
 #[test]
