@@ -146,7 +146,7 @@ fn progress_goes_through_the_phases() {
     let mut seen_levels = Vec::new();
     let mut start_up_analyses = 0;
     // Analyses when the polish began (the step that ends the last level starts it).
-    let (mut polish_steps, mut annealed) = (0, None);
+    let (mut polish_steps, mut annealed, mut budget) = (0, None, 0);
     while a.step().unwrap() {
         let p = a.progress();
         assert!(p.samples_found <= p.samples_wanted);
@@ -160,21 +160,26 @@ fn progress_goes_through_the_phases() {
         if p.phase == Phase::Polishing {
             annealed.get_or_insert(p.evaluations);
             assert_eq!(p.level, 11, "the polish follows the last level");
-            assert_eq!(p.polish_budget, 18);
+            // The descents' share is 220 / 3 = 73 analyses; they stop after the round (one
+            // analysis of each of the 15) that reaches it, so they do 73 to 87. The polish
+            // may do 220 / 3 = 73, but with the descents at most 220 / 2 = 110: 23 to 37.
+            assert!((23..=37).contains(&p.polish_budget), "{}", p.polish_budget);
+            budget = p.polish_budget;
             assert!(p.polish_analyses <= p.polish_budget);
             polish_steps += 1;
         }
     }
     assert!(polish_steps > 0, "no polish step");
-    // The polish's budget is 220 / 12 = 18 analyses.
     let polished = a.progress().evaluations - annealed.unwrap();
-    assert!((1..=18).contains(&polished), "{polished} polish analyses");
+    assert!(
+        (1..=budget).contains(&polished),
+        "{polished} polish analyses"
+    );
     // The descents and the polish take the place of the first levels: one level of 20
-    // candidates per 20 analyses, rounded. The descents' share is 220 / 3 = 73 analyses; they
-    // stop after the round (one analysis of each of the 15) that reaches it, so they do 73 to
-    // 87; with the polish's 18, 91 to 105: level 5.
+    // candidates per 20 analyses, rounded. Together they take 110 analyses (above): 5.5
+    // levels, level 6.
     let first = seen_levels[0];
-    assert_eq!(first, 5, "annealing started at level {first}");
+    assert_eq!(first, 6, "annealing started at level {first}");
     assert!(
         start_up_analyses > 73,
         "samples and descents: {start_up_analyses} analyses"

@@ -80,9 +80,10 @@ use super::genetic::{Member, Population};
 use super::hypervolume::hypervolume;
 use super::polish::Polish;
 use super::reference::reference_point;
+use super::runners_up::RunnersUp;
 use super::store::{DEFAULT_STORE_BYTES, Store};
 use crate::eval::{CancelFlag, Evaluation, Evaluator, is_cancelled};
-use crate::model::{Algorithm, Design, Neighbourhood, Scenario};
+use crate::model::{Algorithm, Design, Neighbourhood, Scenario, SensorConfig};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -103,8 +104,13 @@ const DESCENT_AHEAD: usize = 1;
 const SAMPLE_STREAMS: u64 = 1 << 32;
 /// The stream of the topology polish (its host orders and walk orders).
 const POLISH_STREAM: u64 = 3 << 32;
-/// The topology polish may do this share of the schedule's candidates (1 / POLISH_SHARE).
-const POLISH_SHARE: u64 = 12;
+/// The topology polish may do this share of the schedule's candidates (1 / POLISH_SHARE)...
+const POLISH_SHARE: u64 = 3;
+/// ... and, with the descents' analyses, at most this share (1 / DESCENTS_AND_POLISH_SHARE):
+/// the annealing keeps at least half of the schedule.
+const DESCENTS_AND_POLISH_SHARE: u64 = 2;
+/// Besides the archive's SCs the polish walks at most this many of the runners-up's.
+const POLISH_EXTRA_SCS: usize = 8;
 /// The cost descents may do at most this share of the schedule's candidates
 /// (1 / DESCENT_SHARE); where they end sooner, the annealing keeps the rest.
 const DESCENT_SHARE: u64 = 3;
@@ -343,6 +349,8 @@ pub struct Annealer {
     per_thread: Vec<Mutex<Evaluator>>,
     store: Store,
     archive: Archive<Solution>,
+    /// Runs with a polish: per SC, the best feasible designs analysed before it.
+    runners_up: RunnersUp,
     seed: u64,
     chain_count: usize,
     slots: Vec<Slot>,
@@ -832,6 +840,7 @@ impl Annealer {
             per_thread,
             store,
             archive: Archive::new(),
+            runners_up: RunnersUp::new(),
             seed,
             chain_count,
             slots_ahead: vec![VecDeque::new(); slots.len()],
@@ -876,7 +885,7 @@ impl Annealer {
             // Every descent starts at the richest design: the analysis of the check above,
             // already counted, stands for all of them.
             let top = a.encoding.encode(&Design::richest(scenario));
-            a.store.record(&top, &richest);
+            a.remember(&top, &richest);
             a.descent_analyses = 1;
             for k in 0..descents {
                 let rng = stream(seed, DESCENT_STREAMS + k as u64);
@@ -922,7 +931,23 @@ impl Annealer {
 
     fn record(&mut self, canonical: &[u8], evaluation: &Evaluation) {
         self.stats.evaluations += 1;
+        self.remember(canonical, evaluation);
+    }
+
+    /// Keeps an evaluated design in the store and among the runners-up.
+    fn remember(&mut self, canonical: &[u8], evaluation: &Evaluation) {
         self.store.record(canonical, evaluation);
+        self.runner_up(canonical, evaluation);
+    }
+
+    /// In a run with a polish, keeps an evaluated design's SC and objectives among the
+    /// runners-up.
+    fn runner_up(&mut self, canonical: &[u8], evaluation: &Evaluation) {
+        if self.polish_budget > 0 {
+            let sc = self.encoding.decode(canonical).sc;
+            self.runners_up
+                .record(&sc, evaluation.objectives(), evaluation.feasible());
+        }
     }
 
     /// One step: one repair evaluation of every pending start-up sample, or one candidate of
@@ -1074,6 +1099,11 @@ impl Annealer {
         for (g, e) in samples.iter().cloned().chain(descended) {
             self.offer(g, e);
         }
+        if self.polish_budget > 0 {
+            let schedule = self.schedule_candidates();
+            self.polish_budget = (schedule / POLISH_SHARE)
+                .min((schedule / DESCENTS_AND_POLISH_SHARE).saturating_sub(self.descent_analyses));
+        }
         // The descents' analyses and the polish's budget take the place of the first
         // (hottest) levels.
         let inner = self.scenario.optimizer.inner_iterations.max(1) as u64;
@@ -1179,7 +1209,12 @@ impl Annealer {
 
     /// Analyses the cost descents may do: a third of the schedule's candidates.
     fn descent_budget(&self) -> u64 {
-        (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64 / DESCENT_SHARE
+        self.schedule_candidates() / DESCENT_SHARE
+    }
+
+    /// The candidates of the whole schedule: levels x inner iterations.
+    fn schedule_candidates(&self) -> u64 {
+        (self.total_levels * self.scenario.optimizer.inner_iterations.max(1)) as u64
     }
 
     /// Candidates chain `c` does per level.
@@ -1330,6 +1365,10 @@ impl Annealer {
             self.stats.add(&o.stats);
             if let Some((canonical, evaluation)) = &o.evaluated {
                 self.store.record(canonical, evaluation);
+                // Only what a lazy run analyses too, so that laziness changes no result.
+                if o.decisive {
+                    self.runner_up(canonical, evaluation);
+                }
             }
             if let Some(sol) = o.offer {
                 let obj = sol.evaluation.objectives();
@@ -1457,9 +1496,12 @@ impl Annealer {
             .iter()
             .map(|m| (&m.item.design, &m.item.evaluation))
             .collect();
+        let archive_scs: Vec<&SensorConfig> = members.iter().map(|(d, _)| &d.sc).collect();
+        let extra = self.runners_up.best_outside(&archive_scs, POLISH_EXTRA_SCS);
         let polish = Polish::new(
             &self.scenario,
             &members,
+            &extra,
             self.polish_budget,
             self.chain_count,
             &mut stream(self.seed, POLISH_STREAM),
@@ -1717,6 +1759,8 @@ impl Annealer {
                 .map(|m| m.item.genome.clone())
                 .collect(),
             population: self.population().cloned(),
+            runners_up: self.runners_up.points(),
+            polish_budget: Some(self.polish_budget),
         }
     }
 
@@ -1781,6 +1825,18 @@ impl Annealer {
                 return Err("its population does not fit the scenario".into());
             }
             g.population = Some(pop.clone());
+        }
+        // The polish's budget as the start-up set it (a checkpoint without one: the
+        // schedule's share).
+        if let Some(budget) = state.polish_budget {
+            a.polish_budget = budget;
+        }
+        if a.polish_budget > 0 {
+            a.runners_up = RunnersUp::from_points(
+                &state.runners_up,
+                scenario.n(),
+                scenario.sensors.max_level(),
+            )?;
         }
         a.slots.clear();
         a.slots_ahead.clear();

@@ -105,6 +105,10 @@ pub struct Outcome {
     /// analysed candidate in [`StepOrder::Paper`], the feasible ones in
     /// [`StepOrder::DrawFirst`] (which stops the analysis of an infeasible one early).
     pub evaluated: Option<(Vec<u8>, Evaluation)>,
+    /// Whether the step's decision needed the analysis (the candidate would enter the
+    /// archive or the draw accepts it): the candidates a lazy run analyses, whether or not
+    /// this one is lazy.
+    pub decisive: bool,
     /// An accepted candidate that was not dominated by the archive: offered to it.
     pub offer: Option<Solution>,
     /// The chain's counters for this step.
@@ -256,7 +260,7 @@ impl Chain {
             probe = Some((obj, enter));
             enter
         };
-        let (analysed, enter, accept, e_new) = match ctx.order {
+        let (analysed, enter, accept, e_new, decisive) = match ctx.order {
             StepOrder::Paper => {
                 let evaluation = analyser.evaluate(&design);
                 let obj = evaluation.objectives();
@@ -269,7 +273,7 @@ impl Chain {
                         delta < (-(e_new - self.energy) / ctx.temperature).exp()
                     });
                 st.feasible = u64::from(feasible);
-                (Some(Some(evaluation)), enter, accept, e_new)
+                (Some(Some(evaluation)), enter, accept, e_new, true)
             }
             StepOrder::DrawFirst { lazy } => {
                 let delta: f64 = self.rng.random();
@@ -286,10 +290,11 @@ impl Chain {
                         enter && feasible,
                         wanted && feasible,
                         e_new,
+                        wanted,
                     )
                 } else {
                     st.skipped = 1;
-                    (None, false, false, e_new)
+                    (None, false, false, e_new, false)
                 }
             }
         };
@@ -312,6 +317,7 @@ impl Chain {
         self.stats.add(&st);
         Outcome {
             evaluated: evaluation.map(|e| (canonical, e)),
+            decisive,
             offer,
             stats: st,
             probe,

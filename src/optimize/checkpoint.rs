@@ -11,6 +11,7 @@
 
 use super::chain::{Chain, Stats};
 use super::genetic::Population;
+use super::runners_up::RunnerUp;
 use serde::{Deserialize, Serialize};
 
 /// The `format` value of every checkpoint file.
@@ -36,6 +37,13 @@ pub struct AnnealerState {
     /// `nsga2` runs: the population, its stream and the generation under way.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population: Option<Population>,
+    /// Runs with a topology polish: per SC, the best feasible designs' objectives so far
+    /// (the polish's runners-up).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub runners_up: Vec<RunnerUp>,
+    /// Runs with a topology polish: the analyses it may do, as the start-up set them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polish_budget: Option<u64>,
 }
 
 /// A checkpoint file's contents.
@@ -156,6 +164,11 @@ mod tests {
                 }],
                 archive: vec![vec![1, 2], vec![3]],
                 population: None,
+                runners_up: vec![RunnerUp {
+                    sc: vec![3, 0, 2],
+                    objectives: [1900.0, 0.1 + 0.2, 1.0 / 3.0],
+                }],
+                polish_budget: Some(1241),
             }),
         }
     }

@@ -8,6 +8,7 @@
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
 //! - [`descent`]: cost descents of the sensor configuration (multi-chain start-up);
 //! - [`polish`]: the topology polish that ends a multi-chain annealing run;
+//! - [`runners_up`]: per SC, the best feasible designs met (the polish's next best SCs);
 //! - [`checkpoint`]: a run's resumable state as data;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
@@ -23,6 +24,7 @@ pub mod hypervolume;
 pub mod neighbourhood;
 pub mod polish;
 pub mod reference;
+pub mod runners_up;
 pub mod store;
 
 pub use annealer::{AnnealError, AnnealOptions, Annealer, Phase, Progress, Stats};

@@ -253,14 +253,15 @@ pub struct Polish {
 
 impl Polish {
     /// The polish of an archive whose members are `members` (design and evaluation, in
-    /// archive order): its SCs from the cheapest, each with up to [`HOSTS_PER_SC`] host
-    /// assignments (those of its members first, then every UAV hosting all, then every UAV
-    /// its own host, then the others in a random order, or random ones when there are too
-    /// many), taken in rounds over the SCs; `window` walks at a time, at most `budget`
-    /// analyses.
+    /// archive order): its SCs from the cheapest, then the SCs of `extra` that are not among
+    /// them, each with up to [`HOSTS_PER_SC`] host assignments (those of its members first,
+    /// then every UAV hosting all, then every UAV its own host, then the others in a random
+    /// order, or random ones when there are too many), taken in rounds over the SCs; `window`
+    /// walks at a time, at most `budget` analyses.
     pub fn new(
         scenario: &Scenario,
         members: &[(&Design, &Evaluation)],
+        extra: &[SensorConfig],
         budget: u64,
         window: usize,
         rng: &mut ChaCha8Rng,
@@ -299,6 +300,13 @@ impl Polish {
                 if !hosts[k].contains(&t.host) {
                     hosts[k].push(t.host.clone());
                 }
+            }
+        }
+        for sc in extra {
+            if !scs.contains(sc) {
+                scs.push(sc.clone());
+                fronts.push(vec![Vec::new(); nb]);
+                hosts.push(Vec::new());
             }
         }
         let structured: Vec<Vec<usize>> = (0..n)
@@ -531,7 +539,8 @@ mod tests {
         }
     }
 
-    /// Every combination offered is a design whose fresh evaluation gives the same numbers.
+    /// Every combination offered is a design whose fresh evaluation gives the same numbers;
+    /// an extra SC, which no member has, is walked too.
     #[test]
     fn combined_designs_evaluate_to_their_numbers() {
         let s = paper();
@@ -539,7 +548,15 @@ mod tests {
         let mut ev = Evaluator::new(&s);
         let richest = Design::richest(&s);
         let e = ev.evaluate(&richest);
-        let mut p = Polish::new(&s, &[(&richest, &e)], 400, 4, &mut stream(1, 0));
+        // A 2100-cost SC of a long run's front.
+        let extra = SensorConfig {
+            gnss: vec![3, 3, 3],
+            uwb: vec![2, 2, 2],
+            vision: vec![1, 0, 1],
+        };
+        let extras = [extra.clone(), richest.sc.clone()];
+        let mut p = Polish::new(&s, &[(&richest, &e)], &extras, 400, 4, &mut stream(1, 0));
+        assert_eq!(p.scs, vec![richest.sc.clone(), extra.clone()]);
         while !p.finished() {
             let mut walks = p.next_walks();
             let steps: Vec<WalkStep> = walks
@@ -551,6 +568,7 @@ mod tests {
         assert!(p.spent <= 400);
         let designs = p.designs(&s, &w);
         assert!(designs.len() > 1, "{} designs", designs.len());
+        assert!(designs.iter().any(|(d, _)| d.sc == extra));
         let mut check = Evaluator::new(&s);
         for (d, e) in designs {
             let fresh = check.evaluate(&d);
