@@ -109,8 +109,10 @@ const POLISH_SHARE: u64 = 3;
 /// ... and, with the descents' analyses, at most this share (1 / DESCENTS_AND_POLISH_SHARE):
 /// the annealing keeps at least half of the schedule.
 const DESCENTS_AND_POLISH_SHARE: u64 = 2;
-/// Besides the archive's SCs the polish walks at most this many of the runners-up's.
+/// Besides the archive's SCs the polish walks this many of the runners-up's at first, and
+/// as many more each time its walks run out before its budget, up to [`POLISH_RESERVE`].
 const POLISH_EXTRA_SCS: usize = 8;
+const POLISH_RESERVE: usize = 8 * POLISH_EXTRA_SCS;
 /// The cost descents may do at most this share of the schedule's candidates
 /// (1 / DESCENT_SHARE); where they end sooner, the annealing keeps the rest.
 const DESCENT_SHARE: u64 = 3;
@@ -1497,11 +1499,12 @@ impl Annealer {
             .map(|m| (&m.item.design, &m.item.evaluation))
             .collect();
         let archive_scs: Vec<&SensorConfig> = members.iter().map(|(d, _)| &d.sc).collect();
-        let extra = self.runners_up.best_outside(&archive_scs, POLISH_EXTRA_SCS);
+        let extra = self.runners_up.best_outside(&archive_scs, POLISH_RESERVE);
         let polish = Polish::new(
             &self.scenario,
             &members,
             &extra,
+            POLISH_EXTRA_SCS,
             self.polish_budget,
             self.chain_count,
             &mut stream(self.seed, POLISH_STREAM),

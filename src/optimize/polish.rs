@@ -247,26 +247,34 @@ pub struct Polish {
     queue: VecDeque<Walk>,
     /// The walks under way (at most the window), in start order.
     active: Vec<Walk>,
+    /// Runner-up SCs not walked yet, next first: `tier` of them join when the walks before
+    /// them are all under way.
+    reserve: VecDeque<SensorConfig>,
+    tier: usize,
+    baselines: usize,
+    /// The stream the reserve's walks draw from (after those of the first SCs).
+    rng: ChaCha8Rng,
     budget: u64,
     spent: u64,
 }
 
 impl Polish {
     /// The polish of an archive whose members are `members` (design and evaluation, in
-    /// archive order): its SCs from the cheapest, then the SCs of `extra` that are not among
-    /// them, each with up to [`HOSTS_PER_SC`] host assignments (those of its members first,
-    /// then every UAV hosting all, then every UAV its own host, then the others in a random
-    /// order, or random ones when there are too many), taken in rounds over the SCs; `window`
-    /// walks at a time, at most `budget` analyses.
+    /// archive order): its SCs from the cheapest, then the first `tier` SCs of `extra` that
+    /// are not among them, each with up to [`HOSTS_PER_SC`] host assignments (those of its
+    /// members first, then every UAV hosting all, then every UAV its own host, then the
+    /// others in a random order, or random ones when there are too many), taken in rounds
+    /// over the SCs; the rest of `extra`, `tier` SCs at a time, when those walks are all under
+    /// way and the budget is not spent. `window` walks at a time, at most `budget` analyses.
     pub fn new(
         scenario: &Scenario,
         members: &[(&Design, &Evaluation)],
         extra: &[SensorConfig],
+        tier: usize,
         budget: u64,
         window: usize,
         rng: &mut ChaCha8Rng,
     ) -> Self {
-        let n = scenario.n();
         let nb = scenario.baselines.len();
         let mut order: Vec<usize> = (0..members.len()).collect();
         order.sort_by(|&a, &b| {
@@ -302,13 +310,50 @@ impl Polish {
                 }
             }
         }
-        for sc in extra {
-            if !scs.contains(sc) {
-                scs.push(sc.clone());
-                fronts.push(vec![Vec::new(); nb]);
-                hosts.push(Vec::new());
+        let mut p = Self {
+            scs: Vec::new(),
+            fronts: Vec::new(),
+            queue: VecDeque::new(),
+            active: Vec::new(),
+            reserve: extra.iter().cloned().collect(),
+            tier,
+            baselines: nb,
+            rng: rng.clone(),
+            budget,
+            spent: 0,
+        };
+        let mut added: Vec<_> = scs.into_iter().zip(fronts).zip(hosts).collect();
+        let mut extras = 0;
+        while extras < tier {
+            let Some(sc) = p.reserve.pop_front() else {
+                break;
+            };
+            if !added.iter().any(|((s, _), _)| *s == sc) {
+                added.push(((sc, vec![Vec::new(); nb]), Vec::new()));
+                extras += 1;
             }
         }
+        p.enqueue(added);
+        p.refill(window.max(1));
+        p
+    }
+
+    /// Adds SCs (with their blocks so far and their members' host assignments) and queues
+    /// their walks: each SC's host assignments completed to [`HOSTS_PER_SC`] (every UAV
+    /// hosting all, every UAV its own host, then the others in a random order, or random
+    /// ones when there are too many), taken in rounds over the SCs.
+    fn enqueue(&mut self, added: Vec<((SensorConfig, Vec<Vec<Block>>), Vec<Vec<usize>>)>) {
+        let first = self.scs.len();
+        let mut hosts = Vec::new();
+        for ((sc, front), list) in added {
+            self.scs.push(sc);
+            self.fronts.push(front);
+            hosts.push(list);
+        }
+        let Some(n) = self.scs.first().map(SensorConfig::n) else {
+            return;
+        };
+        let rng = &mut self.rng;
         let structured: Vec<Vec<usize>> = (0..n)
             .map(|u| vec![u; n])
             .chain(std::iter::once((0..n).collect()))
@@ -342,30 +387,40 @@ impl Polish {
             }
             list.truncate(HOSTS_PER_SC);
         }
-        let mut queue = VecDeque::new();
         for round in 0..HOSTS_PER_SC {
             for (k, list) in hosts.iter().enumerate() {
                 if let Some(h) = list.get(round) {
-                    queue.push_back(Walk::new(k, &scs[k], h, nb, rng));
+                    let i = first + k;
+                    let walk = Walk::new(i, &self.scs[i], h, self.baselines, rng);
+                    self.queue.push_back(walk);
                 }
             }
         }
-        let mut p = Self {
-            scs,
-            fronts,
-            queue,
-            active: Vec::new(),
-            budget,
-            spent: 0,
-        };
-        p.refill(window.max(1));
-        p
     }
 
-    /// Replaces the finished walks by the next ones, keeping start order.
+    /// Queues the next `tier` SCs of the reserve that are not walked yet.
+    fn take_reserve(&mut self) {
+        let mut added = Vec::new();
+        while added.len() < self.tier.max(1) {
+            let Some(sc) = self.reserve.pop_front() else {
+                break;
+            };
+            if !self.scs.contains(&sc) {
+                added.push(((sc, vec![Vec::new(); self.baselines]), Vec::new()));
+            }
+        }
+        self.enqueue(added);
+    }
+
+    /// Replaces the finished walks by the next ones, keeping start order; when every queued
+    /// walk is under way and the budget has analyses left, the next SCs of the reserve are
+    /// queued.
     fn refill(&mut self, window: usize) {
         self.active.retain(|w| !w.finished());
         while self.active.len() < window {
+            if self.queue.is_empty() && self.spent < self.budget && !self.reserve.is_empty() {
+                self.take_reserve();
+            }
             match self.queue.pop_front() {
                 Some(w) => self.active.push(w),
                 None => break,
@@ -555,7 +610,7 @@ mod tests {
             vision: vec![1, 0, 1],
         };
         let extras = [extra.clone(), richest.sc.clone()];
-        let mut p = Polish::new(&s, &[(&richest, &e)], &extras, 400, 4, &mut stream(1, 0));
+        let mut p = Polish::new(&s, &[(&richest, &e)], &extras, 8, 400, 4, &mut stream(1, 0));
         assert_eq!(p.scs, vec![richest.sc.clone(), extra.clone()]);
         while !p.finished() {
             let mut walks = p.next_walks();

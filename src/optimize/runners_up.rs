@@ -50,11 +50,30 @@ impl RunnersUp {
     }
 
     /// Up to `limit` SCs not in `exclude`: those of the front of every remembered point whose
-    /// SC is not excluded, each once, from the cheapest (first met first among equals).
+    /// SC is not excluded, each once, from the cheapest (first met first among equals); then
+    /// those of the front without these too, and so on.
     pub fn best_outside(&self, exclude: &[&SensorConfig], limit: usize) -> Vec<SensorConfig> {
+        let mut taken: Vec<usize> = Vec::new();
+        while taken.len() < limit {
+            let layer = self.front_without(exclude, &taken);
+            if layer.is_empty() {
+                break;
+            }
+            taken.extend(layer);
+        }
+        taken.truncate(limit);
+        taken
+            .into_iter()
+            .map(|k| self.fronts[k].0.clone())
+            .collect()
+    }
+
+    /// The SCs (indices) of the front of the points whose SC is neither in `exclude` nor in
+    /// `taken`, from the cheapest.
+    fn front_without(&self, exclude: &[&SensorConfig], taken: &[usize]) -> Vec<usize> {
         let mut front: Archive<usize> = Archive::new();
         for (k, (sc, points)) in self.fronts.iter().enumerate() {
-            if exclude.contains(&sc) {
+            if taken.contains(&k) || exclude.contains(&sc) {
                 continue;
             }
             for m in points.members() {
@@ -69,11 +88,7 @@ impl RunnersUp {
             }
         }
         found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        found
-            .into_iter()
-            .take(limit)
-            .map(|(_, k)| self.fronts[k].0.clone())
-            .collect()
+        found.into_iter().map(|(_, k)| k).collect()
     }
 
     /// Every remembered point, SCs in the order first met (a checkpoint's form).
@@ -146,16 +161,17 @@ mod tests {
         r.record(&sc(4), [3.0, 1.0, 9.0], true);
         r.record(&sc(4), [0.5, 9.0, 9.0], false); // infeasible: ignored
         r.record(&sc(5), [0.5, 9.0, 9.0], false); // never feasible: not remembered
-        assert_eq!(r.best_outside(&[], 10), vec![sc(1), sc(2), sc(4)]);
+        // sc(3) only once the front's SCs are taken.
+        assert_eq!(r.best_outside(&[], 10), vec![sc(1), sc(2), sc(4), sc(3)]);
         assert_eq!(r.best_outside(&[], 2), vec![sc(1), sc(2)]);
         // Without sc(2), sc(3)'s point is no longer dominated.
         assert_eq!(r.best_outside(&[&sc(2)], 10), vec![sc(1), sc(3), sc(4)]);
         assert_eq!(r.points().len(), 4);
     }
 
-    /// Against the definition, by brute force: the SCs of the points (all of them, not only
-    /// the per-SC fronts) that no point of a non-excluded SC dominates, or equals with an SC
-    /// met earlier.
+    /// Against the definition, by brute force: layer after layer, the SCs of the points (all
+    /// of them, not only the per-SC fronts) that no point of an SC neither excluded nor taken
+    /// dominates, or equals with an SC met earlier.
     #[test]
     fn best_outside_agrees_with_a_brute_force_front_and_survives_its_checkpoint_form() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -173,24 +189,36 @@ mod tests {
                 all.push((s, o));
             }
             let excluded = sc(rng.random_range(0..12));
-            let kept: Vec<&(SensorConfig, [f64; 3])> =
-                all.iter().filter(|(s, _)| *s != excluded).collect();
-            let mut expected: Vec<(f64, usize, SensorConfig)> = Vec::new();
             let first = |s: &SensorConfig| all.iter().position(|(t, _)| t == s).unwrap();
-            for (s, o) in &kept {
-                let beaten = kept
+            let mut expected: Vec<SensorConfig> = Vec::new();
+            loop {
+                let kept: Vec<&(SensorConfig, [f64; 3])> = all
                     .iter()
-                    .any(|(t, p)| dominates(p, o) || (p == o && first(t) < first(s)));
-                if !beaten {
-                    match expected.iter_mut().find(|e| e.2 == *s) {
-                        Some(e) => e.0 = e.0.min(o[0]),
-                        None => expected.push((o[0], first(s), s.clone())),
+                    .filter(|(s, _)| *s != excluded && !expected.contains(s))
+                    .collect();
+                let mut layer: Vec<(f64, usize, SensorConfig)> = Vec::new();
+                for (s, o) in &kept {
+                    let beaten = kept
+                        .iter()
+                        .any(|(t, p)| dominates(p, o) || (p == o && first(t) < first(s)));
+                    if !beaten {
+                        match layer.iter_mut().find(|e| e.2 == *s) {
+                            Some(e) => e.0 = e.0.min(o[0]),
+                            None => layer.push((o[0], first(s), s.clone())),
+                        }
                     }
                 }
+                if layer.is_empty() {
+                    break;
+                }
+                layer.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                expected.extend(layer.into_iter().map(|e| e.2));
             }
-            expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let expected: Vec<SensorConfig> = expected.into_iter().map(|e| e.2).collect();
-            assert_eq!(r.best_outside(&[&excluded], 100), expected);
+            for limit in [1, 3, 100] {
+                let mut want = expected.clone();
+                want.truncate(limit);
+                assert_eq!(r.best_outside(&[&excluded], limit), want);
+            }
             let back = RunnersUp::from_points(&r.points(), 2, 3).unwrap();
             assert_eq!(back, r);
         }
