@@ -237,6 +237,10 @@ fn insert_block(front: &mut Vec<Block>, block: Block) {
     front.push(block);
 }
 
+/// An SC joining the polish: the SC with its baselines' blocks so far, and the host
+/// assignments of its archive members.
+type NewSc = ((SensorConfig, Vec<Vec<Block>>), Vec<Vec<usize>>);
+
 /// The polish of one run: the walks to take and the baselines' fronts found so far.
 #[derive(Debug, Clone)]
 pub struct Polish {
@@ -342,7 +346,7 @@ impl Polish {
     /// their walks: each SC's host assignments completed to [`HOSTS_PER_SC`] (every UAV
     /// hosting all, every UAV its own host, then the others in a random order, or random
     /// ones when there are too many), taken in rounds over the SCs.
-    fn enqueue(&mut self, added: Vec<((SensorConfig, Vec<Vec<Block>>), Vec<Vec<usize>>)>) {
+    fn enqueue(&mut self, added: Vec<NewSc>) {
         let first = self.scs.len();
         let mut hosts = Vec::new();
         for ((sc, front), list) in added {
