@@ -326,17 +326,9 @@ impl Polish {
             budget,
             spent: 0,
         };
-        let mut added: Vec<_> = scs.into_iter().zip(fronts).zip(hosts).collect();
-        let mut extras = 0;
-        while extras < tier {
-            let Some(sc) = p.reserve.pop_front() else {
-                break;
-            };
-            if !added.iter().any(|((s, _), _)| *s == sc) {
-                added.push(((sc, vec![Vec::new(); nb]), Vec::new()));
-                extras += 1;
-            }
-        }
+        let first_tier = p.pop_tier(&scs);
+        let mut added: Vec<NewSc> = scs.into_iter().zip(fronts).zip(hosts).collect();
+        added.extend(first_tier);
         p.enqueue(added);
         p.refill(window.max(1));
         p
@@ -402,17 +394,26 @@ impl Polish {
         }
     }
 
-    /// Queues the next `tier` SCs of the reserve that are not walked yet.
-    fn take_reserve(&mut self) {
+    /// Takes the next `tier` SCs of the reserve that are not in `walked`, with no blocks
+    /// and no host assignments yet.
+    fn pop_tier(&mut self, walked: &[SensorConfig]) -> Vec<NewSc> {
         let mut added = Vec::new();
         while added.len() < self.tier.max(1) {
             let Some(sc) = self.reserve.pop_front() else {
                 break;
             };
-            if !self.scs.contains(&sc) {
+            if !walked.contains(&sc) {
                 added.push(((sc, vec![Vec::new(); self.baselines]), Vec::new()));
             }
         }
+        added
+    }
+
+    /// Queues the next `tier` SCs of the reserve that are not walked yet.
+    fn take_reserve(&mut self) {
+        let walked = std::mem::take(&mut self.scs);
+        let added = self.pop_tier(&walked);
+        self.scs = walked;
         self.enqueue(added);
     }
 
