@@ -34,6 +34,10 @@ pub const HOSTS_PER_SC: usize = 32;
 /// cancellable; weighing all 10,620 bits of a 60-UAV walk took 4–7 s, these take about 0.03 s.
 pub const CHOICE_WINDOW: usize = 64;
 
+/// Host assignments are enumerated whole up to this many (N ≤ 5: 3,125), drawn at random
+/// beyond.
+pub const ENUMERATED_HOSTS: usize = 4096;
+
 /// One MT bit: (layer, i, j), 0-based.
 type Bit = (usize, usize, usize);
 
@@ -225,6 +229,30 @@ impl Walk {
     }
 }
 
+/// A host assignment that is a *grouping*: every host's own filter runs on itself, so the
+/// UAVs fall into groups, each estimated on one of its members (every fully centralized,
+/// locally centralized and fully decentralized fusion topology is one).
+pub fn is_grouping(host: &[usize]) -> bool {
+    host.iter().all(|&h| host.get(h) == Some(&h))
+}
+
+/// A random grouping of `n` UAVs: a number of hosts drawn uniformly from 1 to `n`, the hosts
+/// drawn uniformly, and each other UAV in the group of a host drawn uniformly.
+pub fn random_grouping(n: usize, rng: &mut impl Rng) -> Vec<usize> {
+    let k = rng.random_range(1..=n);
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(rng);
+    let (hosts, others) = order.split_at(k);
+    let mut host = vec![0; n];
+    for &h in hosts {
+        host[h] = h;
+    }
+    for &u in others {
+        host[u] = hosts[rng.random_range(0..k)];
+    }
+    host
+}
+
 /// Inserts `block` into a 2-D (communication, computation) front unless a block there is no
 /// worse in both; drops the blocks it beats.
 fn insert_block(front: &mut Vec<Block>, block: Block) {
@@ -336,8 +364,9 @@ impl Polish {
 
     /// Adds SCs (with their blocks so far and their members' host assignments) and queues
     /// their walks: each SC's host assignments completed to [`HOSTS_PER_SC`] (every UAV
-    /// hosting all, every UAV its own host, then the others in a random order, or random
-    /// ones when there are too many), taken in rounds over the SCs.
+    /// hosting all, every UAV its own host, then groupings in a random order, then the other
+    /// assignments; random groupings when there are too many to enumerate), taken in rounds
+    /// over the SCs.
     fn enqueue(&mut self, added: Vec<NewSc>) {
         let first = self.scs.len();
         let mut hosts = Vec::new();
@@ -357,7 +386,7 @@ impl Polish {
         let all = u32::try_from(n)
             .ok()
             .and_then(|e| n.checked_pow(e))
-            .filter(|&c| c <= 4 * HOSTS_PER_SC);
+            .filter(|&c| c <= ENUMERATED_HOSTS);
         for list in &mut hosts {
             for h in &structured {
                 if !list.contains(h) {
@@ -369,10 +398,12 @@ impl Polish {
                     .map(|a| (0..n).map(|i| (a / n.pow(i as u32)) % n).collect())
                     .collect(),
                 None => (0..4 * HOSTS_PER_SC)
-                    .map(|_| (0..n).map(|_| rng.random_range(0..n)).collect())
+                    .map(|_| random_grouping(n, rng))
                     .collect(),
             };
             rest.shuffle(rng);
+            // Stable: the groupings first, each part in its random order.
+            rest.sort_by_key(|h| !is_grouping(h));
             for h in rest {
                 if list.len() >= HOSTS_PER_SC {
                     break;
@@ -636,6 +667,51 @@ mod tests {
             assert_eq!(
                 fresh.objectives().map(f64::to_bits),
                 e.objectives().map(f64::to_bits)
+            );
+        }
+    }
+
+    /// An SC's host assignments (no members here): every UAV hosting all, every UAV its own
+    /// host, then the groupings before any other assignment, none twice. The counts of
+    /// groupings (idempotent maps, 10 at N = 3 and 41 at N = 4) are the known sequence
+    /// 1, 3, 10, 41, 196; beyond N = 5 every assignment drawn is a grouping.
+    #[test]
+    fn host_assignments_try_groupings_first() {
+        let s = paper();
+        for (n, groupings) in [(3usize, 10usize), (4, 41), (7, usize::MAX)] {
+            let sc = SensorConfig {
+                gnss: vec![1; n],
+                uwb: vec![0; n],
+                vision: vec![0; n],
+            };
+            let p = Polish::new(&s, &[], &[sc], 8, 10_000, 1, &mut stream(5, 0));
+            let hosts: Vec<Vec<usize>> = p
+                .active
+                .iter()
+                .chain(&p.queue)
+                .map(|w| w.current[0].host.clone())
+                .collect();
+            assert_eq!(hosts.len(), HOSTS_PER_SC.min(n.pow(n as u32)), "N = {n}");
+            for (u, h) in hosts.iter().take(n).enumerate() {
+                assert_eq!(*h, vec![u; n], "N = {n}");
+            }
+            assert_eq!(hosts[n], (0..n).collect::<Vec<_>>(), "N = {n}");
+            let mut distinct = hosts.clone();
+            distinct.sort();
+            distinct.dedup();
+            assert_eq!(distinct.len(), hosts.len(), "N = {n}");
+            let grouping = |h: &Vec<usize>| h.iter().all(|&x| h[x] == x);
+            let first_other = hosts.iter().position(|h| !grouping(h));
+            assert_eq!(
+                first_other.unwrap_or(hosts.len()),
+                groupings.min(hosts.len()),
+                "N = {n}"
+            );
+            assert!(
+                hosts[first_other.unwrap_or(hosts.len())..]
+                    .iter()
+                    .all(|h| !grouping(h)),
+                "N = {n}"
             );
         }
     }
