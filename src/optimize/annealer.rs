@@ -78,6 +78,7 @@ use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::genetic::{Member, Population};
 use super::hypervolume::hypervolume;
+use super::non_cooperative;
 use super::polish::Polish;
 use super::reference::reference_point;
 use super::runners_up::RunnersUp;
@@ -378,8 +379,11 @@ pub struct Annealer {
     /// `nsga2` runs: the population (from the end of the start-up) and the budget of
     /// covariance analyses (start-up included).
     genetic: Option<Genetic>,
-    /// Analyses done by the start-up's cost descents.
+    /// Analyses done by the start-up's cost descents (the non-cooperative designs' too).
     descent_analyses: u64,
+    /// The feasible non-cooperative designs (canonical genome, evaluation), offered after the
+    /// descents' ends when the start-up ends.
+    non_cooperative: Vec<(Vec<u8>, Evaluation)>,
     /// Analyses the topology polish may do (0: the run has none).
     polish_budget: u64,
     /// The polish under way, and the run's state at its start (what a checkpoint holds while
@@ -873,6 +877,7 @@ impl Annealer {
                 batch: threads,
             }),
             descent_analyses: 0,
+            non_cooperative: Vec::new(),
             polish_budget: if genetic || chain_count == 1 || !settings.polish {
                 0
             } else {
@@ -900,6 +905,22 @@ impl Annealer {
                     found: Vec::new(),
                     descent: Some(descent),
                 });
+            }
+            // The non-cooperative designs, a few analyses, part of the descents' share.
+            let (single, pool) = (&mut a.single, &a.pool);
+            let analysed = match cancellable(|| {
+                pool.install(|| non_cooperative::analyse(scenario, |d| single.evaluate(d)))
+            }) {
+                Ok(v) => v,
+                Err(e) => return Err((e, Box::new(a.into_store()))),
+            };
+            for (design, evaluation) in analysed {
+                let canonical = a.encoding.encode(&design);
+                a.record(&canonical, &evaluation);
+                a.descent_analyses += 1;
+                if evaluation.feasible() {
+                    a.non_cooperative.push((canonical, evaluation));
+                }
             }
         }
         for d in warm_start {
@@ -1098,7 +1119,13 @@ impl Annealer {
             }
         }
         self.energy_weights = energy_weights(&samples);
-        for (g, e) in samples.iter().cloned().chain(descended) {
+        let non_cooperative = std::mem::take(&mut self.non_cooperative);
+        for (g, e) in samples
+            .iter()
+            .cloned()
+            .chain(descended)
+            .chain(non_cooperative)
+        {
             self.offer(g, e);
         }
         if self.polish_budget > 0 {
