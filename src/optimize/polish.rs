@@ -230,10 +230,19 @@ impl Walk {
 }
 
 /// A host assignment that is a *grouping*: every host's own filter runs on itself, so the
-/// UAVs fall into groups, each estimated on one of its members (every fully centralized,
-/// locally centralized and fully decentralized fusion topology is one).
+/// UAVs fall into groups, each estimated on one of its members (every UAV hosting all and
+/// every UAV its own host are groupings; two UAVs hosting each other are not).
 pub fn is_grouping(host: &[usize]) -> bool {
     host.iter().all(|&h| host.get(h) == Some(&h))
+}
+
+/// The SC can take a measurement between two UAVs (UWB on two of them, or vision on one of
+/// at least two).
+fn relative_hardware(sc: &SensorConfig) -> bool {
+    let n = sc.n();
+    (0..3).any(|layer| {
+        (0..n).any(|i| (0..n).any(|j| i != j && missing_hardware(sc, layer, i, j).is_none()))
+    })
 }
 
 /// A random grouping of `n` UAVs: a number of hosts drawn uniformly from 1 to `n`, the hosts
@@ -365,8 +374,8 @@ impl Polish {
     /// Adds SCs (with their blocks so far and their members' host assignments) and queues
     /// their walks: each SC's host assignments completed to [`HOSTS_PER_SC`] (every UAV
     /// hosting all, every UAV its own host, then groupings in a random order, then the other
-    /// assignments; random groupings when there are too many to enumerate), taken in rounds
-    /// over the SCs.
+    /// assignments; random groupings when there are too many to enumerate; every UAV its own
+    /// host alone for an SC that cannot measure between UAVs), taken in rounds over the SCs.
     fn enqueue(&mut self, added: Vec<NewSc>) {
         let first = self.scs.len();
         let mut hosts = Vec::new();
@@ -387,7 +396,13 @@ impl Polish {
             .ok()
             .and_then(|e| n.checked_pow(e))
             .filter(|&c| c <= ENUMERATED_HOSTS);
-        for list in &mut hosts {
+        for (k, list) in hosts.iter_mut().enumerate() {
+            if !relative_hardware(&self.scs[first + k]) {
+                // Nothing couples the UAVs: any other host gives the same covariances with
+                // more communication and computation.
+                *list = vec![(0..n).collect()];
+                continue;
+            }
             for h in &structured {
                 if !list.contains(h) {
                     list.push(h.clone());
@@ -681,7 +696,7 @@ mod tests {
         for (n, groupings) in [(3usize, 10usize), (4, 41), (7, usize::MAX)] {
             let sc = SensorConfig {
                 gnss: vec![1; n],
-                uwb: vec![0; n],
+                uwb: vec![1; n],
                 vision: vec![0; n],
             };
             let p = Polish::new(&s, &[], &[sc], 8, 10_000, 1, &mut stream(5, 0));
@@ -712,6 +727,40 @@ mod tests {
                     .iter()
                     .all(|h| !grouping(h)),
                 "N = {n}"
+            );
+        }
+    }
+
+    /// An SC that cannot measure between UAVs is walked under every UAV its own host only;
+    /// one UWB more (on a second UAV) or one camera gives it every host assignment again.
+    #[test]
+    fn an_sc_without_relative_measurements_is_walked_decentralized_only() {
+        let s = paper();
+        let alone = SensorConfig {
+            gnss: vec![2, 1, 3],
+            uwb: vec![0, 0, 1],
+            vision: vec![0, 0, 0],
+        };
+        let mut uwb = alone.clone();
+        uwb.uwb[0] = 1;
+        let mut camera = alone.clone();
+        camera.vision[1] = 1;
+        for (sc, walks) in [(alone, 1), (uwb, 27), (camera, 27)] {
+            let p = Polish::new(&s, &[], &[sc.clone()], 8, 10_000, 1, &mut stream(2, 0));
+            let hosts: Vec<Vec<usize>> = p
+                .active
+                .iter()
+                .chain(&p.queue)
+                .map(|w| w.current[0].host.clone())
+                .collect();
+            assert_eq!(hosts.len(), walks, "{sc:?}");
+            assert_eq!(
+                hosts[0],
+                if walks == 1 {
+                    vec![0, 1, 2]
+                } else {
+                    vec![0, 0, 0]
+                }
             );
         }
     }
