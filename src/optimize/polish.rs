@@ -232,7 +232,7 @@ impl Walk {
 /// A host assignment that is a *grouping*: every host's own filter runs on itself, so the
 /// UAVs fall into groups, each estimated on one of its members (every UAV hosting all and
 /// every UAV its own host are groupings; two UAVs hosting each other are not).
-pub fn is_grouping(host: &[usize]) -> bool {
+fn is_grouping(host: &[usize]) -> bool {
     host.iter().all(|&h| host.get(h) == Some(&h))
 }
 
@@ -243,23 +243,6 @@ fn relative_hardware(sc: &SensorConfig) -> bool {
     (0..3).any(|layer| {
         (0..n).any(|i| (0..n).any(|j| i != j && missing_hardware(sc, layer, i, j).is_none()))
     })
-}
-
-/// A random grouping of `n` UAVs: a number of hosts drawn uniformly from 1 to `n`, the hosts
-/// drawn uniformly, and each other UAV in the group of a host drawn uniformly.
-pub fn random_grouping(n: usize, rng: &mut impl Rng) -> Vec<usize> {
-    let k = rng.random_range(1..=n);
-    let mut order: Vec<usize> = (0..n).collect();
-    order.shuffle(rng);
-    let (hosts, others) = order.split_at(k);
-    let mut host = vec![0; n];
-    for &h in hosts {
-        host[h] = h;
-    }
-    for &u in others {
-        host[u] = hosts[rng.random_range(0..k)];
-    }
-    host
 }
 
 /// Inserts `block` into a 2-D (communication, computation) front unless a block there is no
@@ -373,9 +356,10 @@ impl Polish {
 
     /// Adds SCs (with their blocks so far and their members' host assignments) and queues
     /// their walks: each SC's host assignments completed to [`HOSTS_PER_SC`] (every UAV
-    /// hosting all, every UAV its own host, then groupings in a random order, then the other
-    /// assignments; random groupings when there are too many to enumerate; every UAV its own
-    /// host alone for an SC that cannot measure between UAVs), taken in rounds over the SCs.
+    /// hosting all, every UAV its own host, then the groupings in a random order, then the
+    /// other assignments, all enumerated or, when there are too many, random ones; every UAV
+    /// its own host alone for an SC that cannot measure between UAVs), taken in rounds over
+    /// the SCs.
     fn enqueue(&mut self, added: Vec<NewSc>) {
         let first = self.scs.len();
         let mut hosts = Vec::new();
@@ -413,7 +397,7 @@ impl Polish {
                     .map(|a| (0..n).map(|i| (a / n.pow(i as u32)) % n).collect())
                     .collect(),
                 None => (0..4 * HOSTS_PER_SC)
-                    .map(|_| random_grouping(n, rng))
+                    .map(|_| (0..n).map(|_| rng.random_range(0..n)).collect())
                     .collect(),
             };
             rest.shuffle(rng);
@@ -689,11 +673,12 @@ mod tests {
     /// An SC's host assignments (no members here): every UAV hosting all, every UAV its own
     /// host, then the groupings before any other assignment, none twice. The counts of
     /// groupings (idempotent maps, 10 at N = 3 and 41 at N = 4) are the known sequence
-    /// 1, 3, 10, 41, 196; beyond N = 5 every assignment drawn is a grouping.
+    /// 1, 3, 10, 41, 196; beyond N = 5 the assignments are drawn at random, the groupings
+    /// among them first.
     #[test]
     fn host_assignments_try_groupings_first() {
         let s = paper();
-        for (n, groupings) in [(3usize, 10usize), (4, 41), (7, usize::MAX)] {
+        for (n, groupings) in [(3usize, Some(10usize)), (4, Some(41)), (7, None)] {
             let sc = SensorConfig {
                 gnss: vec![1; n],
                 uwb: vec![1; n],
@@ -717,11 +702,13 @@ mod tests {
             assert_eq!(distinct.len(), hosts.len(), "N = {n}");
             let grouping = |h: &Vec<usize>| h.iter().all(|&x| h[x] == x);
             let first_other = hosts.iter().position(|h| !grouping(h));
-            assert_eq!(
-                first_other.unwrap_or(hosts.len()),
-                groupings.min(hosts.len()),
-                "N = {n}"
-            );
+            if let Some(count) = groupings {
+                assert_eq!(
+                    first_other.unwrap_or(hosts.len()),
+                    count.min(hosts.len()),
+                    "N = {n}"
+                );
+            }
             assert!(
                 hosts[first_other.unwrap_or(hosts.len())..]
                     .iter()
@@ -746,7 +733,15 @@ mod tests {
         let mut camera = alone.clone();
         camera.vision[1] = 1;
         for (sc, walks) in [(alone, 1), (uwb, 27), (camera, 27)] {
-            let p = Polish::new(&s, &[], &[sc.clone()], 8, 10_000, 1, &mut stream(2, 0));
+            let p = Polish::new(
+                &s,
+                &[],
+                std::slice::from_ref(&sc),
+                8,
+                10_000,
+                1,
+                &mut stream(2, 0),
+            );
             let hosts: Vec<Vec<usize>> = p
                 .active
                 .iter()
@@ -762,6 +757,42 @@ mod tests {
                     vec![0, 0, 0]
                 }
             );
+        }
+    }
+
+    /// The reason for the rule above: without a measurement between UAVs, every host
+    /// assignment gives the same ratios as every UAV its own host, and no less communication
+    /// or computation (all 27 at N = 3, every measurement the hardware allows).
+    #[test]
+    fn without_relative_measurements_every_host_is_no_better_than_its_own() {
+        let s = paper();
+        let sc = SensorConfig {
+            gnss: vec![2, 1, 3],
+            uwb: vec![0, 0, 1],
+            vision: vec![0, 0, 0],
+        };
+        let mut ev = Evaluator::new(&s);
+        let design = |host: Vec<usize>| {
+            let w = Walk::new(0, &sc, &host, 2, &mut stream(1, 0));
+            Design {
+                sc: sc.clone(),
+                topologies: w.current,
+            }
+        };
+        let own = ev.evaluate(&design(vec![0, 1, 2]));
+        for a in 0..27 {
+            let host = vec![a % 3, (a / 3) % 3, a / 9];
+            let e = ev.evaluate(&design(host.clone()));
+            for (b, o) in e.baselines.iter().zip(&own.baselines) {
+                assert!(b.communication_cost >= o.communication_cost, "{host:?}");
+                assert!(
+                    b.computation_complexity >= o.computation_complexity,
+                    "{host:?}"
+                );
+                for (r, q) in b.uav_ratio.iter().zip(&o.uav_ratio) {
+                    assert!((r - q).abs() <= 1e-9 * q.abs(), "{host:?}: {r} against {q}");
+                }
+            }
         }
     }
 }
