@@ -670,6 +670,24 @@ mod tests {
         }
     }
 
+    /// The host assignment of every walk of `p`, in start order.
+    fn queued_hosts(p: &Polish) -> Vec<Vec<usize>> {
+        p.active
+            .iter()
+            .chain(&p.queue)
+            .map(|w| w.current[0].host.clone())
+            .collect()
+    }
+
+    /// An SC that cannot measure between UAVs: GNSS, and UWB on one UAV only.
+    fn uncoupled() -> SensorConfig {
+        SensorConfig {
+            gnss: vec![2, 1, 3],
+            uwb: vec![0, 0, 1],
+            vision: vec![0, 0, 0],
+        }
+    }
+
     /// An SC's host assignments (no members here): every UAV hosting all, every UAV its own
     /// host, then the groupings before any other assignment, none twice. The counts of
     /// groupings (idempotent maps, 10 at N = 3 and 41 at N = 4) are the known sequence
@@ -685,12 +703,7 @@ mod tests {
                 vision: vec![0; n],
             };
             let p = Polish::new(&s, &[], &[sc], 8, 10_000, 1, &mut stream(5, 0));
-            let hosts: Vec<Vec<usize>> = p
-                .active
-                .iter()
-                .chain(&p.queue)
-                .map(|w| w.current[0].host.clone())
-                .collect();
+            let hosts = queued_hosts(&p);
             assert_eq!(hosts.len(), HOSTS_PER_SC.min(n.pow(n as u32)), "N = {n}");
             for (u, h) in hosts.iter().take(n).enumerate() {
                 assert_eq!(*h, vec![u; n], "N = {n}");
@@ -723,11 +736,7 @@ mod tests {
     #[test]
     fn an_sc_without_relative_measurements_is_walked_decentralized_only() {
         let s = paper();
-        let alone = SensorConfig {
-            gnss: vec![2, 1, 3],
-            uwb: vec![0, 0, 1],
-            vision: vec![0, 0, 0],
-        };
+        let alone = uncoupled();
         let mut uwb = alone.clone();
         uwb.uwb[0] = 1;
         let mut camera = alone.clone();
@@ -742,12 +751,7 @@ mod tests {
                 1,
                 &mut stream(2, 0),
             );
-            let hosts: Vec<Vec<usize>> = p
-                .active
-                .iter()
-                .chain(&p.queue)
-                .map(|w| w.current[0].host.clone())
-                .collect();
+            let hosts = queued_hosts(&p);
             assert_eq!(hosts.len(), walks, "{sc:?}");
             assert_eq!(
                 hosts[0],
@@ -766,11 +770,7 @@ mod tests {
     #[test]
     fn without_relative_measurements_every_host_is_no_better_than_its_own() {
         let s = paper();
-        let sc = SensorConfig {
-            gnss: vec![2, 1, 3],
-            uwb: vec![0, 0, 1],
-            vision: vec![0, 0, 0],
-        };
+        let sc = uncoupled();
         let mut ev = Evaluator::new(&s);
         let design = |host: Vec<usize>| {
             let w = Walk::new(0, &sc, &host, 2, &mut stream(1, 0));
