@@ -2207,4 +2207,47 @@ mod tests {
             other => panic!("expected Infeasible, got {other:?}"),
         }
     }
+
+    /// With descents, the start-up analyses the non-cooperative designs and offers the
+    /// cheapest feasible one, which then stays in the archive (no design communicates less);
+    /// with `descents = 0` it analyses none.
+    #[test]
+    fn the_start_up_offers_the_cheapest_non_cooperative_design() {
+        let mut s = Scenario::paper();
+        for b in &mut s.baselines {
+            // Loose enough for GNSS alone.
+            b.requirement = [3.0; 6];
+        }
+        let mut ev = Evaluator::new(&s);
+        let (design, e) = non_cooperative::analyse(&s, |d| ev.evaluate(d))
+            .into_iter()
+            .filter(|(_, e)| e.feasible())
+            .min_by(|a, b| a.1.sensor_cost.total_cmp(&b.1.sensor_cost))
+            .expect("GNSS alone meets these requirements");
+        let mut a = match Annealer::new(&s, AnnealOptions::new(3, Neighbourhood::Adaptive)) {
+            Ok(a) => a,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(
+            a.non_cooperative.len(),
+            3,
+            "every level feasible, all uniform"
+        );
+        while a.phase() == Phase::Sampling {
+            assert_eq!(a.step(), Ok(true));
+        }
+        let member = a
+            .archive()
+            .members()
+            .iter()
+            .find(|m| m.item.design == design)
+            .expect("the cheapest non-cooperative design is in the archive");
+        assert_eq!(member.objectives, e.objectives());
+        assert_eq!(e.communication_cost, 0.0);
+        s.optimizer.descents = 0;
+        match Annealer::new(&s, AnnealOptions::new(3, Neighbourhood::Adaptive)) {
+            Ok(a) => assert!(a.non_cooperative.is_empty()),
+            Err(e) => panic!("{e}"),
+        }
+    }
 }

@@ -1,8 +1,8 @@
-//! The non-cooperative designs (docs/model.md, "The non-cooperative design"): every UAV
-//! carries GNSS and nothing else and estimates itself from its own fix, so nothing is
-//! communicated. Where such a design meets the requirements it is the front's corner of no
-//! communication and the least computation, which the walks from cooperative designs rarely
-//! reach (it is several sensor removals away from any of them).
+//! The non-cooperative designs (docs/model.md, "Cost descents", "The non-cooperative
+//! designs"): every UAV carries GNSS and nothing else and estimates itself from its own fix,
+//! so nothing is communicated. Where such a design meets the requirements it is the front's
+//! corner of no communication and the least computation, which the walks from cooperative
+//! designs rarely reach (it is several sensor removals away from any of them).
 //!
 //! With every UAV its own host and no measurement between UAVs, each UAV's filter is on its
 //! own: its covariance depends on its own GNSS level only. So one analysis per GNSS level
