@@ -59,8 +59,9 @@
 //!    call computes ahead for about [`AnnealOptions::step_time`] and commits a step only
 //!    once every sample has one, so a step stays short at any N. Beside the samples, a
 //!    multi-chain annealing run does `descents` cost descents of the sensor configuration
-//!    ([`super::descent`]), in parallel in the same way; they may do up to a third of the
-//!    schedule's candidates in analyses, which replace the first levels.
+//!    ([`super::descent`]), in parallel in the same way, every second one a lean descent
+//!    when the scenario has lean hosts ([`super::lean_hosts`], up to N = 5); they may do up
+//!    to a third of the schedule's candidates in analyses, which replace the first levels.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
 //!    designs (1 / max(|mean|, 1) when the deviation is 0 or there is one sample).
 //! 4. The warm-start designs (when the run is created), the samples and the descents' ends
@@ -78,6 +79,7 @@ use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::genetic::{Member, Population};
 use super::hypervolume::hypervolume;
+use super::lean_hosts;
 use super::non_cooperative;
 use super::polish::Polish;
 use super::reference::reference_point;
@@ -894,9 +896,37 @@ impl Annealer {
             let top = a.encoding.encode(&Design::richest(scenario));
             a.remember(&top, &richest);
             a.descent_analyses = 1;
+            // The lean hosts of the richest SC, where the lean descents start.
+            let (single, pool) = (&mut a.single, &a.pool);
+            let lean = match cancellable(|| {
+                pool.install(|| lean_hosts::search(scenario, &richest, |d| single.evaluate(d)))
+            }) {
+                Ok(v) => v,
+                Err(e) => return Err((e, Box::new(a.into_store()))),
+            };
+            for (design, evaluation) in &lean.analysed {
+                let canonical = a.encoding.encode(design);
+                a.record(&canonical, evaluation);
+                a.descent_analyses += 1;
+            }
+            let lean_start = lean.lean.map(|(design, evaluation)| {
+                let genome = a.encoding.encode(&design);
+                a.remember(&genome, &evaluation);
+                (genome, evaluation)
+            });
             for k in 0..descents {
                 let rng = stream(seed, DESCENT_STREAMS + k as u64);
-                let descent = Descent::new(rng.clone(), scenario, &a.encoding, richest.clone());
+                // Every second descent is lean (docs/model.md, "Lean descents").
+                let descent = match &lean_start {
+                    Some((g, e)) if k % 2 == 1 => Descent::from_genome(
+                        rng.clone(),
+                        scenario,
+                        &a.encoding,
+                        g.clone(),
+                        e.clone(),
+                    ),
+                    _ => Descent::new(rng.clone(), scenario, &a.encoding, richest.clone()),
+                };
                 a.slots_ahead.push(VecDeque::new());
                 a.slots.push(Slot {
                     rng,

@@ -76,12 +76,26 @@ impl Descent {
     /// A descent drawing from `rng`, starting at the richest design ([`richest_genome`]),
     /// whose evaluation (feasible: the run checked it) is `richest`.
     pub fn new(
-        mut rng: ChaCha8Rng,
+        rng: ChaCha8Rng,
         scenario: &Scenario,
         encoding: &Encoding,
         richest: Evaluation,
     ) -> Self {
-        let genome = richest_genome(encoding);
+        Self::from_genome(rng, scenario, encoding, richest_genome(encoding), richest)
+    }
+
+    /// A descent drawing from `rng` that starts at `genome`, a design with every sensor at
+    /// the top level and every MT bit on, whose evaluation (feasible) is `evaluation`; its
+    /// host genes stay as they are in every design it analyses (a lean descent's hosts,
+    /// [`super::lean_hosts`]).
+    pub fn from_genome(
+        mut rng: ChaCha8Rng,
+        scenario: &Scenario,
+        encoding: &Encoding,
+        genome: Vec<u8>,
+        evaluation: Evaluation,
+    ) -> Self {
+        let richest = evaluation;
         let design = encoding.decode(&genome);
         let mut untried = lowerings(encoding, &genome);
         untried.shuffle(&mut rng);
@@ -350,6 +364,49 @@ mod tests {
             assert_eq!(design, rich, "the richest completion of its SC");
             for l in lowerings(&enc, &genome) {
                 assert!(!ev.evaluate(&enc.decode(&l)).feasible());
+            }
+        }
+    }
+
+    /// A lean descent keeps its hosts and ends at an SC that is minimal under them: its
+    /// completion under those hosts is feasible, that of every one-step lowering is not
+    /// (checked by the plain evaluator), and the evaluation offered is the evaluator's.
+    #[test]
+    fn a_lean_descent_keeps_its_hosts_and_ends_minimal_under_them() {
+        let sc = paper();
+        let enc = Encoding::new(&sc);
+        let mut ev = Evaluator::new(&sc);
+        let richest = ev.evaluate(&Design::richest(&sc));
+        let (lean, lean_evaluation) =
+            super::super::lean_hosts::search(&sc, &richest, |d| ev.evaluate(d))
+                .lean
+                .expect("the paper's richest SC has lean hosts");
+        assert_ne!(lean, Design::richest(&sc));
+        for seed in 1..4 {
+            let start = enc.encode(&lean);
+            let mut d =
+                Descent::from_genome(stream(seed, 7), &sc, &enc, start, lean_evaluation.clone());
+            d.kicks_left = 0;
+            while d
+                .step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x))
+                .is_some()
+            {}
+            let (genome, evaluation) = d.results(&enc)[0].clone();
+            let design = enc.decode(&genome);
+            let mut completion = lean.clone();
+            completion.sc = design.sc.clone();
+            completion.apply_hardware_mask();
+            assert_eq!(
+                design, completion,
+                "seed {seed}: the lean hosts' completion"
+            );
+            assert_eq!(ev.evaluate(&design), evaluation);
+            assert!(
+                design.sc.cost(&sc) < lean.sc.cost(&sc),
+                "seed {seed}: it descended"
+            );
+            for l in lowerings(&enc, &genome) {
+                assert!(!ev.evaluate(&enc.decode(&l)).feasible(), "seed {seed}");
             }
         }
     }

@@ -7,6 +7,7 @@
 //! - [`annealer`]: Algorithm 1 with one or several chains; [`chain`]: one chain as a value;
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
 //! - [`descent`]: cost descents of the sensor configuration (multi-chain start-up);
+//! - [`lean_hosts`]: the lean fusion topologies of the richest SC, where lean descents start;
 //! - [`non_cooperative`]: the designs where every UAV navigates on its own GNSS alone;
 //! - [`polish`]: the topology polish that ends a multi-chain annealing run;
 //! - [`runners_up`]: per SC, the best feasible designs met (the polish's next best SCs);
@@ -22,6 +23,7 @@ pub mod encoding;
 pub mod evaluation;
 pub mod genetic;
 pub mod hypervolume;
+pub mod lean_hosts;
 pub mod neighbourhood;
 pub mod non_cooperative;
 pub mod polish;
