@@ -12,10 +12,11 @@
 //!
 //! The candidates are the host assignments where every host estimates itself (every UAV its
 //! own host, then the other groupings), ordered per baseline by the computation of the
-//! richest SC's completion (a structure count, no analysis). Up to N = 5 only, where all of
-//! them can be listed. Each analysis tries, in every baseline not
-//! yet decided, its next candidate; a baseline is decided at its first feasible one.
+//! richest SC's completion (a structure count, no analysis), up to N = 5, where all of them
+//! can be listed. Each analysis tries, in every baseline not yet decided, its next
+//! candidate; a baseline is decided at its first feasible one.
 
+use super::polish::is_grouping;
 use crate::eval::structure::baseline_structure;
 use crate::eval::{BaselineEvaluation, Evaluation};
 use crate::model::{Design, Scenario};
@@ -26,11 +27,6 @@ pub const LEAN_ANALYSES: usize = 16;
 /// the groupings are too many to try in a few analyses, and a sample of them did harm
 /// (docs/model.md, "Lean descents").
 pub const LEAN_UP_TO: usize = 5;
-
-/// Every host estimates itself.
-fn is_grouping(host: &[usize]) -> bool {
-    host.iter().all(|&h| host.get(h) == Some(&h))
-}
 
 /// The candidate host assignments of `n` UAVs (at most [`LEAN_UP_TO`]): every grouping, every
 /// UAV its own host first, then in index order, but not one filter for all (the descents'

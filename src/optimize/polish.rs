@@ -232,7 +232,7 @@ impl Walk {
 /// A host assignment that is a *grouping*: every host's own filter runs on itself, so the
 /// UAVs fall into groups, each estimated on one of its members (every UAV hosting all and
 /// every UAV its own host are groupings; two UAVs hosting each other are not).
-fn is_grouping(host: &[usize]) -> bool {
+pub(super) fn is_grouping(host: &[usize]) -> bool {
     host.iter().all(|&h| host.get(h) == Some(&h))
 }
 
