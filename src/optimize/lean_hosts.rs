@@ -16,7 +16,7 @@
 //! can be listed. Each analysis tries, in every baseline not yet decided, its next
 //! candidate; a baseline is decided at its first feasible one.
 
-use super::polish::is_grouping;
+use super::polish::{every_host_assignment, is_grouping};
 use crate::eval::structure::baseline_structure;
 use crate::eval::{BaselineEvaluation, Evaluation};
 use crate::model::{Design, Scenario};
@@ -33,8 +33,7 @@ pub const LEAN_UP_TO: usize = 5;
 /// own test).
 fn candidates(n: usize) -> Vec<Vec<usize>> {
     let mut out: Vec<Vec<usize>> = vec![(0..n).collect()];
-    for a in 0..n.pow(n as u32) {
-        let h: Vec<usize> = (0..n).map(|i| (a / n.pow(i as u32)) % n).collect();
+    for h in every_host_assignment(n) {
         let single = h.iter().all(|&x| x == h[0]);
         if is_grouping(&h) && !single && !out.contains(&h) {
             out.push(h);

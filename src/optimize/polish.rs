@@ -236,6 +236,12 @@ pub(super) fn is_grouping(host: &[usize]) -> bool {
     host.iter().all(|&h| host.get(h) == Some(&h))
 }
 
+/// Every host assignment of `n` UAVs (`n^n` of them), in index order: assignment `a` hosts
+/// UAV `i` on digit `i` of `a` in base `n`.
+pub(super) fn every_host_assignment(n: usize) -> impl Iterator<Item = Vec<usize>> {
+    (0..n.pow(n as u32)).map(move |a| (0..n).map(|i| (a / n.pow(i as u32)) % n).collect())
+}
+
 /// The SC can take a measurement between two UAVs (UWB on two of them, or vision on one of
 /// at least two).
 fn relative_hardware(sc: &SensorConfig) -> bool {
@@ -376,10 +382,10 @@ impl Polish {
             .map(|u| vec![u; n])
             .chain(std::iter::once((0..n).collect()))
             .collect();
-        let all = u32::try_from(n)
+        let enumerable = u32::try_from(n)
             .ok()
             .and_then(|e| n.checked_pow(e))
-            .filter(|&c| c <= ENUMERATED_HOSTS);
+            .is_some_and(|c| c <= ENUMERATED_HOSTS);
         for (k, list) in hosts.iter_mut().enumerate() {
             if !relative_hardware(&self.scs[first + k]) {
                 // Nothing couples the UAVs: any other host gives the same covariances with
@@ -392,13 +398,12 @@ impl Polish {
                     list.push(h.clone());
                 }
             }
-            let mut rest: Vec<Vec<usize>> = match all {
-                Some(count) => (0..count)
-                    .map(|a| (0..n).map(|i| (a / n.pow(i as u32)) % n).collect())
-                    .collect(),
-                None => (0..4 * HOSTS_PER_SC)
+            let mut rest: Vec<Vec<usize>> = if enumerable {
+                every_host_assignment(n).collect()
+            } else {
+                (0..4 * HOSTS_PER_SC)
                     .map(|_| (0..n).map(|_| rng.random_range(0..n)).collect())
-                    .collect(),
+                    .collect()
             };
             rest.shuffle(rng);
             // Stable: the groupings first, each part in its random order.
