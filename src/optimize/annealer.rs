@@ -59,7 +59,8 @@
 //!    call computes ahead for about [`AnnealOptions::step_time`] and commits a step only
 //!    once every sample has one, so a step stays short at any N. Beside the samples, a
 //!    multi-chain annealing run does `descents` cost descents of the sensor configuration
-//!    ([`super::descent`]), in parallel in the same way, every second one a lean descent
+//!    ([`super::descent`]), in parallel in the same way: the 1st, 3rd, ... try the lowering
+//!    that saves the most first, the others a random order, and those are lean descents
 //!    when the scenario has lean hosts ([`super::lean_hosts`], up to N = 5); they may do up
 //!    to a third of the schedule's candidates in analyses, which replace the first levels.
 //! 3. Energy weights: 1 / the sample standard deviation of each objective over those
@@ -74,7 +75,7 @@ use super::archive::Archive;
 pub use super::chain::Stats;
 use super::chain::{Analyser, Chain, Outcome, StepContext, StepOrder, stream};
 use super::checkpoint::AnnealerState;
-use super::descent::Descent;
+use super::descent::{Descent, LoweringOrder};
 use super::encoding::{Encoding, GeneKind};
 use super::evaluation::SplitEvaluator;
 use super::genetic::{Member, Population};
@@ -916,7 +917,13 @@ impl Annealer {
             });
             for k in 0..descents {
                 let rng = stream(seed, DESCENT_STREAMS + k as u64);
-                // Every second descent is lean (docs/model.md, "Lean descents").
+                // Every second descent is lean (docs/model.md, "Lean descents") and tries its
+                // lowerings in a random order; the others try the largest saving first.
+                let order = if k % 2 == 0 {
+                    LoweringOrder::LargestSavingFirst
+                } else {
+                    LoweringOrder::Random
+                };
                 let descent = match &lean_start {
                     Some((g, e)) if k % 2 == 1 => Descent::from_genome(
                         rng.clone(),
@@ -924,8 +931,9 @@ impl Annealer {
                         &a.encoding,
                         g.clone(),
                         e.clone(),
+                        order,
                     ),
-                    _ => Descent::new(rng.clone(), scenario, &a.encoding, richest.clone()),
+                    _ => Descent::new(rng.clone(), scenario, &a.encoding, richest.clone(), order),
                 };
                 a.slots_ahead.push(VecDeque::new());
                 a.slots.push(Slot {

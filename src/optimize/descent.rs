@@ -7,14 +7,16 @@
 //! covariance larger, so an SC whose richest completion misses a requirement misses it with
 //! every topology; the feasible SCs are therefore closed under raising a level.
 //!
-//! From the richest design a descent takes, in a random order, one-step *lowerings* of the SC
-//! (a GNSS or vision level down by one, the UWB of one UAV removed, the common UWB level down
-//! by one) and moves to the first one that is feasible, until no lowering is: a minimal
-//! feasible SC. Then it is kicked a few times (iterated local search): three random one-step
-//! raises, then the same descent; the kicked descent's end is where the next kick starts when
-//! it is no dearer. Every end (a minimal feasible SC) is offered to the archive. Every
-//! analysis is a step of its own, so the annealer can run descents in parallel and in a fixed
-//! order, like the start-up repair.
+//! From the richest design a descent takes one-step *lowerings* of the SC (a GNSS or vision
+//! level down by one, the UWB of one UAV removed, the common UWB level down by one) and moves
+//! to the first one that is feasible, until no lowering is: a minimal feasible SC. It takes
+//! them in one of two orders ([`LoweringOrder`]): at random, or the one that saves the most
+//! first, where a GNSS or vision level can also be dropped to 0 in one step (the big savings
+//! of a sensor removed). Then it is kicked a few times (iterated local search): three random
+//! one-step raises, then the same descent; the kicked descent's end is where the next kick
+//! starts when it is no dearer. Every end (a minimal feasible SC) is offered to the archive.
+//! Every analysis is a step of its own, so the annealer can run descents in parallel and in a
+//! fixed order, like the start-up repair.
 //!
 //! A descent remembers what it has analysed and uses the same closure to skip analyses: an SC
 //! below (or equal to) one found infeasible is infeasible, an SC found feasible is not analysed
@@ -32,6 +34,16 @@ use rand_chacha::ChaCha8Rng;
 pub const KICKS: usize = 15;
 /// One-step raises per kick.
 const RAISES_PER_KICK: usize = 3;
+
+/// The order in which a descent tries the lowerings of its point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoweringOrder {
+    /// The one-step lowerings and the drops, the one that saves the most first, equal
+    /// savings in a random order.
+    LargestSavingFirst,
+    /// The one-step lowerings in a random order.
+    Random,
+}
 
 /// Where a descent stands.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,6 +75,7 @@ pub struct Descent {
     infeasible: Vec<SensorConfig>,
     /// The SCs analysed and found feasible, with their evaluations.
     feasible: Vec<(SensorConfig, Evaluation)>,
+    order: LoweringOrder,
 }
 
 /// Every level of `a` is at most that of `b` (UWB per UAV): `a`'s richest completion has a
@@ -80,8 +93,16 @@ impl Descent {
         scenario: &Scenario,
         encoding: &Encoding,
         richest: Evaluation,
+        order: LoweringOrder,
     ) -> Self {
-        Self::from_genome(rng, scenario, encoding, richest_genome(encoding), richest)
+        Self::from_genome(
+            rng,
+            scenario,
+            encoding,
+            richest_genome(encoding),
+            richest,
+            order,
+        )
     }
 
     /// A descent drawing from `rng` that starts at `genome`, a design with every sensor at
@@ -94,11 +115,11 @@ impl Descent {
         encoding: &Encoding,
         genome: Vec<u8>,
         evaluation: Evaluation,
+        order: LoweringOrder,
     ) -> Self {
         let richest = evaluation;
         let design = encoding.decode(&genome);
-        let mut untried = lowerings(encoding, &genome);
-        untried.shuffle(&mut rng);
+        let untried = ordered_lowerings(scenario, encoding, &genome, order, &mut rng);
         let top = (genome, design.sc.cost(scenario), richest);
         Self {
             rng,
@@ -110,6 +131,7 @@ impl Descent {
             kicks_left: KICKS,
             infeasible: Vec::new(),
             ends: Vec::new(),
+            order,
         }
     }
 
@@ -166,7 +188,13 @@ impl Descent {
             }
             if let Some((_, e)) = self.feasible.iter().find(|(f, _)| *f == design.sc) {
                 let e = e.clone();
-                self.move_to(genome, design.sc.cost(scenario), Some(e), encoding);
+                self.move_to(
+                    scenario,
+                    genome,
+                    design.sc.cost(scenario),
+                    Some(e),
+                    encoding,
+                );
                 continue;
             }
             let canonical = encoding.encode(&design);
@@ -175,7 +203,7 @@ impl Descent {
                 Some(e) => {
                     self.feasible.push((design.sc.clone(), e.clone()));
                     let cost = design.sc.cost(scenario);
-                    self.move_to(genome, cost, Some(e.clone()), encoding);
+                    self.move_to(scenario, genome, cost, Some(e.clone()), encoding);
                 }
                 None => self.infeasible.push(design.sc),
             }
@@ -186,13 +214,13 @@ impl Descent {
     /// Makes the feasible `genome` the walk's point and lowers it next.
     fn move_to(
         &mut self,
+        scenario: &Scenario,
         genome: Vec<u8>,
         cost: f64,
         evaluation: Option<Evaluation>,
         encoding: &Encoding,
     ) {
-        self.untried = lowerings(encoding, &genome);
-        self.untried.shuffle(&mut self.rng);
+        self.untried = ordered_lowerings(scenario, encoding, &genome, self.order, &mut self.rng);
         self.walk = Some((genome, cost, evaluation));
         self.stage = Stage::Lowering;
     }
@@ -223,7 +251,7 @@ impl Descent {
             raise(encoding, &mut g, &mut self.rng);
         }
         let cost = encoding.decode(&g).sc.cost(scenario);
-        self.move_to(g, cost, None, encoding);
+        self.move_to(scenario, g, cost, None, encoding);
     }
 }
 
@@ -263,9 +291,34 @@ fn sc_genes(encoding: &Encoding) -> (Vec<usize>, usize) {
     (genes, level)
 }
 
-/// Every one-step lowering of the SC of `genome` that changes the design (MT bits and hosts
-/// kept: the richest completion), in gene order.
-fn lowerings(encoding: &Encoding, genome: &[u8]) -> Vec<Vec<u8>> {
+/// The lowerings of `genome` ([`lowerings`], drops only for the largest saving first) in
+/// the order `order`, the last to be tried first.
+fn ordered_lowerings(
+    scenario: &Scenario,
+    encoding: &Encoding,
+    genome: &[u8],
+    order: LoweringOrder,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Vec<u8>> {
+    let drops = order == LoweringOrder::LargestSavingFirst;
+    let mut untried = lowerings(encoding, genome, drops);
+    untried.shuffle(rng);
+    if order == LoweringOrder::Random {
+        return untried;
+    }
+    let mut priced: Vec<(f64, Vec<u8>)> = untried
+        .into_iter()
+        .map(|g| (encoding.decode(&g).sc.cost(scenario), g))
+        .collect();
+    // Stable: equal costs keep their random order. Dearest first, so the cheapest is popped.
+    priced.sort_by(|a, b| b.0.total_cmp(&a.0));
+    priced.into_iter().map(|(_, g)| g).collect()
+}
+
+/// Every lowering of the SC of `genome` that changes the design (MT bits and hosts kept: the
+/// richest completion), in gene order: each lowers one SC gene by one step, and with `drops`
+/// a GNSS or vision level above 1 is also dropped to 0 (the sensor removed).
+fn lowerings(encoding: &Encoding, genome: &[u8], drops: bool) -> Vec<Vec<u8>> {
     let (genes, level) = sc_genes(encoding);
     let uwb_fitted = genome[level] > 0;
     let mut out = Vec::new();
@@ -283,6 +336,15 @@ fn lowerings(encoding: &Encoding, genome: &[u8]) -> Vec<Vec<u8>> {
         if lowerable {
             let mut x = genome.to_vec();
             x[g] -= 1;
+            out.push(x);
+        }
+        let droppable = matches!(
+            encoding.kinds()[g],
+            GeneKind::GnssLevel(_) | GeneKind::VisionLevel(_)
+        ) && genome[g] > 1;
+        if drops && droppable {
+            let mut x = genome.to_vec();
+            x[g] = 0;
             out.push(x);
         }
     }
@@ -316,22 +378,77 @@ mod tests {
         .expect("the shipped scenario parses")
     }
 
-    /// Every lowering lowers exactly one SC gene by one and leaves the topology genes alone.
+    /// Every lowering lowers exactly one SC gene, by one step or (a GNSS or vision level above
+    /// 1) to 0, and leaves the topology genes alone.
     #[test]
     fn lowerings_lower_one_sc_gene() {
         let sc = paper();
         let enc = Encoding::new(&sc);
         let top = richest_genome(&enc);
         assert_eq!(enc.decode(&top), Design::richest(&sc));
-        let lows = lowerings(&enc, &top);
-        // 3 GNSS, 3 UWB presence, 3 vision, the common UWB level.
-        assert_eq!(lows.len(), 10);
+        assert_eq!(lowerings(&enc, &top, false).len(), 10);
+        let lows = lowerings(&enc, &top, true);
+        // One step: 3 GNSS, 3 UWB presence, 3 vision, the common UWB level; drops: 3 GNSS,
+        // 3 vision (every level is at its top, 3).
+        assert_eq!(lows.len(), 16);
+        let (mut steps, mut drops) = (0, 0);
         for l in &lows {
             let diff: Vec<usize> = (0..top.len()).filter(|&g| l[g] != top[g]).collect();
             assert_eq!(diff.len(), 1);
-            assert_eq!(l[diff[0]] + 1, top[diff[0]]);
-            assert!(diff[0] < 3 * sc.n() + 1, "an SC gene");
+            let g = diff[0];
+            assert!(g < 3 * sc.n() + 1, "an SC gene");
+            if l[g] + 1 == top[g] {
+                steps += 1;
+            } else {
+                assert_eq!(l[g], 0);
+                assert!(matches!(
+                    enc.kinds()[g],
+                    GeneKind::GnssLevel(_) | GeneKind::VisionLevel(_)
+                ));
+                drops += 1;
+            }
         }
+        assert_eq!((steps, drops), (10, 6));
+    }
+
+    /// A descent tries the lowering that saves the most first: where every analysis finds
+    /// the design infeasible, the first descent analyses the richest design's lowerings in
+    /// order of SC cost, cheapest first, each once (a drop is tried before the one-step
+    /// lowering of the same gene, which the closure would otherwise skip it under).
+    #[test]
+    fn a_descent_tries_the_largest_saving_first() {
+        let sc = paper();
+        let enc = Encoding::new(&sc);
+        let mut ev = Evaluator::new(&sc);
+        let top = ev.evaluate(&Design::richest(&sc));
+        let mut expected: Vec<f64> = lowerings(&enc, &richest_genome(&enc), true)
+            .iter()
+            .map(|g| enc.decode(g).sc.cost(&sc))
+            .collect();
+        expected.sort_by(f64::total_cmp);
+        for seed in 1..4 {
+            let mut d = Descent::new(
+                stream(seed, 7),
+                &sc,
+                &enc,
+                top.clone(),
+                LoweringOrder::LargestSavingFirst,
+            );
+            d.kicks_left = 0;
+            let mut costs = Vec::new();
+            while let Some((g, e)) = d.step(&sc, &enc, &mut |_| None) {
+                assert!(e.is_none());
+                costs.push(enc.decode(&g).sc.cost(&sc));
+            }
+            assert_eq!(costs, expected);
+        }
+    }
+
+    const ORDERS: [LoweringOrder; 2] = [LoweringOrder::LargestSavingFirst, LoweringOrder::Random];
+
+    /// Seeds 1 to 3, each with both orders.
+    fn seeds_and_orders() -> impl Iterator<Item = (u64, LoweringOrder)> {
+        (1..4).flat_map(|seed| ORDERS.map(|order| (seed, order)))
     }
 
     /// A finished descent ends at a minimal feasible SC: its richest completion is feasible
@@ -341,9 +458,9 @@ mod tests {
         let sc = paper();
         let enc = Encoding::new(&sc);
         let mut ev = Evaluator::new(&sc);
-        for seed in 1..4 {
+        for (seed, order) in seeds_and_orders() {
             let top = ev.evaluate(&Design::richest(&sc));
-            let mut d = Descent::new(stream(seed, 7), &sc, &enc, top);
+            let mut d = Descent::new(stream(seed, 7), &sc, &enc, top, order);
             d.kicks_left = 0;
             let mut analyses = 0;
             while d
@@ -362,7 +479,7 @@ mod tests {
             rich.sc = design.sc.clone();
             rich.apply_hardware_mask();
             assert_eq!(design, rich, "the richest completion of its SC");
-            for l in lowerings(&enc, &genome) {
+            for l in lowerings(&enc, &genome, false) {
                 assert!(!ev.evaluate(&enc.decode(&l)).feasible());
             }
         }
@@ -382,10 +499,10 @@ mod tests {
                 .lean
                 .expect("the paper's richest SC has lean hosts");
         assert_ne!(lean, Design::richest(&sc));
-        for seed in 1..4 {
+        for (seed, order) in seeds_and_orders() {
             let start = enc.encode(&lean);
-            let mut d =
-                Descent::from_genome(stream(seed, 7), &sc, &enc, start, lean_evaluation.clone());
+            let evaluation = lean_evaluation.clone();
+            let mut d = Descent::from_genome(stream(seed, 7), &sc, &enc, start, evaluation, order);
             d.kicks_left = 0;
             while d
                 .step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x))
@@ -405,7 +522,7 @@ mod tests {
                 design.sc.cost(&sc) < lean.sc.cost(&sc),
                 "seed {seed}: it descended"
             );
-            for l in lowerings(&enc, &genome) {
+            for l in lowerings(&enc, &genome, false) {
                 assert!(!ev.evaluate(&enc.decode(&l)).feasible(), "seed {seed}");
             }
         }
@@ -417,9 +534,9 @@ mod tests {
         let sc = paper();
         let enc = Encoding::new(&sc);
         let mut ev = Evaluator::new(&sc);
-        let run = |kicks: usize, ev: &mut Evaluator| {
+        let run = |kicks: usize, order: LoweringOrder, ev: &mut Evaluator| {
             let top = ev.evaluate(&Design::richest(&sc));
-            let mut d = Descent::new(stream(5, 3), &sc, &enc, top);
+            let mut d = Descent::new(stream(5, 3), &sc, &enc, top, order);
             d.kicks_left = kicks;
             let mut ends = Vec::new();
             while let Some((g, e)) = d.step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x)) {
@@ -432,11 +549,13 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             (cheapest, ends)
         };
-        let (no_kicks, first) = run(0, &mut ev);
-        let (kicked, with_kicks) = run(KICKS, &mut ev);
-        assert!(kicked <= no_kicks);
-        assert_eq!(&with_kicks[..first.len()], &first[..]);
-        assert_eq!(run(KICKS, &mut ev).1, with_kicks);
+        for order in ORDERS {
+            let (no_kicks, first) = run(0, order, &mut ev);
+            let (kicked, with_kicks) = run(KICKS, order, &mut ev);
+            assert!(kicked <= no_kicks);
+            assert_eq!(&with_kicks[..first.len()], &first[..]);
+            assert_eq!(run(KICKS, order, &mut ev).1, with_kicks);
+        }
     }
 
     /// With kicks, a descent analyses no SC twice and none that an earlier analysis decides
@@ -448,9 +567,9 @@ mod tests {
         let enc = Encoding::new(&sc);
         let mut ev = Evaluator::new(&sc);
         let mut fresh = Evaluator::new(&sc);
-        for seed in 1..4 {
+        for (seed, order) in seeds_and_orders() {
             let top = ev.evaluate(&Design::richest(&sc));
-            let mut d = Descent::new(stream(seed, 11), &sc, &enc, top);
+            let mut d = Descent::new(stream(seed, 11), &sc, &enc, top, order);
             let mut analysed: Vec<(SensorConfig, bool)> = Vec::new();
             while let Some((g, e)) = d.step(&sc, &enc, &mut |x| ev.evaluate_if_feasible(x)) {
                 let x = enc.decode(&g).sc;
@@ -477,7 +596,7 @@ mod tests {
                 );
                 assert_eq!(*e, fresh.evaluate(&design), "seed {seed}: end {k}");
                 assert!(e.feasible());
-                for l in lowerings(&enc, g) {
+                for l in lowerings(&enc, g, false) {
                     assert!(
                         !fresh.feasible(&enc.decode(&l)),
                         "seed {seed}: end {k} not minimal"
