@@ -75,6 +75,7 @@ pub struct Descent {
     infeasible: Vec<SensorConfig>,
     /// The SCs analysed and found feasible, with their evaluations.
     feasible: Vec<(SensorConfig, Evaluation)>,
+    /// The order in which it tries its lowerings.
     order: LoweringOrder,
 }
 
