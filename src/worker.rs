@@ -434,9 +434,10 @@ impl RunView {
             self.hypervolume = a.hypervolume();
             self.archive_key = key;
         }
-        let running = state == RunState::Running;
-        let elapsed = self.elapsed(matches!(state, RunState::Running | RunState::Starting));
-        let evals_per_sec = self.rate.sample(Instant::now(), stats.evaluations, running);
+        // The start-up analyses too (its samples and descents are a third of a run at N = 20).
+        let going = matches!(state, RunState::Running | RunState::Starting);
+        let elapsed = self.elapsed(going);
+        let evals_per_sec = self.rate.sample(Instant::now(), stats.evaluations, going);
         Snapshot {
             scenario: Arc::clone(&self.scenario),
             archive: Arc::clone(&self.archive),

@@ -463,6 +463,22 @@ mod tests {
     }
 
     #[test]
+    fn the_start_up_shows_its_rate() {
+        let mut a = app();
+        let mut s = snapshot();
+        s.state = crate::worker::RunState::Starting;
+        s.evals_per_sec = 37.0;
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
+        assert!(screen(&a, 80, 24).contains("37 eval/s"));
+        s.evals_per_sec = 0.0;
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
+        assert!(screen(&a, 80, 24).contains("measuring eval/s"));
+        s.state = crate::worker::RunState::Paused;
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        assert!(screen(&a, 80, 24).contains("0 eval/s"));
+    }
+
+    #[test]
     fn the_header_shows_the_polish_after_the_levels() {
         let mut a = app();
         a.update(crate::tui::app::Event::Snapshot(Box::new(snapshot())));

@@ -56,10 +56,10 @@ pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
         spans.push(Span::raw(format!("HV {:.3e}", s.hypervolume)));
         spans.push(sep());
         let rate = match s.state {
-            RunState::Running if s.evals_per_sec > 0.0 => {
+            RunState::Running | RunState::Starting if s.evals_per_sec > 0.0 => {
                 format!("{:.0} eval/s", s.evals_per_sec)
             }
-            RunState::Running => "measuring eval/s".to_string(),
+            RunState::Running | RunState::Starting => "measuring eval/s".to_string(),
             _ => "0 eval/s".to_string(),
         };
         spans.push(Span::raw(rate));
