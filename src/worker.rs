@@ -53,8 +53,12 @@ pub struct Snapshot {
     pub total_steps: usize,
     /// During the topology polish that ends an annealing run: (analyses done, at most).
     pub polish: Option<(u64, u64)>,
-    /// Candidates evaluated so far in this run.
+    /// Covariance analyses so far in this run.
     pub evaluated: u64,
+    /// The analyses the run plans ([`Annealer::total_candidates`]: the schedule's candidates,
+    /// whose first levels the start-up's descents and the polish take the place of), so that
+    /// `evaluated / planned` is how far the whole run has come; 0 before a run exists.
+    pub planned: u64,
     /// Accepted moves / candidates, over the run.
     pub acceptance_rate: f64,
     /// Feasible candidates / candidates, over the run.
@@ -219,6 +223,7 @@ fn idle_snapshot(scenario: Arc<Scenario>, state: RunState) -> Snapshot {
         total_steps: 0,
         polish: None,
         evaluated: 0,
+        planned: 0,
         acceptance_rate: 0.0,
         feasible_rate: 0.0,
         insertions: 0,
@@ -449,6 +454,7 @@ impl RunView {
                 (p.polish_analyses, p.polish_budget)
             }),
             evaluated: stats.evaluations,
+            planned: a.total_candidates(),
             acceptance_rate: stats.acceptance_rate(),
             feasible_rate: stats.feasible_rate(),
             insertions: stats.insertions,

@@ -438,7 +438,7 @@ fn save(dest: &mut Destination, text: &str, what: &str) -> CliResult {
     Err(CliError::input(format!("{e}{rescued}")))
 }
 
-/// The progress bar of a headless run on a terminal (indicatif: elapsed time, candidates of
+/// The progress bar of a headless run on a terminal (indicatif: elapsed time, analyses of
 /// the schedule, the status text, estimated time left). When stderr is not a terminal (a
 /// batch job's log) a run that lasts longer than [`LOG_AFTER`] writes a plain status line
 /// then and every [`LOG_EVERY`] after; short runs write nothing.
@@ -516,8 +516,10 @@ impl Bar {
             self.scheduled = scheduled;
             bar.set_style(bar_style(scheduled));
         }
+        // The bar and its ETA count analyses, the start-up's descents and the polish's
+        // included (a level count leaves the polish out: up to a third of the wall at N = 20).
         bar.set_length(p.total_candidates);
-        bar.set_position(p.candidates);
+        bar.set_position(p.evaluations.min(p.total_candidates));
         bar.set_message(status_text(a, reference, elapsed));
         if last {
             bar.finish_and_clear();

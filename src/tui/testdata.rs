@@ -115,6 +115,7 @@ pub fn snapshot() -> Snapshot {
         total_steps: 148,
         polish: None,
         evaluated: 4200,
+        planned: 14_800,
         acceptance_rate: 0.31,
         feasible_rate: 0.12,
         insertions: 17,

@@ -4,6 +4,7 @@
 use super::{accent, muted, status::state_label};
 use crate::model::Algorithm;
 use crate::tui::app::App;
+use crate::worker::RunState;
 use ratatui::Frame;
 use ratatui::layout::Rect;
 use ratatui::style::{Modifier, Style};
@@ -51,9 +52,12 @@ pub(crate) fn sparkline(values: &[f64], width: usize) -> String {
         .collect()
 }
 
-/// The time left at the current pace: elapsed / levels done × levels to go.
-pub(crate) fn time_left(elapsed: Duration, step: usize, total: usize) -> Option<Duration> {
-    (step > 0 && total >= step).then(|| elapsed.mul_f64((total - step) as f64 / step as f64))
+/// The time left at the run's pace so far: elapsed / analyses done × analyses to go. In
+/// analyses, not levels: the start-up's descents and the polish spend a third of a run's
+/// analyses each at most, outside the levels (at N = 20 the polish alone took a third of the
+/// wall), so levels done would leave them out.
+pub(crate) fn time_left(elapsed: Duration, done: u64, planned: u64) -> Option<Duration> {
+    (done > 0 && planned > done).then(|| elapsed.mul_f64((planned - done) as f64 / done as f64))
 }
 
 /// Draws the header line.
@@ -90,8 +94,9 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         let full = (step * bar).checked_div(total).unwrap_or(0).min(bar) as usize;
         spans.push(Span::styled("█".repeat(full), accent()));
         spans.push(Span::styled("░".repeat(bar as usize - full), muted()));
-        if let Some(left) = time_left(s.elapsed, s.step, s.total_steps)
-            && s.step < s.total_steps
+        let going = matches!(s.state, RunState::Running | RunState::Starting);
+        if let Some(left) = time_left(s.elapsed, s.evaluated, s.planned)
+            && going
         {
             spans.push(Span::raw(format!(" ~{} left", clock(left))));
         }
@@ -118,9 +123,10 @@ mod tests {
         assert_eq!(sparkline(&[1.0, 2.0, 3.0], 16), "▁▅█");
         assert_eq!(sparkline(&[5.0; 3], 2), "██");
         assert_eq!(
-            time_left(Duration::from_secs(10), 20, 100),
+            time_left(Duration::from_secs(10), 2000, 10_000),
             Some(Duration::from_secs(40))
         );
-        assert_eq!(time_left(Duration::from_secs(10), 0, 100), None);
+        assert_eq!(time_left(Duration::from_secs(10), 0, 10_000), None);
+        assert_eq!(time_left(Duration::from_secs(10), 10_000, 10_000), None);
     }
 }

@@ -496,6 +496,25 @@ mod tests {
     }
 
     #[test]
+    fn the_time_left_counts_the_polish_and_ends_with_the_run() {
+        // 10,000 of 14,800 analyses in 100 s: 4,800 more at that pace take 48 s, although
+        // every level is done.
+        let mut a = app();
+        let mut s = snapshot();
+        s.step = 148;
+        s.polish = Some((300, 1241));
+        s.evaluated = 10_000;
+        s.elapsed = std::time::Duration::from_secs(100);
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
+        let text = screen(&a, 80, 24);
+        assert!(text.contains("~0:48 left"), "{text}");
+        s.state = crate::worker::RunState::Finished;
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        let text = screen(&a, 80, 24);
+        assert!(!text.contains("left"), "{text}");
+    }
+
+    #[test]
     fn five_uavs_render_at_both_sizes() {
         use crate::eval::{BaselineEvaluation, Evaluation, baseline_structure};
         use crate::model::Design;
