@@ -1,7 +1,8 @@
 //! The evaluator the optimizer and the UI call: the same analysis as [`super::reference`],
 //! made fast by
 //! - structured propagation (F acts per 3-state axis block, no dense 6n x 6n products),
-//! - sequential scalar updates for the local measurements (their noises are independent),
+//! - sequential scalar updates for the local measurements (their noises are independent), or
+//!   for large filters all of an epoch's rows in one batch (module `batch`),
 //! - stopping a filter's local recursion at its fixed point when its measurements have constant
 //!   Jacobians (GNSS, or pairs flying with equal velocity and acceleration): later epochs repeat,
 //! - caching each filter's local recursion (it depends only on its members and local
@@ -9,6 +10,7 @@
 //!
 //! Tests compare it with the reference on random designs and scenarios.
 
+use super::batch::{BatchScratch, batch_update_upper};
 use super::cache::BoundedCache;
 use super::cancel::CancelFlag;
 use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
@@ -21,10 +23,10 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
 /// Cholesky pivot spread of S above which the interaction update uses the Joseph form.
-const JOSEPH_PIVOT_SPREAD: f64 = 1e4;
+pub(super) const JOSEPH_PIVOT_SPREAD: f64 = 1e4;
 /// Spread h^T P h / var above which a scalar local update uses the Joseph form (short form's
 /// relative error along h: about epsilon times the spread).
-const JOSEPH_SCALAR_SPREAD: f64 = 1e6;
+pub(super) const JOSEPH_SCALAR_SPREAD: f64 = 1e6;
 /// Largest h^T P h / var of a row at which the rows of [`compress_rows`] are fused instead of
 /// the measurement rows: the compressed rows mix every member's position states, and with
 /// priors this far above the measurement variance the rounding errors of the large variances
@@ -44,6 +46,11 @@ const BOUND_MARGIN: f64 = 1e-13;
 const BOUND_EPOCHS: usize = 8;
 /// Epochs between two looks for the fixed point.
 const FIXED_POINT_STRIDE: usize = 8;
+/// Fewest rows, and states of the filter, at which an epoch's local update fuses its rows in
+/// one batch ([`batch_update_upper`]); smaller updates go one row at a time, which costs less
+/// there.
+const BATCH_MIN_ROWS: usize = 2;
+const BATCH_MIN_DIM: usize = 48;
 /// Cache bounds in bytes (per set of caches, which the evaluators of one run share): local
 /// recursions, baseline results and interaction results. Keys are exact and grow with the
 /// swarm (a 12-UAV baseline's key is about 5 KB), so the bounds are on bytes, not entries.
@@ -681,7 +688,7 @@ impl Evaluator {
         let mut packed: Option<Vec<Row>> = None;
         // The largest |h|_1^2 / var of the rows.
         let mut l1_scale = 0.0;
-        let mut ph = vec![0.0; dim];
+        let mut scratch = LocalScratch::new(dim, self.avx2);
         let window = horizon + 1 - settle;
         let mut mats = Vec::with_capacity(if keep_window {
             window * dim * dim
@@ -719,7 +726,14 @@ impl Evaluator {
                     worst(m, l1 * l1 / var)
                 });
             }
-            fuse_local(&mut p, dim, &rows, packed.as_deref(), l1_scale, &mut ph);
+            fuse_local(
+                &mut p,
+                dim,
+                &rows,
+                packed.as_deref(),
+                l1_scale,
+                &mut scratch,
+            );
             // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
             // over one epoch); finding it a few epochs late changes nothing.
             let converged =
@@ -755,11 +769,11 @@ impl Evaluator {
             // factor 1 + BOUND_SLACK (docs/model.md, "How the evaluator is made fast", point 11).
             if invariant && !keep_window && k == settle && settle + BOUND_EPOCHS <= horizon {
                 let (f3, q3) = (&self.f3, &self.q3);
-                let step = |x: &mut [f64], ph: &mut [f64]| {
+                let step = |x: &mut [f64], w: &mut LocalScratch| {
                     propagate_upper(x, dim, f3, q3);
-                    fuse_local(x, dim, &rows, packed.as_deref(), l1_scale, ph);
+                    fuse_local(x, dim, &rows, packed.as_deref(), l1_scale, w);
                 };
-                bounded = tail_is_bounded(&p, dim, step, &mut ph);
+                bounded = tail_is_bounded(&p, dim, step, &mut scratch);
             }
             if bounded
                 && k + 1 == settle + BOUND_EPOCHS
@@ -803,6 +817,8 @@ impl Evaluator {
             own_rows: Vec::new(),
             for_rows: Vec::new(),
             vars: Vec::new(),
+            noise_terms: Vec::new(),
+            foreign: Vec::new(),
         };
         for &mi in &st.filters[fi].interaction {
             let Some(rows) = jacobian(&st.measurements[mi], &self.positions[k]) else {
@@ -825,6 +841,24 @@ impl Evaluator {
                 plan.vars.push(var);
             }
         }
+        // The terms of N = H_for P_for H_for^T, in the order of the plain double loop over
+        // the rows' entries (the coefficient va * vb is the product that loop forms first).
+        let m = plan.vars.len();
+        for q in 0..m {
+            for t in q..m {
+                for &(g, a, va) in &plan.for_rows[q] {
+                    for &(h, b, vb) in &plan.for_rows[t] {
+                        if g == h {
+                            let at = a * 6 * orders[g].len() + b;
+                            plan.noise_terms.push((q * m + t, g, at, va * vb));
+                        }
+                    }
+                }
+            }
+        }
+        plan.foreign = plan.noise_terms.iter().map(|&(_, g, _, _)| g).collect();
+        plan.foreign.sort_unstable();
+        plan.foreign.dedup();
         plan
     }
 }
@@ -837,6 +871,11 @@ struct InteractionPlan {
     own_rows: Vec<Vec<(usize, f64)>>,
     for_rows: Vec<Vec<(usize, usize, f64)>>,
     vars: Vec<f64>,
+    /// The terms of N's upper triangle: (entry q * m + t, foreign filter, entry of its
+    /// posterior, coefficient), each entry's terms in the order of its sum.
+    noise_terms: Vec<(usize, usize, usize, f64)>,
+    /// The foreign filters the terms read, ascending.
+    foreign: Vec<usize>,
 }
 
 /// Buffers reused across epochs by [`InteractionPlan::update`].
@@ -862,7 +901,7 @@ struct Scratch {
 
 /// The neutral element `Iterator::sum` starts an f64 sum from (negative zero, so that a sum of
 /// negative zeros stays one); the row-wise sums start there too and give the same bits.
-const SUM_START: f64 = -0.0;
+pub(super) const SUM_START: f64 = -0.0;
 
 /// `acc[j] = sum_q coefficient(q) * rows[q * dim + j]`, each sum taken over `q = 0..m` in
 /// order (the same bits as `(0..m).map(..).sum()` per entry), a row at a time.
@@ -915,28 +954,29 @@ impl InteractionPlan {
                 }
             }
         }
-        // N = H_for P_for H_for^T + R, with each foreign filter's posterior looked up once
-        // (the filters no row uses have no window: an empty slice, never indexed).
-        let foreign: Vec<&[f64]> = (0..runs.len())
-            .map(|g| {
-                let used = self.for_rows.iter().flatten().any(|&(h, _, _)| h == g);
-                if used { runs[g].at(offset) } else { &[] }
-            })
+        // N = H_for P_for H_for^T + R, with each foreign filter's posterior looked up once.
+        let posteriors: Vec<(usize, &[f64])> = self
+            .foreign
+            .iter()
+            .map(|&g| (g, runs[g].at(offset)))
             .collect();
         w.noise.clear();
         w.noise.resize(m * m, 0.0);
+        let mut current = (usize::MAX, &[][..]);
+        for &(entry, g, at, coefficient) in &self.noise_terms {
+            if current.0 != g {
+                // Every term's filter is in `foreign`, built from these terms.
+                current = posteriors
+                    .iter()
+                    .copied()
+                    .find(|&(h, _)| h == g)
+                    .unwrap_or(current);
+            }
+            w.noise[entry] += coefficient * current.1[at];
+        }
         for q in 0..m {
-            for t in q..m {
-                let mut x = 0.0;
-                for &(g, a, va) in &self.for_rows[q] {
-                    for &(h, b, vb) in &self.for_rows[t] {
-                        if g == h {
-                            x += va * vb * foreign[g][a * runs[g].dim + b];
-                        }
-                    }
-                }
-                w.noise[q * m + t] = x;
-                w.noise[t * m + q] = x;
+            for t in q + 1..m {
+                w.noise[t * m + q] = w.noise[q * m + t];
             }
             w.noise[q * m + q] += self.vars[q];
         }
@@ -1122,7 +1162,7 @@ fn pseudo_solve(s: &[f64], m: usize, b: &[f64], width: usize, x: &mut Vec<f64>) 
 /// rows below, four rows at a time (four independent sums, each in the order k = 0..j, so the
 /// same bits as the row-by-row recurrence).
 #[inline(always)]
-fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
+pub(super) fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
     l.clear();
     l.resize(m * m, 0.0);
     for j in 0..m {
@@ -1390,7 +1430,7 @@ fn fuse_local(
     rows: &[Row],
     packed: Option<&[Row]>,
     l1_scale: f64,
-    ph: &mut [f64],
+    w: &mut LocalScratch,
 ) {
     // The compressed rows mix the states of every member; they are used only while the prior
     // along every measured direction stays within COMPRESS_PRIOR_SPREAD of the measurement
@@ -1405,8 +1445,32 @@ fn fuse_local(
         }
         _ => rows,
     };
+    if fused.len() >= BATCH_MIN_ROWS
+        && dim >= BATCH_MIN_DIM
+        && batch_update_upper(p, dim, fused, &mut w.batch)
+    {
+        return;
+    }
     for (h, var) in fused {
-        scalar_update_upper(p, dim, h, *var, ph);
+        scalar_update_upper(p, dim, h, *var, &mut w.ph);
+    }
+}
+
+/// Buffers of [`fuse_local`], reused across epochs.
+#[derive(Debug, Default)]
+struct LocalScratch {
+    /// P h of one scalar row.
+    ph: Vec<f64>,
+    batch: BatchScratch,
+}
+
+impl LocalScratch {
+    /// Buffers for a filter of `dim` states; `avx2` only when the CPU has AVX2.
+    fn new(dim: usize, avx2: bool) -> Self {
+        Self {
+            ph: vec![0.0; dim],
+            batch: BatchScratch::new(avx2),
+        }
     }
 }
 
@@ -1424,8 +1488,8 @@ fn fuse_local(
 fn tail_is_bounded(
     p: &[f64],
     dim: usize,
-    step: impl Fn(&mut [f64], &mut [f64]),
-    ph: &mut [f64],
+    step: impl Fn(&mut [f64], &mut LocalScratch),
+    w: &mut LocalScratch,
 ) -> bool {
     let diagonal: Vec<f64> = (0..dim).map(|i| p[i * dim + i]).collect();
     if diagonal.iter().any(|d| !(d.is_finite() && *d > 0.0)) || p.iter().any(|x| !x.is_finite()) {
@@ -1434,7 +1498,7 @@ fn tail_is_bounded(
     let x: Vec<f64> = p.iter().map(|v| v * (1.0 + BOUND_SLACK)).collect();
     let mut next = x.clone();
     for _ in 0..BOUND_EPOCHS {
-        step(&mut next, ph);
+        step(&mut next, w);
     }
     // E = X - R^j(X), scaled by the diagonal of P, less the rounding margin, on both triangles.
     let scale: Vec<f64> = diagonal.iter().map(|d| 1.0 / d.sqrt()).collect();
@@ -1555,7 +1619,7 @@ fn joseph_scalar_upper(
 
 /// One scalar measurement row: sparse Jacobian entries (filter state index, value) and the
 /// noise variance.
-type Row = (Vec<(usize, f64)>, f64);
+pub(super) type Row = (Vec<(usize, f64)>, f64);
 
 /// The largest diagonal entry of P (NaN when one is NaN).
 #[inline(always)]
@@ -1664,23 +1728,23 @@ mod tests {
     use crate::eval::dynamics::{process_noise, transition};
 
     /// One UAV's local recursion (6 states) with the given rows on its position states.
-    fn step_with(rows: Vec<Row>) -> impl Fn(&mut [f64], &mut [f64]) {
+    fn step_with(rows: Vec<Row>) -> impl Fn(&mut [f64], &mut LocalScratch) {
         let (f3, q3) = (transition(0.1), process_noise(0.1, 0.01));
-        move |p: &mut [f64], ph: &mut [f64]| {
+        move |p: &mut [f64], w: &mut LocalScratch| {
             propagate_upper(p, 6, &f3, &q3);
-            fuse_local(p, 6, &rows, None, 0.0, ph);
+            fuse_local(p, 6, &rows, None, 0.0, w);
         }
     }
 
     /// The posterior after `k` epochs from 5 I, mirrored.
-    fn after(step: &impl Fn(&mut [f64], &mut [f64]), k: usize) -> Vec<f64> {
+    fn after(step: &impl Fn(&mut [f64], &mut LocalScratch), k: usize) -> Vec<f64> {
         let mut p = vec![0.0; 36];
         for d in 0..6 {
             p[7 * d] = 5.0;
         }
-        let mut ph = vec![0.0; 6];
+        let mut w = LocalScratch::new(6, false);
         for _ in 0..k {
-            step(&mut p, &mut ph);
+            step(&mut p, &mut w);
         }
         mirror_upper(&mut p, 6);
         p
@@ -1697,16 +1761,21 @@ mod tests {
         let step = step_with(vec![(vec![(0, 1.0)], 0.5), (vec![(3, 1.0)], 0.5)]);
         let settle = 100;
         let first = after(&step, settle);
-        assert!(tail_is_bounded(&first, 6, &step, &mut [0.0; 6]));
+        assert!(tail_is_bounded(
+            &first,
+            6,
+            &step,
+            &mut LocalScratch::new(6, false)
+        ));
         // The claim, checked by brute force: (1 + slack) P_(settle + i) - P_k >= 0 for every
         // later k, with i = (k - settle) mod BOUND_EPOCHS (to rounding).
         let window: Vec<Vec<f64>> = (0..BOUND_EPOCHS)
             .map(|i| after(&step, settle + i))
             .collect();
         let mut p = first.clone();
-        let mut ph = vec![0.0; 6];
+        let mut w = LocalScratch::new(6, false);
         for k in settle + 1..settle + 3000 {
-            step(&mut p, &mut ph);
+            step(&mut p, &mut w);
             mirror_upper(&mut p, 6);
             let bound = &window[(k - settle) % BOUND_EPOCHS];
             let gap: Vec<f64> = bound
@@ -1743,7 +1812,7 @@ mod tests {
             &after(&blind, 100),
             6,
             &blind,
-            &mut [0.0; 6]
+            &mut LocalScratch::new(6, false)
         ));
         // Fixes on x only: y drifts, however well x is known.
         let half = step_with(vec![(vec![(0, 1.0)], 0.5)]);
@@ -1751,13 +1820,18 @@ mod tests {
             &after(&half, 100),
             6,
             &half,
-            &mut [0.0; 6]
+            &mut LocalScratch::new(6, false)
         ));
         // Not a number, or a variance at 0, proves nothing.
         let gnss = step_with(vec![(vec![(0, 1.0)], 0.5), (vec![(3, 1.0)], 0.5)]);
         let mut broken = after(&gnss, 100);
         broken[7] = f64::NAN;
-        assert!(!tail_is_bounded(&broken, 6, &gnss, &mut [0.0; 6]));
+        assert!(!tail_is_bounded(
+            &broken,
+            6,
+            &gnss,
+            &mut LocalScratch::new(6, false)
+        ));
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Pure functions of (Scenario, Design): measurements and filters, the covariance analysis
 //! (local + interaction), the objectives and the architecture class. No I/O.
 
+mod batch;
 pub mod cache;
 pub mod cancel;
 pub mod dynamics;

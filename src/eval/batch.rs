@@ -1,0 +1,426 @@
+//! The batch form of a filter's local update: every scalar row of an epoch fused at once,
+//! `P <- P - W^T W` with `W = L^-1 H P` and `L L^T = S = H P H^T + R`, on the upper triangle
+//! of the symmetric P. The same posterior as the rows one by one (their information adds),
+//! with P read and written once instead of once per row.
+//!
+//! The rows read only the few states in `C` (the members' positions), so `H P = H_C P_C` with
+//! `P_C` the rows of P at C: S needs only `P_CC`, `U = L^-1 H_C` is small, and the two large
+//! products `W = U P_C` and `W^T W` run in tiles of 3 x 8 entries whose sums stay in registers
+//! ([`product_tile`]).
+//!
+//! The short form loses accuracy when a row's prior variance is far above its noise or when S
+//! is ill-conditioned; [`batch_update_upper`] then declines and the caller fuses the rows one
+//! by one (docs/model.md, "How the evaluator is made fast", point 2). The result differs from
+//! the row-by-row one by rounding only.
+
+use super::fast::{JOSEPH_PIVOT_SPREAD, JOSEPH_SCALAR_SPREAD, Row, SUM_START, cholesky};
+
+/// Buffers reused across epochs by [`batch_update_upper`].
+#[derive(Debug, Default)]
+pub(super) struct BatchScratch {
+    /// Whether the CPU has AVX2 and the evaluator may use it.
+    avx2: bool,
+    /// Per state index, its place in `cols` (usize::MAX when no row reads it).
+    slot: Vec<usize>,
+    /// C: the distinct state indices the rows read.
+    cols: Vec<usize>,
+    /// P_C: the rows of P at C, whole (both triangles), [`padded`]`(dim)` wide.
+    full: Vec<f64>,
+    /// P_CC (|C| x |C|).
+    pcc: Vec<f64>,
+    /// H_C (m x |C|), then U = L^-1 H_C; H_C^T.
+    hc: Vec<f64>,
+    hct: Vec<f64>,
+    /// U^T (|C| x [`padded`]`(m)`).
+    ut: Vec<f64>,
+    /// H_C P_CC (m x |C|).
+    t: Vec<f64>,
+    /// S (m x m) and its Cholesky factor.
+    s: Vec<f64>,
+    chol: Vec<f64>,
+    /// W (m x [`padded`]`(dim)`).
+    w: Vec<f64>,
+}
+
+impl BatchScratch {
+    /// Empty buffers; `avx2` only when the CPU running this has AVX2.
+    pub(super) fn new(avx2: bool) -> Self {
+        Self {
+            avx2,
+            ..Self::default()
+        }
+    }
+}
+
+/// Width of a row that [`product_tile`] reads 8 columns of from any multiple of 4 below `n`:
+/// n rounded up to a multiple of 4, plus 4 (the extra columns are zero).
+#[inline(always)]
+fn padded(n: usize) -> usize {
+    n.div_ceil(4) * 4 + 4
+}
+
+/// Fuses all `rows` into P (upper triangle) at once and returns true, or leaves P untouched
+/// and returns false when the batch short form would not be accurate to rounding: a row whose
+/// prior `h^T P h` exceeds its variance more than [`JOSEPH_SCALAR_SPREAD`] times (where the
+/// scalar update switches to the Joseph form), an S whose Cholesky pivots spread more than
+/// [`JOSEPH_PIVOT_SPREAD`] (where the interaction update does), or an S that is not a
+/// positive definite number.
+#[inline(always)]
+pub(super) fn batch_update_upper(
+    p: &mut [f64],
+    dim: usize,
+    rows: &[Row],
+    w: &mut BatchScratch,
+) -> bool {
+    let m = rows.len();
+    w.slot.clear();
+    w.slot.resize(dim, usize::MAX);
+    w.cols.clear();
+    for &(c, _) in rows.iter().flat_map(|(h, _)| h) {
+        if w.slot[c] == usize::MAX {
+            w.slot[c] = w.cols.len();
+            w.cols.push(c);
+        }
+    }
+    let nc = w.cols.len();
+    let (stride, mstride) = (padded(dim), padded(m));
+    // P_C: row c of the symmetric P is column c above the diagonal, row c from it.
+    w.full.clear();
+    w.full.resize(nc * stride, 0.0);
+    for (&c, out) in w.cols.iter().zip(w.full.chunks_exact_mut(stride)) {
+        for (i, o) in out.iter_mut().enumerate().take(c) {
+            *o = p[i * dim + c];
+        }
+        out[c..dim].copy_from_slice(&p[c * dim + c..(c + 1) * dim]);
+    }
+    // H_C, entries of a row at the same state added in its order.
+    w.hc.clear();
+    w.hc.resize(m * nc, 0.0);
+    for ((h, _), out) in rows.iter().zip(w.hc.chunks_exact_mut(nc)) {
+        for &(c, v) in h {
+            out[w.slot[c]] += v;
+        }
+    }
+    // P_CC, H_C^T; T = H_C P_CC, then S = T H_C^T + R, each row a combination of rows (in
+    // the order of k).
+    w.pcc.clear();
+    for prow in w.full.chunks_exact(stride) {
+        w.pcc.extend(w.cols.iter().map(|&c| prow[c]));
+    }
+    w.hct.clear();
+    w.hct.resize(nc * m, 0.0);
+    for (q, hq) in w.hc.chunks_exact(nc).enumerate() {
+        for (k, &x) in hq.iter().enumerate() {
+            w.hct[k * m + q] = x;
+        }
+    }
+    w.t.clear();
+    w.t.resize(m * nc, SUM_START);
+    for (hq, tq) in w.hc.chunks_exact(nc).zip(w.t.chunks_exact_mut(nc)) {
+        for (&a, pk) in hq.iter().zip(w.pcc.chunks_exact(nc)) {
+            if a != 0.0 {
+                for (x, &y) in tq.iter_mut().zip(pk) {
+                    *x += a * y;
+                }
+            }
+        }
+    }
+    w.s.clear();
+    w.s.resize(m * m, SUM_START);
+    for (tq, sq) in w.t.chunks_exact(nc).zip(w.s.chunks_exact_mut(m)) {
+        for (&a, hk) in tq.iter().zip(w.hct.chunks_exact(m)) {
+            for (x, &y) in sq.iter_mut().zip(hk) {
+                *x += a * y;
+            }
+        }
+    }
+    for (q, (_, var)) in rows.iter().enumerate() {
+        let prior = w.s[q * m + q];
+        // A NaN prior fails this too.
+        if prior.is_nan() || prior > JOSEPH_SCALAR_SPREAD * var {
+            return false;
+        }
+        w.s[q * m + q] = prior + var;
+    }
+    if w.s.iter().any(|x| !x.is_finite()) {
+        return false;
+    }
+    match cholesky(&w.s, m, &mut w.chol) {
+        Some(spread) if spread < JOSEPH_PIVOT_SPREAD => {}
+        _ => return false,
+    }
+    // U = L^-1 H_C, stored transposed for the product W = U P_C.
+    forward_substitute_rows(&w.chol, m, &mut w.hc, nc);
+    w.ut.clear();
+    w.ut.resize(nc * mstride, 0.0);
+    for (q, uq) in w.hc.chunks_exact(nc).enumerate() {
+        for (k, &x) in uq.iter().enumerate() {
+            w.ut[k * mstride + q] = x;
+        }
+    }
+    // W = U P_C: entry (q, j) sums U_qk P_kj over k in order.
+    w.w.clear();
+    w.w.resize(m * stride, 0.0);
+    for q0 in (0..m).step_by(3) {
+        for j0 in (0..dim).step_by(8) {
+            let tile = product_tile(&w.ut, mstride, q0, &w.full, stride, j0, nc, w.avx2);
+            for (t, sums) in tile.iter().enumerate().take(m - q0) {
+                let row = (q0 + t) * stride + j0;
+                let end = (dim - j0).min(8);
+                w.w[row..row + end].copy_from_slice(&sums[..end]);
+            }
+        }
+    }
+    // P <- P - W^T W on the upper triangle: tiles of 3 rows from each multiple of 3, 8
+    // columns from the multiple of 4 at or below the diagonal.
+    for i0 in (0..dim).step_by(3) {
+        for j0 in (i0 / 4 * 4..dim).step_by(8) {
+            let tile = product_tile(&w.w, stride, i0, &w.w, stride, j0, m, w.avx2);
+            for (t, sums) in tile.iter().enumerate() {
+                let i = i0 + t;
+                let from = i.max(j0);
+                let end = dim.min(j0 + 8);
+                for (x, s) in p[i * dim + from..i * dim + end]
+                    .iter_mut()
+                    .zip(&sums[from - j0..])
+                {
+                    *x -= s;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// X <- L^-1 X for the lower Cholesky factor L (m x m) and X given as m rows of length
+/// `width`: row i less its multiples of the rows before it, in order, then divided by L_ii.
+#[inline(always)]
+fn forward_substitute_rows(l: &[f64], m: usize, x: &mut [f64], width: usize) {
+    for i in 0..m {
+        let (done, rest) = x.split_at_mut(i * width);
+        let xi = &mut rest[..width];
+        for (k, xk) in done.chunks_exact(width).enumerate() {
+            let f = l[i * m + k];
+            for (a, b) in xi.iter_mut().zip(xk) {
+                *a -= f * b;
+            }
+        }
+        let d = l[i * m + i];
+        for a in xi.iter_mut() {
+            *a /= d;
+        }
+    }
+}
+
+/// The 3 x 8 tile of A^T B at rows i0.. of A^T and columns j0.. of B: entry (t, u) is the sum
+/// over r < `count`, in order and from [`SUM_START`], of `a[r * sa + i0 + t] * b[r * sb + j0 +
+/// u]`. Rows of A must hold i0 + 3 entries and rows of B j0 + 8. With `avx2` (which the CPU
+/// must have) the sums are kept in six 4-wide registers: the same multiplications and
+/// additions in the same order, so the same bits.
+#[allow(clippy::too_many_arguments)] // two strided matrices and the tile's place in each
+#[inline(always)]
+fn product_tile(
+    a: &[f64],
+    sa: usize,
+    i0: usize,
+    b: &[f64],
+    sb: usize,
+    j0: usize,
+    count: usize,
+    avx2: bool,
+) -> [[f64; 8]; 3] {
+    let (a, b) = (&a[..count * sa], &b[..count * sb]);
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is only true when the CPU running this has AVX2 (the evaluator's
+        // flag, set from `is_x86_feature_detected!`).
+        return unsafe { product_tile_avx2(a, sa, i0, b, sb, j0) };
+    }
+    let mut acc = [[SUM_START; 8]; 3];
+    for (ra, rb) in a.chunks_exact(sa).zip(b.chunks_exact(sb)) {
+        let y = &rb[j0..j0 + 8];
+        for (sums, &x) in acc.iter_mut().zip(&ra[i0..i0 + 3]) {
+            for (s, &y) in sums.iter_mut().zip(y) {
+                *s += x * y;
+            }
+        }
+    }
+    acc
+}
+
+/// [`product_tile`] in AVX2 registers, over all rows of `a` and `b`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn product_tile_avx2(
+    a: &[f64],
+    sa: usize,
+    i0: usize,
+    b: &[f64],
+    sb: usize,
+    j0: usize,
+) -> [[f64; 8]; 3] {
+    use std::arch::x86_64::{__m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd};
+    use std::arch::x86_64::{_mm256_set1_pd, _mm256_storeu_pd};
+    let start = _mm256_set1_pd(SUM_START);
+    let mut acc: [[__m256d; 2]; 3] = [[start; 2]; 3];
+    for (ra, rb) in a.chunks_exact(sa).zip(b.chunks_exact(sb)) {
+        let y = &rb[j0..j0 + 8];
+        // SAFETY: `y` has eight entries, read as two groups of four.
+        let (y0, y1) = unsafe {
+            (
+                _mm256_loadu_pd(y.as_ptr()),
+                _mm256_loadu_pd(y[4..].as_ptr()),
+            )
+        };
+        for (sums, &x) in acc.iter_mut().zip(&ra[i0..i0 + 3]) {
+            let x = _mm256_set1_pd(x);
+            sums[0] = _mm256_add_pd(sums[0], _mm256_mul_pd(x, y0));
+            sums[1] = _mm256_add_pd(sums[1], _mm256_mul_pd(x, y1));
+        }
+    }
+    let mut out = [[0.0; 8]; 3];
+    for (o, sums) in out.iter_mut().zip(&acc) {
+        // SAFETY: `o` has eight entries, written as two groups of four.
+        unsafe {
+            _mm256_storeu_pd(o.as_mut_ptr(), sums[0]);
+            _mm256_storeu_pd(o[4..].as_mut_ptr(), sums[1]);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)] // tests panic on a broken invariant
+
+    use super::*;
+    use nalgebra::DMatrix;
+    use rand::{Rng, SeedableRng};
+
+    /// A random covariance of `n` UAVs (dim = 6 n) with its upper triangle in `p` and NaN
+    /// below (never read), the same matrix whole, and 1 to 3 n random rows on position states.
+    fn case(rng: &mut impl Rng, n: usize) -> (Vec<f64>, DMatrix<f64>, Vec<Row>) {
+        let dim = 6 * n;
+        let a = DMatrix::from_fn(dim, dim, |_, _| rng.random_range(-1.0..1.0));
+        let whole = &a * a.transpose() + DMatrix::identity(dim, dim) * 0.5;
+        let p = (0..dim * dim)
+            .map(|i| {
+                let (r, c) = (i / dim, i % dim);
+                if c >= r { whole[(r, c)] } else { f64::NAN }
+            })
+            .collect();
+        let position =
+            |rng: &mut dyn rand::RngCore| 6 * rng.random_range(0..n) + 3 * rng.random_range(0..2);
+        let rows = (0..rng.random_range(1..=3 * n))
+            .map(|_| {
+                let h = (0..rng.random_range(1..=4))
+                    .map(|_| (position(rng), rng.random_range(-2.0..2.0)))
+                    .collect();
+                (h, rng.random_range(0.05..2.0))
+            })
+            .collect();
+        (p, whole, rows)
+    }
+
+    /// P - P H^T (H P H^T + R)^-1 H P with dense matrices, the rows stacked.
+    fn stacked(whole: &DMatrix<f64>, rows: &[Row]) -> DMatrix<f64> {
+        let dim = whole.nrows();
+        let mut h = DMatrix::zeros(rows.len(), dim);
+        let mut r = DMatrix::zeros(rows.len(), rows.len());
+        for (q, (entries, var)) in rows.iter().enumerate() {
+            for &(c, v) in entries {
+                h[(q, c)] += v;
+            }
+            r[(q, q)] = *var;
+        }
+        let s = &h * whole * h.transpose() + r;
+        let gain = whole * h.transpose() * s.try_inverse().unwrap();
+        whole - &gain * &h * whole
+    }
+
+    #[test]
+    fn the_batch_is_the_stacked_update_and_keeps_off_the_lower_triangle() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut fused = 0;
+        for k in 0..300 {
+            let n = rng.random_range(1..=9);
+            let dim = 6 * n;
+            let (mut p, whole, rows) = case(&mut rng, n);
+            let expected = stacked(&whole, &rows);
+            let before = p.clone();
+            let mut w = BatchScratch::new(false);
+            if !batch_update_upper(&mut p, dim, &rows, &mut w) {
+                // Declined: P untouched (bit for bit; NaN below the diagonal).
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&p), bits(&before), "case {k}");
+                continue;
+            }
+            fused += 1;
+            let scale = whole.amax();
+            for r in 0..dim {
+                for c in 0..dim {
+                    let x = p[r * dim + c];
+                    if c < r {
+                        assert!(x.is_nan(), "case {k}: ({r}, {c}) written");
+                    } else {
+                        let err = (x - expected[(r, c)]).abs() / scale;
+                        assert!(err < 1e-12, "case {k}: ({r}, {c}) off by {err:e}");
+                    }
+                }
+            }
+        }
+        // Most random cases are well conditioned: the test must exercise the batch.
+        assert!(fused > 200, "{fused}");
+    }
+
+    #[test]
+    fn it_declines_a_prior_far_above_the_noise() {
+        // One UAV with a 1e9 prior, measured to 1e-3: spread 1e12 > JOSEPH_SCALAR_SPREAD.
+        let dim = 6;
+        let mut p = vec![0.0; dim * dim];
+        for d in 0..dim {
+            p[d * dim + d] = 1e9;
+        }
+        let rows: Vec<Row> = vec![(vec![(0, 1.0)], 1e-3), (vec![(3, 1.0)], 1e-3)];
+        let before = p.clone();
+        assert!(!batch_update_upper(
+            &mut p,
+            dim,
+            &rows,
+            &mut BatchScratch::new(false)
+        ));
+        assert_eq!(p, before);
+        // The same at a prior of 1: fused, variance 1 * 1e-3 / (1 + 1e-3) along each axis.
+        for d in 0..dim {
+            p[d * dim + d] = 1.0;
+        }
+        assert!(batch_update_upper(
+            &mut p,
+            dim,
+            &rows,
+            &mut BatchScratch::new(false)
+        ));
+        let expected = 1e-3 / (1.0 + 1e-3);
+        assert!((p[0] - expected).abs() < 1e-15 && (p[3 * dim + 3] - expected).abs() < 1e-15);
+        assert_eq!(p[dim + 1], 1.0);
+    }
+
+    #[test]
+    fn the_avx2_tiles_give_the_portable_bits() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for k in 0..100 {
+            let n = rng.random_range(1..=9);
+            let dim = 6 * n;
+            let (p, _, rows) = case(&mut rng, n);
+            let (mut portable, mut wide) = (p.clone(), p);
+            let a = batch_update_upper(&mut portable, dim, &rows, &mut BatchScratch::new(false));
+            let b = batch_update_upper(&mut wide, dim, &rows, &mut BatchScratch::new(true));
+            assert_eq!(a, b, "case {k}");
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&portable), bits(&wide), "case {k}");
+        }
+    }
+}
