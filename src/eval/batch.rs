@@ -107,13 +107,7 @@ pub(super) fn batch_update_upper(
     for prow in w.full.chunks_exact(stride) {
         w.pcc.extend(w.cols.iter().map(|&c| prow[c]));
     }
-    w.hct.clear();
-    w.hct.resize(nc * m, 0.0);
-    for (q, hq) in w.hc.chunks_exact(nc).enumerate() {
-        for (k, &x) in hq.iter().enumerate() {
-            w.hct[k * m + q] = x;
-        }
-    }
+    transpose(&w.hc, nc, &mut w.hct, m);
     w.t.clear();
     w.t.resize(m * nc, SUM_START);
     for (hq, tq) in w.hc.chunks_exact(nc).zip(w.t.chunks_exact_mut(nc)) {
@@ -151,13 +145,7 @@ pub(super) fn batch_update_upper(
     }
     // U = L^-1 H_C, stored transposed for the product W = U P_C.
     forward_substitute_rows(&w.chol, m, &mut w.hc, nc);
-    w.ut.clear();
-    w.ut.resize(nc * mstride, 0.0);
-    for (q, uq) in w.hc.chunks_exact(nc).enumerate() {
-        for (k, &x) in uq.iter().enumerate() {
-            w.ut[k * mstride + q] = x;
-        }
-    }
+    transpose(&w.hc, nc, &mut w.ut, mstride);
     // W = U P_C: entry (q, j) sums U_qk P_kj over k in order.
     w.w.clear();
     w.w.resize(m * stride, 0.0);
@@ -190,6 +178,19 @@ pub(super) fn batch_update_upper(
         }
     }
     true
+}
+
+/// `out` <- X^T for X given as rows of length `width`, each row of X^T `out_width` long (at
+/// least X's number of rows; the columns beyond it zero).
+#[inline(always)]
+fn transpose(x: &[f64], width: usize, out: &mut Vec<f64>, out_width: usize) {
+    out.clear();
+    out.resize(width * out_width, 0.0);
+    for (q, row) in x.chunks_exact(width).enumerate() {
+        for (k, &v) in row.iter().enumerate() {
+            out[k * out_width + q] = v;
+        }
+    }
 }
 
 /// X <- L^-1 X for the lower Cholesky factor L (m x m) and X given as m rows of length
