@@ -13,7 +13,9 @@
 //! by one (docs/model.md, "How the evaluator is made fast", point 2). The result differs from
 //! the row-by-row one by rounding only.
 
-use super::fast::{JOSEPH_PIVOT_SPREAD, JOSEPH_SCALAR_SPREAD, Row, SUM_START, cholesky};
+use super::fast::{
+    JOSEPH_PIVOT_SPREAD, JOSEPH_SCALAR_SPREAD, Row, SUM_START, cholesky, forward_substitute,
+};
 
 /// Buffers reused across epochs by [`batch_update_upper`].
 #[derive(Debug, Default)]
@@ -144,7 +146,7 @@ pub(super) fn batch_update_upper(
         _ => return false,
     }
     // U = L^-1 H_C, stored transposed for the product W = U P_C.
-    forward_substitute_rows(&w.chol, m, &mut w.hc, nc);
+    forward_substitute(&w.chol, m, &mut w.hc, nc);
     transpose(&w.hc, nc, &mut w.ut, mstride);
     // W = U P_C: entry (q, j) sums U_qk P_kj over k in order.
     w.w.clear();
@@ -189,26 +191,6 @@ fn transpose(x: &[f64], width: usize, out: &mut Vec<f64>, out_width: usize) {
     for (q, row) in x.chunks_exact(width).enumerate() {
         for (k, &v) in row.iter().enumerate() {
             out[k * out_width + q] = v;
-        }
-    }
-}
-
-/// X <- L^-1 X for the lower Cholesky factor L (m x m) and X given as m rows of length
-/// `width`: row i less its multiples of the rows before it, in order, then divided by L_ii.
-#[inline(always)]
-fn forward_substitute_rows(l: &[f64], m: usize, x: &mut [f64], width: usize) {
-    for i in 0..m {
-        let (done, rest) = x.split_at_mut(i * width);
-        let xi = &mut rest[..width];
-        for (k, xk) in done.chunks_exact(width).enumerate() {
-            let f = l[i * m + k];
-            for (a, b) in xi.iter_mut().zip(xk) {
-                *a -= f * b;
-            }
-        }
-        let d = l[i * m + i];
-        for a in xi.iter_mut() {
-            *a /= d;
         }
     }
 }

@@ -1205,7 +1205,7 @@ pub(super) fn cholesky(s: &[f64], m: usize, l: &mut Vec<f64>) -> Option<f64> {
 
 /// X <- L^-1 X for the Cholesky factor L (m x m) and X given as m rows of length `width`.
 #[inline(always)]
-fn forward_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
+pub(super) fn forward_substitute(l: &[f64], m: usize, x: &mut [f64], width: usize) {
     for i in 0..m {
         for k in 0..i {
             let f = l[i * m + k];
