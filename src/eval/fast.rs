@@ -34,6 +34,10 @@ pub(super) const JOSEPH_SCALAR_SPREAD: f64 = 1e6;
 const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 /// Largest ratio between the information scales of rows that [`compress_rows`] merges.
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
+/// Pivot, relative to J's largest diagonal entry, at or below which [`compress_rows`] stops:
+/// about the rounding left in the pivots after n steps (LAPACK's pivoted Cholesky stops at
+/// n epsilon; 1e-14 is that for the 40 position states of 20 UAVs).
+const COMPRESS_PIVOT_FLOOR: f64 = 1e-14;
 /// The bound on a recursion's later posteriors is (1 + BOUND_SLACK) times its first ones in
 /// the window ([`tail_is_bounded`]): the window maxima found from it are within this factor
 /// of the true ones.
@@ -1644,11 +1648,12 @@ fn prior_spread(p: &[f64], dim: usize, rows: &[Row]) -> f64 {
 
 /// At most 2 n rows equivalent to `rows` when there are more (else `None`): the local
 /// update depends on the rows only through the information J = H^T R^-1 H, which lives on the
-/// 2 n position states of the n members. With J = V diag(l) V^T, the rows sqrt(l_i) v_i^T of
-/// unit variance carry the same information (directions with l_i below 1e-14 of the largest
-/// carry none).
+/// 2 n position states of the n members. The columns l_i of J's pivoted Cholesky factor
+/// (J = sum of l_i l_i^T), as rows l_i^T of unit variance, carry the same information; the
+/// factorization stops where the largest remaining pivot is at most [`COMPRESS_PIVOT_FLOOR`]
+/// times J's largest diagonal entry (what is left there is rounding, not information).
 ///
-/// The eigendecomposition is accurate to about 1e-16 of the largest l_i only, so rows are
+/// The factor's rounding error is about epsilon times J's largest entries, so rows are
 /// compressed only when their information scales |h|^2 / var lie within
 /// [`COMPRESS_SCALE_SPREAD`] of each other; otherwise they are kept and fused one by one
 /// (a UWB variance of 1e-15 beside a GNSS one of 1 m^2 would lose the GNSS information).
@@ -1669,29 +1674,49 @@ fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
     }
     // Position state of filter state index s: 6 u + 0 -> 2 u, 6 u + 3 -> 2 u + 1.
     let slot = |state: usize| 2 * (state / 6) + usize::from(state % 6 == 3);
-    let mut j = nalgebra::DMatrix::<f64>::zeros(npos, npos);
+    let mut j = vec![0.0f64; npos * npos];
     for (h, var) in rows.iter() {
         for &(a, va) in h {
             for &(b, vb) in h {
-                j[(slot(a), slot(b))] += va * vb / var;
+                j[slot(a) * npos + slot(b)] += va * vb / var;
             }
         }
     }
-    let eig = j.symmetric_eigen();
-    let largest = eig.eigenvalues.iter().fold(0.0f64, |m, &x| m.max(x));
     let state = |i: usize| 6 * (i / 2) + 3 * (i % 2);
+    if j.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let floor = COMPRESS_PIVOT_FLOOR * (0..npos).fold(0.0f64, |m, i| m.max(j[i * npos + i]));
+    let mut open: Vec<usize> = (0..npos).collect();
+    let mut column = vec![0.0f64; npos];
     let mut out = Vec::with_capacity(npos);
-    for (i, &l) in eig.eigenvalues.iter().enumerate() {
-        if l <= 1e-14 * largest {
-            continue;
+    while let Some((at, &q)) = open
+        .iter()
+        .enumerate()
+        .max_by(|x, y| j[x.1 * npos + x.1].total_cmp(&j[y.1 * npos + y.1]))
+    {
+        let pivot = j[q * npos + q];
+        if pivot <= floor {
+            break;
         }
-        let scale = l.sqrt();
-        let h: Vec<(usize, f64)> = (0..npos)
-            .filter_map(|r| {
-                let v = eig.eigenvectors[(r, i)] * scale;
-                (v != 0.0).then_some((state(r), v))
-            })
+        open.swap_remove(at);
+        let root = pivot.sqrt();
+        column[q] = root;
+        for &i in &open {
+            column[i] = j[i * npos + q] / root;
+        }
+        // The Schur complement of q on the open indices.
+        for &a in &open {
+            for &b in &open {
+                j[a * npos + b] -= column[a] * column[b];
+            }
+        }
+        let mut h: Vec<(usize, f64)> = std::iter::once(q)
+            .chain(open.iter().copied())
+            .filter(|&i| column[i] != 0.0)
+            .map(|i| (state(i), column[i]))
             .collect();
+        h.sort_unstable_by_key(|&(s, _)| s);
         out.push((h, 1.0));
     }
     Some(out)
@@ -1997,5 +2022,89 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// J = H^T R^-1 H of `rows` on the 2 n position slots, dense.
+    fn information(rows: &[Row], members: usize) -> Vec<f64> {
+        let npos = 2 * members;
+        let slot = |state: usize| 2 * (state / 6) + usize::from(state % 6 == 3);
+        let mut j = vec![0.0; npos * npos];
+        for (h, var) in rows {
+            for &(a, va) in h {
+                for &(b, vb) in h {
+                    j[slot(a) * npos + slot(b)] += va * vb / var;
+                }
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn compressed_rows_carry_the_information_of_the_originals() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for case in 0..200 {
+            let members = 1 + case % 6;
+            let npos = 2 * members;
+            let count = npos + 1 + case % 7;
+            let rows: Vec<Row> = (0..count)
+                .map(|_| {
+                    // One or two members' positions, as GNSS, UWB and bearing rows touch.
+                    let touched: Vec<usize> = (0..members)
+                        .filter(|_| rng.random_bool(0.5))
+                        .take(2)
+                        .collect();
+                    let mut h: Vec<(usize, f64)> = Vec::new();
+                    for u in touched {
+                        h.push((6 * u, rng.random_range(-1.0..1.0)));
+                        h.push((6 * u + 3, rng.random_range(-1.0..1.0)));
+                    }
+                    if h.is_empty() {
+                        h.push((0, 1.0));
+                    }
+                    (h, rng.random_range(0.5..2.0))
+                })
+                .collect();
+            let packed = compress_rows(&rows, members).expect("more rows than position states");
+            assert!(packed.len() <= npos, "case {case}: {} rows", packed.len());
+            assert!(packed.iter().all(|(h, var)| *var == 1.0
+                && h.windows(2).all(|w| w[0].0 < w[1].0)
+                && h.iter().all(|&(s, _)| s % 6 == 0 || s % 6 == 3)));
+            let (want, got) = (information(&rows, members), information(&packed, members));
+            let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for (w, g) in want.iter().zip(&got) {
+                assert!((w - g).abs() <= 1e-13 * scale, "case {case}: {w} vs {g}");
+            }
+        }
+    }
+
+    #[test]
+    fn rows_that_see_one_direction_compress_to_one_row() {
+        // Five ranges along x between members 1 and 2: information sum(1/var) (e1 - e2)(e1 - e2)^T.
+        let vars = [0.5, 1.0, 2.0, 4.0, 8.0];
+        let rows: Vec<Row> = vars
+            .iter()
+            .map(|&v| (vec![(0, 1.0), (6, -1.0)], v))
+            .collect();
+        let packed = compress_rows(&rows, 2).expect("5 rows, 4 position states");
+        let root = vars.iter().map(|v| 1.0 / v).sum::<f64>().sqrt();
+        assert_eq!(packed.len(), 1);
+        let (h, var) = &packed[0];
+        assert_eq!(*var, 1.0);
+        assert_eq!(h.iter().map(|&(s, _)| s).collect::<Vec<_>>(), vec![0, 6]);
+        assert!((h[0].1.abs() - root).abs() <= 1e-15 * root);
+        assert_eq!(h[0].1, -h[1].1);
+    }
+
+    #[test]
+    fn rows_of_spread_scales_or_not_finite_are_kept() {
+        let spread: Vec<Row> = (0..3)
+            .map(|i| (vec![(0, 1.0)], 1e-4 * 1e4f64.powi(i)))
+            .collect();
+        assert!(compress_rows(&spread, 1).is_none());
+        let huge: Vec<Row> = (0..3)
+            .map(|_| (vec![(0, 1e200), (3, 1e200)], 1.0))
+            .collect();
+        assert!(compress_rows(&huge, 1).is_none());
     }
 }
