@@ -50,44 +50,57 @@ pub type Entry = (usize, usize, f64);
 /// the two UAVs are closer than `m.min_distance` ([`MIN_SEPARATION`] unless the scenario's
 /// `[analysis] min_separation` asks for more). Rows have at most four nonzeros.
 pub fn jacobian(m: &Measurement, p: &[[f64; 2]]) -> Option<Vec<(Vec<Entry>, f64)>> {
+    let mut rows = Vec::with_capacity(2);
+    for_each_jacobian_row(m, p, |entries, var| rows.push((entries.to_vec(), var))).then_some(rows)
+}
+
+/// Calls `row` with each of [`jacobian`]'s rows (entries, variance) without allocating; false
+/// (and no call) when the measurement is not available at `p`.
+#[inline(always)]
+pub fn for_each_jacobian_row(
+    m: &Measurement,
+    p: &[[f64; 2]],
+    mut row: impl FnMut(&[Entry], f64),
+) -> bool {
     match m.kind {
-        MeasurementKind::Gnss { uav } => Some(vec![
-            (vec![(uav, 0, 1.0)], m.variance),
-            (vec![(uav, 3, 1.0)], m.variance),
-        ]),
+        MeasurementKind::Gnss { uav } => {
+            row(&[(uav, 0, 1.0)], m.variance);
+            row(&[(uav, 3, 1.0)], m.variance);
+        }
         MeasurementKind::Range { a, b } => {
             let dx = p[a][0] - p[b][0];
             let dy = p[a][1] - p[b][1];
             let r = dx.hypot(dy);
             if r < m.min_distance {
-                return None;
+                return false;
             }
             let (ux, uy) = (dx / r, dy / r);
-            Some(vec![(
-                vec![(a, 0, ux), (a, 3, uy), (b, 0, -ux), (b, 3, -uy)],
+            row(
+                &[(a, 0, ux), (a, 3, uy), (b, 0, -ux), (b, 3, -uy)],
                 m.variance,
-            )])
+            );
         }
         MeasurementKind::Bearing { observer, target } => {
             let dx = p[target][0] - p[observer][0];
             let dy = p[target][1] - p[observer][1];
             let r = dx.hypot(dy);
             if r < m.min_distance {
-                return None;
+                return false;
             }
             let r2 = r * r;
             let (gx, gy) = (-dy / r2, dx / r2);
-            Some(vec![(
-                vec![
+            row(
+                &[
                     (target, 0, gx),
                     (target, 3, gy),
                     (observer, 0, -gx),
                     (observer, 3, -gy),
                 ],
                 m.variance,
-            )])
+            );
         }
     }
+    true
 }
 
 /// Whether the relative geometry of UAVs `a` and `b` is constant on the nominal trajectory

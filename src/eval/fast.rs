@@ -13,7 +13,9 @@
 use super::batch::{BatchScratch, batch_update_upper};
 use super::cache::BoundedCache;
 use super::cancel::CancelFlag;
-use super::dynamics::{Entry, jacobian, nominal_positions, process_noise, rigid_pair, transition};
+use super::dynamics::{
+    for_each_jacobian_row, nominal_positions, process_noise, rigid_pair, transition,
+};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
@@ -35,8 +37,8 @@ const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 /// Largest ratio between the information scales of rows that [`compress_rows`] merges.
 const COMPRESS_SCALE_SPREAD: f64 = 1e6;
 /// Pivot, relative to J's largest diagonal entry, at or below which [`compress_rows`] stops:
-/// about the rounding left in the pivots after n steps (LAPACK's pivoted Cholesky stops at
-/// n epsilon; 1e-14 is that for the 40 position states of 20 UAVs).
+/// above the rounding left in the pivots after n steps (LAPACK's pivoted Cholesky stops at n
+/// unit roundoffs, 4.4e-15 for the 40 position states of 20 UAVs).
 const COMPRESS_PIVOT_FLOOR: f64 = 1e-14;
 /// The bound on a recursion's later posteriors is (1 + BOUND_SLACK) times its first ones in
 /// the window ([`tail_is_bounded`]): the window maxima found from it are within this factor
@@ -563,13 +565,14 @@ impl Evaluator {
                         horizon
                     };
                     let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
-                    let mut plan = self.interaction_plan(st, fi, &orders, settle);
+                    let mut plan = InteractionPlan::default();
+                    self.interaction_plan(st, fi, &orders, settle, &mut plan);
                     let mut scratch = Scratch::default();
                     let mut stopped = false;
                     for k in settle..=last {
                         self.poll_cancel();
                         if !invariant && k > settle {
-                            plan = self.interaction_plan(st, fi, &orders, k);
+                            self.interaction_plan(st, fi, &orders, k, &mut plan);
                         }
                         plan.update(&runs, k - settle, &mut scratch);
                         for (s, t) in trackers.iter_mut().enumerate() {
@@ -688,8 +691,10 @@ impl Evaluator {
             }
         }
         let mut previous = p.clone();
+        // The rows and their compressed form; both keep their buffers from epoch to epoch.
         let mut rows: Vec<Row> = Vec::new();
-        let mut packed: Option<Vec<Row>> = None;
+        let mut compressed: Vec<Row> = Vec::new();
+        let mut packed = false;
         // The largest |h|_1^2 / var of the rows.
         let mut l1_scale = 0.0;
         let mut scratch = LocalScratch::new(dim, self.avx2);
@@ -715,29 +720,28 @@ impl Evaluator {
             self.poll_cancel();
             propagate_upper(&mut p, dim, &self.f3, &self.q3);
             if k == 1 || !invariant {
-                rows.clear();
+                let mut n = 0;
                 for &mi in &f.local {
-                    if let Some(r) = jacobian(&st.measurements[mi], &self.positions[k]) {
-                        rows.extend(
-                            r.into_iter()
-                                .map(|(entries, var)| (local_entries(&entries, &slot_of), var)),
+                    for_each_jacobian_row(&st.measurements[mi], &self.positions[k], |e, var| {
+                        let (h, v) = reused(&mut rows, n);
+                        h.clear();
+                        h.extend(
+                            e.iter()
+                                .filter_map(|&(uav, d, x)| slot_of(uav).map(|s| (6 * s + d, x))),
                         );
-                    }
+                        *v = var;
+                        n += 1;
+                    });
                 }
-                packed = compress_rows(&rows, order.len());
+                rows.truncate(n);
+                packed = compress_rows(&rows, order.len(), &mut compressed);
                 l1_scale = rows.iter().fold(0.0f64, |m, (h, var)| {
                     let l1: f64 = h.iter().map(|&(_, v)| v.abs()).sum();
                     worst(m, l1 * l1 / var)
                 });
             }
-            fuse_local(
-                &mut p,
-                dim,
-                &rows,
-                packed.as_deref(),
-                l1_scale,
-                &mut scratch,
-            );
+            let packed_rows = packed.then_some(compressed.as_slice());
+            fuse_local(&mut p, dim, &rows, packed_rows, l1_scale, &mut scratch);
             // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
             // over one epoch); finding it a few epochs late changes nothing.
             let converged =
@@ -775,7 +779,7 @@ impl Evaluator {
                 let (f3, q3) = (&self.f3, &self.q3);
                 let step = |x: &mut [f64], w: &mut LocalScratch| {
                     propagate_upper(x, dim, f3, q3);
-                    fuse_local(x, dim, &rows, packed.as_deref(), l1_scale, w);
+                    fuse_local(x, dim, &rows, packed_rows, l1_scale, w);
                 };
                 bounded = tail_is_bounded(&p, dim, step, &mut scratch);
             }
@@ -805,7 +809,8 @@ impl Evaluator {
         (run, end)
     }
 
-    /// The interaction measurements of filter `fi` at epoch `k`, as sparse rows.
+    /// The interaction measurements of filter `fi` at epoch `k`, as sparse rows, into `plan`
+    /// (whose buffers are reused).
     #[inline(always)]
     fn interaction_plan(
         &self,
@@ -813,25 +818,21 @@ impl Evaluator {
         fi: usize,
         orders: &[Vec<usize>],
         k: usize,
-    ) -> InteractionPlan {
+        plan: &mut InteractionPlan,
+    ) {
         let own = &orders[fi];
-        let mut plan = InteractionPlan {
-            fi,
-            dim: 6 * own.len(),
-            own_rows: Vec::new(),
-            for_rows: Vec::new(),
-            vars: Vec::new(),
-            noise_terms: Vec::new(),
-            foreign: Vec::new(),
-        };
+        plan.fi = fi;
+        plan.dim = 6 * own.len();
+        plan.vars.clear();
+        plan.noise_terms.clear();
+        let mut n = 0;
         for &mi in &st.filters[fi].interaction {
-            let Some(rows) = jacobian(&st.measurements[mi], &self.positions[k]) else {
-                continue;
-            };
-            for (entries, var) in rows {
-                let mut o = Vec::with_capacity(2);
-                let mut f = Vec::with_capacity(2);
-                for (uav, d, v) in entries {
+            for_each_jacobian_row(&st.measurements[mi], &self.positions[k], |entries, var| {
+                let o = reused(&mut plan.own_rows, n);
+                o.clear();
+                let f = reused(&mut plan.for_rows, n);
+                f.clear();
+                for &(uav, d, v) in entries {
                     if let Some(s) = own.iter().position(|&x| x == uav) {
                         o.push((6 * s + d, v));
                     } else {
@@ -840,11 +841,12 @@ impl Evaluator {
                         f.push((g, 6 * s + d, v));
                     }
                 }
-                plan.own_rows.push(o);
-                plan.for_rows.push(f);
                 plan.vars.push(var);
-            }
+                n += 1;
+            });
         }
+        plan.own_rows.truncate(n);
+        plan.for_rows.truncate(n);
         // The terms of N = H_for P_for H_for^T, in the order of the plain double loop over
         // the rows' entries (the coefficient va * vb is the product that loop forms first).
         let m = plan.vars.len();
@@ -860,15 +862,17 @@ impl Evaluator {
                 }
             }
         }
-        plan.foreign = plan.noise_terms.iter().map(|&(_, g, _, _)| g).collect();
+        plan.foreign.clear();
+        plan.foreign
+            .extend(plan.noise_terms.iter().map(|&(_, g, _, _)| g));
         plan.foreign.sort_unstable();
         plan.foreign.dedup();
-        plan
     }
 }
 
 /// One filter's interaction measurements at one epoch: per scalar row, the entries on its own
 /// states (state index, value) and on foreign states (filter, state index, value).
+#[derive(Default)]
 struct InteractionPlan {
     fi: usize,
     dim: usize,
@@ -1362,15 +1366,14 @@ fn kind_code(kind: MeasurementKind) -> u64 {
     }
 }
 
-/// Maps (UAV, state, value) entries to (filter state index, value).
-fn local_entries(
-    entries: &[Entry],
-    slot_of: &impl Fn(usize) -> Option<usize>,
-) -> Vec<(usize, f64)> {
-    entries
-        .iter()
-        .filter_map(|&(uav, d, v)| slot_of(uav).map(|s| (6 * s + d, v)))
-        .collect()
+/// Element `n` of `buffer` (a new default one when `n` is its length), for rewriting it in
+/// place: its allocations are reused from epoch to epoch.
+#[inline(always)]
+fn reused<T: Default>(buffer: &mut Vec<T>, n: usize) -> &mut T {
+    if n == buffer.len() {
+        buffer.push(T::default());
+    }
+    &mut buffer[n]
 }
 
 /// P <- F P F^T + Q on the upper triangle of the symmetric P, with F and Q acting on each
@@ -1646,7 +1649,7 @@ fn prior_spread(p: &[f64], dim: usize, rows: &[Row]) -> f64 {
     })
 }
 
-/// At most 2 n rows equivalent to `rows` when there are more (else `None`): the local
+/// At most 2 n rows equivalent to `rows`, into `out`, when there are more (else false): the local
 /// update depends on the rows only through the information J = H^T R^-1 H, which lives on the
 /// 2 n position states of the n members. The columns l_i of J's pivoted Cholesky factor
 /// (J = sum of l_i l_i^T), as rows l_i^T of unit variance, carry the same information; the
@@ -1658,10 +1661,10 @@ fn prior_spread(p: &[f64], dim: usize, rows: &[Row]) -> f64 {
 /// [`COMPRESS_SCALE_SPREAD`] of each other; otherwise they are kept and fused one by one
 /// (a UWB variance of 1e-15 beside a GNSS one of 1 m^2 would lose the GNSS information).
 #[inline(always)]
-fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
+fn compress_rows(rows: &[Row], members: usize, out: &mut Vec<Row>) -> bool {
     let npos = 2 * members;
     if rows.len() <= npos {
-        return None;
+        return false;
     }
     let (lo, hi) = rows
         .iter()
@@ -1670,7 +1673,7 @@ fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
             (lo.min(scale), hi.max(scale))
         });
     if hi.is_nan() || hi > COMPRESS_SCALE_SPREAD * lo {
-        return None;
+        return false;
     }
     // Position state of filter state index s: 6 u + 0 -> 2 u, 6 u + 3 -> 2 u + 1.
     let slot = |state: usize| 2 * (state / 6) + usize::from(state % 6 == 3);
@@ -1684,12 +1687,12 @@ fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
     }
     let state = |i: usize| 6 * (i / 2) + 3 * (i % 2);
     if j.iter().any(|x| !x.is_finite()) {
-        return None;
+        return false;
     }
     let floor = COMPRESS_PIVOT_FLOOR * (0..npos).fold(0.0f64, |m, i| m.max(j[i * npos + i]));
     let mut open: Vec<usize> = (0..npos).collect();
     let mut column = vec![0.0f64; npos];
-    let mut out = Vec::with_capacity(npos);
+    let mut n = 0;
     while let Some((at, &q)) = open
         .iter()
         .enumerate()
@@ -1711,15 +1714,20 @@ fn compress_rows(rows: &[Row], members: usize) -> Option<Vec<Row>> {
                 j[a * npos + b] -= column[a] * column[b];
             }
         }
-        let mut h: Vec<(usize, f64)> = std::iter::once(q)
-            .chain(open.iter().copied())
-            .filter(|&i| column[i] != 0.0)
-            .map(|i| (state(i), column[i]))
-            .collect();
+        let (h, var) = reused(out, n);
+        h.clear();
+        h.extend(
+            std::iter::once(q)
+                .chain(open.iter().copied())
+                .filter(|&i| column[i] != 0.0)
+                .map(|i| (state(i), column[i])),
+        );
         h.sort_unstable_by_key(|&(s, _)| s);
-        out.push((h, 1.0));
+        *var = 1.0;
+        n += 1;
     }
-    Some(out)
+    out.truncate(n);
+    true
 }
 
 /// Copies the upper triangle of P onto the lower one.
@@ -2065,7 +2073,8 @@ mod tests {
                     (h, rng.random_range(0.5..2.0))
                 })
                 .collect();
-            let packed = compress_rows(&rows, members).expect("more rows than position states");
+            let mut packed = Vec::new();
+            assert!(compress_rows(&rows, members, &mut packed), "case {case}");
             assert!(packed.len() <= npos, "case {case}: {} rows", packed.len());
             assert!(packed.iter().all(|(h, var)| *var == 1.0
                 && h.windows(2).all(|w| w[0].0 < w[1].0)
@@ -2086,7 +2095,9 @@ mod tests {
             .iter()
             .map(|&v| (vec![(0, 1.0), (6, -1.0)], v))
             .collect();
-        let packed = compress_rows(&rows, 2).expect("5 rows, 4 position states");
+        // Stale rows in the buffer are replaced.
+        let mut packed = vec![(vec![(3, 7.0)], 2.0); 3];
+        assert!(compress_rows(&rows, 2, &mut packed));
         let root = vars.iter().map(|v| 1.0 / v).sum::<f64>().sqrt();
         assert_eq!(packed.len(), 1);
         let (h, var) = &packed[0];
@@ -2101,10 +2112,10 @@ mod tests {
         let spread: Vec<Row> = (0..3)
             .map(|i| (vec![(0, 1.0)], 1e-4 * 1e4f64.powi(i)))
             .collect();
-        assert!(compress_rows(&spread, 1).is_none());
+        assert!(!compress_rows(&spread, 1, &mut Vec::new()));
         let huge: Vec<Row> = (0..3)
             .map(|_| (vec![(0, 1e200), (3, 1e200)], 1.0))
             .collect();
-        assert!(compress_rows(&huge, 1).is_none());
+        assert!(!compress_rows(&huge, 1, &mut Vec::new()));
     }
 }
