@@ -867,6 +867,10 @@ impl Evaluator {
             .extend(plan.noise_terms.iter().map(|&(_, g, _, _)| g));
         plan.foreign.sort_unstable();
         plan.foreign.dedup();
+        // Each term's filter, as its place in `foreign` (which holds every one of them).
+        for term in plan.noise_terms.iter_mut() {
+            term.1 = plan.foreign.binary_search(&term.1).unwrap_or(0);
+        }
     }
 }
 
@@ -879,8 +883,9 @@ struct InteractionPlan {
     own_rows: Vec<Vec<(usize, f64)>>,
     for_rows: Vec<Vec<(usize, usize, f64)>>,
     vars: Vec<f64>,
-    /// The terms of N's upper triangle: (entry q * m + t, foreign filter, entry of its
-    /// posterior, coefficient), each entry's terms in the order of its sum.
+    /// The terms of N's upper triangle: (entry q * m + t, foreign filter as its index in
+    /// `foreign`, entry of its posterior, coefficient), each entry's terms in the order of its
+    /// sum.
     noise_terms: Vec<(usize, usize, usize, f64)>,
     /// The foreign filters the terms read, ascending.
     foreign: Vec<usize>,
@@ -963,24 +968,11 @@ impl InteractionPlan {
             }
         }
         // N = H_for P_for H_for^T + R, with each foreign filter's posterior looked up once.
-        let posteriors: Vec<(usize, &[f64])> = self
-            .foreign
-            .iter()
-            .map(|&g| (g, runs[g].at(offset)))
-            .collect();
+        let posteriors: Vec<&[f64]> = self.foreign.iter().map(|&g| runs[g].at(offset)).collect();
         w.noise.clear();
         w.noise.resize(m * m, 0.0);
-        let mut current = (usize::MAX, &[][..]);
         for &(entry, g, at, coefficient) in &self.noise_terms {
-            if current.0 != g {
-                // Every term's filter is in `foreign`, built from these terms.
-                current = posteriors
-                    .iter()
-                    .copied()
-                    .find(|&(h, _)| h == g)
-                    .unwrap_or(current);
-            }
-            w.noise[entry] += coefficient * current.1[at];
+            w.noise[entry] += coefficient * posteriors[g][at];
         }
         for q in 0..m {
             for t in q + 1..m {
@@ -988,18 +980,13 @@ impl InteractionPlan {
             }
             w.noise[q * m + q] += self.vars[q];
         }
+        // S = N + H P H^T: the lower triangle and diagonal (what the Cholesky reads) first,
+        // the upper triangle only for the pseudo-inverse.
         w.s_mat.clear();
         w.s_mat.extend_from_slice(&w.noise);
-        for q in 0..m {
-            for t in 0..m {
-                w.s_mat[q * m + t] += self.own_rows[q]
-                    .iter()
-                    .map(|&(c, v)| w.pht[t * dim + c] * v)
-                    .sum::<f64>();
-            }
-        }
+        self.add_hph(dim, m, w, |q, t| t <= q);
         // S = L L^T, then Y = L^-1 (PH^T)^T.
-        if w.s_mat.iter().any(|x| !x.is_finite()) {
+        if !lower_is_finite(&w.s_mat, m) {
             // S is not a number: a NaN covariance, which fails every requirement.
             w.out.resize(dim * dim, f64::NAN);
             return;
@@ -1019,15 +1006,25 @@ impl InteractionPlan {
                 // S is well conditioned and no direction is measured far below its prior: the
                 // short form P - Y^T Y is accurate to rounding. Only the members' 6 x 6
                 // diagonal blocks are used (their window maxima), so only they are formed.
+                // Each entry's sum over q runs in order from SUM_START (the bits of the plain
+                // `(0..m).map(..).sum()`), a block's 21 sums side by side.
                 w.out.resize(dim * dim, 0.0);
                 for block in (0..dim).step_by(6) {
-                    for i in block..block + 6 {
-                        for j in i..block + 6 {
-                            let x: f64 =
-                                (0..m).map(|q| w.kt[q * dim + i] * w.kt[q * dim + j]).sum();
-                            let v = pl[i * dim + j] - x;
-                            w.out[i * dim + j] = v;
-                            w.out[j * dim + i] = v;
+                    let mut acc = [[SUM_START; 6]; 6];
+                    for row in w.kt.chunks_exact(dim).take(m) {
+                        let y = &row[block..block + 6];
+                        for i in 0..6 {
+                            for j in i..6 {
+                                acc[i][j] += y[i] * y[j];
+                            }
+                        }
+                    }
+                    for (i, sums) in acc.iter().enumerate() {
+                        for (j, &x) in sums.iter().enumerate().skip(i) {
+                            let (r, c) = (block + i, block + j);
+                            let v = pl[r * dim + c] - x;
+                            w.out[r * dim + c] = v;
+                            w.out[c * dim + r] = v;
                         }
                     }
                 }
@@ -1040,10 +1037,34 @@ impl InteractionPlan {
             // prior far above their noise): K^T = S^+ (PH^T)^T with the pseudo-inverse, as the
             // reference does; the Joseph form below keeps the posterior positive semi-definite
             // for any gain.
+            self.add_hph(dim, m, w, |q, t| t > q);
+            if w.s_mat.iter().any(|x| !x.is_finite()) {
+                w.out.resize(dim * dim, f64::NAN);
+                return;
+            }
             pseudo_solve(&w.s_mat, m, &w.pht, dim, &mut w.kt);
         }
         joseph_blocks(pl, dim, m, &self.own_rows, w);
     }
+
+    /// Adds (H P H^T)_qt = h_q . (P h_t) to the entries (q, t) of `w.s_mat` that `which` picks.
+    #[inline(always)]
+    fn add_hph(&self, dim: usize, m: usize, w: &mut Scratch, which: impl Fn(usize, usize) -> bool) {
+        for q in 0..m {
+            for t in (0..m).filter(|&t| which(q, t)) {
+                w.s_mat[q * m + t] += self.own_rows[q]
+                    .iter()
+                    .map(|&(c, v)| w.pht[t * dim + c] * v)
+                    .sum::<f64>();
+            }
+        }
+    }
+}
+
+/// Whether the lower triangle and diagonal of the m x m `s` are finite.
+#[inline(always)]
+fn lower_is_finite(s: &[f64], m: usize) -> bool {
+    (0..m).all(|q| s[q * m..q * m + q + 1].iter().all(|x| x.is_finite()))
 }
 
 /// The Joseph form's P+ = A - (A H^T) K^T + K N K^T with A = P - K (PH^T)^T, on the members'
