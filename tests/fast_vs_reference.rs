@@ -16,6 +16,17 @@ use coopnav::model::{Design, Scenario};
 /// evaluator and of the early-exit one.
 fn compare(s: &Scenario, designs: usize, seed: u64) -> (EvaluatorStats, EvaluatorStats) {
     let mut rng = common::rng(seed);
+    let list: Vec<Design> = (0..designs)
+        .map(|k| match k % 4 {
+            3 => Design::richest(s),
+            r => common::random_design(s, &mut rng, [0.2, 0.5, 0.9][r]),
+        })
+        .collect();
+    compare_designs(s, &list)
+}
+
+/// The comparison of [`compare`] on the given designs.
+fn compare_designs(s: &Scenario, designs: &[Design]) -> (EvaluatorStats, EvaluatorStats) {
     let mut ev = Evaluator::new(s);
     // A second evaluator that only ever runs the early-exit check, so its caches hold what
     // the check alone computed.
@@ -28,29 +39,25 @@ fn compare(s: &Scenario, designs: usize, seed: u64) -> (EvaluatorStats, Evaluato
     #[cfg(target_arch = "x86_64")]
     assert_eq!(ev.uses_avx2(), std::arch::is_x86_feature_detected!("avx2"));
     let mut feasible = 0;
-    for k in 0..designs {
-        let d = match k % 4 {
-            3 => Design::richest(s),
-            r => common::random_design(s, &mut rng, [0.2, 0.5, 0.9][r]),
-        };
-        let fast = ev.evaluate(&d);
-        let slow = evaluate_reference(s, &d);
-        same(&fast, &slow, k, &d);
+    for (k, d) in designs.iter().enumerate() {
+        let fast = ev.evaluate(d);
+        let slow = evaluate_reference(s, d);
+        same(&fast, &slow, k, d);
         assert_eq!(
-            format!("{:?}", portable.evaluate(&d)),
+            format!("{:?}", portable.evaluate(d)),
             format!("{fast:?}"),
             "design {k}: the portable and the AVX2 analyses differ"
         );
         feasible += usize::from(slow.feasible());
         assert_eq!(fast.feasible(), slow.feasible(), "design {k}");
-        assert_eq!(ev.objectives(&d), slow.objectives(), "design {k}");
-        let quick = check.evaluate_if_feasible(&d);
+        assert_eq!(ev.objectives(d), slow.objectives(), "design {k}");
+        let quick = check.evaluate_if_feasible(d);
         assert_eq!(quick.is_some(), slow.feasible(), "design {k}");
         if let Some(q) = &quick {
             assert_eq!(q, &fast, "design {k}");
         }
-        assert_eq!(check.feasible(&d), slow.feasible(), "design {k}");
-        let per_baseline = check.feasible_baselines(&d);
+        assert_eq!(check.feasible(d), slow.feasible(), "design {k}");
+        let per_baseline = check.feasible_baselines(d);
         for (b, r) in per_baseline.iter().enumerate() {
             let full = &fast.baselines[b];
             assert_eq!(r.is_some(), full.feasible(), "design {k} baseline {b}");
@@ -59,13 +66,14 @@ fn compare(s: &Scenario, designs: usize, seed: u64) -> (EvaluatorStats, Evaluato
             }
         }
         // After the check, the full evaluation from its caches is still exact.
-        assert_eq!(check.evaluate(&d), fast, "design {k}");
-        assert_eq!(ev.evaluate_if_feasible(&d).is_some(), slow.feasible());
+        assert_eq!(check.evaluate(d), fast, "design {k}");
+        assert_eq!(ev.evaluate_if_feasible(d).is_some(), slow.feasible());
     }
     assert!(
         feasible > 0,
-        "{}: no feasible design among {designs}",
-        s.name
+        "{}: no feasible design among {}",
+        s.name,
+        designs.len()
     );
     (ev.stats(), check.stats())
 }
@@ -139,8 +147,8 @@ fn small_scenarios_with_fixed_points() {
 #[test]
 fn rigid_twelve_uav_grid() {
     // The full horizon on few designs, then a short one on more. The grid is rigid: every
-    // local recursion is time-invariant, and the compared results include recursions cut short
-    // by the bound on their later epochs.
+    // local recursion is time-invariant, and the compared results include recursions and
+    // interaction updates cut short by the bound on their later epochs.
     let (full, check) = compare(&load("scenarios/grid-12uav.toml"), 4, 12);
     let (short, short_check) =
         compare(&shortened(load("scenarios/grid-12uav.toml"), 40, 30), 8, 13);
@@ -149,6 +157,16 @@ fn rigid_twelve_uav_grid() {
         "{full:?} {short:?}"
     );
     assert!(check.bounded_tails + short_check.bounded_tails > 0);
+    // The front of a default run (seed 1): designs near the requirements whose interaction
+    // updates read bounded local recursions and are cut short by the bound.
+    let s = load("scenarios/grid-12uav.toml");
+    let path = "tests/data/grid-12uav-front.toml";
+    let text = std::fs::read_to_string(path).unwrap();
+    let front = coopnav::model::archive_file::archive_from_toml_str(&text, path, &s).unwrap();
+    let designs: Vec<Design> = front.solutions.into_iter().map(|m| m.design).collect();
+    let (found, found_check) = compare_designs(&s, &designs);
+    assert!(found.bounded_interactions > 0, "{found:?}");
+    assert!(found_check.bounded_interactions > 0, "{found_check:?}");
 }
 
 #[test]

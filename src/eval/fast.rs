@@ -73,6 +73,10 @@ struct LocalRun {
     mats: Vec<f64>,
     /// Whether epochs after `last` repeat `mats.last()` (false only when last = horizon).
     settled: bool,
+    /// Whether the posterior of epoch settle + m j + i (j = [`BOUND_EPOCHS`], i < j) is
+    /// proven at most (1 + [`BOUND_SLACK`]) times that of epoch settle + i
+    /// ([`tail_is_bounded`]).
+    bounded_tail: bool,
     /// Per baseline, the window maxima of each member when the filter has no interaction.
     summaries: Vec<OnceLock<Vec<WindowMax>>>,
 }
@@ -104,6 +108,9 @@ pub struct EvaluatorStats {
     /// Local recursions that stopped early in the window with their later epochs bounded
     /// (docs/model.md, "How the evaluator is made fast", point 11).
     pub bounded_tails: u64,
+    /// Interaction updates that stopped early in the window because the local recursions
+    /// they read have bounded tails (docs/model.md, "How the evaluator is made fast", point 11).
+    pub bounded_interactions: u64,
     /// Local recursions that stopped at the first epoch failing the baseline that asked (not
     /// cached).
     pub failed_locals: u64,
@@ -486,6 +493,7 @@ impl Evaluator {
             dim: 0,
             mats: Vec::new(),
             settled: false,
+            bounded_tail: false,
             summaries: Vec::new(),
         });
         let mut runs: Vec<Arc<LocalRun>> = vec![placeholder; nf];
@@ -560,10 +568,23 @@ impl Evaluator {
                         .all(|&k| self.time_invariant(st.measurements[k].kind));
                     let involved = partners.iter().chain(std::iter::once(&fi));
                     let last = if invariant && involved.clone().all(|&g| runs[g].settled) {
-                        settle + involved.map(|&g| runs[g].len() - 1).max().unwrap_or(0)
+                        settle
+                            + involved
+                                .clone()
+                                .map(|&g| runs[g].len() - 1)
+                                .max()
+                                .unwrap_or(0)
                     } else {
                         horizon
                     };
+                    // The update is monotone and sub-homogeneous in the posteriors it reads, so
+                    // when each of them has a bounded tail (or one posterior all window long),
+                    // so has the updated one: its window maxima lie in the first BOUND_EPOCHS
+                    // epochs, to within a factor 1 + BOUND_SLACK (docs/model.md, point 11).
+                    let tails_bounded = invariant
+                        && involved.clone().all(|&g| {
+                            runs[g].bounded_tail || (runs[g].settled && runs[g].len() == 1)
+                        });
                     let mut trackers = vec![WindowMax::new(baseline); orders[fi].len()];
                     let mut plan = InteractionPlan::default();
                     self.interaction_plan(st, fi, &orders, settle, &mut plan);
@@ -580,6 +601,13 @@ impl Evaluator {
                         }
                         if stop_early && trackers.iter().any(fails) {
                             stopped = true;
+                            break;
+                        }
+                        if tails_bounded
+                            && k + 1 == settle + BOUND_EPOCHS
+                            && trackers.iter().all(|t| t.decided_within(BOUND_SLACK))
+                        {
+                            self.stats.bounded_interactions += 1;
                             break;
                         }
                     }
@@ -775,7 +803,8 @@ impl Evaluator {
             // A time-invariant recursion whose later posteriors are proven bounded by its
             // first BOUND_EPOCHS ones in the window has its window maxima there, to within a
             // factor 1 + BOUND_SLACK (docs/model.md, "How the evaluator is made fast", point 11).
-            if invariant && !keep_window && k == settle && settle + BOUND_EPOCHS <= horizon {
+            // A kept window stays whole: the interaction updates reading it use the bound.
+            if invariant && k == settle && settle + BOUND_EPOCHS <= horizon {
                 let (f3, q3) = (&self.f3, &self.q3);
                 let step = |x: &mut [f64], w: &mut LocalScratch| {
                     propagate_upper(x, dim, f3, q3);
@@ -784,6 +813,7 @@ impl Evaluator {
                 bounded = tail_is_bounded(&p, dim, step, &mut scratch);
             }
             if bounded
+                && !keep_window
                 && k + 1 == settle + BOUND_EPOCHS
                 && trackers
                     .iter()
@@ -804,6 +834,7 @@ impl Evaluator {
             dim,
             mats,
             settled,
+            bounded_tail: bounded,
             summaries,
         };
         (run, end)
