@@ -123,6 +123,91 @@ fn paper_scenario_random_designs() {
     assert!(check.failed_locals > 0, "{check:?}");
 }
 
+/// A walk of `steps` one-gene changes from `start`, a design of `s` (a sensor level one up or
+/// down, an MT bit switched; down more often): every early-exit answer must be the reference's. Failed local
+/// recursions cover those of later designs with fewer or worse measurements, which then fail
+/// without being run (docs/model.md, point 14); returns the early-exit evaluator's counters.
+fn walk(s: &Scenario, start: Design, steps: usize, seed: u64) -> EvaluatorStats {
+    use rand::Rng;
+    let mut rng = common::rng(seed);
+    let (n, top) = (s.n(), s.sensors.max_level());
+    let mut d = start;
+    let mut check = Evaluator::new(s);
+    let mut ev = Evaluator::new(s);
+    let mut feasible = 0;
+    for k in 0..steps {
+        let i = rng.random_range(0..n);
+        let up = rng.random_bool(0.3);
+        match rng.random_range(0..3) {
+            0 => {
+                let g = &mut d.sc.gnss[i];
+                *g = if up {
+                    (*g + 1).min(top)
+                } else {
+                    g.saturating_sub(1)
+                };
+            }
+            1 => {
+                let v = &mut d.sc.vision[i];
+                *v = if up {
+                    (*v + 1).min(top)
+                } else {
+                    v.saturating_sub(1)
+                };
+            }
+            _ => {
+                let (layer, j) = (rng.random_range(0..3), rng.random_range(0..n));
+                if layer == 0 || i != j {
+                    let b = rng.random_range(0..d.topologies.len());
+                    d.topologies[b].set_mt(layer, i, j, up);
+                }
+            }
+        }
+        d.apply_hardware_mask();
+        let slow = evaluate_reference(s, &d);
+        feasible += usize::from(slow.feasible());
+        let quick = check.evaluate_if_feasible(&d);
+        assert_eq!(quick.is_some(), slow.feasible(), "step {k}: {d:?}");
+        if let Some(q) = &quick {
+            assert_eq!(q, &ev.evaluate(&d), "step {k}");
+        }
+        for (b, r) in check.feasible_baselines(&d).iter().enumerate() {
+            assert_eq!(
+                r.is_some(),
+                slow.baselines[b].feasible(),
+                "step {k} baseline {b}"
+            );
+        }
+    }
+    assert!(
+        feasible > 0 && feasible < steps,
+        "{}: {feasible} of {steps} feasible",
+        s.name
+    );
+    check.stats()
+}
+
+#[test]
+fn failures_answer_for_the_recursions_they_cover() {
+    let mut covered = 0;
+    for (s, richest, steps, seed) in [
+        (Scenario::paper(), true, 150, 21),
+        (load("scenarios/square-4uav.toml"), true, 80, 22),
+        (load("scenarios/wedge-5uav.toml"), true, 250, 23),
+    ] {
+        let start = if richest {
+            Design::richest(&s)
+        } else {
+            common::random_design(&s, &mut common::rng(seed), 0.9)
+        };
+        let stats = walk(&s, start, steps, seed);
+
+        covered += stats.covered_failures;
+        assert!(stats.failed_locals > 0, "{}: {stats:?}", s.name);
+    }
+    assert!(covered > 0);
+}
+
 #[test]
 fn non_rigid_wedge_with_per_state_and_diagonal_requirements() {
     compare(&load("scenarios/wedge-5uav.toml"), 12, 11);

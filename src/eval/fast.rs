@@ -16,6 +16,7 @@ use super::cancel::CancelFlag;
 use super::dynamics::{
     for_each_jacobian_row, nominal_positions, process_noise, rigid_pair, transition,
 };
+use super::failures::{FailureMemo, Fitted};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
@@ -63,6 +64,8 @@ const BATCH_MIN_DIM: usize = 48;
 const LOCAL_CACHE_BYTES: usize = 48 << 20;
 const BASELINE_CACHE_BYTES: usize = 16 << 20;
 const INTERACTION_CACHE_BYTES: usize = 16 << 20;
+/// Bound in bytes of the remembered failures ([`FailureMemo`]).
+const FAILURE_MEMO_BYTES: usize = 4 << 20;
 
 /// One filter's local posteriors over the settle window.
 #[derive(Debug)]
@@ -114,6 +117,9 @@ pub struct EvaluatorStats {
     /// Local recursions that stopped at the first epoch failing the baseline that asked (not
     /// cached).
     pub failed_locals: u64,
+    /// Local recursions not run: a remembered failure covers them, so they fail too
+    /// (docs/model.md, "How the evaluator is made fast", point 14).
+    pub covered_failures: u64,
 }
 
 /// How a local recursion ended.
@@ -158,6 +164,8 @@ struct Caches {
     baseline: Mutex<BoundedCache<BaselineEvaluation>>,
     /// Window maxima of filters with interaction, by everything they depend on.
     interaction: Mutex<BoundedCache<Vec<WindowMax>>>,
+    /// Local recursions that failed a baseline, for the recursions they cover.
+    failed: Mutex<FailureMemo>,
 }
 
 impl Caches {
@@ -166,6 +174,7 @@ impl Caches {
             local: Mutex::new(BoundedCache::new(LOCAL_CACHE_BYTES)),
             baseline: Mutex::new(BoundedCache::new(BASELINE_CACHE_BYTES)),
             interaction: Mutex::new(BoundedCache::new(INTERACTION_CACHE_BYTES)),
+            failed: Mutex::new(FailureMemo::new(FAILURE_MEMO_BYTES)),
         }
     }
 }
@@ -184,7 +193,7 @@ fn avx2_present() -> bool {
 
 /// Locks a memo. A poisoned lock only means another thread panicked while holding it; the
 /// memo's entries are inserted whole, so it stays exact.
-fn memo<V>(m: &Mutex<BoundedCache<V>>) -> MutexGuard<'_, BoundedCache<V>> {
+fn memo<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
@@ -266,6 +275,7 @@ impl Evaluator {
         memo(&self.caches.local).clear();
         memo(&self.caches.baseline).clear();
         memo(&self.caches.interaction).clear();
+        memo(&self.caches.failed).clear();
     }
 
     /// Work counters so far.
@@ -673,8 +683,37 @@ impl Evaluator {
             self.stats.local_hits += 1;
             return hit;
         }
+        // A recursion without a kept window: when it may stop at its first failing epoch, a
+        // remembered failure that covers it answers for it (docs/model.md, point 14).
+        let mask = st.filters[fi].mask;
+        let fitted = (!keep_window).then(|| fitted_measurements(st, fi));
+        if let (Some(b), Some(fitted)) = (stop_for, &fitted) {
+            let covering = memo(&self.caches.failed).covering(mask, b, fitted);
+            if let Some((slot, ratio)) = covering {
+                self.stats.covered_failures += 1;
+                return Arc::new(self.failed_run(st, fi, b, slot, ratio));
+            }
+        }
         self.stats.local_misses += 1;
         let (run, end) = self.run_local(st, fi, keep_window, stop_for);
+        if let Some(fitted) = fitted {
+            // Every baseline a member fails, in the whole window or up to the epoch where the
+            // recursion stopped.
+            let mut failed = memo(&self.caches.failed);
+            for (b, summary) in run.summaries.iter().enumerate() {
+                let worst_member = summary.get().and_then(|trackers| {
+                    trackers
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, t)| t.ratio.is_finite())
+                        .max_by(|x, y| x.1.ratio.total_cmp(&y.1.ratio))
+                        .map(|(slot, t)| (slot, t.ratio))
+                });
+                if let Some((slot, ratio)) = worst_member {
+                    failed.record(mask, b, fitted.clone(), slot, ratio);
+                }
+            }
+        }
         let run = Arc::new(run);
         match end {
             LocalEnd::Complete => {}
@@ -688,6 +727,35 @@ impl Evaluator {
             + run.summaries.len() * (run.dim / 6) * std::mem::size_of::<WindowMax>();
         memo(&self.caches.local).insert(key, Arc::clone(&run), bytes);
         run
+    }
+
+    /// The failed recursion a remembered failure stands for: filter `fi`'s member `slot` has at
+    /// least `ratio` (> 1) for baseline `b`, and nothing else is known. It answers only the
+    /// question it was made for (baseline `b`, early exit) and is never cached; its one stored
+    /// posterior is NaN, so that any other use fails.
+    fn failed_run(
+        &self,
+        st: &BaselineStructure,
+        fi: usize,
+        b: usize,
+        slot: usize,
+        ratio: f64,
+    ) -> LocalRun {
+        let members = st.filters[fi].members().len();
+        let dim = 6 * members;
+        let mut trackers = vec![WindowMax::new(&self.scenario.baselines[b]); members];
+        trackers[slot].ratio = ratio;
+        let summaries = self.empty_summaries();
+        // `b` is a baseline of the scenario (the caller's `stop_for`), and fresh cells are
+        // empty, so the set cannot fail.
+        let _ = summaries[b].set(trackers);
+        LocalRun {
+            dim,
+            mats: vec![f64::NAN; dim * dim],
+            settled: false,
+            bounded_tail: false,
+            summaries,
+        }
     }
 
     /// Runs filter `fi`'s local recursion. With `keep_window` every posterior of the window is
@@ -1406,6 +1474,20 @@ fn local_key(st: &BaselineStructure, fi: usize) -> Vec<u64> {
         key.extend([kind_code(m.kind), u64::from(m.level)]);
     }
     key
+}
+
+/// Filter `fi`'s local measurements as the failure memo compares them, sorted.
+fn fitted_measurements(st: &BaselineStructure, fi: usize) -> Vec<Fitted> {
+    let mut list: Vec<Fitted> = st.filters[fi]
+        .local
+        .iter()
+        .map(|&k| {
+            let m = &st.measurements[k];
+            (kind_code(m.kind), u64::from(m.level))
+        })
+        .collect();
+    list.sort_unstable();
+    list
 }
 
 fn kind_code(kind: MeasurementKind) -> u64 {

@@ -5,6 +5,7 @@ mod batch;
 pub mod cache;
 pub mod cancel;
 pub mod dynamics;
+mod failures;
 pub mod fast;
 pub mod reference;
 pub mod structure;
