@@ -6,7 +6,9 @@
 //! - stopping a filter's local recursion at its fixed point when its measurements have constant
 //!   Jacobians (GNSS, or pairs flying with equal velocity and acceleration): later epochs repeat,
 //! - caching each filter's local recursion (it depends only on its members and local
-//!   measurements) and each baseline's result, both bounded.
+//!   measurements) and each baseline's result, both bounded,
+//! - remembering failed local recursions: one with the same members and fewer or worse
+//!   measurements fails too, and is not run (module `failures`).
 //!
 //! Tests compare it with the reference on random designs and scenarios.
 
