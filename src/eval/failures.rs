@@ -75,14 +75,14 @@ impl FailureMemo {
         &mut self,
         mask: u64,
         baseline: usize,
-        measurements: Vec<Fitted>,
+        measurements: &[Fitted],
         slot: usize,
         ratio: f64,
     ) {
         if !(ratio.is_finite() && ratio > 1.0 + FAILURE_MARGIN) {
             return;
         }
-        let size = record_bytes(&measurements);
+        let size = record_bytes(measurements);
         if size > self.limit {
             return;
         }
@@ -92,7 +92,7 @@ impl FailureMemo {
         let list = self.map.entry((mask, baseline)).or_default();
         let mut freed = 0;
         list.retain(|f| {
-            let keep = !covers(&measurements, &f.measurements);
+            let keep = !covers(measurements, &f.measurements);
             if !keep {
                 freed += record_bytes(&f.measurements);
             }
@@ -102,7 +102,7 @@ impl FailureMemo {
             freed += record_bytes(&list.remove(0).measurements);
         }
         list.push(Failure {
-            measurements,
+            measurements: measurements.to_vec(),
             slot,
             ratio,
         });
@@ -160,20 +160,20 @@ mod tests {
     #[test]
     fn only_clear_failures_are_remembered_and_a_wider_one_replaces_those_it_covers() {
         let mut m = FailureMemo::new(1 << 20);
-        m.record(3, 0, vec![(1, 1)], 0, 1.0 + 1e-9);
-        m.record(3, 0, vec![(2, 1)], 0, f64::NAN);
-        m.record(3, 0, vec![(2, 1)], 0, f64::INFINITY);
+        m.record(3, 0, &[(1, 1)], 0, 1.0 + 1e-9);
+        m.record(3, 0, &[(2, 1)], 0, f64::NAN);
+        m.record(3, 0, &[(2, 1)], 0, f64::INFINITY);
         assert_eq!(m.covering(3, 0, &[(1, 1)]), None);
         assert_eq!(m.covering(3, 0, &[(2, 1)]), None);
-        m.record(3, 0, vec![(1, 1)], 1, 1.5);
-        m.record(3, 0, vec![(2, 2)], 0, 2.0);
+        m.record(3, 0, &[(1, 1)], 1, 1.5);
+        m.record(3, 0, &[(2, 2)], 0, 2.0);
         assert_eq!(m.covering(3, 0, &[(1, 1)]), Some((1, 1.5)));
         assert_eq!(m.covering(3, 0, &[(2, 1)]), Some((0, 2.0)));
         // Other members or another baseline: nothing known.
         assert_eq!(m.covering(7, 0, &[(1, 1)]), None);
         assert_eq!(m.covering(3, 1, &[(1, 1)]), None);
         let before = m.bytes;
-        m.record(3, 0, vec![(1, 1), (2, 3)], 2, 1.2);
+        m.record(3, 0, &[(1, 1), (2, 3)], 2, 1.2);
         assert_eq!(m.map[&(3, 0)].len(), 1);
         assert!(m.bytes < before);
         assert_eq!(m.covering(3, 0, &[(2, 2)]), Some((2, 1.2)));
@@ -183,7 +183,7 @@ mod tests {
     fn the_memo_stays_within_its_bounds() {
         let mut m = FailureMemo::new(4096);
         for k in 0..1000u64 {
-            m.record(1, 0, vec![(k, 1), (k + 1000, 1)], 0, 2.0);
+            m.record(1, 0, &[(k, 1), (k + 1000, 1)], 0, 2.0);
             assert!(m.bytes <= 4096);
             assert!(m.map.values().all(|l| l.len() <= FAILURES_PER_FILTER));
         }
@@ -191,7 +191,7 @@ mod tests {
         assert!(m.covering(1, 0, &[(999, 1)]).is_some());
         let mut m = FailureMemo::new(1 << 20);
         for k in 0..200u64 {
-            m.record(1, 0, vec![(k, 1)], 0, 2.0);
+            m.record(1, 0, &[(k, 1)], 0, 2.0);
         }
         assert_eq!(m.map[&(1, 0)].len(), FAILURES_PER_FILTER);
         assert!(m.covering(1, 0, &[(199, 1)]).is_some());

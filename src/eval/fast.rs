@@ -712,7 +712,7 @@ impl Evaluator {
                         .map(|(slot, t)| (slot, t.ratio))
                 });
                 if let Some((slot, ratio)) = worst_member {
-                    failed.record(mask, b, fitted.clone(), slot, ratio);
+                    failed.record(mask, b, &fitted, slot, ratio);
                 }
             }
         }
