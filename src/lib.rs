@@ -5,7 +5,7 @@
 //!
 //! Layers, each depending only on those above it: [`model`] (the problem as data, file forms),
 //! [`eval`] (covariance analysis and objectives), [`optimize`] (MOSA), [`worker`] (the optimizer
-//! on a thread), [`simulate`] (Monte Carlo validation), [`files`] (safe writes), then the shells
+//! on a thread), [`simulate`] (Monte Carlo validation), [`files`] (safe writes), [`sync`] (locks, panics, cancellation), then the shells
 //! [`cli`] and [`tui`].
 
 pub mod cli;
@@ -14,5 +14,6 @@ pub mod files;
 pub mod model;
 pub mod optimize;
 pub mod simulate;
+pub mod sync;
 pub mod tui;
 pub mod worker;

@@ -6,7 +6,7 @@
 
 use crate::eval::{CancelFlag, Evaluation, Evaluator};
 use crate::model::{Design, Neighbourhood, Scenario};
-use crate::optimize::annealer::panic_message;
+use crate::sync::panic_message;
 use crate::optimize::archive::Archive;
 use crate::optimize::store::DEFAULT_STORE_BYTES;
 use crate::optimize::{
@@ -208,7 +208,7 @@ fn start(scenario: Scenario, options: WorkerOptions, opened: Option<Vec<Design>>
 fn guarded(out: &mut Outbox, body: impl FnOnce(&mut Outbox)) {
     let result = catch_unwind(AssertUnwindSafe(|| body(out)));
     if let Err(payload) = result {
-        let msg = panic_message(payload);
+        let msg = panic_message(payload.as_ref());
         out.fail(format!("the optimizer panicked: {msg}"));
     }
 }

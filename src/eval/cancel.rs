@@ -57,9 +57,7 @@ impl PartialEq for CancelFlag {
 
 impl Eq for CancelFlag {}
 
-/// The unwind payload of a cancelled analysis.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Cancelled;
+pub use crate::sync::Cancelled;
 
 #[cold]
 fn cancel() -> ! {

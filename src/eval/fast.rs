@@ -23,7 +23,8 @@ use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
 use nalgebra::Matrix6;
-use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
+use crate::sync::lock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.
 const FIXED_POINT_TOLERANCE: f64 = 1e-13;
@@ -193,12 +194,6 @@ fn avx2_present() -> bool {
     }
 }
 
-/// Locks a memo. A poisoned lock only means another thread panicked while holding it; the
-/// memo's entries are inserted whole, so it stays exact.
-fn memo<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
 impl Evaluator {
     /// An evaluator for `scenario`.
     pub fn new(scenario: &Scenario) -> Self {
@@ -274,10 +269,10 @@ impl Evaluator {
 
     /// Forgets every cached filter recursion and baseline result.
     pub fn clear_caches(&mut self) {
-        memo(&self.caches.local).clear();
-        memo(&self.caches.baseline).clear();
-        memo(&self.caches.interaction).clear();
-        memo(&self.caches.failed).clear();
+        lock(&self.caches.local).clear();
+        lock(&self.caches.baseline).clear();
+        lock(&self.caches.interaction).clear();
+        lock(&self.caches.failed).clear();
     }
 
     /// Work counters so far.
@@ -337,7 +332,7 @@ impl Evaluator {
                     continue;
                 }
                 let (st, key) = self.baseline_key(b, design, t);
-                let cached = memo(&self.caches.baseline).get(&key).cloned();
+                let cached = lock(&self.caches.baseline).get(&key).cloned();
                 let result = match cached {
                     Some(hit) => {
                         self.stats.baseline_hits += 1;
@@ -411,7 +406,7 @@ impl Evaluator {
         stop_early: bool,
     ) -> (BaselineEvaluation, bool) {
         let (st, key) = self.baseline_key(b, design, t);
-        let cached = memo(&self.caches.baseline).get(&key).cloned();
+        let cached = lock(&self.caches.baseline).get(&key).cloned();
         if let Some(hit) = cached {
             self.stats.baseline_hits += 1;
             return (hit, true);
@@ -433,7 +428,7 @@ impl Evaluator {
             let bytes = std::mem::size_of::<BaselineEvaluation>()
                 + result.uav_ratio.len() * std::mem::size_of::<f64>()
                 + result.worst_variance.len() * std::mem::size_of::<[f64; 6]>();
-            memo(&self.caches.baseline).insert(key, result.clone(), bytes);
+            lock(&self.caches.baseline).insert(key, result.clone(), bytes);
         }
         (result, complete)
     }
@@ -566,7 +561,7 @@ impl Evaluator {
                     key.push(keys[g].len() as u64);
                     key.extend(&keys[g]);
                 }
-                let cached = memo(&self.caches.interaction).get(&key).cloned();
+                let cached = lock(&self.caches.interaction).get(&key).cloned();
                 if let Some(hit) = cached {
                     self.stats.interaction_hits += 1;
                     hit
@@ -627,7 +622,7 @@ impl Evaluator {
                         complete = false;
                     } else {
                         let bytes = trackers.len() * std::mem::size_of::<WindowMax>();
-                        memo(&self.caches.interaction).insert(key, trackers.clone(), bytes);
+                        lock(&self.caches.interaction).insert(key, trackers.clone(), bytes);
                     }
                     trackers
                 }
@@ -680,7 +675,7 @@ impl Evaluator {
     ) -> Arc<LocalRun> {
         let mut key = key.to_vec();
         key.push(u64::from(keep_window));
-        let cached = memo(&self.caches.local).get(&key).map(Arc::clone);
+        let cached = lock(&self.caches.local).get(&key).map(Arc::clone);
         if let Some(hit) = cached {
             self.stats.local_hits += 1;
             return hit;
@@ -690,7 +685,7 @@ impl Evaluator {
         let mask = st.filters[fi].mask;
         let fitted = (!keep_window).then(|| fitted_measurements(st, fi));
         if let (Some(b), Some(fitted)) = (stop_for, &fitted) {
-            let covering = memo(&self.caches.failed).covering(mask, b, fitted);
+            let covering = lock(&self.caches.failed).covering(mask, b, fitted);
             if let Some((slot, ratio)) = covering {
                 self.stats.covered_failures += 1;
                 return Arc::new(self.failed_run(st, fi, b, slot, ratio));
@@ -701,7 +696,7 @@ impl Evaluator {
         if let Some(fitted) = fitted {
             // Every baseline a member fails, in the whole window or up to the epoch where the
             // recursion stopped.
-            let mut failed = memo(&self.caches.failed);
+            let mut failed = lock(&self.caches.failed);
             for (b, summary) in run.summaries.iter().enumerate() {
                 let worst_member = summary.get().and_then(|trackers| {
                     trackers
@@ -727,7 +722,7 @@ impl Evaluator {
         }
         let bytes = run.mats.len() * std::mem::size_of::<f64>()
             + run.summaries.len() * (run.dim / 6) * std::mem::size_of::<WindowMax>();
-        memo(&self.caches.local).insert(key, Arc::clone(&run), bytes);
+        lock(&self.caches.local).insert(key, Arc::clone(&run), bytes);
         run
     }
 

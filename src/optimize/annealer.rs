@@ -88,6 +88,7 @@ use super::runners_up::RunnersUp;
 use super::store::{DEFAULT_STORE_BYTES, Store};
 use crate::eval::{CancelFlag, Evaluation, Evaluator, is_cancelled};
 use crate::model::{Algorithm, Design, Neighbourhood, Scenario, SensorConfig};
+use crate::sync::{lock, panic_message};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -445,7 +446,7 @@ fn par_guarded<T: Send, R: Send>(
         match r {
             Ok(x) => out.push(x),
             Err(p) if is_cancelled(p.as_ref()) => cancelled = true,
-            Err(p) => return Err(ItemFailure::Panicked(k, panic_message(p))),
+            Err(p) => return Err(ItemFailure::Panicked(k, panic_message(p.as_ref()))),
         }
     }
     if cancelled {
@@ -546,7 +547,7 @@ fn look_ahead(
                         Err(p) if is_cancelled(p.as_ref()) => {
                             lock(&taken).push((j, Ok(VecDeque::new())));
                         }
-                        Err(p) => lock(&taken).push((j, Err(panic_message(p)))),
+                        Err(p) => lock(&taken).push((j, Err(panic_message(p.as_ref())))),
                     }
                     running.fetch_sub(1, Ordering::SeqCst);
                 }
@@ -659,7 +660,7 @@ fn slots_ahead(
                             return;
                         }
                         Err(p) => {
-                            lock(&panics).push((k, panic_message(p)));
+                            lock(&panics).push((k, panic_message(p.as_ref())));
                             return;
                         }
                     }
@@ -672,15 +673,6 @@ fn slots_ahead(
     match panics.into_iter().next() {
         Some(p) => Err(p),
         None => Ok(work.into_inner().unwrap_or_else(|e| e.into_inner())),
-    }
-}
-
-/// Locks `m`; a poisoned lock only means that a panic (caught and reported) happened while it
-/// was held, and the data it guards stays usable.
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    match m.lock() {
-        Ok(g) => g,
-        Err(p) => p.into_inner(),
     }
 }
 
@@ -703,17 +695,6 @@ enum ItemFailure {
     Cancelled,
     /// Item `.0` (the first in item order that panicked) panicked with message `.1`.
     Panicked(usize, String),
-}
-
-/// The text of a panic payload.
-pub fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic".to_string()
-    }
 }
 
 /// The evaluators of a pool, one per thread; each call uses the current thread's.
@@ -1060,7 +1041,7 @@ impl Annealer {
                     vec![v]
                 }
                 Err(p) if is_cancelled(p.as_ref()) => return Err(AnnealError::Cancelled),
-                Err(p) => return Err(self.fail(0, panic_message(p))),
+                Err(p) => return Err(self.fail(0, panic_message(p.as_ref()))),
             }
         } else {
             match self.take_repair_step()? {
@@ -1422,7 +1403,7 @@ impl Annealer {
                     vec![Some(o)]
                 }
                 Err(p) if is_cancelled(p.as_ref()) => return Err(AnnealError::Cancelled),
-                Err(p) => return Err(self.fail(0, panic_message(p))),
+                Err(p) => return Err(self.fail(0, panic_message(p.as_ref()))),
             }
         } else {
             self.take_round(round, &quotas)?

@@ -113,10 +113,7 @@ impl Settings {
     }
 }
 
-/// The validation was cancelled before it finished.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("the Monte Carlo validation was cancelled")]
-pub struct Cancelled;
+pub use crate::sync::Cancelled;
 
 /// A validation with the truth model flown and the flight's deviations from the nominal
 /// trajectory.

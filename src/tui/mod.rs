@@ -19,6 +19,7 @@ pub mod views;
 
 use crate::model::{Design, Scenario};
 use crate::simulate::{Settings, simulate, validate_front};
+use crate::sync::panic_message;
 use crate::worker::{Command, WorkerHandle};
 use app::{App, Effect, Event, SIMULATION_RUNS, SIMULATION_SEED};
 use crossbeam_channel::{Receiver, select};
@@ -48,15 +49,6 @@ fn quiet_simulation_panics() {
             hook(info);
         }
     }));
-}
-
-/// The text of a caught panic.
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".to_string())
 }
 
 /// Simulates `design` on its own thread and rayon pool (apart from the optimizer's); progress,
