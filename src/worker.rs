@@ -6,12 +6,12 @@
 
 use crate::eval::{CancelFlag, Evaluation, Evaluator};
 use crate::model::{Design, Neighbourhood, Scenario};
-use crate::sync::panic_message;
 use crate::optimize::archive::Archive;
 use crate::optimize::store::DEFAULT_STORE_BYTES;
 use crate::optimize::{
     AnnealError, AnnealOptions, Annealer, Phase, Solution, Store, hypervolume, reference_point,
 };
+use crate::sync::panic_message;
 use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;

@@ -95,34 +95,22 @@ pub fn run(args: MergeArgs) -> CliResult {
     for m in front.members() {
         reports[m.item.0].contributed += 1;
     }
-    let mut members: Vec<&ArchivedSolution> = front.members().iter().map(|m| &m.item.1).collect();
-    members.sort_by(|a, b| {
-        a.sensor_cost
-            .total_cmp(&b.sensor_cost)
-            .then(a.communication_cost.total_cmp(&b.communication_cost))
-            .then(
-                a.computation_complexity
-                    .total_cmp(&b.computation_complexity),
-            )
-    });
+    let solutions = front.members().iter().map(|m| m.item.1.clone()).collect();
     let rp = reference_point(&scenario);
     let hv = hypervolume(&front.points(), rp);
-    let file = ArchiveFile {
-        scenario: scenario.name.clone(),
-        solutions: members.iter().map(|s| (*s).clone()).collect(),
-        run: Some(RunInfo {
-            fingerprint: print.clone(),
-            complete: reports.iter().all(|r| r.complete),
-            seed: None,
-            evaluations,
-            elapsed_s: start.elapsed().as_secs_f64(),
-            hypervolume: hv,
-            reference_point: rp,
-            neighbourhood: String::new(),
-            algorithm: String::new(),
-            merged_from: reports.iter().map(|r| r.file.clone()).collect(),
-        }),
+    let run = RunInfo {
+        fingerprint: print.clone(),
+        complete: reports.iter().all(|r| r.complete),
+        seed: None,
+        evaluations,
+        elapsed_s: start.elapsed().as_secs_f64(),
+        hypervolume: hv,
+        reference_point: rp,
+        neighbourhood: String::new(),
+        algorithm: String::new(),
+        merged_from: reports.iter().map(|r| r.file.clone()).collect(),
     };
+    let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     out.write(&file.to_toml(&scenario))
         .map_err(|e| CliError::input(e.to_string()))?;
     if args.json {
@@ -144,7 +132,7 @@ pub fn run(args: MergeArgs) -> CliResult {
             json!({
                 "scenario": scenario.name,
                 "fingerprint": print,
-                "front_size": members.len(),
+                "front_size": file.solutions.len(),
                 "hypervolume": hv,
                 "reference_point": rp,
                 "re_evaluated": !args.trust,
@@ -159,7 +147,7 @@ pub fn run(args: MergeArgs) -> CliResult {
             "merged {} archives of `{}`: {} Pareto solutions, hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
             reports.len(),
             scenario.name,
-            members.len(),
+            file.solutions.len(),
             hv,
             rp[0],
             rp[1],
@@ -193,7 +181,7 @@ pub fn run(args: MergeArgs) -> CliResult {
         let _ = writeln!(
             text,
             "wrote {} solutions to {}",
-            members.len(),
+            file.solutions.len(),
             args.out.display()
         );
         output::print(&text)

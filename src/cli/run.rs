@@ -6,7 +6,9 @@ use crate::eval::Architecture;
 use crate::files::{Destination, WriteError, write_fallback};
 use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::read_text;
-use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario};
+use crate::model::{
+    Algorithm, ArchiveFile, ArchivedSolution, Neighbourhood, RunInfo, Scenario, objective_order,
+};
 use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
 use crate::optimize::{
     AnnealError, AnnealOptions, Annealer, Phase, Progress, Solution, hypervolume,
@@ -146,33 +148,26 @@ pub fn run(args: RunArgs) -> CliResult {
         .iter()
         .map(|m| &m.item)
         .collect();
-    members.sort_by(|a, b| {
-        let (x, y) = (a.evaluation.objectives(), b.evaluation.objectives());
-        x[0].total_cmp(&y[0])
-            .then(x[1].total_cmp(&y[1]))
-            .then(x[2].total_cmp(&y[2]))
-    });
+    members.sort_by(|a, b| objective_order(&a.evaluation.objectives(), &b.evaluation.objectives()));
     let hv = hypervolume(&annealer.archive().points(), reference);
     let complete = annealer.finished();
-    let file = ArchiveFile {
-        scenario: scenario.name.clone(),
-        solutions: members
-            .iter()
-            .map(|m| ArchivedSolution::new(m.design.clone(), m.evaluation.objectives()))
-            .collect(),
-        run: Some(RunInfo {
-            fingerprint: fingerprint(scenario),
-            complete,
-            seed: Some(seed),
-            evaluations: stats.evaluations,
-            elapsed_s: elapsed.as_secs_f64(),
-            hypervolume: hv,
-            reference_point: reference,
-            neighbourhood: neighbourhood.key().to_string(),
-            algorithm: scenario.optimizer.algorithm.run_note(),
-            merged_from: Vec::new(),
-        }),
+    let solutions = members
+        .iter()
+        .map(|m| ArchivedSolution::new(m.design.clone(), m.evaluation.objectives()))
+        .collect();
+    let run = RunInfo {
+        fingerprint: fingerprint(scenario),
+        complete,
+        seed: Some(seed),
+        evaluations: stats.evaluations,
+        elapsed_s: elapsed.as_secs_f64(),
+        hypervolume: hv,
+        reference_point: reference,
+        neighbourhood: neighbourhood.key().to_string(),
+        algorithm: scenario.optimizer.algorithm.run_note(),
+        merged_from: Vec::new(),
     };
+    let file = ArchiveFile::from_front(scenario, solutions, Some(run));
     if let Some(dest) = &mut out {
         save(dest, &file.to_toml(scenario), "archive")?;
     }

@@ -22,8 +22,8 @@ use super::failures::{FailureMemo, Fitted};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation, checked_variance, loewner_ratio, worst};
 use crate::model::{Baseline, Criterion, Design, Scenario, Topology};
-use nalgebra::Matrix6;
 use crate::sync::lock;
+use nalgebra::Matrix6;
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// Relative change below which a time-invariant recursion counts as at its fixed point.

@@ -5,6 +5,7 @@ use super::design::{Design, RawDesign, check_scenario_key, name_other_scenario, 
 use super::location::{ErrorSite, FileError};
 use super::scenario::Scenario;
 use serde::Deserialize;
+use std::cmp::Ordering;
 use std::fmt::Write as _;
 use toml::Spanned;
 
@@ -17,7 +18,24 @@ pub struct ArchivedSolution {
     pub computation_complexity: f64,
 }
 
+/// The one order of fronts in files and summaries: by sensor cost, then communication cost,
+/// then computation complexity, each compared with `f64::total_cmp`.
+pub fn objective_order(a: &[f64; 3], b: &[f64; 3]) -> Ordering {
+    a[0].total_cmp(&b[0])
+        .then(a[1].total_cmp(&b[1]))
+        .then(a[2].total_cmp(&b[2]))
+}
+
 impl ArchivedSolution {
+    /// The objective values (sensor cost, communication, computation).
+    pub fn objectives(&self) -> [f64; 3] {
+        [
+            self.sensor_cost,
+            self.communication_cost,
+            self.computation_complexity,
+        ]
+    }
+
     /// A design with its objectives (sensor cost, communication, computation).
     pub fn new(design: Design, objectives: [f64; 3]) -> Self {
         let [sensor_cost, communication_cost, computation_complexity] = objectives;
@@ -61,6 +79,21 @@ pub struct ArchiveFile {
 }
 
 impl ArchiveFile {
+    /// The archive file of a front of `scenario`: its solutions in [`objective_order`] (a
+    /// stable sort, so equal objectives keep their order) and the run's facts.
+    pub fn from_front(
+        scenario: &Scenario,
+        mut solutions: Vec<ArchivedSolution>,
+        run: Option<RunInfo>,
+    ) -> Self {
+        solutions.sort_by(|a, b| objective_order(&a.objectives(), &b.objectives()));
+        Self {
+            scenario: scenario.name.clone(),
+            solutions,
+            run,
+        }
+    }
+
     /// The archive as TOML text.
     pub fn to_toml(&self, scenario: &Scenario) -> String {
         let mut out = String::new();

@@ -8,7 +8,7 @@ pub mod location;
 pub mod scenario;
 pub mod text;
 
-pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo};
+pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo, objective_order};
 pub use design::{Design, SensorConfig, Topology};
 pub use location::FileError;
 pub use scenario::{

@@ -59,27 +59,25 @@ impl ExportPrompt {
         seed: u64,
         run: Option<(u64, std::time::Duration, f64, [f64; 3], bool)>,
     ) -> Self {
-        let file = ArchiveFile {
-            scenario: scenario.name.clone(),
-            solutions: archive
-                .iter()
-                .map(|m| ArchivedSolution::new(m.design.clone(), m.evaluation.objectives()))
-                .collect(),
-            run: run.map(
-                |(evaluations, elapsed, hypervolume, reference_point, complete)| RunInfo {
-                    fingerprint: fingerprint(scenario),
-                    complete,
-                    seed: Some(seed),
-                    evaluations,
-                    elapsed_s: elapsed.as_secs_f64(),
-                    hypervolume,
-                    reference_point,
-                    neighbourhood: scenario.optimizer.neighbourhood.key().to_string(),
-                    algorithm: scenario.optimizer.algorithm.run_note(),
-                    merged_from: Vec::new(),
-                },
-            ),
-        };
+        let solutions = archive
+            .iter()
+            .map(|m| ArchivedSolution::new(m.design.clone(), m.evaluation.objectives()))
+            .collect();
+        let run = run.map(
+            |(evaluations, elapsed, hypervolume, reference_point, complete)| RunInfo {
+                fingerprint: fingerprint(scenario),
+                complete,
+                seed: Some(seed),
+                evaluations,
+                elapsed_s: elapsed.as_secs_f64(),
+                hypervolume,
+                reference_point,
+                neighbourhood: scenario.optimizer.neighbourhood.key().to_string(),
+                algorithm: scenario.optimizer.algorithm.run_note(),
+                merged_from: Vec::new(),
+            },
+        );
+        let file = ArchiveFile::from_front(scenario, solutions, run);
         let stem = format!("front-{}", archive.len());
         let mut name = format!("{stem}.toml");
         let mut k = 2;
