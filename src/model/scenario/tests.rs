@@ -1,4 +1,5 @@
 use super::*;
+use crate::model::FileError;
 
 #[test]
 fn bounded_counts_name_their_own_bounds() {

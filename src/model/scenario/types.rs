@@ -1,0 +1,295 @@
+//! The validated scenario: the dynamics, the agents, the sensor catalogue, the baselines and
+//! the optimizer options (docs/spec.md §1), as the rest of coopnav reads them.
+
+/// A complete problem: what flies, what can be fitted, and what accuracy is required when.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub dynamics: Dynamics,
+    pub agents: Vec<Agent>,
+    pub sensors: SensorCatalogue,
+    pub baselines: Vec<Baseline>,
+    pub optimizer: OptimizerSettings,
+    pub analysis: AnalysisOptions,
+}
+
+/// The `[analysis]` table: opt-in changes of the covariance analysis (docs/spec.md §4). The
+/// defaults are the pinned analysis; a scenario without the table is analysed as before.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AnalysisOptions {
+    /// Ranges and bearings between two UAVs closer than this (m) are not fused at that epoch:
+    /// at their nominal positions, by the analysis and by the simulated filters alike.
+    /// 0 (the default): only below 1e-9 m, as docs/spec.md §3 pins.
+    pub min_separation: f64,
+}
+
+/// The discrete Wiener-process acceleration model and the analysis window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dynamics {
+    /// Sampling interval in seconds.
+    pub dt: f64,
+    /// q: variance of the acceleration increment per step, both axes.
+    pub accel_noise: f64,
+    /// Epochs 1..=horizon_steps are analysed.
+    pub horizon_steps: usize,
+    /// The requirement is checked on epochs settle_steps..=horizon_steps.
+    pub settle_steps: usize,
+}
+
+/// One UAV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Agent {
+    pub name: String,
+    /// True initial state [px, vx, ax, py, vy, ay].
+    pub state: [f64; 6],
+    /// Initial estimate (Monte Carlo simulation only).
+    pub estimate: [f64; 6],
+    /// P0 block = initial_variance * I6.
+    pub initial_variance: f64,
+    /// Heading in rad, known exactly.
+    pub heading: f64,
+}
+
+/// Which sensor a catalogue entry describes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SensorKind {
+    Gnss,
+    Uwb,
+    Vision,
+}
+
+impl SensorKind {
+    /// All kinds, in SC row order.
+    pub const ALL: [SensorKind; 3] = [SensorKind::Gnss, SensorKind::Uwb, SensorKind::Vision];
+
+    /// The key used in files.
+    pub fn key(self) -> &'static str {
+        match self {
+            SensorKind::Gnss => "gnss",
+            SensorKind::Uwb => "uwb",
+            SensorKind::Vision => "vision",
+        }
+    }
+}
+
+/// Cost per level and the level-1 variance of one sensor type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorType {
+    /// Cost of levels 0..=Lmax.
+    pub cost: Vec<f64>,
+    /// Level-1 variance; level L has reference_variance / L.
+    pub reference_variance: f64,
+}
+
+impl SensorType {
+    /// The highest level.
+    pub fn max_level(&self) -> u8 {
+        // Validation keeps the list between 2 and 256 entries.
+        (self.cost.len().saturating_sub(1)).min(u8::MAX as usize) as u8
+    }
+
+    /// Noise variance of level `level` (>= 1).
+    pub fn variance(&self, level: u8) -> f64 {
+        self.reference_variance / f64::from(level.max(1))
+    }
+
+    /// Cost of level `level`.
+    pub fn cost_of(&self, level: u8) -> f64 {
+        self.cost.get(usize::from(level)).copied().unwrap_or(0.0)
+    }
+}
+
+/// The sensor catalogue.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorCatalogue {
+    pub gnss: SensorType,
+    pub uwb: SensorType,
+    pub vision: SensorType,
+}
+
+impl SensorCatalogue {
+    /// The entry of `kind`.
+    pub fn get(&self, kind: SensorKind) -> &SensorType {
+        match kind {
+            SensorKind::Gnss => &self.gnss,
+            SensorKind::Uwb => &self.uwb,
+            SensorKind::Vision => &self.vision,
+        }
+    }
+
+    /// The highest level, common to all three types.
+    pub fn max_level(&self) -> u8 {
+        self.gnss.max_level()
+    }
+}
+
+/// How a UAV's covariance is compared with its requirement (docs/spec.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Criterion {
+    /// P <= Req in the Loewner order: lambda_max(W P W) <= 1.
+    #[default]
+    Loewner,
+    /// Every variance below its bound: `max_d P[d,d] / req[d] <= 1`.
+    Diagonal,
+}
+
+impl Criterion {
+    /// The name used in files.
+    pub fn key(self) -> &'static str {
+        match self {
+            Criterion::Loewner => "loewner",
+            Criterion::Diagonal => "diagonal",
+        }
+    }
+}
+
+/// One flight phase with its own requirement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baseline {
+    pub name: String,
+    /// The weight as written (positive); see [`Scenario::normalized_weights`].
+    pub weight: f64,
+    /// Diagonal of Req, in state order [px, vx, ax, py, vy, ay].
+    pub requirement: [f64; 6],
+    pub criterion: Criterion,
+}
+
+/// Which neighbourhood operator the annealer uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Neighbourhood {
+    /// The paper's operator: every gene changes with probability p_nbhd.
+    Paper,
+    /// coopnav's default: a few genes change, adapted to the encoding length (docs/model.md).
+    #[default]
+    Adaptive,
+}
+
+impl Neighbourhood {
+    /// The name used in files and on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            Neighbourhood::Paper => "paper",
+            Neighbourhood::Adaptive => "adaptive",
+        }
+    }
+
+    /// Parses a name used in files and on the command line.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "paper" => Some(Neighbourhood::Paper),
+            "adaptive" => Some(Neighbourhood::Adaptive),
+            _ => None,
+        }
+    }
+}
+
+/// Which search algorithm `coopnav run` and the explorer use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    /// Multi-objective simulated annealing: one chain (the paper's Algorithm 1) or several.
+    #[default]
+    Annealing,
+    /// NSGA-II with block crossover (docs/model.md, "The nsga2 algorithm").
+    Nsga2,
+}
+
+impl Algorithm {
+    /// The name used in files and on the command line.
+    pub fn key(self) -> &'static str {
+        match self {
+            Algorithm::Annealing => "annealing",
+            Algorithm::Nsga2 => "nsga2",
+        }
+    }
+
+    /// The archive `[run]` table's `algorithm`: the name, or empty for the default
+    /// annealing (so archives of annealing runs read as they always did).
+    pub fn run_note(self) -> String {
+        match self {
+            Algorithm::Annealing => String::new(),
+            Algorithm::Nsga2 => self.key().to_string(),
+        }
+    }
+
+    /// Parses a name used in files and on the command line.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "annealing" => Some(Algorithm::Annealing),
+            "nsga2" => Some(Algorithm::Nsga2),
+            _ => None,
+        }
+    }
+}
+
+/// The `[optimizer]` table (docs/spec.md §1 and §6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizerSettings {
+    pub p_nbhd: f64,
+    pub initial_temperature: f64,
+    pub min_temperature: f64,
+    pub cooling: f64,
+    pub inner_iterations: usize,
+    pub normalization_samples: usize,
+    pub seed: u64,
+    /// coopnav's own key: the neighbourhood operator.
+    pub neighbourhood: Neighbourhood,
+    /// coopnav's own key: the number of annealing chains (1: the paper's Algorithm 1).
+    pub chains: usize,
+    /// coopnav's own key: the search algorithm.
+    pub algorithm: Algorithm,
+    /// coopnav's own key: the population size of `nsga2`.
+    pub population: usize,
+    /// coopnav's own key: cost descents of the sensor configuration in the start-up of a
+    /// multi-chain annealing run (0: none).
+    pub descents: usize,
+    /// coopnav's own key: the topology polish that ends a multi-chain annealing run.
+    pub polish: bool,
+}
+
+/// Default number of cost descents.
+pub const DEFAULT_DESCENTS: usize = 15;
+/// Default population size of `nsga2`.
+pub const DEFAULT_POPULATION: usize = 200;
+/// Default number of annealing chains.
+pub const DEFAULT_CHAINS: usize = 8;
+
+impl Default for OptimizerSettings {
+    fn default() -> Self {
+        Self {
+            p_nbhd: 0.35,
+            initial_temperature: 1000.0,
+            min_temperature: 0.5,
+            cooling: 0.95,
+            inner_iterations: 100,
+            normalization_samples: 20,
+            seed: 1,
+            neighbourhood: Neighbourhood::default(),
+            chains: DEFAULT_CHAINS,
+            algorithm: Algorithm::default(),
+            population: DEFAULT_POPULATION,
+            descents: DEFAULT_DESCENTS,
+            polish: true,
+        }
+    }
+}
+
+impl Scenario {
+    /// Number of UAVs.
+    pub fn n(&self) -> usize {
+        self.agents.len()
+    }
+
+    /// Baseline weights normalised to sum to 1. The weights are first divided by the largest,
+    /// so that no sum overflows whatever finite positive weights are given.
+    pub fn normalized_weights(&self) -> Vec<f64> {
+        let largest = self
+            .baselines
+            .iter()
+            .map(|b| b.weight)
+            .fold(0.0_f64, f64::max);
+        let scaled: Vec<f64> = self.baselines.iter().map(|b| b.weight / largest).collect();
+        let total: f64 = scaled.iter().sum();
+        scaled.iter().map(|w| w / total).collect()
+    }
+}

@@ -1,0 +1,460 @@
+//! From a scenario file's text to a [`Scenario`]: TOML parsing into the raw shapes
+//! (`raw.rs`), then validation table by table, in file order, stopping at the first error and
+//! collecting warnings for what is accepted but probably not meant.
+
+use super::conditioning::precision_spread_within_limit;
+use super::ranges::{
+    ACCEL_NOISE_RANGE, COST_RANGE, DT_RANGE, HEADING_RANGE, MAX_AGENTS, MAX_CHAINS, MAX_DESCENTS,
+    MAX_POPULATION, MEASUREMENT_VARIANCE_RANGE, SEPARATION_RANGE, VARIANCE_RANGE,
+};
+use super::raw::{
+    RawAgent, RawBaseline, RawDynamics, RawOptimizer, RawScenario, RawSensorType, RawSensors,
+};
+use super::types::{
+    Agent, Algorithm, AnalysisOptions, Baseline, Criterion, Dynamics, Neighbourhood,
+    OptimizerSettings, Scenario, SensorCatalogue, SensorType,
+};
+use super::values::{
+    count, count_at_most, description, finite, finite_in, name, positive, positive_in, requirement,
+    state6, unique,
+};
+use crate::model::location::{ErrorSite, FileError};
+use crate::model::text;
+
+impl Scenario {
+    /// Reads and validates a scenario from TOML text; `path` names the file in messages.
+    pub fn from_toml_str(text: &str, path: &str) -> Result<Scenario, FileError> {
+        Scenario::from_toml_str_with_warnings(text, path).map(|(s, _)| s)
+    }
+
+    /// Like [`Scenario::from_toml_str`], also returning the warnings: things accepted that are
+    /// probably not meant (a level-0 cost, a better level that costs less, a very long name).
+    pub fn from_toml_str_with_warnings(
+        text: &str,
+        path: &str,
+    ) -> Result<(Scenario, Vec<FileError>), FileError> {
+        let site = ErrorSite::new(path, text);
+        let raw: RawScenario = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
+        let mut warnings = Vec::new();
+        let scenario = raw.validate(&site, &mut warnings)?;
+        Ok((scenario, warnings))
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn load(path: &std::path::Path) -> Result<Scenario, FileError> {
+        Scenario::load_with_warnings(path).map(|(s, _)| s)
+    }
+
+    /// Reads and validates a scenario file, also returning its warnings.
+    pub fn load_with_warnings(
+        path: &std::path::Path,
+    ) -> Result<(Scenario, Vec<FileError>), FileError> {
+        let shown = path.display().to_string();
+        let text = crate::model::read_text(path)?;
+        Scenario::from_toml_str_with_warnings(&text, &shown)
+    }
+}
+
+impl RawScenario {
+    fn validate(
+        self,
+        site: &ErrorSite,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<Scenario, FileError> {
+        let name = name(site, "name", &self.name, warnings)?;
+        let description = match &self.description {
+            Some(d) => description(site, d)?,
+            None => String::new(),
+        };
+        let dynamics = self.dynamics.validate(site)?;
+        if self.agent.is_empty() {
+            return Err(site.nowhere("agent", "at least one [[agent]] is required"));
+        }
+        if self.agent.len() > MAX_AGENTS {
+            return Err(site.at(
+                "agent",
+                self.agent[MAX_AGENTS].span(),
+                format!("at most {MAX_AGENTS} agents are supported"),
+            ));
+        }
+        let agents = self
+            .agent
+            .iter()
+            .enumerate()
+            .map(|(i, a)| a.get_ref().validate(site, i + 1, warnings))
+            .collect::<Result<Vec<_>, _>>()?;
+        unique(
+            site,
+            "agent",
+            self.agent
+                .iter()
+                .zip(&agents)
+                .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
+        )?;
+        let sensors = self.sensors.validate(site, warnings)?;
+        precision_spread_within_limit(site, &self, &dynamics, &agents, &sensors, warnings)?;
+        if self.baseline.is_empty() {
+            return Err(site.nowhere("baseline", "at least one [[baseline]] is required"));
+        }
+        let baselines = self
+            .baseline
+            .iter()
+            .enumerate()
+            .map(|(i, b)| b.get_ref().validate(site, i + 1, warnings))
+            .collect::<Result<Vec<_>, _>>()?;
+        unique(
+            site,
+            "baseline",
+            self.baseline
+                .iter()
+                .zip(&baselines)
+                .map(|(raw, b)| (b.name.as_str(), raw.get_ref().name.span())),
+        )?;
+        let optimizer = match self.optimizer {
+            Some(o) => o.validate(site)?,
+            None => OptimizerSettings::default(),
+        };
+        let mut analysis = AnalysisOptions::default();
+        if let Some(d) = self
+            .analysis
+            .as_ref()
+            .and_then(|a| a.min_separation.as_ref())
+        {
+            analysis.min_separation =
+                finite_in(site, "analysis.min_separation", d, SEPARATION_RANGE)?;
+        }
+        Ok(Scenario {
+            name,
+            description,
+            dynamics,
+            agents,
+            sensors,
+            baselines,
+            optimizer,
+            analysis,
+        })
+    }
+}
+
+impl RawDynamics {
+    fn validate(&self, site: &ErrorSite) -> Result<Dynamics, FileError> {
+        let dt = positive_in(site, "dynamics.dt", &self.dt, DT_RANGE)?;
+        let accel_noise = positive_in(
+            site,
+            "dynamics.accel_noise",
+            &self.accel_noise,
+            ACCEL_NOISE_RANGE,
+        )?;
+        let horizon = *self.horizon_steps.get_ref();
+        if !(1..=1_000_000).contains(&horizon) {
+            return Err(site.at(
+                "dynamics.horizon_steps",
+                self.horizon_steps.span(),
+                format!("must be a whole number from 1 to 1000000, got {horizon}"),
+            ));
+        }
+        let settle = *self.settle_steps.get_ref();
+        if settle < 1 {
+            return Err(site.at(
+                "dynamics.settle_steps",
+                self.settle_steps.span(),
+                format!("must be a whole number >= 1 (epochs are numbered from 1), got {settle}"),
+            ));
+        }
+        if settle > horizon {
+            return Err(site.at(
+                "dynamics.settle_steps",
+                self.settle_steps.span(),
+                format!("must not exceed dynamics.horizon_steps ({horizon}), got {settle}"),
+            ));
+        }
+        Ok(Dynamics {
+            dt,
+            accel_noise,
+            horizon_steps: horizon as usize,
+            settle_steps: settle as usize,
+        })
+    }
+}
+
+impl RawAgent {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        index: usize,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<Agent, FileError> {
+        let key = format!("agent[{index}]");
+        let name = name(site, &format!("{key}.name"), &self.name, warnings)?;
+        let state = state6(site, &format!("{key}.state"), &self.state)?;
+        let estimate = match &self.estimate {
+            Some(e) => state6(site, &format!("{key}.estimate"), e)?,
+            None => state,
+        };
+        let initial_variance = positive_in(
+            site,
+            &format!("{key}.initial_variance"),
+            &self.initial_variance,
+            VARIANCE_RANGE,
+        )?;
+        let heading = match &self.heading {
+            Some(h) => finite_in(site, &format!("{key}.heading"), h, HEADING_RANGE)?,
+            None => 0.0,
+        };
+        Ok(Agent {
+            name,
+            state,
+            estimate,
+            initial_variance,
+            heading,
+        })
+    }
+}
+
+impl RawSensors {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<SensorCatalogue, FileError> {
+        let gnss = self
+            .gnss
+            .get_ref()
+            .validate(site, "sensors.gnss", warnings)?;
+        let uwb = self.uwb.get_ref().validate(site, "sensors.uwb", warnings)?;
+        let vision = self
+            .vision
+            .get_ref()
+            .validate(site, "sensors.vision", warnings)?;
+        for (key, s, raw) in [
+            ("sensors.uwb", &uwb, &self.uwb),
+            ("sensors.vision", &vision, &self.vision),
+        ] {
+            if s.cost.len() != gnss.cost.len() {
+                return Err(site.at(
+                    format!("{key}.cost"),
+                    raw.get_ref().cost.span(),
+                    format!(
+                        "every level list must have the same length: sensors.gnss.cost has {}, this has {}",
+                        gnss.cost.len(),
+                        s.cost.len()
+                    ),
+                ));
+            }
+        }
+        Ok(SensorCatalogue { gnss, uwb, vision })
+    }
+}
+
+impl RawSensorType {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        key: &str,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<SensorType, FileError> {
+        let items = self.cost.get_ref();
+        if items.len() < 2 || items.len() > 256 {
+            return Err(site.at(
+                format!("{key}.cost"),
+                self.cost.span(),
+                format!(
+                    "must list the cost of levels 0..Lmax (2 to 256 entries), got {}",
+                    items.len()
+                ),
+            ));
+        }
+        let mut cost = Vec::with_capacity(items.len());
+        for (l, c) in items.iter().enumerate() {
+            let k = format!("{key}.cost[{}]", l + 1);
+            let x = finite(site, &k, c)?;
+            if x < 0.0 {
+                return Err(site.at(
+                    k,
+                    c.span(),
+                    format!("a cost must not be negative, got {}", text::number(x)),
+                ));
+            }
+            if !COST_RANGE.contains(x) {
+                return Err(site.at(
+                    k,
+                    c.span(),
+                    format!(
+                        "a cost must be from 0 to {}, got {} (accepted ranges: docs/spec.md §1)",
+                        text::number(COST_RANGE.max),
+                        text::number(x)
+                    ),
+                ));
+            }
+            if l == 0 && x != 0.0 {
+                warnings.push(site.at(
+                    &k,
+                    c.span(),
+                    format!(
+                        "level 0 means \"not fitted\", yet it costs {}: every UAV pays it whatever the design",
+                        text::number(x)
+                    ),
+                ));
+            }
+            if l >= 2 && x < cost[l - 1] {
+                warnings.push(site.at(
+                    &k,
+                    c.span(),
+                    format!(
+                        "level {l} costs less than level {} ({} < {}) although it is more accurate: level {} will never be worth choosing",
+                        l - 1,
+                        text::number(x),
+                        text::number(cost[l - 1]),
+                        l - 1
+                    ),
+                ));
+            }
+            cost.push(x);
+        }
+        let reference_variance = positive_in(
+            site,
+            &format!("{key}.reference_variance"),
+            &self.reference_variance,
+            MEASUREMENT_VARIANCE_RANGE,
+        )?;
+        Ok(SensorType {
+            cost,
+            reference_variance,
+        })
+    }
+}
+
+impl RawBaseline {
+    fn validate(
+        &self,
+        site: &ErrorSite,
+        index: usize,
+        warnings: &mut Vec<FileError>,
+    ) -> Result<Baseline, FileError> {
+        let key = format!("baseline[{index}]");
+        let name = name(site, &format!("{key}.name"), &self.name, warnings)?;
+        let weight = positive(site, &format!("{key}.weight"), &self.weight)?;
+        let requirement = requirement(site, &format!("{key}.requirement"), &self.requirement)?;
+        let criterion = match &self.criterion {
+            None => Criterion::Loewner,
+            Some(c) => match c.get_ref().as_str() {
+                "loewner" => Criterion::Loewner,
+                "diagonal" => Criterion::Diagonal,
+                other => {
+                    return Err(site.at(
+                        format!("{key}.criterion"),
+                        c.span(),
+                        format!("must be \"loewner\" or \"diagonal\", got \"{other}\""),
+                    ));
+                }
+            },
+        };
+        Ok(Baseline {
+            name,
+            weight,
+            requirement,
+            criterion,
+        })
+    }
+}
+
+impl RawOptimizer {
+    fn validate(&self, site: &ErrorSite) -> Result<OptimizerSettings, FileError> {
+        let mut o = OptimizerSettings::default();
+        if let Some(p) = &self.p_nbhd {
+            let x = positive(site, "optimizer.p_nbhd", p)?;
+            if x > 1.0 {
+                return Err(site.at(
+                    "optimizer.p_nbhd",
+                    p.span(),
+                    format!("must be in (0, 1], got {}", text::number(x)),
+                ));
+            }
+            o.p_nbhd = x;
+        }
+        if let Some(t) = &self.initial_temperature {
+            o.initial_temperature = positive(site, "optimizer.initial_temperature", t)?;
+        }
+        if let Some(t) = &self.min_temperature {
+            o.min_temperature = positive(site, "optimizer.min_temperature", t)?;
+        }
+        if o.min_temperature > o.initial_temperature {
+            let span = self
+                .min_temperature
+                .as_ref()
+                .or(self.initial_temperature.as_ref())
+                .map(|s| s.span());
+            let msg = format!(
+                "optimizer.min_temperature ({}) must not exceed optimizer.initial_temperature ({})",
+                text::number(o.min_temperature),
+                text::number(o.initial_temperature)
+            );
+            return Err(match span {
+                Some(s) => site.at("optimizer.min_temperature", s, msg),
+                None => site.nowhere("optimizer.min_temperature", msg),
+            });
+        }
+        if let Some(c) = &self.cooling {
+            let x = positive(site, "optimizer.cooling", c)?;
+            if x >= 1.0 {
+                return Err(site.at(
+                    "optimizer.cooling",
+                    c.span(),
+                    format!("must be in (0, 1), got {}", text::number(x)),
+                ));
+            }
+            o.cooling = x;
+        }
+        if let Some(n) = &self.inner_iterations {
+            o.inner_iterations = count(site, "optimizer.inner_iterations", n, 1)?;
+        }
+        if let Some(n) = &self.normalization_samples {
+            o.normalization_samples = count(site, "optimizer.normalization_samples", n, 2)?;
+        }
+        if let Some(s) = &self.seed {
+            let x = *s.get_ref();
+            if x < 0 {
+                return Err(site.at(
+                    "optimizer.seed",
+                    s.span(),
+                    format!("must be a whole number >= 0, got {x}"),
+                ));
+            }
+            o.seed = x as u64;
+        }
+        if let Some(n) = &self.chains {
+            o.chains = count_at_most(site, "optimizer.chains", n, 1, MAX_CHAINS)?;
+        }
+        if let Some(n) = &self.neighbourhood {
+            o.neighbourhood = Neighbourhood::parse(n.get_ref()).ok_or_else(|| {
+                site.at(
+                    "optimizer.neighbourhood",
+                    n.span(),
+                    format!("must be \"adaptive\" or \"paper\", got \"{}\"", n.get_ref()),
+                )
+            })?;
+        }
+        if let Some(a) = &self.algorithm {
+            o.algorithm = Algorithm::parse(a.get_ref()).ok_or_else(|| {
+                site.at(
+                    "optimizer.algorithm",
+                    a.span(),
+                    format!(
+                        "must be \"annealing\" or \"nsga2\", got \"{}\"",
+                        a.get_ref()
+                    ),
+                )
+            })?;
+        }
+        if let Some(n) = &self.population {
+            o.population = count_at_most(site, "optimizer.population", n, 4, MAX_POPULATION)?;
+        }
+        if let Some(n) = &self.descents {
+            o.descents = count_at_most(site, "optimizer.descents", n, 0, MAX_DESCENTS)?;
+        }
+        if let Some(p) = self.polish {
+            o.polish = p;
+        }
+        Ok(o)
+    }
+}
