@@ -235,7 +235,8 @@ impl RawSensors {
                     format!("{key}.cost"),
                     raw.get_ref().cost.span(),
                     format!(
-                        "every level list must have the same length: sensors.gnss.cost has {}, this has {}",
+                        "every level list must have the same length: sensors.gnss.cost has {}, \
+                         this has {}",
                         gnss.cost.len(),
                         s.cost.len()
                     ),
@@ -291,7 +292,8 @@ impl RawSensorType {
                     &k,
                     c.span(),
                     format!(
-                        "level 0 means \"not fitted\", yet it costs {}: every UAV pays it whatever the design",
+                        "level 0 means \"not fitted\", yet it costs {}: every UAV pays it \
+                         whatever the design",
                         text::number(x)
                     ),
                 ));
@@ -301,7 +303,8 @@ impl RawSensorType {
                     &k,
                     c.span(),
                     format!(
-                        "level {l} costs less than level {} ({} < {}) although it is more accurate: level {} will never be worth choosing",
+                        "level {l} costs less than level {} ({} < {}) although it is more \
+                         accurate: level {} will never be worth choosing",
                         l - 1,
                         text::number(x),
                         text::number(cost[l - 1]),
@@ -359,8 +362,17 @@ impl RawBaseline {
 }
 
 impl RawOptimizer {
+    /// The settings: the defaults, overridden by every key the table gives.
     fn validate(&self, site: &ErrorSite) -> Result<OptimizerSettings, FileError> {
         let mut o = OptimizerSettings::default();
+        self.read_schedule(site, &mut o)?;
+        self.read_own_keys(site, &mut o)?;
+        Ok(o)
+    }
+
+    /// The keys of the paper's Algorithm 1: the neighbourhood probability, the cooling
+    /// schedule, the sample counts and the seed.
+    fn read_schedule(&self, site: &ErrorSite, o: &mut OptimizerSettings) -> Result<(), FileError> {
         if let Some(p) = &self.p_nbhd {
             let x = positive(site, "optimizer.p_nbhd", p)?;
             if x > 1.0 {
@@ -422,6 +434,12 @@ impl RawOptimizer {
             }
             o.seed = x as u64;
         }
+        Ok(())
+    }
+
+    /// coopnav's own keys: the chains, the neighbourhood operator, the algorithm and its
+    /// population, the start-up descents and the polish.
+    fn read_own_keys(&self, site: &ErrorSite, o: &mut OptimizerSettings) -> Result<(), FileError> {
         if let Some(n) = &self.chains {
             o.chains = count_at_most(site, "optimizer.chains", n, 1, MAX_CHAINS)?;
         }
@@ -455,6 +473,6 @@ impl RawOptimizer {
         if let Some(p) = self.polish {
             o.polish = p;
         }
-        Ok(o)
+        Ok(())
     }
 }

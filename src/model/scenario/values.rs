@@ -202,7 +202,8 @@ pub(super) fn requirement(
         toml::Value::Array(items) => {
             if items.len() != 6 {
                 return Err(bad(format!(
-                    "must be one number or a list of six (px, vx, ax, py, vy, ay), got a list of {}",
+                    "must be one number or a list of six (px, vx, ax, py, vy, ay), \
+                     got a list of {}",
                     items.len()
                 )));
             }
