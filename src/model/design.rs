@@ -177,7 +177,8 @@ impl Design {
         raw.validate_file(&site, scenario)
     }
 
-    /// The design as a docs/spec.md §2 design file; `extra` lines (already TOML) go after `scenario`.
+    /// The design as a docs/spec.md §2 design file; `extra` lines (already TOML) go after
+    /// `scenario`.
     pub fn to_toml(&self, scenario: &Scenario, extra: &str) -> String {
         let mut out = String::new();
         let _ = writeln!(out, "scenario = {}", toml_string(&scenario.name));
@@ -321,7 +322,8 @@ pub(crate) fn name_other_scenario(
         "scenario",
         span,
         format!(
-            "this file was made for scenario \"{}\", but the scenario given is \"{}\"; pass the file of \"{}\" with --scenario (against \"{}\": {first})",
+            "this file was made for scenario \"{}\", but the scenario given is \"{}\"; pass the \
+             file of \"{}\" with --scenario (against \"{}\": {first})",
             text::name(named),
             text::name(&scenario.name),
             text::name(named),
@@ -349,6 +351,35 @@ impl RawDesign {
         scenario: &Scenario,
         prefix: &str,
     ) -> Result<Design, FileError> {
+        let sc = self.read_sc(site, scenario, prefix)?;
+        let nb = scenario.baselines.len();
+        if self.baseline.len() != nb {
+            let msg = format!(
+                "the scenario `{}` has {nb} baselines, the design has {} \
+                 [[{prefix}baseline]] tables",
+                text::name(&scenario.name),
+                self.baseline.len()
+            );
+            return Err(match self.baseline.get(nb) {
+                Some(extra) => site.at(format!("{prefix}baseline"), extra.span(), msg),
+                None => site.nowhere(format!("{prefix}baseline"), msg),
+            });
+        }
+        let mut topologies = Vec::with_capacity(nb);
+        for (b, raw) in self.baseline.iter().enumerate() {
+            let bk = format!("{prefix}baseline[{}]", b + 1);
+            topologies.push(raw.get_ref().validate(site, scenario, &sc, b, &bk)?);
+        }
+        Ok(Design { sc, topologies })
+    }
+
+    /// Reads the SC: three rows of levels from 0 to the top, one common UWB level.
+    fn read_sc(
+        &self,
+        site: &ErrorSite,
+        scenario: &Scenario,
+        prefix: &str,
+    ) -> Result<SensorConfig, FileError> {
         let n = scenario.n();
         let key = format!("{prefix}sc");
         check_len(site, &key, &self.sc, 3, "rows (GNSS, UWB, vision levels)")?;
@@ -383,34 +414,19 @@ impl RawDesign {
                 format!("{key}[2][{}]", i + 1),
                 uwb_row.get_ref()[i].span(),
                 format!(
-                    "every fitted UWB must have the same level: UAV {} has {}, an earlier UAV has {common}",
+                    "every fitted UWB must have the same level: UAV {} has {}, an earlier UAV \
+                     has {common}",
                     i + 1,
                     sc.uwb[i]
                 ),
             ));
         }
-        let nb = scenario.baselines.len();
-        if self.baseline.len() != nb {
-            let msg = format!(
-                "the scenario `{}` has {nb} baselines, the design has {} [[{prefix}baseline]] tables",
-                text::name(&scenario.name),
-                self.baseline.len()
-            );
-            return Err(match self.baseline.get(nb) {
-                Some(extra) => site.at(format!("{prefix}baseline"), extra.span(), msg),
-                None => site.nowhere(format!("{prefix}baseline"), msg),
-            });
-        }
-        let mut topologies = Vec::with_capacity(nb);
-        for (b, raw) in self.baseline.iter().enumerate() {
-            let bk = format!("{prefix}baseline[{}]", b + 1);
-            topologies.push(raw.get_ref().validate(site, scenario, &sc, b, &bk)?);
-        }
-        Ok(Design { sc, topologies })
+        Ok(sc)
     }
 }
 
 impl RawTopology {
+    /// The topology of baseline `b` (0-based), whose tables sit under `key`.
     fn validate(
         &self,
         site: &ErrorSite,
@@ -420,20 +436,48 @@ impl RawTopology {
         key: &str,
     ) -> Result<Topology, FileError> {
         let n = scenario.n();
+        self.check_name(site, scenario, b, key)?;
+        let mut t = Topology::empty(n);
+        self.read_mt(site, sc, key, &mut t)?;
+        self.read_ft(site, key, &mut t)?;
+        Ok(t)
+    }
+
+    /// Refuses a table whose name is not that of baseline `b` of the scenario.
+    fn check_name(
+        &self,
+        site: &ErrorSite,
+        scenario: &Scenario,
+        b: usize,
+        key: &str,
+    ) -> Result<(), FileError> {
         let expected = &scenario.baselines[b].name;
         if self.name.get_ref() != expected {
             return Err(site.at(
                 format!("{key}.name"),
                 self.name.span(),
                 format!(
-                    "baselines are matched by position: baseline {} of the scenario is \"{}\", got \"{}\"",
+                    "baselines are matched by position: baseline {} of the scenario is \"{}\", \
+                     got \"{}\"",
                     b + 1,
                     text::name(expected),
                     text::name(self.name.get_ref())
                 ),
             ));
         }
-        let mut t = Topology::empty(n);
+        Ok(())
+    }
+
+    /// Reads the three MT layers into `t`: 0/1 entries, a zero diagonal in the bearing
+    /// layers, and no measurement whose hardware `sc` lacks.
+    fn read_mt(
+        &self,
+        site: &ErrorSite,
+        sc: &SensorConfig,
+        key: &str,
+        t: &mut Topology,
+    ) -> Result<(), FileError> {
+        let n = t.n();
         let mk = format!("{key}.mt");
         check_len(
             site,
@@ -482,6 +526,12 @@ impl RawTopology {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Reads FT into the hosts of `t`: every row has exactly one 1.
+    fn read_ft(&self, site: &ErrorSite, key: &str, t: &mut Topology) -> Result<(), FileError> {
+        let n = t.n();
         let fk = format!("{key}.ft");
         check_len(site, &fk, &self.ft, n, "rows (one per UAV)")?;
         for (i, row) in self.ft.get_ref().iter().enumerate() {
@@ -496,7 +546,11 @@ impl RawTopology {
                         return Err(site.at(
                             format!("{rk}[{}]", j + 1),
                             v.span(),
-                            format!("each row of FT must have exactly one 1: UAV {} is estimated by one filter only", i + 1),
+                            format!(
+                                "each row of FT must have exactly one 1: UAV {} is estimated by \
+                                 one filter only",
+                                i + 1
+                            ),
                         ));
                     }
                     x => {
@@ -519,6 +573,6 @@ impl RawTopology {
                 )
             })?;
         }
-        Ok(t)
+        Ok(())
     }
 }
