@@ -4,10 +4,10 @@
 //! ([`Destination::claim`]): the path is checked (an existing file is replaced only when asked;
 //! directories, devices and other non-regular files are refused even then; a symlink is
 //! followed and the file it points to is written, a dangling one is refused), a temporary file
-//! (16 KiB) is written and removed beside it to prove the directory writable and not full, and the target is held
-//! under an exclusive advisory lock (`flock`) until the process ends, so a second coopnav
-//! writing the same file is refused before it starts. When the target did not exist, claiming
-//! creates it empty; that placeholder is removed again if nothing is written.
+//! (16 KiB) is written and removed beside it to prove the directory writable and not full, and
+//! the target is held under an exclusive advisory lock (`flock`) until the process ends, so a
+//! second coopnav writing the same file is refused before it starts. When the target did not
+//! exist, claiming creates it empty; that placeholder is removed again if nothing is written.
 //!
 //! [`Destination::write`] writes a temporary file beside the target, syncs it and renames it
 //! over the target, so the target is always either the old or the new complete file; the

@@ -278,7 +278,10 @@ pub fn design_or_solution_from_toml_str(
             None => {
                 return Err(site.nowhere(
                     "solution",
-                    format!("this is an archive of {count} solutions: pick one with --index K (1 to {count})"),
+                    format!(
+                        "this is an archive of {count} solutions: pick one with --index K \
+                         (1 to {count})"
+                    ),
                 ));
             }
         };

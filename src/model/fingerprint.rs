@@ -15,7 +15,10 @@
 //! written in Rust's shortest round-trip form: the same values give the same fingerprint on
 //! every platform and in every version of coopnav that keeps this list.
 
-use super::scenario::Scenario;
+use super::scenario::{
+    Agent, AnalysisOptions, Baseline, Dynamics, OptimizerSettings, Scenario, SensorCatalogue,
+    SensorKind,
+};
 
 /// One scenario value: its dotted key, its value as text, and whether the fingerprint covers it.
 struct Entry {
@@ -31,91 +34,123 @@ fn list(xs: impl IntoIterator<Item = f64>) -> String {
 
 /// Every value of the scenario, in file order.
 fn entries(s: &Scenario) -> Vec<Entry> {
-    let mut out = Vec::new();
-    let mut push = |key: String, value: String, covered: bool| {
-        out.push(Entry {
+    let mut out = Entries::default();
+    out.push("name".into(), format!("{:?}", s.name), false);
+    out.dynamics(&s.dynamics);
+    out.agents(&s.agents);
+    out.sensors(&s.sensors);
+    out.baselines(&s.baselines);
+    out.analysis(&s.analysis);
+    out.optimizer(&s.optimizer);
+    out.0
+}
+
+/// The entries listed so far; one method per table of the scenario file.
+#[derive(Default)]
+struct Entries(Vec<Entry>);
+
+impl Entries {
+    fn push(&mut self, key: String, value: String, covered: bool) {
+        self.0.push(Entry {
             key,
             value,
             covered,
         })
-    };
-    push("name".into(), format!("{:?}", s.name), false);
-    let d = &s.dynamics;
-    push("dynamics.dt".into(), format!("{:?}", d.dt), true);
-    push(
-        "dynamics.accel_noise".into(),
-        format!("{:?}", d.accel_noise),
-        true,
-    );
-    push(
-        "dynamics.horizon_steps".into(),
-        d.horizon_steps.to_string(),
-        true,
-    );
-    push(
-        "dynamics.settle_steps".into(),
-        d.settle_steps.to_string(),
-        true,
-    );
-    push("agents".into(), s.agents.len().to_string(), true);
-    for (k, a) in s.agents.iter().enumerate() {
-        let at = format!("agent[{}]", k + 1);
-        push(format!("{at}.name"), format!("{:?}", a.name), false);
-        push(format!("{at}.state"), list(a.state), true);
-        push(format!("{at}.estimate"), list(a.estimate), false);
-        push(
-            format!("{at}.initial_variance"),
-            format!("{:?}", a.initial_variance),
+    }
+
+    fn dynamics(&mut self, d: &Dynamics) {
+        self.push("dynamics.dt".into(), format!("{:?}", d.dt), true);
+        self.push(
+            "dynamics.accel_noise".into(),
+            format!("{:?}", d.accel_noise),
             true,
         );
-        push(format!("{at}.heading"), format!("{:?}", a.heading), true);
-    }
-    for kind in super::SensorKind::ALL {
-        let t = s.sensors.get(kind);
-        let at = format!("sensors.{}", kind.key());
-        push(format!("{at}.cost"), list(t.cost.iter().copied()), true);
-        push(
-            format!("{at}.reference_variance"),
-            format!("{:?}", t.reference_variance),
+        self.push(
+            "dynamics.horizon_steps".into(),
+            d.horizon_steps.to_string(),
+            true,
+        );
+        self.push(
+            "dynamics.settle_steps".into(),
+            d.settle_steps.to_string(),
             true,
         );
     }
-    push("baselines".into(), s.baselines.len().to_string(), true);
-    for (k, b) in s.baselines.iter().enumerate() {
-        let at = format!("baseline[{}]", k + 1);
-        push(format!("{at}.name"), format!("{:?}", b.name), false);
-        push(format!("{at}.weight"), format!("{:?}", b.weight), true);
-        push(format!("{at}.requirement"), list(b.requirement), true);
-        push(
-            format!("{at}.criterion"),
-            b.criterion.key().to_string(),
-            true,
+
+    /// The number of agents, then each agent's values.
+    fn agents(&mut self, agents: &[Agent]) {
+        self.push("agents".into(), agents.len().to_string(), true);
+        for (k, a) in agents.iter().enumerate() {
+            let at = format!("agent[{}]", k + 1);
+            self.push(format!("{at}.name"), format!("{:?}", a.name), false);
+            self.push(format!("{at}.state"), list(a.state), true);
+            self.push(format!("{at}.estimate"), list(a.estimate), false);
+            self.push(
+                format!("{at}.initial_variance"),
+                format!("{:?}", a.initial_variance),
+                true,
+            );
+            self.push(format!("{at}.heading"), format!("{:?}", a.heading), true);
+        }
+    }
+
+    fn sensors(&mut self, sensors: &SensorCatalogue) {
+        for kind in SensorKind::ALL {
+            let t = sensors.get(kind);
+            let at = format!("sensors.{}", kind.key());
+            self.push(format!("{at}.cost"), list(t.cost.iter().copied()), true);
+            self.push(
+                format!("{at}.reference_variance"),
+                format!("{:?}", t.reference_variance),
+                true,
+            );
+        }
+    }
+
+    /// The number of baselines, then each baseline's values.
+    fn baselines(&mut self, baselines: &[Baseline]) {
+        self.push("baselines".into(), baselines.len().to_string(), true);
+        for (k, b) in baselines.iter().enumerate() {
+            let at = format!("baseline[{}]", k + 1);
+            self.push(format!("{at}.name"), format!("{:?}", b.name), false);
+            self.push(format!("{at}.weight"), format!("{:?}", b.weight), true);
+            self.push(format!("{at}.requirement"), list(b.requirement), true);
+            self.push(
+                format!("{at}.criterion"),
+                b.criterion.key().to_string(),
+                true,
+            );
+        }
+    }
+
+    fn analysis(&mut self, a: &AnalysisOptions) {
+        // Covered only when switched on, so that a scenario without it keeps its fingerprint
+        // and its archives still merge.
+        self.push(
+            "analysis.min_separation".into(),
+            format!("{:?}", a.min_separation),
+            a.min_separation > 0.0,
         );
     }
-    // Covered only when switched on, so that the fingerprints of scenarios without it (every
-    // archive written before it existed) do not change.
-    push(
-        "analysis.min_separation".into(),
-        format!("{:?}", s.analysis.min_separation),
-        s.analysis.min_separation > 0.0,
-    );
-    let o = &s.optimizer;
-    for (key, value) in [
-        ("p_nbhd", format!("{:?}", o.p_nbhd)),
-        (
-            "initial_temperature",
-            format!("{:?}", o.initial_temperature),
-        ),
-        ("min_temperature", format!("{:?}", o.min_temperature)),
-        ("cooling", format!("{:?}", o.cooling)),
-        ("inner_iterations", o.inner_iterations.to_string()),
-        ("normalization_samples", o.normalization_samples.to_string()),
-        ("seed", o.seed.to_string()),
-        ("neighbourhood", o.neighbourhood.key().to_string()),
-    ] {
-        push(format!("optimizer.{key}"), value, false);
+
+    /// Listed for `differences`, never covered: the schedule is how the front is searched.
+    fn optimizer(&mut self, o: &OptimizerSettings) {
+        for (key, value) in [
+            ("p_nbhd", format!("{:?}", o.p_nbhd)),
+            (
+                "initial_temperature",
+                format!("{:?}", o.initial_temperature),
+            ),
+            ("min_temperature", format!("{:?}", o.min_temperature)),
+            ("cooling", format!("{:?}", o.cooling)),
+            ("inner_iterations", o.inner_iterations.to_string()),
+            ("normalization_samples", o.normalization_samples.to_string()),
+            ("seed", o.seed.to_string()),
+            ("neighbourhood", o.neighbourhood.key().to_string()),
+        ] {
+            self.push(format!("optimizer.{key}"), value, false);
+        }
     }
-    out
 }
 
 /// The scenario's fingerprint: 16 hexadecimal digits (module documentation).

@@ -112,7 +112,8 @@ impl<'a> ErrorSite<'a> {
             }
             if single && (message.starts_with("duplicate key") || message.contains("sequence")) {
                 message.push_str(&format!(
-                    "; `[{table}]` declares one table, a list of tables is written `[[{table}]]` for every entry"
+                    "; `[{table}]` declares one table, a list of tables is written \
+                     `[[{table}]]` for every entry"
                 ));
             }
             key = table;
@@ -186,7 +187,10 @@ mod tests {
 
     #[test]
     fn toml_errors_name_the_key_of_their_line() {
-        let text = "name = \"x\"\n[dynamics]\ndt = \"a\"\n[[baseline]]\nw = 1\n[[baseline]]\nw = 1\nw = 2\n";
+        let text = concat!(
+            "name = \"x\"\n[dynamics]\ndt = \"a\"\n",
+            "[[baseline]]\nw = 1\n[[baseline]]\nw = 1\nw = 2\n"
+        );
         let site = ErrorSite::new("f.toml", text);
         assert_eq!(site.key_at(3), "dynamics.dt");
         assert_eq!(site.key_at(8), "baseline[2].w");

@@ -5,7 +5,9 @@
 /// quantity the covariance analysis computes is a finite number.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Range {
+    /// The smallest accepted value.
     pub min: f64,
+    /// The largest accepted value.
     pub max: f64,
 }
 

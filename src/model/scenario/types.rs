@@ -4,18 +4,26 @@
 /// A complete problem: what flies, what can be fitted, and what accuracy is required when.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// The name archives and design files record (`scenario = ...`).
     pub name: String,
+    /// Free text for people; not part of the problem.
     pub description: String,
+    /// The motion model and the analysis window.
     pub dynamics: Dynamics,
+    /// The UAVs, in file order (UAV 1 first).
     pub agents: Vec<Agent>,
+    /// What each sensor type costs and how accurate it is.
     pub sensors: SensorCatalogue,
+    /// The flight phases, each with its requirement, in file order.
     pub baselines: Vec<Baseline>,
+    /// How the front is searched.
     pub optimizer: OptimizerSettings,
+    /// Opt-in changes of the covariance analysis.
     pub analysis: AnalysisOptions,
 }
 
 /// The `[analysis]` table: opt-in changes of the covariance analysis (docs/spec.md §4). The
-/// defaults are the pinned analysis; a scenario without the table is analysed as before.
+/// defaults are the pinned analysis, which a scenario without the table gets.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AnalysisOptions {
     /// Ranges and bearings between two UAVs closer than this (m) are not fused at that epoch:
@@ -40,6 +48,7 @@ pub struct Dynamics {
 /// One UAV.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Agent {
+    /// The UAV's name, for reports.
     pub name: String,
     /// True initial state [px, vx, ax, py, vy, ay].
     pub state: [f64; 6],
@@ -54,8 +63,11 @@ pub struct Agent {
 /// Which sensor a catalogue entry describes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SensorKind {
+    /// A GNSS receiver: absolute position fixes.
     Gnss,
+    /// An ultra-wideband radio: ranges between two fitted UAVs.
     Uwb,
+    /// A camera: bearings from the observing UAV to another.
     Vision,
 }
 
@@ -103,8 +115,11 @@ impl SensorType {
 /// The sensor catalogue.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorCatalogue {
+    /// `[sensors.gnss]`.
     pub gnss: SensorType,
+    /// `[sensors.uwb]`.
     pub uwb: SensorType,
+    /// `[sensors.vision]`.
     pub vision: SensorType,
 }
 
@@ -147,11 +162,13 @@ impl Criterion {
 /// One flight phase with its own requirement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Baseline {
+    /// The phase's name; design files match baselines by position and check it.
     pub name: String,
     /// The weight as written (positive); see [`Scenario::normalized_weights`].
     pub weight: f64,
     /// Diagonal of Req, in state order [px, vx, ax, py, vy, ay].
     pub requirement: [f64; 6],
+    /// How the covariance is compared with the requirement.
     pub criterion: Criterion,
 }
 
@@ -204,7 +221,7 @@ impl Algorithm {
     }
 
     /// The archive `[run]` table's `algorithm`: the name, or empty for the default
-    /// annealing (so archives of annealing runs read as they always did).
+    /// annealing (so an annealing run's archive has no `algorithm` key).
     pub fn run_note(self) -> String {
         match self {
             Algorithm::Annealing => String::new(),
@@ -225,12 +242,19 @@ impl Algorithm {
 /// The `[optimizer]` table (docs/spec.md §1 and §6).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizerSettings {
+    /// The probability that the paper's operator changes a gene.
     pub p_nbhd: f64,
+    /// The annealing's starting temperature.
     pub initial_temperature: f64,
+    /// The temperature at which the annealing stops.
     pub min_temperature: f64,
+    /// The factor applied to the temperature after each level, in (0, 1).
     pub cooling: f64,
+    /// Moves tried at each temperature.
     pub inner_iterations: usize,
+    /// Feasible designs drawn at the start-up to normalise the objectives.
     pub normalization_samples: usize,
+    /// The seed of every random draw of a run.
     pub seed: u64,
     /// coopnav's own key: the neighbourhood operator.
     pub neighbourhood: Neighbourhood,
