@@ -1,6 +1,6 @@
 //! The conditioning of a scenario: its precision spread, the bounds up to which the covariance
 //! analysis is trusted in float64, and the check that refuses or warns about a scenario beyond
-//! them (docs/model.md, "Precision").
+//! them (docs/model.md#precision).
 
 use super::raw::RawScenario;
 use super::types::{Agent, Dynamics, SensorCatalogue, SensorKind};
@@ -9,7 +9,7 @@ use crate::model::text;
 
 /// The largest accepted precision spread (see [`precision_spread`]): up to it every number is
 /// finite and the fast evaluator and the reference analysis agree to about 2e-3 relative or
-/// better (measured, docs/model.md, "Precision"). Above it scenarios are refused.
+/// better (measured: docs/model.md#the-accuracy-sweep). Above it scenarios are refused.
 pub const PRECISION_SPREAD_LIMIT: f64 = 1e11;
 /// The precision spread up to which both analyses agree to 1e-6 relative (about 4e-7 at it);
 /// between it and [`PRECISION_SPREAD_LIMIT`] a scenario is accepted with a warning that says
@@ -17,7 +17,7 @@ pub const PRECISION_SPREAD_LIMIT: f64 = 1e11;
 pub const PRECISION_SPREAD_ACCURATE: f64 = 1e7;
 /// The weight of the velocity and acceleration terms (`dt^4`) of [`precision_spread`]: states
 /// a measurement resolves only through the motion model lose precision about 1e4 times faster
-/// per unit of spread than the measured positions (measured, docs/model.md, "Precision").
+/// per unit of spread than the measured positions (measured: docs/model.md#the-accuracy-sweep).
 pub const RATE_SPREAD_WEIGHT: f64 = 1e5;
 
 /// The precision spread of a scenario:
@@ -31,7 +31,7 @@ pub const RATE_SPREAD_WEIGHT: f64 = 1e5;
 /// 1e-14 of it per unit of `initial_variance / r_min` (positions), about 1e-10 per unit of
 /// `initial_variance dt^4 / r_min` or `q dt^4 / r_min` (velocities and accelerations).
 /// Scenarios above [`PRECISION_SPREAD_LIMIT`] are refused, those above
-/// [`PRECISION_SPREAD_ACCURATE`] accepted with a warning (docs/model.md, "Precision").
+/// [`PRECISION_SPREAD_ACCURATE`] accepted with a warning (docs/model.md#precision).
 pub fn precision_spread(
     initial_variance: f64,
     dynamics: &Dynamics,
@@ -145,9 +145,9 @@ pub(super) fn precision_spread_within_limit(
 }
 
 /// How far the numbers of a scenario with this precision spread are trusted, relative: the
-/// agreement of the fast and reference analyses that the sweep of docs/model.md, "Precision"
-/// measured, rounded up by decade (4.2e-7 at 1e7, 1.1e-5 at 1e8, 3.7e-5 at 1e9, 7.2e-4 at
-/// 1e10, 1.7e-3 at 1e11). The tests hold both analyses to it.
+/// agreement of the fast and reference analyses that the sweep measured
+/// (docs/model.md#the-accuracy-sweep), rounded up by decade (4.2e-7 at 1e7, 1.1e-5 at 1e8,
+/// 3.7e-5 at 1e9, 7.2e-4 at 1e10, 1.7e-3 at 1e11). The tests hold both analyses to it.
 pub fn trusted_to(spread: f64) -> f64 {
     if spread <= PRECISION_SPREAD_ACCURATE {
         1e-6

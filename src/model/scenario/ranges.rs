@@ -30,7 +30,7 @@ pub const ACCEL_NOISE_RANGE: Range = Range::new(1e-12, 1e6);
 pub const VARIANCE_RANGE: Range = Range::new(1e-12, 1e12);
 /// A sensor's `reference_variance`: its lower bound keeps the spread between the covariance of a
 /// state no measurement observes (up to about 1e5) and the smallest measurement variance within
-/// what the evaluator resolves in float64 (docs/model.md, "Precision").
+/// what the evaluator resolves in float64 (docs/model.md#precision).
 pub const MEASUREMENT_VARIANCE_RANGE: Range = Range::new(1e-9, 1e12);
 /// Every entry of `state` and `estimate` (m, m/s, m/s^2), in magnitude.
 pub const STATE_RANGE: Range = Range::new(-1e7, 1e7);

@@ -177,7 +177,8 @@ pub struct Baseline {
 pub enum Neighbourhood {
     /// The paper's operator: every gene changes with probability p_nbhd.
     Paper,
-    /// coopnav's default: a few genes change, adapted to the encoding length (docs/model.md).
+    /// coopnav's default: a few genes change, adapted to the encoding length
+    /// (docs/model.md#adaptive-operator).
     #[default]
     Adaptive,
 }
@@ -207,7 +208,7 @@ pub enum Algorithm {
     /// Multi-objective simulated annealing: one chain (the paper's Algorithm 1) or several.
     #[default]
     Annealing,
-    /// NSGA-II with block crossover (docs/model.md, "The nsga2 algorithm").
+    /// NSGA-II with block crossover (docs/model.md#the-nsga2-algorithm).
     Nsga2,
 }
 
