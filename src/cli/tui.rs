@@ -39,7 +39,7 @@ pub fn run(args: TuiArgs) -> CliResult {
     app.seed = options.seed;
     let worker = match opened {
         Some(designs) => {
-            app.opened = args.archive.clone();
+            app.archive.opened = args.archive.clone();
             spawn_paused(scenario, options, designs)
         }
         None => spawn(scenario, options),

@@ -1,13 +1,18 @@
-//! The terminal explorer: app state + update (plain Rust, [`app`]), views (render functions of
-//! that state, [`views`]) and the event loop ([`run`]), which selects over terminal input (a
-//! thread polling crossterm), worker snapshots, the reports of a Monte Carlo simulation (`m`,
-//! on its own thread), those of the front validation (`v`, one low-priority thread) and a frame
-//! timer (at most ~30 redraws per second) armed only when the
-//! screen is out of date.
+//! The terminal explorer: app state + update (plain Rust, no I/O, [`app`]), views (render
+//! functions of that state, [`views`]) and the event loop ([`run`]), which selects over
+//! terminal input (a thread polling crossterm), worker snapshots, the reports of a Monte Carlo
+//! simulation (`m`, on its own thread), those of the front validation (`v`, one low-priority
+//! thread) and a frame timer (at most ~30 redraws per second) armed only when the screen is
+//! out of date, and performs the effects `update` returns (worker commands, the background
+//! threads of `background.rs`, the export's file work in [`export`]).
+//!
+//! Where to add things: a key or a popup in [`app`] (its module doc says where), a panel in
+//! [`views`], a background job in `background.rs` with its effect and events in [`app`].
 
 #![warn(missing_docs)]
 
 pub mod app;
+mod background;
 pub mod editor;
 pub mod export;
 pub mod front;
@@ -17,196 +22,21 @@ pub(crate) mod testdata;
 pub mod validation;
 pub mod views;
 
-use crate::model::{Design, Scenario};
-use crate::simulate::{Settings, simulate, validate_front};
-use crate::sync::panic_message;
-use crate::worker::{Command, WorkerHandle};
-use app::{App, Effect, Event, SIMULATION_RUNS, SIMULATION_SEED};
-use crossbeam_channel::{Receiver, select};
+use crate::worker::{Command, Snapshot, WorkerHandle};
+use app::{App, Effect, Event};
+use background::{quiet_simulation_panics, spawn_front_validation, spawn_simulation};
+use crossbeam_channel::{Receiver, RecvError, select};
 use crossterm::event::KeyEventKind;
+use std::collections::VecDeque;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// The fastest redraw rate.
 const FRAME: Duration = Duration::from_millis(33);
 
-/// The name (prefix) of the Monte Carlo thread and of its rayon pool's threads: their panics
-/// are caught and shown in the panel, so the panic hook leaves the terminal alone for them.
-const SIMULATION_THREAD: &str = "coopnav-simulate";
 /// How long quitting waits for the optimizer's thread to end.
 const WORKER_EXIT_WAIT: Duration = Duration::from_secs(1);
-
-/// Wraps the panic hook (ratatui's, which restores the terminal) so that it stays silent for
-/// panics of the simulation threads: `catch_unwind` turns those into a message in the panel.
-fn quiet_simulation_panics() {
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        let simulating = std::thread::current()
-            .name()
-            .is_some_and(|n| n.starts_with(SIMULATION_THREAD));
-        if !simulating {
-            hook(info);
-        }
-    }));
-}
-
-/// Simulates `design` on its own thread and rayon pool (apart from the optimizer's); progress,
-/// then the report or the panic message, arrive as [`Event`]s on the returned channel, which
-/// closes when the thread ends.
-fn spawn_simulation(design: Design, scenario: Arc<Scenario>) -> Receiver<Event> {
-    let (tx, rx) = crossbeam_channel::unbounded();
-    let spawned = std::thread::Builder::new()
-        .name(SIMULATION_THREAD.to_string())
-        .spawn({
-            let tx = tx.clone();
-            move || {
-                let progress = |done: usize, total: usize| {
-                    let _ = tx.send(Event::SimulationProgress { done, total });
-                };
-                let pool = match rayon::ThreadPoolBuilder::new()
-                    .thread_name(|i| format!("{SIMULATION_THREAD}-{i}"))
-                    .build()
-                {
-                    Ok(pool) => pool,
-                    Err(e) => {
-                        let _ = tx.send(Event::SimulationFailed(format!(
-                            "cannot start the simulation threads: {e}"
-                        )));
-                        return;
-                    }
-                };
-                // A panic on a pool thread is carried back by `install`.
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    pool.install(|| {
-                        simulate(
-                            &scenario,
-                            &design,
-                            SIMULATION_RUNS,
-                            SIMULATION_SEED,
-                            &progress,
-                        )
-                    })
-                }));
-                let _ = tx.send(match result {
-                    Ok(report) => Event::SimulationDone(Box::new(report)),
-                    Err(payload) => Event::SimulationFailed(format!(
-                        "the simulation panicked: {}",
-                        panic_message(payload.as_ref())
-                    )),
-                });
-            }
-        });
-    if let Err(e) = spawned {
-        let _ = tx.send(Event::SimulationFailed(format!(
-            "cannot start the simulation thread: {e}"
-        )));
-    }
-    rx
-}
-
-/// The nice value of the front validation's thread: on a busy machine the optimizer's threads
-/// (nice 0) get about nine tenths of a core it shares with them (CFS weights 1024 and 110).
-const FRONT_NICE: i32 = 10;
-
-/// Lowers the calling thread's scheduling priority to [`FRONT_NICE`] (on Linux the nice value
-/// is per thread, and threads it creates inherit it); elsewhere, or on failure, nothing
-/// changes, which only costs the optimizer some speed.
-fn lower_priority() {
-    #[cfg(target_os = "linux")]
-    // SAFETY: setpriority takes plain integers and touches no memory of ours; with
-    // PRIO_PROCESS and who = 0 Linux changes the calling thread only.
-    unsafe {
-        libc::setpriority(libc::PRIO_PROCESS, 0, FRONT_NICE);
-    }
-}
-
-/// Validates `designs` one after the other on one thread of its own (a one-thread rayon pool,
-/// so that the optimizer keeps the other cores, at a lower priority), with [`SIMULATION_RUNS`] runs from
-/// [`SIMULATION_SEED`] per baseline: [`Event::FrontProgress`] at every whole percent,
-/// [`Event::FrontVerdict`] after each design, then [`Event::FrontEnded`] (also after a cancel
-/// or a caught panic) arrive on the returned channel, which closes when the thread ends.
-fn spawn_front_validation(
-    generation: u64,
-    designs: Vec<Design>,
-    scenario: Arc<Scenario>,
-    cancel: Arc<AtomicBool>,
-) -> Receiver<Event> {
-    let (tx, rx) = crossbeam_channel::unbounded();
-    let ended = move |error: String| Event::FrontEnded {
-        generation,
-        error: Some(error),
-    };
-    let spawned = std::thread::Builder::new()
-        .name(format!("{SIMULATION_THREAD}-front"))
-        .spawn({
-            let tx = tx.clone();
-            move || {
-                lower_priority();
-                let pool = match rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .thread_name(|i| format!("{SIMULATION_THREAD}-front-{i}"))
-                    .start_handler(|_| lower_priority())
-                    .build()
-                {
-                    Ok(pool) => pool,
-                    Err(e) => {
-                        let _ = tx.send(ended(format!("cannot start its thread: {e}")));
-                        return;
-                    }
-                };
-                let settings = Settings::new(&scenario, SIMULATION_RUNS, SIMULATION_SEED);
-                let per_design = scenario.baselines.len() * SIMULATION_RUNS;
-                let total = designs.len() * per_design;
-                let percent = AtomicUsize::new(0);
-                // A panic on the pool thread is carried back by `install`.
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    pool.install(|| {
-                        for (k, design) in designs.iter().enumerate() {
-                            let progress = |done: usize, _: usize| {
-                                let done = k * per_design + done;
-                                let p = done * 100 / total.max(1);
-                                if percent.fetch_max(p, Ordering::Relaxed) < p {
-                                    let _ = tx.send(Event::FrontProgress {
-                                        generation,
-                                        done,
-                                        total,
-                                    });
-                                }
-                            };
-                            let one = std::slice::from_ref(design);
-                            let Ok(mut verdicts) =
-                                validate_front(&scenario, one, &settings, &progress, &cancel)
-                            else {
-                                return; // cancelled
-                            };
-                            if let Some(verdict) = verdicts.pop() {
-                                let _ = tx.send(Event::FrontVerdict {
-                                    generation,
-                                    design: Box::new(design.clone()),
-                                    verdict: Box::new(verdict),
-                                });
-                            }
-                        }
-                    })
-                }));
-                let _ = tx.send(match result {
-                    Ok(()) => Event::FrontEnded {
-                        generation,
-                        error: None,
-                    },
-                    Err(payload) => ended(format!(
-                        "the simulation panicked: {}",
-                        panic_message(payload.as_ref())
-                    )),
-                });
-            }
-        });
-    if let Err(e) = spawned {
-        let _ = tx.send(ended(format!("cannot start its thread: {e}")));
-    }
-    rx
-}
 
 /// Restores the terminal when dropped, so that every exit path (including `?` on errors)
 /// leaves it as it was; the panic hook installed by `ratatui::try_init` covers panics.
@@ -351,106 +181,120 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     result
 }
 
-fn event_loop(
-    terminal: &mut ratatui::DefaultTerminal,
-    app: &mut App,
-    input: &Receiver<std::io::Result<crossterm::event::Event>>,
-    signals: &Receiver<i32>,
-    worker: &WorkerHandle,
-) -> std::io::Result<Exit> {
-    let never = crossbeam_channel::never();
-    let mut snapshots = worker.snapshots.clone();
-    let mut simulation = crossbeam_channel::never();
-    let mut front = crossbeam_channel::never();
-    let mut front_generation = 0;
-    let mut signals = signals.clone();
-    let size = terminal.draw(|f| views::render(f, app))?.area;
-    app.wide = views::is_wide(size);
-    let mut last_draw = Instant::now();
-    let mut dirty = false;
-    loop {
-        let mut effects = Vec::new();
-        // A frame timer only while the screen is out of date: no wake-ups when idle, at most
-        // one redraw per FRAME.
-        let frame = if dirty {
-            crossbeam_channel::at(last_draw + FRAME)
+/// When the screen is redrawn: only when something changed, at most once per [`FRAME`].
+struct Screen {
+    last_draw: Instant,
+    dirty: bool,
+}
+
+impl Screen {
+    /// Draws the first picture.
+    fn new(terminal: &mut ratatui::DefaultTerminal, app: &mut App) -> std::io::Result<Self> {
+        let mut screen = Screen {
+            last_draw: Instant::now(),
+            dirty: false,
+        };
+        screen.draw(terminal, app)?;
+        Ok(screen)
+    }
+
+    /// Draws `app` and notes the layout it got (wide or not).
+    fn draw(
+        &mut self,
+        terminal: &mut ratatui::DefaultTerminal,
+        app: &mut App,
+    ) -> std::io::Result<()> {
+        let size = terminal.draw(|f| views::render(f, app))?.area;
+        app.options.wide = views::is_wide(size);
+        self.last_draw = Instant::now();
+        self.dirty = false;
+        Ok(())
+    }
+
+    /// A frame timer only while the screen is out of date: no wake-ups when idle.
+    fn timer(&self) -> Receiver<Instant> {
+        if self.dirty {
+            crossbeam_channel::at(self.last_draw + FRAME)
         } else {
             crossbeam_channel::never()
-        };
-        select! {
-            recv(input) -> ev => match ev {
-                Ok(Ok(crossterm::event::Event::Key(key))) => {
-                    effects = app.update(Event::Key(key));
-                    dirty |= key.kind == KeyEventKind::Press;
-                }
-                Ok(Ok(crossterm::event::Event::Resize(..))) => dirty = true,
-                Ok(Ok(_)) => {}
-                Ok(Err(e)) => return Err(e),
-                Err(_) => return Ok(Exit::Quit),
-            },
-            recv(signals) -> sig => match sig {
-                Ok(sig) => return Ok(Exit::Signal(sig)),
-                Err(_) => signals = crossbeam_channel::never(),
-            },
-            recv(snapshots) -> s => match s {
-                Ok(mut latest) => {
-                    // Keep the latest snapshot only.
-                    while let Ok(next) = snapshots.try_recv() {
-                        latest = next;
-                    }
-                    app.update(Event::Snapshot(Box::new(latest)));
-                    dirty = true;
-                }
-                // The worker is gone: keep showing the last picture.
-                Err(_) => {
-                    snapshots = never.clone();
-                    app.update(Event::WorkerGone);
-                    dirty = true;
-                }
-            },
-            recv(simulation) -> ev => {
-                match ev {
-                    Ok(ev) => effects = app.update(ev),
-                    // The thread ended; a report was sent before unless it vanished (a
-                    // late failure is ignored once a report arrived).
-                    Err(_) => {
-                        simulation = crossbeam_channel::never();
-                        effects = app.update(Event::SimulationFailed(
-                            "the simulation thread ended without a report".to_string(),
-                        ));
-                    }
-                }
-                dirty = true;
-            },
-            recv(front) -> ev => {
-                match ev {
-                    Ok(ev) => effects = app.update(ev),
-                    // The thread ended; its last event said how unless it vanished (ignored
-                    // by the app when the validation already ended).
-                    Err(_) => {
-                        front = crossbeam_channel::never();
-                        effects = app.update(Event::FrontEnded {
-                            generation: front_generation,
-                            error: Some("its thread ended without a report".to_string()),
-                        });
-                    }
-                }
-                dirty = true;
-            },
-            recv(frame) -> _ => {
-                let size = terminal.draw(|f| views::render(f, app))?.area;
-                app.wide = views::is_wide(size);
-                last_draw = Instant::now();
-                dirty = false;
-            },
         }
-        for effect in effects {
+    }
+}
+
+/// What the event loop listens to besides the terminal and the signals: the worker's
+/// snapshots and the reports of the background jobs (closed channels become `never`).
+struct Sources {
+    snapshots: Receiver<Snapshot>,
+    simulation: Receiver<Event>,
+    front: Receiver<Event>,
+    /// The generation of the last front validation started, to end it when its thread
+    /// vanishes.
+    front_generation: u64,
+}
+
+impl Sources {
+    /// A snapshot (the latest of those waiting is kept), or the worker is gone.
+    fn snapshot(&mut self, app: &mut App, s: Result<Snapshot, RecvError>) -> Vec<Effect> {
+        match s {
+            Ok(mut latest) => {
+                while let Ok(next) = self.snapshots.try_recv() {
+                    latest = next;
+                }
+                app.update(Event::Snapshot(Box::new(latest)))
+            }
+            // The worker is gone: keep showing the last picture.
+            Err(_) => {
+                self.snapshots = crossbeam_channel::never();
+                app.update(Event::WorkerGone)
+            }
+        }
+    }
+
+    /// A report of the simulation; its thread ended, having sent its report unless it
+    /// vanished (a late failure is ignored once a report arrived).
+    fn simulation(&mut self, app: &mut App, ev: Result<Event, RecvError>) -> Vec<Effect> {
+        match ev {
+            Ok(ev) => app.update(ev),
+            Err(_) => {
+                self.simulation = crossbeam_channel::never();
+                app.update(Event::SimulationFailed(
+                    "the simulation thread ended without a report".to_string(),
+                ))
+            }
+        }
+    }
+
+    /// A report of the front validation; its thread ended, its last event having said how
+    /// unless it vanished (ignored by the app when the validation already ended).
+    fn front(&mut self, app: &mut App, ev: Result<Event, RecvError>) -> Vec<Effect> {
+        match ev {
+            Ok(ev) => app.update(ev),
+            Err(_) => {
+                self.front = crossbeam_channel::never();
+                app.update(Event::FrontEnded {
+                    generation: self.front_generation,
+                    error: Some("its thread ended without a report".to_string()),
+                })
+            }
+        }
+    }
+
+    /// Performs `effects` in order; file work reports back to `app` at once, before the next
+    /// redraw. `Some` when the explorer is to end.
+    fn perform(
+        &mut self,
+        effects: Vec<Effect>,
+        app: &mut App,
+        worker: &WorkerHandle,
+    ) -> Option<Exit> {
+        let mut queue = VecDeque::from(effects);
+        while let Some(effect) = queue.pop_front() {
             match effect {
                 Effect::Send(c) => {
                     let _ = worker.send(c);
                 }
                 Effect::Simulate { design, scenario } => {
-                    simulation = spawn_simulation(design, scenario);
+                    self.simulation = spawn_simulation(design, scenario);
                 }
                 Effect::ValidateFront {
                     generation,
@@ -458,60 +302,76 @@ fn event_loop(
                     scenario,
                     cancel,
                 } => {
-                    front_generation = generation;
-                    front = spawn_front_validation(generation, designs, scenario, cancel);
+                    self.front_generation = generation;
+                    self.front = spawn_front_validation(generation, designs, scenario, cancel);
                 }
-                Effect::Quit => return Ok(Exit::Quit),
+                Effect::File(request) => {
+                    queue.extend(app.update(Event::File(export::perform(request))));
+                }
+                Effect::Quit => return Some(Exit::Quit),
             }
         }
+        None
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::Path;
-
-    fn events(rx: &Receiver<Event>) -> Vec<Event> {
-        // The channel closes when the thread ends.
-        rx.iter().collect()
-    }
-
-    #[test]
-    fn the_simulation_thread_reports_progress_then_the_report() {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/one-uav-short.toml");
-        let scenario = Scenario::load(&path).unwrap();
-        let design = Design::richest(&scenario);
-        let got = events(&spawn_simulation(design, Arc::new(scenario)));
-        let (last, progress) = got.split_last().unwrap();
-        assert_eq!(progress.len(), SIMULATION_RUNS);
-        assert!(progress.iter().all(|e| matches!(
-            e,
-            Event::SimulationProgress { total, .. } if *total == SIMULATION_RUNS
-        )));
-        match last {
-            Event::SimulationDone(report) => {
-                assert_eq!(
-                    (report.runs, report.seed),
-                    (SIMULATION_RUNS, SIMULATION_SEED)
-                );
-                assert_eq!(report.baselines.len(), 1);
-            }
-            other => panic!("{other:?}"),
-        }
-    }
-
-    #[test]
-    fn a_panic_in_the_simulation_becomes_a_message() {
-        let scenario = Scenario::paper();
-        let mut design = Design::richest(&scenario);
-        design.sc.gnss.clear();
-        let got = events(&spawn_simulation(design, Arc::new(scenario)));
-        match got.last() {
-            Some(Event::SimulationFailed(m)) => {
-                assert!(m.starts_with("the simulation panicked: "), "{m}")
-            }
-            other => panic!("{other:?}"),
+fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    app: &mut App,
+    input: &Receiver<std::io::Result<crossterm::event::Event>>,
+    signals: &Receiver<i32>,
+    worker: &WorkerHandle,
+) -> std::io::Result<Exit> {
+    let mut sources = Sources {
+        snapshots: worker.snapshots.clone(),
+        simulation: crossbeam_channel::never(),
+        front: crossbeam_channel::never(),
+        front_generation: 0,
+    };
+    let mut signals = signals.clone();
+    let mut screen = Screen::new(terminal, app)?;
+    loop {
+        let frame = screen.timer();
+        let effects = select! {
+            recv(input) -> ev => match ev {
+                Ok(Ok(crossterm::event::Event::Key(key))) => {
+                    screen.dirty |= key.kind == KeyEventKind::Press;
+                    app.update(Event::Key(key))
+                }
+                Ok(Ok(crossterm::event::Event::Resize(..))) => {
+                    screen.dirty = true;
+                    Vec::new()
+                }
+                Ok(Ok(_)) => Vec::new(),
+                Ok(Err(e)) => return Err(e),
+                Err(_) => return Ok(Exit::Quit),
+            },
+            recv(signals) -> sig => match sig {
+                Ok(sig) => return Ok(Exit::Signal(sig)),
+                Err(_) => {
+                    signals = crossbeam_channel::never();
+                    Vec::new()
+                }
+            },
+            recv(sources.snapshots) -> s => {
+                screen.dirty = true;
+                sources.snapshot(app, s)
+            },
+            recv(sources.simulation) -> ev => {
+                screen.dirty = true;
+                sources.simulation(app, ev)
+            },
+            recv(sources.front) -> ev => {
+                screen.dirty = true;
+                sources.front(app, ev)
+            },
+            recv(frame) -> _ => {
+                screen.draw(terminal, app)?;
+                Vec::new()
+            },
+        };
+        if let Some(exit) = sources.perform(effects, app, worker) {
+            return Ok(exit);
         }
     }
 }

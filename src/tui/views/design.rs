@@ -36,22 +36,23 @@ fn nothing(f: &mut Frame, area: Rect, title: String) {
 
 /// The baseline's name, for titles.
 fn baseline_name(app: &App) -> String {
-    app.scenario
+    app.archive
+        .scenario
         .baselines
-        .get(app.baseline)
+        .get(app.options.baseline)
         .map_or_else(String::new, |b| {
             format!(
                 "{} {}/{} (b)",
                 b.name,
-                app.baseline + 1,
-                app.scenario.baselines.len()
+                app.options.baseline + 1,
+                app.archive.scenario.baselines.len()
             )
         })
 }
 
 /// [SC].
 pub fn render_sc(f: &mut Frame, area: Rect, app: &App) {
-    let Some(m) = app.selected_member() else {
+    let Some(m) = app.archive.selected_member() else {
         return nothing(f, area, "[SC]".to_string());
     };
     let sc = &m.design.sc;
@@ -129,8 +130,8 @@ pub fn render_mt(f: &mut Frame, area: Rect, app: &App) {
 }
 
 fn shown(app: &App) -> Option<(&ArchiveMember, usize)> {
-    let m = app.selected_member()?;
-    (app.baseline < m.design.topologies.len()).then_some((m, app.baseline))
+    let m = app.archive.selected_member()?;
+    (app.options.baseline < m.design.topologies.len()).then_some((m, app.options.baseline))
 }
 
 /// [FT] of the shown baseline, with its class, costs and per-UAV worst-ratio bars.

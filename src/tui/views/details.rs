@@ -81,11 +81,11 @@ fn uav_name(scenario: &Scenario, i: usize) -> String {
 fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
     let e = &m.evaluation;
     let mut tags = String::new();
-    if app.knee == Some(k) {
+    if app.archive.knee == Some(k) {
         tags.push_str(" knee");
     }
     let mut lines = vec![Line::from(vec![
-        Span::styled(format!("#{}{tags}", app.number(k)), accent()),
+        Span::styled(format!("#{}{tags}", app.archive.number(k)), accent()),
         Span::styled(" sensor ", muted()),
         Span::raw(compact(e.sensor_cost)),
         Span::styled(" weighted comm ", muted()),
@@ -93,7 +93,7 @@ fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
         Span::styled(" comp ", muted()),
         Span::raw(format!("{:.0}", e.computation_complexity)),
     ])];
-    for (b, base) in app.scenario.baselines.iter().enumerate() {
+    for (b, base) in app.archive.scenario.baselines.iter().enumerate() {
         let Some(be) = e.baselines.get(b) else {
             continue;
         };
@@ -120,7 +120,7 @@ fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
             row.push(Span::styled(" binding ", muted()));
             row.push(Span::raw(format!(
                 "{} {}",
-                uav_name(&app.scenario, u),
+                uav_name(&app.archive.scenario, u),
                 STATE_NAMES[d]
             )));
         }
@@ -137,7 +137,7 @@ fn compare(
     b: &ArchiveMember,
 ) -> Vec<Line<'static>> {
     let differ = |x: bool| if x { accent() } else { Style::default() };
-    let nb = app.number(kb);
+    let nb = app.archive.number(kb);
     let mut lines = vec![Line::from(vec![
         Span::styled(format!("{:<7}", ""), muted()),
         Span::styled(format!("{:>9}", format!("A #{na}")), accent()),
@@ -167,7 +167,7 @@ fn compare(
             differ(sc > 0),
         ),
     ]));
-    for (k, base) in app.scenario.baselines.iter().enumerate() {
+    for (k, base) in app.archive.scenario.baselines.iter().enumerate() {
         let (Some(ea), Some(eb)) = (a.evaluation.baselines.get(k), b.evaluation.baselines.get(k))
         else {
             continue;
@@ -192,12 +192,12 @@ fn compare(
 }
 
 fn lines(app: &App) -> Vec<Line<'static>> {
-    let Some(k) = app.selected else {
+    let Some(k) = app.archive.selected else {
         return vec![Line::from("no design selected")];
     };
-    let m = &app.archive[k];
-    match &app.pinned {
-        Some((na, a)) if a.design != m.design => compare(app, *na, a, k, m),
+    let m = &app.archive.members[k];
+    match &app.archive.pinned {
+        Some(a) if a.member.design != m.design => compare(app, a.number, &a.member, k, m),
         _ => single(app, k, m),
     }
 }
@@ -214,12 +214,17 @@ pub fn rows(app: &App, width: u16) -> u16 {
 
 /// Draws the panel.
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
-    let title = match &app.pinned {
-        Some((n, _)) if app.pinned_index().is_none() => {
-            format!("[Details] A #{n} pinned (left the archive) · a unpins")
+    let title = match &app.archive.pinned {
+        Some(a) if app.archive.pinned_index().is_none() => {
+            format!(
+                "[Details] A #{} pinned (left the archive) · a unpins",
+                a.number
+            )
         }
-        Some((n, _)) if app.pinned_index() == app.selected => format!("[Details] #{n} pinned as A"),
-        Some((n, _)) => format!("[Compare] A #{n} with the selected B"),
+        Some(a) if app.archive.pinned_index() == app.archive.selected => {
+            format!("[Details] #{} pinned as A", a.number)
+        }
+        Some(a) => format!("[Compare] A #{} with the selected B", a.number),
         None => "[Details] selected design (a pins)".to_string(),
     };
     let p = Paragraph::new(lines(app))

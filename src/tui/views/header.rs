@@ -63,14 +63,14 @@ pub(crate) fn time_left(elapsed: Duration, done: u64, planned: u64) -> Option<Du
 /// Draws the header line.
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let (label, colour) = state_label(app);
-    let name = match &app.opened {
+    let name = match &app.archive.opened {
         Some(p) => format!(
             "{} ({})",
-            app.scenario.name,
+            app.archive.scenario.name,
             p.file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         ),
-        None => app.scenario.name.clone(),
+        None => app.archive.scenario.name.clone(),
     };
     let mut spans = vec![
         Span::styled(name, Style::default().add_modifier(Modifier::BOLD)),
@@ -80,7 +80,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             Style::default().fg(colour).add_modifier(Modifier::BOLD),
         ),
     ];
-    if let Some(s) = &app.snapshot {
+    if let Some(s) = &app.archive.snapshot {
         spans.push(Span::raw(format!(" {} ", clock(s.elapsed))));
         // During the polish the bar shows its walks; the levels are all done.
         let (unit, step, total) = match (s.polish, s.scenario.optimizer.algorithm) {
@@ -101,9 +101,12 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
             spans.push(Span::raw(format!(" ~{} left", clock(left))));
         }
         spans.push(Span::raw(format!(" {} evals ", count(s.evaluated))));
-        if !app.hv_history.is_empty() {
+        if !app.archive.hv_history.is_empty() {
             spans.push(Span::styled("HV ", muted()));
-            spans.push(Span::styled(sparkline(&app.hv_history, 16), accent()));
+            spans.push(Span::styled(
+                sparkline(&app.archive.hv_history, 16),
+                accent(),
+            ));
         }
     }
     f.render_widget(Paragraph::new(Line::from(spans)), area);

@@ -1,4 +1,8 @@
 //! Views: render functions of the [`App`] state, no state of their own.
+//!
+//! A new panel is a module here with a `render(f, area, app)`, placed by the layouts below
+//! (`wide`, `narrow`); when `Tab` switches to it, it also needs a [`Pane`] in the app's view
+//! options. Screens are pinned by the insta snapshots of the tests below (`snapshots/`).
 
 mod design;
 mod details;
@@ -138,8 +142,8 @@ fn wide(f: &mut Frame, body: Rect, app: &App) {
     pareto::render(f, pareto_area, app);
     table::render(f, table_area, app);
     details::render(f, details_area, app);
-    let pane = if Pane::WIDE.contains(&app.pane) {
-        app.pane
+    let pane = if Pane::WIDE.contains(&app.options.pane) {
+        app.options.pane
     } else {
         Pane::Design
     };
@@ -192,15 +196,15 @@ fn narrow(f: &mut Frame, body: Rect, app: &App) {
         Constraint::Length(1),
         Constraint::Min(0),
     ]));
-    tabs(f, tabs_area, &Pane::ALL, app.pane);
-    render_pane(f, pane_area, app, app.pane);
+    tabs(f, tabs_area, &Pane::ALL, app.options.pane);
+    render_pane(f, pane_area, app, app.options.pane);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::Scenario;
-    use crate::tui::app::tests::press;
+    use crate::tui::app::tests::{press, step};
     use crate::tui::testdata::snapshot;
     use crossterm::event::KeyCode;
     use ratatui::Terminal;
@@ -325,7 +329,7 @@ mod tests {
         a.update(press(KeyCode::Enter));
         insta::assert_snapshot!("editor_error_80x24", screen(&a, 80, 24));
         a.update(press(KeyCode::Esc));
-        a.update(press(KeyCode::Char('e')));
+        step(&mut a, press(KeyCode::Char('e')));
         insta::assert_snapshot!("export_120x36", screen(&a, 120, 36));
     }
 
@@ -429,7 +433,7 @@ mod tests {
             a.update(press(KeyCode::Char('n')));
         }
         assert!(!screen(&a, 120, 36).chars().any(is_braille));
-        a.dot_marker = false;
+        a.options.dot_marker = false;
         assert!(screen(&a, 120, 36).chars().any(is_braille));
         insta::assert_snapshot!("braille_80x24", screen(&a, 80, 24));
     }
@@ -590,13 +594,17 @@ mod tests {
         a.update(press(KeyCode::Char('n')));
         a.update(press(KeyCode::Char('n')));
         assert_eq!(
-            a.selected_member().unwrap().evaluation.communication_cost,
+            a.archive
+                .selected_member()
+                .unwrap()
+                .evaluation
+                .communication_cost,
             60.0
         );
         let wanted: std::collections::BTreeSet<String> =
             (1..=12).map(|i| format!("{i}G")).collect();
-        a.wide = true;
-        a.pane = Pane::Topology;
+        a.options.wide = true;
+        a.options.pane = Pane::Topology;
         let wide = screen(&a, 120, 36);
         // Only the topology pane: the lower part of the right column.
         let pane: String = wide
@@ -610,7 +618,7 @@ mod tests {
             labels_on(&pane)
         );
         insta::assert_snapshot!("twelve_uav_topology_120x36", wide);
-        a.wide = false;
+        a.options.wide = false;
         let narrow = screen(&a, 80, 24);
         let pane: String = narrow
             .lines()
@@ -625,14 +633,14 @@ mod tests {
         );
         insta::assert_snapshot!("twelve_uav_topology_80x24", narrow);
         // The other panes fit too: SC and MT of 12 UAVs, FT with 12 bars, the list.
-        a.pane = Pane::Design;
+        a.options.pane = Pane::Design;
         insta::assert_snapshot!("twelve_uav_design_80x24", screen(&a, 80, 24));
-        a.wide = true;
-        a.pane = Pane::Baseline;
+        a.options.wide = true;
+        a.options.pane = Pane::Baseline;
         let ft = screen(&a, 120, 36);
         assert!(ft.contains("U12") && ft.contains("│ = 1"), "{ft}");
         insta::assert_snapshot!("twelve_uav_ft_120x36", ft);
-        a.pane = Pane::Topology;
+        a.options.pane = Pane::Topology;
         a.update(press(KeyCode::Char('t')));
         a.update(press(KeyCode::Char('t')));
         a.update(press(KeyCode::Char('t')));

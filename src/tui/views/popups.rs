@@ -41,8 +41,8 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         Popup::Editor(e) => editor(f, area, e),
         Popup::Export(p) => export(f, area, app, p),
         Popup::Simulation => simulation(f, area, app),
-        Popup::Filter(text, error) => filter(f, area, app, text, error.as_deref()),
-        Popup::Restart(seed, error) => restart(f, area, app, seed, error.as_deref()),
+        Popup::Filter(p) => filter(f, area, app, &p.text, p.error.as_deref()),
+        Popup::Restart(p) => restart(f, area, app, &p.text, p.error.as_deref()),
     }
 }
 
@@ -161,7 +161,7 @@ fn help(f: &mut Frame, area: Rect, app: &App) {
             Span::raw(*h),
         ])
     }));
-    scrolled(f, area, "[Help] Esc closes", lines, 92, app.scroll);
+    scrolled(f, area, "[Help] Esc closes", lines, 92, app.options.scroll);
 }
 
 /// What a field shows: numbers in a compact form, the tail kept (with the cursor) when the
@@ -277,9 +277,10 @@ fn filter(f: &mut Frame, area: Rect, app: &App, text: &str, error: Option<&str>)
     let r = centred(area, 76, 8);
     f.render_widget(Clear, r);
     let base = app
+        .archive
         .scenario
         .baselines
-        .get(app.baseline)
+        .get(app.options.baseline)
         .map_or("?", |b| b.name.as_str());
     let lines = vec![
         Line::from(Span::styled(
@@ -330,7 +331,7 @@ fn restart(f: &mut Frame, area: Rect, app: &App, seed: &str, error: Option<&str>
             Span::styled("w", key_style()),
             Span::raw(format!(
                 " warm continue: from the {} archived designs and every design",
-                app.archive.len()
+                app.archive.members.len()
             )),
         ]),
         Line::from(Span::styled(
@@ -371,9 +372,10 @@ fn verdict(text: &'static str, good: bool) -> Span<'static> {
 /// The [Monte Carlo] panel: progress, the report or the failure of the `m` simulation.
 fn simulation(f: &mut Frame, area: Rect, app: &App) {
     let mut lines = Vec::new();
-    if let Some(subject) = app.simulation.subject() {
+    if let Some(subject) = app.jobs.simulation.subject() {
         let [s, c, p] = subject.objectives;
         let selected = app
+            .archive
             .selected_member()
             .is_some_and(|m| m.design == subject.design);
         lines.push(Line::from(vec![
@@ -389,7 +391,7 @@ fn simulation(f: &mut Frame, area: Rect, app: &App) {
             }),
         ]));
     }
-    match &app.simulation {
+    match &app.jobs.simulation {
         Simulation::None => lines.push(Line::from(
             "no simulation yet: m simulates the selected design",
         )),
@@ -419,7 +421,14 @@ fn simulation(f: &mut Frame, area: Rect, app: &App) {
             )));
         }
     }
-    scrolled(f, area, "[Monte Carlo] Esc closes", lines, 78, app.scroll);
+    scrolled(
+        f,
+        area,
+        "[Monte Carlo] Esc closes",
+        lines,
+        78,
+        app.options.scroll,
+    );
 }
 
 fn report_lines(lines: &mut Vec<Line<'static>>, app: &App, report: &SimulationReport) {
@@ -475,6 +484,7 @@ fn baseline_lines(
     )));
     for (i, u) in b.uavs.iter().enumerate() {
         let name = app
+            .archive
             .scenario
             .agents
             .get(i)

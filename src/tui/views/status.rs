@@ -1,5 +1,5 @@
-//! The status line (temperature, or the nsga2 population, archive, a running front validation's designs and percent,
-//! hypervolume, rate) and the hint line (a problem, a
+//! The status line (temperature, or the nsga2 population, archive, a running front
+//! validation's designs and percent, hypervolume, rate) and the hint line (a problem, a
 //! message, or the keys that apply now).
 
 use super::{accent, compact, muted};
@@ -14,7 +14,7 @@ use ratatui::widgets::Paragraph;
 
 /// The run state's label and colour.
 pub(crate) fn state_label(app: &App) -> (&'static str, Color) {
-    match app.state() {
+    match app.archive.state() {
         None | Some(RunState::Starting) => ("STARTING", Color::Blue),
         Some(RunState::Running) if app.pause_requested => ("PAUSING", Color::Blue),
         Some(RunState::Running) => ("RUNNING", Color::Green),
@@ -27,26 +27,32 @@ pub(crate) fn state_label(app: &App) -> (&'static str, Color) {
 
 /// Draws both lines.
 pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
+    f.render_widget(Paragraph::new(status_line(app)), status_area);
+    f.render_widget(Paragraph::new(hint_line(app)), hint_area);
+}
+
+/// The status line: nothing before the first snapshot.
+fn status_line(app: &App) -> Line<'static> {
     let sep = || Span::styled(" │ ", muted());
     let mut spans = Vec::new();
-    let problem = match app.state() {
-        Some(RunState::Infeasible(m) | RunState::Failed(m)) => Some(m.clone()),
-        _ => None,
-    };
-    if let Some(s) = &app.snapshot {
+    if let Some(s) = &app.archive.snapshot {
         spans.push(Span::raw(match s.scenario.optimizer.algorithm {
             Algorithm::Annealing => format!("T {}", compact(s.temperature)),
             Algorithm::Nsga2 => format!("nsga2 pop {}", s.scenario.optimizer.population),
         }));
         spans.push(sep());
-        let shown = if app.filter.is_some() {
-            format!("archive {} ({} shown)", s.archive.len(), app.order.len())
+        let shown = if app.archive.filter.is_some() {
+            format!(
+                "archive {} ({} shown)",
+                s.archive.len(),
+                app.archive.order.len()
+            )
         } else {
             format!("archive {}", s.archive.len())
         };
         spans.push(Span::raw(shown));
         spans.push(sep());
-        if let Some(r) = app.front.running() {
+        if let Some(r) = app.jobs.front.running() {
             spans.push(Span::styled(
                 format!("MC {}/{} {}%", r.validated, r.designs, r.percent()),
                 Style::default().fg(Color::Blue),
@@ -66,15 +72,29 @@ pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
         spans.push(sep());
         spans.push(Span::raw(format!("seed {}", app.seed)));
     }
-    f.render_widget(Paragraph::new(Line::from(spans)), status_area);
+    Line::from(spans)
+}
 
-    let hint = if let Some(p) = problem {
+/// The hint line: the problem of an infeasible or failed run, the last message, or the keys.
+fn hint_line(app: &App) -> Line<'static> {
+    let problem = match app.archive.state() {
+        Some(RunState::Infeasible(m) | RunState::Failed(m)) => Some(m.clone()),
+        _ => None,
+    };
+    if let Some(p) = problem {
         Line::from(Span::styled(p, Style::default().fg(Color::Red)))
-    } else if let Some((text, error)) = &app.message {
-        let colour = if *error { Color::Red } else { Color::Blue };
-        Line::from(Span::styled(text.clone(), Style::default().fg(colour)))
+    } else if let Some(status) = &app.status {
+        let colour = if status.error {
+            Color::Red
+        } else {
+            Color::Blue
+        };
+        Line::from(Span::styled(
+            status.text.clone(),
+            Style::default().fg(colour),
+        ))
     } else {
-        let pause = match app.state() {
+        let pause = match app.archive.state() {
             Some(RunState::Paused) => " resume  ",
             Some(RunState::Running | RunState::Starting) | None => " pause  ",
             _ => " (done)  ",
@@ -94,6 +114,5 @@ pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
             spans.push(Span::raw(t));
         }
         Line::from(spans)
-    };
-    f.render_widget(Paragraph::new(hint), hint_area);
+    }
 }

@@ -65,32 +65,33 @@ fn sim_column(v: Option<&DesignVerdict>) -> Cell<'static> {
 /// Draws the panel.
 pub fn render(f: &mut Frame, area: Rect, app: &App) {
     let filter = app
+        .archive
         .filter
         .as_ref()
         .map_or_else(String::new, |x| format!(" where {}", x.text));
     let title = format!(
         "[Archive] {} by {} (s){filter}",
-        app.order.len(),
-        app.sort.name()
+        app.archive.order.len(),
+        app.options.sort.name()
     );
     let header = Row::new(["#", "cost", "comm", "comp", "arch", "ratio", "sim"]).style(accent());
-    let pinned = app.pinned_index();
-    let rows = app.order.iter().map(|&k| {
-        let m = &app.archive[k];
+    let pinned = app.archive.pinned_index();
+    let rows = app.archive.order.iter().map(|&k| {
+        let m = &app.archive.members[k];
         let e = &m.evaluation;
         let arch = e
             .baselines
-            .get(app.baseline)
+            .get(app.options.baseline)
             .map_or("?", |b| arch_tag(b.architecture));
         let mut mark = String::new();
         if pinned == Some(k) {
             mark.push('A');
         }
-        if app.knee == Some(k) {
+        if app.archive.knee == Some(k) {
             mark.push('K');
         }
         Row::new([
-            Cell::from(format!("{}{mark}", app.number(k))),
+            Cell::from(format!("{}{mark}", app.archive.number(k))),
             Cell::from(column(e.sensor_cost, 0, WIDTHS[1] as usize)),
             Cell::from(column(e.communication_cost, 2, WIDTHS[2] as usize)),
             Cell::from(column(e.computation_complexity, 0, WIDTHS[3] as usize)),
@@ -107,8 +108,9 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         .highlight_symbol("▶")
         .highlight_spacing(HighlightSpacing::Always);
     let row = app
+        .archive
         .selected
-        .and_then(|k| app.order.iter().position(|&o| o == k));
+        .and_then(|k| app.archive.order.iter().position(|&o| o == k));
     let mut state = TableState::default().with_selected(row);
     f.render_stateful_widget(table, area, &mut state);
 }
