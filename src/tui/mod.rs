@@ -43,8 +43,8 @@ const WORKER_EXIT_WAIT: Duration = Duration::from_secs(1);
 ///
 /// It shows the cursor itself, before leaving the alternate screen: `ratatui::restore` does
 /// not, and the `Terminal` shows it only when dropped, after the wait for the worker, right
-/// before the process ends, where a pseudo-terminal's reader can miss it (a CI run of
-/// `tests/tui_pty.rs` once saw the alternate screen left and the cursor still hidden).
+/// before the process ends, where a pseudo-terminal's reader can miss it and be left with
+/// the alternate screen gone and the cursor still hidden.
 struct TerminalGuard;
 
 impl Drop for TerminalGuard {
@@ -161,8 +161,8 @@ pub fn run(mut app: App, worker: WorkerHandle) -> std::io::Result<Exit> {
     let _ = worker.send(Command::Stop);
     stop.store(true, Ordering::Relaxed);
     // Not joined: when the terminal is gone (an SSH drop, a killed tmux) crossterm's read
-    // loops on end-of-file inside `poll` and never returns to look at `stop`; joining it
-    // hung the explorer at full CPU after SIGHUP. The thread ends with the process.
+    // loops on end-of-file inside `poll` and never returns to look at `stop`, so joining it
+    // would hang the explorer at full CPU after SIGHUP. The thread ends with the process.
     drop(input_thread);
     drop(guard);
     if let Some(t) = worker.thread {

@@ -827,3 +827,36 @@ fn an_m_result_is_remembered_with_the_front_verdicts() {
     assert!(matches!(b.jobs.simulation, Simulation::Done { .. }));
     assert!(b.jobs.verdicts.is_empty());
 }
+
+#[test]
+fn the_export_asks_the_event_loop_for_its_file_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app();
+    a.export_dir = dir.path().join("designs");
+    // e: the prompt opens only when the free name comes back.
+    let fx = a.update(press(KeyCode::Char('e')));
+    assert_eq!(a.popup, Popup::None);
+    let [Effect::File(open @ export::FileRequest::Open { .. })] = &fx[..] else {
+        panic!("{fx:?}")
+    };
+    a.update(Event::File(export::perform(open.clone())));
+    assert!(matches!(&a.popup, Popup::Export(p) if p.name == "design-850-12.00-1900.toml"));
+    // Enter: the write is asked for, nothing is written by `update` itself.
+    let fx = a.update(press(KeyCode::Enter));
+    let [
+        Effect::File(export::FileRequest::Write {
+            path, overwrite, ..
+        }),
+    ] = &fx[..]
+    else {
+        panic!("{fx:?}")
+    };
+    assert_eq!(path, &a.export_dir.join("design-850-12.00-1900.toml"));
+    assert!(!overwrite && !a.export_dir.exists());
+    assert!(matches!(a.popup, Popup::Export(_)));
+    // A failed write keeps the prompt open with the reason.
+    a.update(Event::File(export::FileResult::Failed(
+        "disk full".to_string(),
+    )));
+    assert!(matches!(&a.popup, Popup::Export(p) if p.error.as_deref() == Some("disk full")));
+}
