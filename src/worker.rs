@@ -593,7 +593,10 @@ impl Worker<'_> {
         };
         let mut annealer = match Annealer::warm_started(scenario, options, warm, taken) {
             Ok(a) => a,
-            Err((e, kept)) => {
+            Err(crate::optimize::StartError {
+                error: e,
+                store: kept,
+            }) => {
                 // The store comes back, so a later restart still sees every design.
                 *store = *kept;
                 let state = match e {

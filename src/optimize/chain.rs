@@ -69,8 +69,8 @@ fn ratio(a: u64, b: u64) -> f64 {
 /// Where the Metropolis draw sits in a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StepOrder {
-    /// The paper's Algorithm 1 as coopnav always ran it: evaluate, then draw only for a
-    /// feasible candidate that does not enter the archive.
+    /// The paper's Algorithm 1: evaluate, then draw only for a feasible candidate that does
+    /// not enter the archive.
     Paper,
     /// Draw first, for every candidate; then the covariance is analysed only when the outcome
     /// depends on feasibility (the candidate would enter the archive, or the draw accepts it).
@@ -200,7 +200,36 @@ pub fn cheap_objectives(scenario: &Scenario, weights: &[f64], design: &Design) -
     [design.sc.cost(scenario), comm, comp]
 }
 
+/// What a step decided about its candidate.
+struct Decision {
+    /// The candidate's analysis: `None` when skipped, `Some(None)` when analysed and found
+    /// infeasible without its full evaluation.
+    analysed: Option<Option<Evaluation>>,
+    /// It enters the archive.
+    enter: bool,
+    /// It becomes the chain's current design.
+    accept: bool,
+    /// Its energy.
+    energy: f64,
+    /// The decision needed the analysis ([`Outcome::decisive`]).
+    decisive: bool,
+}
+
 impl Chain {
+    /// Chain `index` with energy `factors` and its own stream `rng`, before it has a current
+    /// design ([`Chain::set_current`]).
+    pub fn new(index: usize, factors: [f64; 3], rng: ChaCha8Rng) -> Self {
+        Self {
+            index,
+            factors,
+            genome: Vec::new(),
+            canonical: Vec::new(),
+            energy: 0.0,
+            rng,
+            stats: Stats::default(),
+        }
+    }
+
     /// The chain's energy of an objective vector.
     pub fn energy_of(&self, obj: [f64; 3]) -> f64 {
         (0..3).map(|k| self.factors[k] * obj[k]).sum()
@@ -252,17 +281,55 @@ impl Chain {
         if canonical == self.canonical {
             st.unchanged = 1;
         }
-        // The analysed candidate (`Some(None)`: analysed and found infeasible, when only its
-        // feasibility was asked for), whether it enters the archive, whether it is accepted.
         let mut probe = None;
         let mut would_enter = |obj| {
             let enter = ctx.archive.would_enter(obj);
             probe = Some((obj, enter));
             enter
         };
-        let (analysed, enter, accept, e_new, decisive) = match ctx.order {
+        let decision = self.decide(ctx, analyser, &design, &mut st, &mut would_enter);
+        st.evaluations = u64::from(decision.analysed.is_some());
+        let evaluation = decision.analysed.flatten();
+        let mut offer = None;
+        if decision.accept {
+            st.accepted = 1;
+            if decision.enter
+                && let Some(e) = &evaluation
+            {
+                offer = Some(Solution {
+                    genome: candidate.clone(),
+                    design,
+                    evaluation: e.clone(),
+                });
+            }
+            self.genome = candidate;
+            self.canonical = canonical.clone();
+            self.energy = decision.energy;
+        }
+        self.stats.add(&st);
+        Outcome {
+            evaluated: evaluation.map(|e| (canonical, e)),
+            decisive: decision.decisive,
+            offer,
+            stats: st,
+            probe,
+        }
+    }
+
+    /// The decision on `design` in the step's order ([`StepOrder`]): the analysed candidate,
+    /// whether it enters the archive (asked through `would_enter`), whether it is accepted;
+    /// its feasibility and skip counted in `st`.
+    fn decide(
+        &mut self,
+        ctx: &StepContext<'_>,
+        analyser: &mut dyn Analyser,
+        design: &Design,
+        st: &mut Stats,
+        would_enter: &mut dyn FnMut([f64; 3]) -> bool,
+    ) -> Decision {
+        match ctx.order {
             StepOrder::Paper => {
-                let evaluation = analyser.evaluate(&design);
+                let evaluation = analyser.evaluate(design);
                 let obj = evaluation.objectives();
                 let e_new = self.energy_of(obj);
                 let feasible = evaluation.feasible();
@@ -273,54 +340,42 @@ impl Chain {
                         delta < (-(e_new - self.energy) / ctx.temperature).exp()
                     });
                 st.feasible = u64::from(feasible);
-                (Some(Some(evaluation)), enter, accept, e_new, true)
+                Decision {
+                    analysed: Some(Some(evaluation)),
+                    enter,
+                    accept,
+                    energy: e_new,
+                    decisive: true,
+                }
             }
             StepOrder::DrawFirst { lazy } => {
                 let delta: f64 = self.rng.random();
-                let obj = cheap_objectives(ctx.scenario, ctx.weights, &design);
+                let obj = cheap_objectives(ctx.scenario, ctx.weights, design);
                 let e_new = self.energy_of(obj);
                 let enter = would_enter(obj);
                 let wanted = enter || delta < (-(e_new - self.energy) / ctx.temperature).exp();
                 if wanted || !lazy {
-                    let evaluation = analyser.if_feasible(&design);
+                    let evaluation = analyser.if_feasible(design);
                     let feasible = evaluation.is_some();
                     st.feasible = u64::from(feasible);
-                    (
-                        Some(evaluation),
-                        enter && feasible,
-                        wanted && feasible,
-                        e_new,
-                        wanted,
-                    )
+                    Decision {
+                        analysed: Some(evaluation),
+                        enter: enter && feasible,
+                        accept: wanted && feasible,
+                        energy: e_new,
+                        decisive: wanted,
+                    }
                 } else {
                     st.skipped = 1;
-                    (None, false, false, e_new, false)
+                    Decision {
+                        analysed: None,
+                        enter: false,
+                        accept: false,
+                        energy: e_new,
+                        decisive: false,
+                    }
                 }
             }
-        };
-        st.evaluations = u64::from(analysed.is_some());
-        let evaluation = analysed.flatten();
-        let mut offer = None;
-        if accept {
-            st.accepted = 1;
-            if enter && let Some(e) = &evaluation {
-                offer = Some(Solution {
-                    genome: candidate.clone(),
-                    design,
-                    evaluation: e.clone(),
-                });
-            }
-            self.genome = candidate;
-            self.canonical = canonical.clone();
-            self.energy = e_new;
-        }
-        self.stats.add(&st);
-        Outcome {
-            evaluated: evaluation.map(|e| (canonical, e)),
-            decisive,
-            offer,
-            stats: st,
-            probe,
         }
     }
 }

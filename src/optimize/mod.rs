@@ -3,8 +3,10 @@
 //! - [`encoding`]: the genome and its decoding (with the hardware mask);
 //! - [`neighbourhood`]: the paper's operator and coopnav's default `Adaptive` one;
 //! - [`archive`]: the Pareto archive (feasible, non-dominated, one per objective vector);
-//! - [`hypervolume`](mod@hypervolume): exact 3-objective hypervolume; [`reference`](mod@reference): the reference point;
-//! - [`annealer`]: Algorithm 1 with one or several chains; [`chain`]: one chain as a value;
+//! - [`hypervolume`](mod@hypervolume): exact 3-objective hypervolume;
+//! - [`reference_point`](mod@reference_point): the hypervolume's reference point;
+//! - [`annealer`]: the run, by stage and strategy (one chain, several chains, `nsga2`);
+//! - [`chain`]: one chain as a value; [`genetic`]: the `nsga2` population;
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
 //! - [`descent`]: cost descents of the sensor configuration (multi-chain start-up);
 //! - [`lean_hosts`]: the lean fusion topologies of the richest SC, where lean descents start;
@@ -27,16 +29,16 @@ pub mod lean_hosts;
 pub mod neighbourhood;
 pub mod non_cooperative;
 pub mod polish;
-pub mod reference;
+pub mod reference_point;
 pub mod runners_up;
 pub mod store;
 
-pub use annealer::{AnnealError, AnnealOptions, Annealer, Phase, Progress, Stats};
+pub use annealer::{AnnealError, AnnealOptions, Annealer, Phase, Progress, StartError, Stats};
 pub use archive::{Archive, Insertion};
 pub use chain::Chain;
 pub use encoding::Encoding;
 pub use hypervolume::hypervolume;
-pub use reference::reference_point;
+pub use reference_point::reference_point;
 pub use store::{Store, StoreError};
 
 use crate::eval::Evaluation;
