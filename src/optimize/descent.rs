@@ -1,5 +1,5 @@
 //! Cost descents of the sensor configuration: part of the start-up of a multi-chain annealing
-//! run (docs/model.md, "Cost descents").
+//! run (docs/model.md#cost-descents).
 //!
 //! A descent looks for a cheap sensor configuration (SC) that can meet the requirements at
 //! all. It tests an SC by its *richest completion*: every measurement its hardware allows
@@ -21,7 +21,8 @@
 //! A descent remembers what it has analysed and uses the same closure to skip analyses: an SC
 //! below (or equal to) one found infeasible is infeasible, an SC found feasible is not analysed
 //! again, and a kicked SC (a raise of a feasible one) is feasible. About half of the analyses
-//! of a kicked descent were such repeats, so the same budget now carries more kicks.
+//! of a kicked descent would be such repeats, so skipping them lets the same budget carry more
+//! kicks.
 
 use super::encoding::{Encoding, GeneKind};
 use crate::eval::Evaluation;

@@ -1,5 +1,5 @@
 //! NSGA-II (Deb, Pratap, Agarwal and Meyarivan, 2002) on coopnav's genome: the `nsga2`
-//! algorithm of `[optimizer] algorithm` (docs/model.md, "The nsga2 algorithm"). Pure data and
+//! algorithm of `[optimizer] algorithm` (docs/model.md#the-nsga2-algorithm). Pure data and
 //! functions; the annealer's run loop evaluates the children (in parallel) and calls back.
 //!
 //! - **Population**: `population` feasible designs (the start-up's repaired random designs).

@@ -1,5 +1,5 @@
 //! Lean fusion topologies of the richest sensor configuration, where the *lean descents*
-//! start (docs/model.md, "Cost descents", "Lean descents").
+//! start (docs/model.md#lean-descents).
 //!
 //! The cost descents test an SC under one filter on UAV 1, the fusion topology that meets a
 //! requirement with the least hardware, so their ends are the cheapest SCs, whose designs
@@ -25,7 +25,7 @@ use crate::model::{Design, Scenario};
 pub const LEAN_ANALYSES: usize = 16;
 /// The search runs up to this N, where every grouping is a candidate (191 at N = 5). Beyond,
 /// the groupings are too many to try in a few analyses, and a sample of them did harm
-/// (docs/model.md, "Lean descents").
+/// (docs/model.md#lean-descents).
 pub const LEAN_UP_TO: usize = 5;
 
 /// The candidate host assignments of `n` UAVs (at most [`LEAN_UP_TO`]): every grouping, every

@@ -1,8 +1,8 @@
-//! The non-cooperative designs (docs/model.md, "Cost descents", "The non-cooperative
-//! designs"): every UAV carries GNSS and nothing else and estimates itself from its own fix,
-//! so nothing is communicated. Where such a design meets the requirements it is the front's
-//! corner of no communication and the least computation, which the walks from cooperative
-//! designs rarely reach (it is several sensor removals away from any of them).
+//! The non-cooperative designs (docs/model.md#the-non-cooperative-designs): every UAV carries
+//! GNSS and nothing else and estimates itself from its own fix, so nothing is communicated.
+//! Where such a design meets the requirements it is the front's corner of no communication
+//! and the least computation, which the walks from cooperative designs rarely reach (it is
+//! several sensor removals away from any of them).
 //!
 //! With every UAV its own host and no measurement between UAVs, each UAV's filter is on its
 //! own: its covariance depends on its own GNSS level only. So one analysis per GNSS level
@@ -87,13 +87,15 @@ mod tests {
             .enumerate()
             .map(|(k, v)| {
                 format!(
-                    "[[agent]]\nname = \"U{k}\"\nstate = [{}.0, 1.0, 0.0, 0.0, 0.5, 0.0]\ninitial_variance = {v}\n",
+                    "[[agent]]\nname = \"U{k}\"\n\
+                     state = [{}.0, 1.0, 0.0, 0.0, 0.5, 0.0]\ninitial_variance = {v}\n",
                     2 * k
                 )
             })
             .collect();
         let text = format!(
-            "name = \"line\"\n[dynamics]\ndt = 0.1\naccel_noise = 0.01\nhorizon_steps = 4\nsettle_steps = 2\n{agents}\
+            "name = \"line\"\n[dynamics]\ndt = 0.1\naccel_noise = 0.01\n\
+             horizon_steps = 4\nsettle_steps = 2\n{agents}\
              [sensors.gnss]\ncost = [0, 100, 200, 300]\nreference_variance = 1.0\n\
              [sensors.uwb]\ncost = [0, 90, 140, 210]\nreference_variance = 0.04\n\
              [sensors.vision]\ncost = [0, 220, 290, 360]\nreference_variance = 0.002\n{baselines}\n"

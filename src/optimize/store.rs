@@ -29,7 +29,8 @@ pub const DEFAULT_STORE_BYTES: usize = 256 << 20;
 pub enum StoreError {
     /// The genome layout differs (number of UAVs, baselines or sensor levels).
     #[error(
-        "the edited scenario has a different shape (UAVs, baselines or sensor levels): the stored designs do not apply"
+        "the edited scenario has a different shape (UAVs, baselines or sensor levels): \
+         the stored designs do not apply"
     )]
     Incompatible,
 }

@@ -476,7 +476,7 @@ impl Annealer {
         self.energy_weights
     }
 
-    /// The hypervolume reference point ([`crate::optimize::reference_point`]).
+    /// The hypervolume reference point ([`reference_point`](fn@crate::optimize::reference_point)).
     pub fn reference_point(&self) -> [f64; 3] {
         self.reference_point
     }

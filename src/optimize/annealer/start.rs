@@ -241,7 +241,7 @@ impl Annealer {
         (0..descents)
             .map(|k| {
                 let rng = stream(self.seed, DESCENT_STREAMS + k as u64);
-                // Every second descent is lean (docs/model.md, "Lean descents") and tries its
+                // Every second descent is lean (docs/model.md#lean-descents) and tries its
                 // lowerings in a random order; the others try the largest saving first.
                 let order = if k % 2 == 0 {
                     LoweringOrder::LargestSavingFirst
