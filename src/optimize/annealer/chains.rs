@@ -6,14 +6,13 @@
 //! stream, in chain order (the paper's rule). Chain c anneals its own weighting of the three
 //! normalised objectives ([`direction`]), so the chains pull towards different parts of the
 //! front. Its step draws the Metropolis number first and analyses the covariance only when the
-//! outcome depends on feasibility (*lazy constraint*, [`StepOrder::DrawFirst`]). The chains
+//! outcome depends on feasibility (*lazy constraint*,
+//! [`StepOrder::DrawFirst`](crate::optimize::chain::StepOrder::DrawFirst)). The chains
 //! take their steps ahead of the rounds in parallel ([`super::look_ahead`]).
 
 use super::look_ahead::{ChainStep, Job, NextLevelSteps, Workers, look_ahead};
 use crate::optimize::Solution;
 use crate::optimize::archive::Archive;
-#[cfg(doc)]
-use crate::optimize::chain::StepOrder;
 use crate::optimize::chain::{Chain, Outcome, StepContext};
 use crate::optimize::encoding::Encoding;
 use std::collections::VecDeque;

@@ -6,23 +6,25 @@
 //! touches a random stream: the same scenario, seed, chain count, operator and warm start give
 //! the same archive, whatever the number of threads.
 //!
-//! A run is a [`Stage`] machine (start-up, annealing, polish, finished) driven by one
-//! [`Strategy`] (how the budget is spent):
+//! A run is a `Stage` machine (start-up, annealing, polish, finished; shown as [`Phase`])
+//! driven by one `Strategy` (how the budget is spent):
 //! - **One chain** (`optimizer.chains = 1`): the paper's Algorithm 1, one random stream for
 //!   start-up and annealing, the Metropolis draw taken only for a feasible candidate that
-//!   does not enter the archive ([`annealing`]).
+//!   does not enter the archive (`annealing.rs`).
 //! - **Several chains** (the default): rounds of one candidate per chain, each chain with its
-//!   own stream and energy direction, parallel through look-ahead ([`chains`],
-//!   [`look_ahead`]), ended by the topology polish ([`polish_stage`]).
-//! - **`nsga2`** (`optimizer.algorithm = "nsga2"`): a population instead of chains ([`nsga2`]).
+//!   own stream and energy direction ([`direction`]), parallel through look-ahead
+//!   (`chains.rs`, `look_ahead.rs`), ended by the topology polish (`polish_stage.rs`).
+//! - **`nsga2`** (`optimizer.algorithm = "nsga2"`): a population instead of chains
+//!   (`nsga2.rs`).
 //!
-//! Where things live: creating a run in [`start`]; the start-up stage (samples, repairs,
-//! descents, and the hand-over to the annealing) in [`startup`], its parallel steps in
-//! [`startup_ahead`] and the repair moves in [`repair`]; checkpoints and resume in
-//! [`resume`]; the thread plumbing in [`parallel`]. A new strategy is a [`Strategy`] variant
-//! with its own file and its arm in [`Annealer::step`]'s stages; a new stage is a [`Stage`]
-//! variant with its [`Phase`]. Whatever changes, keep the order of random draws, analyses and
-//! archive insertions: the archives and checkpoints of a seed are pinned bit for bit.
+//! Where things live: creating a run in `start.rs`; the start-up stage (samples, repairs,
+//! descents, and the hand-over to the annealing) in `startup.rs`, its parallel steps in
+//! `startup_ahead.rs` and the repair moves in `repair.rs` ([`repair_round`]); checkpoints and
+//! resume in `resume.rs`; the thread plumbing in `parallel.rs`. A new strategy is a `Strategy`
+//! variant with its own file and its arm in `Annealer::step`'s stages; a new stage is a
+//! `Stage` variant with its [`Phase`]. Whatever changes, keep the order of random draws,
+//! analyses and archive insertions: the archives and checkpoints of a seed are pinned bit for
+//! bit (`tests/data/*-archives.txt`).
 
 mod annealing;
 mod chains;

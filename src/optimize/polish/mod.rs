@@ -20,7 +20,7 @@
 //! a window of walks in parallel and in a fixed order.
 //!
 //! Here: [`Polish`], the walks' queue, the baselines' fronts and their combination into
-//! designs; one walk in [`walk`]; which host assignments are walked in [`hosts`].
+//! designs; one walk ([`Walk`]) in `walk.rs`; which host assignments are walked in `hosts.rs`.
 
 mod hosts;
 #[cfg(test)]
