@@ -1,0 +1,229 @@
+//! What a run starts from: a scenario file with the command's flags, or a checkpoint checked
+//! against the flags and the scenario file it was made from; and the checkpoint a run writes.
+
+use super::super::{CliError, RunArgs};
+use crate::model::fingerprint::{differences, fingerprint};
+use crate::model::{Algorithm, Neighbourhood, Scenario, read_text};
+use crate::optimize::Annealer;
+use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// What a run starts from: a scenario file, or a checkpoint.
+pub(super) struct Plan {
+    pub(super) scenario: Scenario,
+    pub(super) scenario_path: String,
+    pub(super) scenario_text: String,
+    pub(super) seed: u64,
+    pub(super) neighbourhood: Neighbourhood,
+    pub(super) reference_point: Option<[f64; 3]>,
+    pub(super) out: Option<PathBuf>,
+    /// The out file belongs to the run being resumed (it may hold its incomplete archive).
+    pub(super) own_out: bool,
+    pub(super) checkpoint: Option<PathBuf>,
+    /// The checkpoint file is the one being resumed.
+    pub(super) own_checkpoint: bool,
+    pub(super) prior_elapsed: Duration,
+    pub(super) state: Option<AnnealerState>,
+}
+
+/// A run from a scenario file.
+pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
+    let path = args.scenario.clone().unwrap_or_default();
+    let shown = path.display().to_string();
+    let text = read_text(&path)?;
+    let mut scenario = Scenario::from_toml_str(&text, &shown)?;
+    let seed = args.seed.unwrap_or(scenario.optimizer.seed);
+    let neighbourhood = match args.neighbourhood.as_deref() {
+        None => scenario.optimizer.neighbourhood,
+        Some(s) => parse_neighbourhood(s)?,
+    };
+    if let Some(c) = args.chains {
+        scenario.optimizer.chains = c as usize;
+    }
+    if let Some(a) = args.algorithm.as_deref() {
+        scenario.optimizer.algorithm = parse_algorithm(a)?;
+    }
+    if let Some(p) = args.population {
+        scenario.optimizer.population = p as usize;
+    }
+    Ok(Plan {
+        scenario,
+        scenario_path: shown,
+        scenario_text: text,
+        seed,
+        neighbourhood,
+        reference_point: args.reference_point,
+        out: args.out.clone(),
+        own_out: false,
+        checkpoint: args.checkpoint.clone(),
+        own_checkpoint: false,
+        prior_elapsed: Duration::ZERO,
+        state: None,
+    })
+}
+
+fn parse_algorithm(s: &str) -> Result<Algorithm, CliError> {
+    Algorithm::parse(s).ok_or_else(|| {
+        CliError::input(format!(
+            "--algorithm must be `annealing` or `nsga2`, got `{s}`"
+        ))
+    })
+}
+
+fn parse_neighbourhood(s: &str) -> Result<Neighbourhood, CliError> {
+    Neighbourhood::parse(s).ok_or_else(|| {
+        CliError::input(format!(
+            "--neighbourhood must be `paper` or `adaptive`, got `{s}`"
+        ))
+    })
+}
+
+/// A run continued from checkpoint `path`: the scenario is the checkpoint's copy, refused
+/// when the scenario file (given, or where the run found it) now says something else.
+pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
+    let shown = path.display().to_string();
+    let text = read_text(path)?;
+    let ck = Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    let mut scenario = Scenario::from_toml_str(
+        &ck.scenario_text,
+        &format!("{shown} (its copy of {})", ck.scenario_path),
+    )?;
+    if fingerprint(&scenario) != ck.fingerprint {
+        return Err(CliError::input(format!(
+            "{shown}: the checkpoint is damaged (its scenario does not match its fingerprint)"
+        )));
+    }
+    check_scenario_file(&shown, &ck, &scenario, args)?;
+    let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
+        .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
+    let algorithm = parse_algorithm(&ck.algorithm)
+        .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
+    let population = ck.population.unwrap_or(scenario.optimizer.population);
+    check_flags(&shown, &ck, population, args)?;
+    scenario.optimizer.chains = ck.chains;
+    scenario.optimizer.algorithm = algorithm;
+    scenario.optimizer.population = population;
+    let own_out = args.out.is_none()
+        || args.out.as_deref().map(Path::new) == ck.out.as_deref().map(Path::new);
+    Ok(Plan {
+        scenario,
+        scenario_path: ck.scenario_path.clone(),
+        scenario_text: ck.scenario_text.clone(),
+        seed: ck.seed,
+        neighbourhood,
+        reference_point: args.reference_point.or(ck.reference_point),
+        out: args.out.clone().or(ck.out.as_ref().map(PathBuf::from)),
+        own_out,
+        own_checkpoint: args.checkpoint.is_none(),
+        checkpoint: Some(
+            args.checkpoint
+                .clone()
+                .unwrap_or_else(|| path.to_path_buf()),
+        ),
+        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s.max(0.0)),
+        state: ck.state,
+    })
+}
+
+/// Refuses to resume when the scenario file (`--scenario`, or where the run found it, when
+/// it is still there) no longer says what the checkpoint's copy `scenario` says.
+fn check_scenario_file(
+    shown: &str,
+    ck: &Checkpoint,
+    scenario: &Scenario,
+    args: &RunArgs,
+) -> Result<(), CliError> {
+    let (file, given) = match &args.scenario {
+        Some(p) => (p.clone(), true),
+        None => (PathBuf::from(&ck.scenario_path), false),
+    };
+    if given || file.exists() {
+        let now = Scenario::load(&file)?;
+        let diff = differences(scenario, &now);
+        if !diff.is_empty() {
+            return Err(CliError::input(format!(
+                "{shown}: the run was made with another scenario than {} ({}); \
+                 resume without edits or start a new run",
+                file.display(),
+                diff.join("; ")
+            )));
+        }
+    } else {
+        eprintln!(
+            "coopnav: {} is gone; resuming with the checkpoint's copy of it",
+            ck.scenario_path
+        );
+    }
+    Ok(())
+}
+
+/// Refuses a flag that asks for another run than the checkpoint's (its seed, chains,
+/// neighbourhood, algorithm or `population`).
+fn check_flags(
+    shown: &str,
+    ck: &Checkpoint,
+    population: usize,
+    args: &RunArgs,
+) -> Result<(), CliError> {
+    let conflicts = [
+        (
+            "--seed",
+            args.seed.is_some_and(|s| s != ck.seed),
+            ck.seed.to_string(),
+        ),
+        (
+            "--chains",
+            args.chains.is_some_and(|c| c as usize != ck.chains),
+            ck.chains.to_string(),
+        ),
+        (
+            "--neighbourhood",
+            args.neighbourhood
+                .as_deref()
+                .is_some_and(|n| n != ck.neighbourhood),
+            ck.neighbourhood.clone(),
+        ),
+        (
+            "--algorithm",
+            args.algorithm.as_deref().is_some_and(|a| a != ck.algorithm),
+            ck.algorithm.clone(),
+        ),
+        (
+            "--population",
+            args.population.is_some_and(|p| p as usize != population),
+            population.to_string(),
+        ),
+    ];
+    for (flag, differs, value) in conflicts {
+        if differs {
+            return Err(CliError::input(format!(
+                "{flag} differs from the resumed run's ({value} in {shown})"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The checkpoint file's text for the run's present state.
+pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
+    Checkpoint {
+        format: checkpoint::FORMAT.to_string(),
+        version: checkpoint::VERSION,
+        fingerprint: fingerprint(&plan.scenario),
+        scenario_path: plan.scenario_path.clone(),
+        scenario_text: plan.scenario_text.clone(),
+        seed: plan.seed,
+        neighbourhood: plan.neighbourhood.key().to_string(),
+        chains: plan.scenario.optimizer.chains,
+        lazy: true,
+        algorithm: plan.scenario.optimizer.algorithm.key().to_string(),
+        population: (plan.scenario.optimizer.algorithm == Algorithm::Nsga2)
+            .then_some(plan.scenario.optimizer.population),
+        reference_point: plan.reference_point,
+        out: plan.out.as_ref().map(|p| p.display().to_string()),
+        elapsed_s: elapsed.as_secs_f64(),
+        state: a.checkpoint_state(),
+    }
+    .to_json()
+}
