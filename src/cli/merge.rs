@@ -32,6 +32,9 @@ struct InputReport {
     complete: bool,
 }
 
+/// The merged front: every solution kept with the number of the input it came from.
+type Front = Archive<(usize, ArchivedSolution)>;
+
 /// Runs the command.
 pub fn run(args: MergeArgs) -> CliResult {
     let interrupt = Interrupt::install()?;
@@ -40,58 +43,7 @@ pub fn run(args: MergeArgs) -> CliResult {
     let print = fingerprint(&scenario);
     let mut out =
         Destination::claim(&args.out, args.force).map_err(|e| CliError::input(e.to_string()))?;
-    let mut evaluator = Evaluator::new(&scenario);
-    let mut front: Archive<(usize, ArchivedSolution)> = Archive::new();
-    let mut reports = Vec::with_capacity(args.archives.len());
-    let mut evaluations = 0u64;
-    for (k, path) in args.archives.iter().enumerate() {
-        let (archive, complete) = read_input(path, &scenario, &print, &args)?;
-        let mut report = InputReport {
-            file: path.display().to_string(),
-            solutions: archive.solutions.len(),
-            complete,
-            ..InputReport::default()
-        };
-        for mut s in archive.solutions {
-            if let Some(sig) = interrupt.received() {
-                return Err(CliError {
-                    message: format!(
-                        "interrupted by {}; {} not written",
-                        signal_name(sig),
-                        args.out.display()
-                    ),
-                    code: exit_code(sig),
-                });
-            }
-            let stored = [
-                s.sensor_cost,
-                s.communication_cost,
-                s.computation_complexity,
-            ];
-            let (objectives, feasible) = if args.trust {
-                (stored, true)
-            } else {
-                let e = evaluator.evaluate(&s.design);
-                evaluations += 1;
-                let o = e.objectives();
-                if e.feasible() && !same_objectives(&o, &stored) {
-                    report.corrected += 1;
-                }
-                [
-                    s.sensor_cost,
-                    s.communication_cost,
-                    s.computation_complexity,
-                ] = o;
-                (o, e.feasible())
-            };
-            if !feasible {
-                report.infeasible += 1;
-                continue;
-            }
-            front.insert(objectives, true, (k, s));
-        }
-        reports.push(report);
-    }
+    let (front, mut reports, evaluations) = merge_inputs(&args, &scenario, &print, &interrupt)?;
     for m in front.members() {
         reports[m.item.0].contributed += 1;
     }
@@ -113,8 +65,113 @@ pub fn run(args: MergeArgs) -> CliResult {
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     out.write(&file.to_toml(&scenario))
         .map_err(|e| CliError::input(e.to_string()))?;
+    let merged = Merged {
+        scenario: &scenario,
+        fingerprint: &print,
+        front_size: file.solutions.len(),
+        hypervolume: hv,
+        reference_point: rp,
+        reports: &reports,
+    };
     if args.json {
-        let inputs: Vec<serde_json::Value> = reports
+        output::print(&format!("{}\n", merged.json(&args)))
+    } else {
+        output::print(&merged.text(&args))
+    }
+}
+
+/// Reads every input in order and offers its solutions to the front (re-evaluated unless
+/// `--trust`); the front, one report per input and the number of evaluations. A signal
+/// stops it before anything is written.
+fn merge_inputs(
+    args: &MergeArgs,
+    scenario: &Scenario,
+    print: &str,
+    interrupt: &Interrupt,
+) -> Result<(Front, Vec<InputReport>, u64), CliError> {
+    let mut evaluator = Evaluator::new(scenario);
+    let mut front: Front = Archive::new();
+    let mut reports = Vec::with_capacity(args.archives.len());
+    let mut evaluations = 0u64;
+    for (k, path) in args.archives.iter().enumerate() {
+        let (archive, complete) = read_input(path, scenario, print, args)?;
+        let mut report = InputReport {
+            file: path.display().to_string(),
+            solutions: archive.solutions.len(),
+            complete,
+            ..InputReport::default()
+        };
+        for mut s in archive.solutions {
+            if let Some(sig) = interrupt.received() {
+                return Err(CliError {
+                    message: format!(
+                        "interrupted by {}; {} not written",
+                        signal_name(sig),
+                        args.out.display()
+                    ),
+                    code: exit_code(sig),
+                });
+            }
+            if !args.trust {
+                evaluations += 1;
+            }
+            let checker = (!args.trust).then_some(&mut evaluator);
+            if let Some(objectives) = admit(&mut s, checker, &mut report) {
+                front.insert(objectives, true, (k, s));
+            }
+        }
+        reports.push(report);
+    }
+    Ok((front, reports, evaluations))
+}
+
+/// The objective values `s` enters the front with, `None` when it is infeasible. With an
+/// `evaluator`, `s` is re-evaluated and its stored values replaced by the evaluator's;
+/// without one (`--trust`) they are taken as they are. Counts the drops and corrections.
+fn admit(
+    s: &mut ArchivedSolution,
+    evaluator: Option<&mut Evaluator>,
+    report: &mut InputReport,
+) -> Option<[f64; 3]> {
+    let stored = s.objectives();
+    let (objectives, feasible) = match evaluator {
+        None => (stored, true),
+        Some(evaluator) => {
+            let e = evaluator.evaluate(&s.design);
+            let o = e.objectives();
+            if e.feasible() && !same_objectives(&o, &stored) {
+                report.corrected += 1;
+            }
+            [
+                s.sensor_cost,
+                s.communication_cost,
+                s.computation_complexity,
+            ] = o;
+            (o, e.feasible())
+        }
+    };
+    if !feasible {
+        report.infeasible += 1;
+        return None;
+    }
+    Some(objectives)
+}
+
+/// What the merge prints.
+struct Merged<'a> {
+    scenario: &'a Scenario,
+    fingerprint: &'a str,
+    front_size: usize,
+    hypervolume: f64,
+    reference_point: [f64; 3],
+    reports: &'a [InputReport],
+}
+
+impl Merged<'_> {
+    /// The JSON summary.
+    fn json(&self, args: &MergeArgs) -> serde_json::Value {
+        let inputs: Vec<serde_json::Value> = self
+            .reports
             .iter()
             .map(|r| {
                 json!({
@@ -127,64 +184,75 @@ pub fn run(args: MergeArgs) -> CliResult {
                 })
             })
             .collect();
-        output::print(&format!(
-            "{}\n",
-            json!({
-                "scenario": scenario.name,
-                "fingerprint": print,
-                "front_size": file.solutions.len(),
-                "hypervolume": hv,
-                "reference_point": rp,
-                "re_evaluated": !args.trust,
-                "inputs": inputs,
-                "out": args.out.display().to_string(),
-            })
-        ))
-    } else {
+        json!({
+            "scenario": self.scenario.name,
+            "fingerprint": self.fingerprint,
+            "front_size": self.front_size,
+            "hypervolume": self.hypervolume,
+            "reference_point": self.reference_point,
+            "re_evaluated": !args.trust,
+            "inputs": inputs,
+            "out": args.out.display().to_string(),
+        })
+    }
+
+    /// The readable summary: the front, then a line per input.
+    fn text(&self, args: &MergeArgs) -> String {
+        let rp = self.reference_point;
         let mut text = String::new();
         let _ = writeln!(
             text,
-            "merged {} archives of `{}`: {} Pareto solutions, hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
-            reports.len(),
-            scenario.name,
-            file.solutions.len(),
-            hv,
+            "merged {} archives of `{}`: {} Pareto solutions, hypervolume {:.6e} \
+             (reference point {:.1}, {:.2}, {:.1})",
+            self.reports.len(),
+            self.scenario.name,
+            self.front_size,
+            self.hypervolume,
             rp[0],
             rp[1],
             rp[2]
         );
-        for r in &reports {
-            let mut notes = Vec::new();
-            if r.infeasible > 0 {
-                notes.push(format!("{} infeasible dropped", r.infeasible));
-            }
-            if r.corrected > 0 {
-                notes.push(format!(
-                    "{} with wrong objective values corrected",
-                    r.corrected
-                ));
-            }
-            if !r.complete {
-                notes.push("from an interrupted run".to_string());
-            }
-            let notes = if notes.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", notes.join(", "))
-            };
+        for r in self.reports {
             let _ = writeln!(
                 text,
-                "  {}: {} solutions, {} contributed{notes}",
-                r.file, r.solutions, r.contributed
+                "  {}: {} solutions, {} contributed{}",
+                r.file,
+                r.solutions,
+                r.contributed,
+                r.notes()
             );
         }
         let _ = writeln!(
             text,
             "wrote {} solutions to {}",
-            file.solutions.len(),
+            self.front_size,
             args.out.display()
         );
-        output::print(&text)
+        text
+    }
+}
+
+impl InputReport {
+    /// ` (…)` with what was dropped, corrected or incomplete; empty when nothing was.
+    fn notes(&self) -> String {
+        let mut notes = Vec::new();
+        if self.infeasible > 0 {
+            notes.push(format!("{} infeasible dropped", self.infeasible));
+        }
+        if self.corrected > 0 {
+            notes.push(format!(
+                "{} with wrong objective values corrected",
+                self.corrected
+            ));
+        }
+        if !self.complete {
+            notes.push("from an interrupted run".to_string());
+        }
+        if notes.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", notes.join(", "))
+        }
     }
 }
 
@@ -214,7 +282,8 @@ fn read_input(
     let against = match &args.scenario {
         Some(p) => format!("{} (fingerprint {print})", p.display()),
         None => format!(
-            "the embedded paper scenario (fingerprint {print}); pass --scenario with the archive's scenario file"
+            "the embedded paper scenario (fingerprint {print}); \
+             pass --scenario with the archive's scenario file"
         ),
     };
     match run
@@ -229,11 +298,13 @@ fn read_input(
         }
         None if args.trust => {
             return Err(CliError::input(format!(
-                "{shown}: no scenario fingerprint in its [run] table, so it cannot be trusted; merge without --trust to re-evaluate every solution"
+                "{shown}: no scenario fingerprint in its [run] table, so it cannot be trusted; \
+                 merge without --trust to re-evaluate every solution"
             )));
         }
         None => eprintln!(
-            "coopnav: warning: {shown} has no scenario fingerprint (an older archive); its solutions are re-evaluated under {}",
+            "coopnav: warning: {shown} has no scenario fingerprint (an older archive); \
+             its solutions are re-evaluated under {}",
             scenario.name
         ),
     }

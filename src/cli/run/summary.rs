@@ -123,7 +123,8 @@ impl Summary<'_> {
         );
         let _ = writeln!(
             out,
-            "  {} evaluations ({} candidates, {} rejected without covariance) in {secs:.2} s ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
+            "  {} evaluations ({} candidates, {} rejected without covariance) in {secs:.2} s \
+             ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
             s.evaluations,
             s.candidates,
             s.skipped,
