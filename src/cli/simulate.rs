@@ -7,7 +7,8 @@ use crate::model::archive_file::archive_from_toml_str;
 use crate::model::fingerprint::fingerprint;
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
-    Controller, DesignVerdict, Settings, Truth, Update, Validation, validate, validate_front,
+    BaselineValidation, Controller, DesignVerdict, FlightDeviation, Settings, Truth, Update,
+    Validation, validate, validate_front,
 };
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
@@ -102,71 +103,83 @@ pub fn run(args: SimulateArgs) -> CliResult {
         },
     };
     match (&args.design, &args.archive) {
-        (Some(design), _) => {
-            let design = load_design(design, &scenario, args.index)?;
-            let validation = with_progress("runs", |progress| {
-                validate(
-                    &scenario,
-                    &design,
-                    &settings,
-                    progress,
-                    &AtomicBool::new(false),
-                )
-            })
-            .map_err(|e| CliError::failure(e.to_string()))?;
-            if args.json {
-                output::print(&format!("{}\n", to_json(&validation)?))
-            } else {
-                output::print(&table(&scenario, &validation))
-            }
-        }
-        (None, Some(path)) => {
-            let archive = load_archive(path, &scenario)?;
-            let picked: Vec<usize> = match args.index {
-                None => (0..archive.solutions.len()).collect(),
-                Some(k) if (1..=archive.solutions.len()).contains(&k) => vec![k - 1],
-                Some(k) => {
-                    return Err(CliError::input(format!(
-                        "{}: --index {k} is out of range: the archive has {n} solutions (1 to {n})",
-                        path.display(),
-                        n = archive.solutions.len()
-                    )));
-                }
-            };
-            let designs: Vec<_> = picked
-                .iter()
-                .map(|&k| archive.solutions[k].design.clone())
-                .collect();
-            let verdicts = with_progress("runs", |progress| {
-                validate_front(
-                    &scenario,
-                    &designs,
-                    &settings,
-                    progress,
-                    &AtomicBool::new(false),
-                )
-            })
-            .map_err(|e| CliError::failure(e.to_string()))?;
-            let rows: Vec<FrontRow> = picked
-                .iter()
-                .zip(verdicts)
-                .map(|(&k, verdict)| FrontRow {
-                    index: k + 1,
-                    objectives: [
-                        archive.solutions[k].sensor_cost,
-                        archive.solutions[k].communication_cost,
-                        archive.solutions[k].computation_complexity,
-                    ],
-                    verdict,
-                })
-                .collect();
-            if args.json {
-                output::print(&format!("{}\n", front_json(&settings, &rows)?))
-            } else {
-                output::print(&front_table(&scenario, &settings, &rows))
-            }
-        }
+        (Some(design), _) => validate_design(&args, &scenario, &settings, design),
+        (None, Some(path)) => validate_archive(&args, &scenario, &settings, path),
         (None, None) => Err(CliError::input("give --design D or --archive F")),
+    }
+}
+
+/// The full report of one design (`--design`).
+fn validate_design(
+    args: &SimulateArgs,
+    scenario: &Scenario,
+    settings: &Settings,
+    design: &Path,
+) -> CliResult {
+    let design = load_design(design, scenario, args.index)?;
+    let validation = with_progress("runs", |progress| {
+        validate(
+            scenario,
+            &design,
+            settings,
+            progress,
+            &AtomicBool::new(false),
+        )
+    })
+    .map_err(|e| CliError::failure(e.to_string()))?;
+    if args.json {
+        output::print(&format!("{}\n", to_json(&validation)?))
+    } else {
+        output::print(&table(scenario, &validation))
+    }
+}
+
+/// One row per solution of an archive (`--archive`, or its solution `--index`).
+fn validate_archive(
+    args: &SimulateArgs,
+    scenario: &Scenario,
+    settings: &Settings,
+    path: &Path,
+) -> CliResult {
+    let archive = load_archive(path, scenario)?;
+    let picked: Vec<usize> = match args.index {
+        None => (0..archive.solutions.len()).collect(),
+        Some(k) if (1..=archive.solutions.len()).contains(&k) => vec![k - 1],
+        Some(k) => {
+            return Err(CliError::input(format!(
+                "{}: --index {k} is out of range: the archive has {n} solutions (1 to {n})",
+                path.display(),
+                n = archive.solutions.len()
+            )));
+        }
+    };
+    let designs: Vec<_> = picked
+        .iter()
+        .map(|&k| archive.solutions[k].design.clone())
+        .collect();
+    let verdicts = with_progress("runs", |progress| {
+        validate_front(
+            scenario,
+            &designs,
+            settings,
+            progress,
+            &AtomicBool::new(false),
+        )
+    })
+    .map_err(|e| CliError::failure(e.to_string()))?;
+    let rows: Vec<FrontRow> = picked
+        .iter()
+        .zip(verdicts)
+        .map(|(&k, verdict)| FrontRow {
+            index: k + 1,
+            objectives: archive.solutions[k].objectives(),
+            verdict,
+        })
+        .collect();
+    if args.json {
+        output::print(&format!("{}\n", front_json(settings, &rows)?))
+    } else {
+        output::print(&front_table(scenario, settings, &rows))
     }
 }
 
@@ -219,7 +232,8 @@ fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliErro
         && name != scenario.name
     {
         return Err(CliError::input(format!(
-            "{}: this archive was made for scenario `{name}`, not for `{}` (the --scenario file)",
+            "{}: this archive was made for scenario `{name}`, \
+             not for `{}` (the --scenario file)",
             path.display(),
             scenario.name
         )));
@@ -232,7 +246,9 @@ fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliErro
         && f != print
     {
         eprintln!(
-            "coopnav: warning: {}: the archive was made for another version of scenario `{}` (fingerprint {f}; the --scenario file's is {print}); its designs are analysed and flown against the --scenario file",
+            "coopnav: warning: {}: the archive was made for another version of scenario `{}` \
+             (fingerprint {f}; the --scenario file's is {print}); \
+             its designs are analysed and flown against the --scenario file",
             path.display(),
             scenario.name,
         );
@@ -356,7 +372,8 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Monte Carlo validation of {} solutions on scenario `{}`: {} runs per baseline, seed {}, {}",
+        "Monte Carlo validation of {} solutions on scenario `{}`: {} runs per baseline, \
+         seed {}, {}",
         rows.len(),
         scenario.name,
         settings.runs,
@@ -365,7 +382,8 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     );
     let _ = writeln!(
         out,
-        "ratio: worst over UAVs, predicted by the covariance analysis / simulated (window epochs {}..={})",
+        "ratio: worst over UAVs, predicted by the covariance analysis / simulated \
+         (window epochs {}..={})",
         scenario.dynamics.settle_steps.max(1),
         scenario.dynamics.horizon_steps
     );
@@ -375,7 +393,6 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     }
     let _ = write!(header, "  {:>4}  {:>10}", "met", "consistent");
     let _ = writeln!(out, "{header}");
-    let yes = |b: bool| if b { "yes" } else { "NO" };
     for r in rows {
         let mut line = format!(
             "{:>4}  {:>7.1}  {:>6.2}  {:>9.1}",
@@ -411,7 +428,8 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Monte Carlo validation on scenario `{}`: {} runs per baseline, seed {}, window epochs {}..={}",
+        "Monte Carlo validation on scenario `{}`: {} runs per baseline, seed {}, \
+         window epochs {}..={}",
         scenario.name, r.runs, r.seed, r.first_epoch, r.last_epoch
     );
     let _ = writeln!(
@@ -430,93 +448,110 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
         "NEES: 6 states, averaged over the runs at each epoch; 95% bounds [{:.3}, {:.3}]",
         r.nees_lower, r.nees_upper
     );
-    let yes = |b: bool| if b { "yes" } else { "NO" };
     for (b, bv) in r.baselines.iter().enumerate() {
-        let _ = writeln!(
-            out,
-            "\nBaseline {} `{}` ({}): filters consistent: {}; requirement met in simulation: {} (covariance analysis: {})",
-            b + 1,
-            bv.name,
-            bv.architecture.name(),
-            yes(bv.consistent),
-            yes(bv.requirement_met),
-            yes(bv.predicted_requirement_met)
-        );
-        let _ = writeln!(
-            out,
-            "  UAV  rms pos  pred pos  filt pos  rms vel  pred vel  filt vel   excess  NEES mean  NEES max  inside  above  ratio sim  ratio pred"
-        );
-        for (i, u) in bv.uavs.iter().enumerate() {
-            let _ = writeln!(
-                out,
-                "  {:>3}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.3}  {:>9.3}  {:>8.3}  {:>6.2}  {:>5.2}  {:>9.4}  {:>10.4}",
-                i + 1,
-                u.rms_position,
-                u.predicted_position_std,
-                u.filter_position_std,
-                u.rms_velocity,
-                u.predicted_velocity_std,
-                u.filter_velocity_std,
-                u.excess,
-                u.nees_mean,
-                u.nees_max,
-                u.nees_inside,
-                u.nees_above,
-                u.sample_ratio,
-                u.predicted_ratio
-            );
-        }
-        for f in &bv.filters {
-            let uavs: Vec<String> = f.members.iter().map(|i| (i + 1).to_string()).collect();
-            let _ = writeln!(
-                out,
-                "  filter on UAV {} (UAV {}{}): {}",
-                f.host + 1,
-                uavs.join(", "),
-                if f.interaction {
-                    ", with interaction"
-                } else {
-                    ""
-                },
-                if f.consistent {
-                    "consistent"
-                } else {
-                    "INCONSISTENT"
-                }
-            );
-        }
+        baseline_section(&mut out, b, bv);
         if let Some(flight) = v.flight.get(b) {
-            let _ = writeln!(
-                out,
-                "  Flight vs nominal trajectory (RMS / largest over runs and window epochs):"
-            );
-            let positions: Vec<String> = flight
-                .uavs
-                .iter()
-                .enumerate()
-                .map(|(i, d)| format!("UAV {} {:.3} / {:.3} m", i + 1, d.rms, d.max))
-                .collect();
-            let _ = writeln!(out, "    position: {}", positions.join(", "));
-            let _ = writeln!(
-                out,
-                "    pair   nominal m   distance dev m (rms / max)   bearing dev deg (rms / max)"
-            );
-            for p in &flight.pairs {
-                let _ = writeln!(
-                    out,
-                    "    {:>2}-{:<2}  {:>9.3}   {:>12.3} / {:>9.3}   {:>13.2} / {:>9.2}",
-                    p.a + 1,
-                    p.b + 1,
-                    p.nominal_distance,
-                    p.distance.rms,
-                    p.distance.max,
-                    p.bearing.rms.to_degrees(),
-                    p.bearing.max.to_degrees()
-                );
-            }
+            flight_section(&mut out, flight);
         }
     }
     out
+}
+
+/// `yes`, or `NO` for a verdict that fails.
+fn yes(b: bool) -> &'static str {
+    if b { "yes" } else { "NO" }
+}
+
+/// The verdicts of baseline `b`, its table of UAVs and its filters.
+fn baseline_section(out: &mut String, b: usize, bv: &BaselineValidation) {
+    let _ = writeln!(
+        out,
+        "\nBaseline {} `{}` ({}): filters consistent: {}; requirement met in simulation: {} \
+         (covariance analysis: {})",
+        b + 1,
+        bv.name,
+        bv.architecture.name(),
+        yes(bv.consistent),
+        yes(bv.requirement_met),
+        yes(bv.predicted_requirement_met)
+    );
+    let _ = writeln!(
+        out,
+        "  UAV  rms pos  pred pos  filt pos  rms vel  pred vel  filt vel   excess  \
+         NEES mean  NEES max  inside  above  ratio sim  ratio pred"
+    );
+    for (i, u) in bv.uavs.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  {:>3}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.3}  \
+             {:>9.3}  {:>8.3}  {:>6.2}  {:>5.2}  {:>9.4}  {:>10.4}",
+            i + 1,
+            u.rms_position,
+            u.predicted_position_std,
+            u.filter_position_std,
+            u.rms_velocity,
+            u.predicted_velocity_std,
+            u.filter_velocity_std,
+            u.excess,
+            u.nees_mean,
+            u.nees_max,
+            u.nees_inside,
+            u.nees_above,
+            u.sample_ratio,
+            u.predicted_ratio
+        );
+    }
+    for f in &bv.filters {
+        let uavs: Vec<String> = f.members.iter().map(|i| (i + 1).to_string()).collect();
+        let _ = writeln!(
+            out,
+            "  filter on UAV {} (UAV {}{}): {}",
+            f.host + 1,
+            uavs.join(", "),
+            if f.interaction {
+                ", with interaction"
+            } else {
+                ""
+            },
+            if f.consistent {
+                "consistent"
+            } else {
+                "INCONSISTENT"
+            }
+        );
+    }
+}
+
+/// How far the flight of one baseline left the nominal trajectory: per UAV, then per pair.
+fn flight_section(out: &mut String, flight: &FlightDeviation) {
+    let _ = writeln!(
+        out,
+        "  Flight vs nominal trajectory (RMS / largest over runs and window epochs):"
+    );
+    let positions: Vec<String> = flight
+        .uavs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| format!("UAV {} {:.3} / {:.3} m", i + 1, d.rms, d.max))
+        .collect();
+    let _ = writeln!(out, "    position: {}", positions.join(", "));
+    let _ = writeln!(
+        out,
+        "    pair   nominal m   distance dev m (rms / max)   bearing dev deg (rms / max)"
+    );
+    for p in &flight.pairs {
+        let _ = writeln!(
+            out,
+            "    {:>2}-{:<2}  {:>9.3}   {:>12.3} / {:>9.3}   {:>13.2} / {:>9.2}",
+            p.a + 1,
+            p.b + 1,
+            p.nominal_distance,
+            p.distance.rms,
+            p.distance.max,
+            p.bearing.rms.to_degrees(),
+            p.bearing.max.to_degrees()
+        );
+    }
 }
 
 #[cfg(test)]
