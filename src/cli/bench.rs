@@ -6,7 +6,7 @@ use super::{BenchArgs, CliError, CliResult, load_scenario, output};
 use crate::eval::Evaluator;
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::text::number;
-use crate::model::{Design, read_text};
+use crate::model::{Design, Scenario, read_text};
 use crate::optimize::Encoding;
 use crate::optimize::neighbourhood::adaptive_move;
 use rand::SeedableRng;
@@ -26,17 +26,7 @@ pub fn run(args: BenchArgs) -> CliResult {
         )));
     }
     let scenario = load_scenario(Some(&args.scenario))?;
-    let mut designs: Vec<Design> = Vec::new();
-    for path in &args.designs {
-        let text = read_text(path)?;
-        let table: Result<toml::Table, _> = toml::from_str(&text);
-        if table.is_ok_and(|t| t.contains_key("solution")) {
-            let a = archive_from_toml_str(&text, &path.display().to_string(), &scenario)?;
-            designs.extend(a.solutions.into_iter().map(|s| s.design));
-        } else {
-            designs.push(load_design(path, &scenario, None)?);
-        }
-    }
+    let designs = load_designs(&args, &scenario)?;
     if designs.is_empty() {
         return Err(CliError::input(
             "no designs to evaluate (the archives are empty)",
@@ -79,12 +69,51 @@ pub fn run(args: BenchArgs) -> CliResult {
         }
     }
     let elapsed = start.elapsed().as_secs_f64();
+    output::print(&report(
+        &args,
+        &evaluator,
+        designs.len(),
+        count,
+        feasible,
+        checksum,
+        elapsed,
+    ))
+}
+
+/// Every design of the `--designs` files: a design file's design, every solution of an
+/// archive.
+fn load_designs(args: &BenchArgs, scenario: &Scenario) -> Result<Vec<Design>, CliError> {
+    let mut designs: Vec<Design> = Vec::new();
+    for path in &args.designs {
+        let text = read_text(path)?;
+        let table: Result<toml::Table, _> = toml::from_str(&text);
+        if table.is_ok_and(|t| t.contains_key("solution")) {
+            let a = archive_from_toml_str(&text, &path.display().to_string(), scenario)?;
+            designs.extend(a.solutions.into_iter().map(|s| s.design));
+        } else {
+            designs.push(load_design(path, scenario, None)?);
+        }
+    }
+    Ok(designs)
+}
+
+/// What the bench prints: the counts, the cache hits (warm or walk) and the rate.
+fn report(
+    args: &BenchArgs,
+    evaluator: &Evaluator,
+    designs: usize,
+    count: u64,
+    feasible: u64,
+    checksum: f64,
+    elapsed: f64,
+) -> String {
     let stats = evaluator.stats();
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "designs: {}  evaluations: {count}  feasible: {feasible}  seconds: {elapsed:.3}  (checksum {checksum:.6e})",
-        designs.len()
+        "designs: {}  evaluations: {count}  feasible: {feasible}  seconds: {elapsed:.3}  \
+         (checksum {checksum:.6e})",
+        designs
     );
     if args.warm || args.walk {
         let _ = writeln!(
@@ -100,5 +129,5 @@ pub fn run(args: BenchArgs) -> CliResult {
     };
     let _ = writeln!(out, "analysis code: {code}");
     let _ = writeln!(out, "evaluations/s: {:.0}", count as f64 / elapsed);
-    output::print(&out)
+    out
 }

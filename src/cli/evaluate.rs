@@ -2,7 +2,7 @@
 //! report.
 
 use super::{CliResult, EvaluateArgs, output};
-use crate::eval::{Evaluation, Evaluator, baseline_structure};
+use crate::eval::{BaselineStructure, Evaluation, Evaluator, baseline_structure};
 use crate::model::archive_file::design_or_solution_from_toml_str;
 use crate::model::text::{fixed, name, number};
 use crate::model::{Design, Scenario, read_text};
@@ -108,27 +108,7 @@ pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
             "  computation complexity  {}",
             be.computation_complexity
         );
-        for f in &st.filters {
-            let uavs: Vec<String> = f.members().iter().map(|i| (i + 1).to_string()).collect();
-            let names = |idx: &[usize]| {
-                if idx.is_empty() {
-                    "none".to_string()
-                } else {
-                    idx.iter()
-                        .map(|&k| st.measurements[k].label())
-                        .collect::<Vec<_>>()
-                        .join(" ")
-                }
-            };
-            let _ = writeln!(
-                out,
-                "  filter on UAV {} estimates UAV {}",
-                f.host + 1,
-                uavs.join(", ")
-            );
-            let _ = writeln!(out, "    local:       {}", names(&f.local));
-            let _ = writeln!(out, "    interaction: {}", names(&f.interaction));
-        }
+        filters_report(&mut out, &st);
         let _ = writeln!(out, "  worst ratio (<= 1 meets the requirement):");
         for (i, r) in be.uav_ratio.iter().enumerate() {
             let _ = writeln!(
@@ -146,4 +126,29 @@ pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
         }
     }
     out
+}
+
+/// The filters of one baseline, each with its local and interaction measurements.
+fn filters_report(out: &mut String, st: &BaselineStructure) {
+    for f in &st.filters {
+        let uavs: Vec<String> = f.members().iter().map(|i| (i + 1).to_string()).collect();
+        let names = |idx: &[usize]| {
+            if idx.is_empty() {
+                "none".to_string()
+            } else {
+                idx.iter()
+                    .map(|&k| st.measurements[k].label())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            }
+        };
+        let _ = writeln!(
+            out,
+            "  filter on UAV {} estimates UAV {}",
+            f.host + 1,
+            uavs.join(", ")
+        );
+        let _ = writeln!(out, "    local:       {}", names(&f.local));
+        let _ = writeln!(out, "    interaction: {}", names(&f.interaction));
+    }
 }

@@ -10,7 +10,7 @@ use super::{CliError, CliResult, PlotArgs, load_scenario, output};
 use crate::eval::Evaluator;
 use crate::model::archive_file::{archive_from_toml_str, scenario_name_from_toml_str};
 use crate::model::text::{fixed, name, number};
-use crate::model::{Scenario, read_text};
+use crate::model::{ArchiveFile, ArchivedSolution, Scenario, read_text};
 use crate::optimize::{hypervolume, reference_point};
 use plotters::prelude::*;
 use std::path::Path;
@@ -38,25 +38,42 @@ pub fn run(args: PlotArgs) -> CliResult {
     }
     std::fs::create_dir_all(&args.out)
         .map_err(|e| CliError::failure(format!("cannot create {}: {e}", args.out.display())))?;
-    let mut evaluator = Evaluator::new(&scenario);
+    let sets = projection_sets(&scenario, &archive);
+    let written = write_projections(&args.out, &sets)?;
+    let reference = args
+        .reference_point
+        .unwrap_or_else(|| reference_point(&scenario));
+    let hv = hypervolume(&sets[0].2, reference);
+    output::print(&format!(
+        "wrote {written} SVG files for {} solutions to {}; hypervolume {hv:.6e} \
+         (reference point {}, {}, {})\n",
+        archive.solutions.len(),
+        args.out.display(),
+        number(reference[0]),
+        number(reference[1]),
+        number(reference[2])
+    ))
+}
+
+/// One set of points to plot: its file-name stem, its title and the points.
+type PointSet = (String, String, Vec<[f64; 3]>);
+
+/// The sets to plot: the weighted objectives as stored, then per baseline its own
+/// communication and computation (re-evaluated).
+fn projection_sets(scenario: &Scenario, archive: &ArchiveFile) -> Vec<PointSet> {
+    let mut evaluator = Evaluator::new(scenario);
     let evaluations: Vec<_> = archive
         .solutions
         .iter()
         .map(|s| evaluator.evaluate(&s.design))
         .collect();
-    let mut sets: Vec<(String, String, Vec<[f64; 3]>)> = vec![(
+    let mut sets: Vec<PointSet> = vec![(
         "weighted".to_string(),
         format!("{}: weighted objectives", name(&scenario.name)),
         archive
             .solutions
             .iter()
-            .map(|s| {
-                [
-                    s.sensor_cost,
-                    s.communication_cost,
-                    s.computation_complexity,
-                ]
-            })
+            .map(ArchivedSolution::objectives)
             .collect(),
     )];
     for (b, base) in scenario.baselines.iter().enumerate() {
@@ -85,12 +102,15 @@ pub fn run(args: PlotArgs) -> CliResult {
                 .collect(),
         ));
     }
+    sets
+}
+
+/// Writes the three projections of every set into `dir`; how many files were written.
+fn write_projections(dir: &Path, sets: &[PointSet]) -> Result<usize, CliError> {
     let mut written = 0;
-    for (slug, title, points) in &sets {
+    for (slug, title, points) in sets {
         for (x, y, c) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
-            let path = args
-                .out
-                .join(format!("{slug}-{}-{}.svg", SHORT[x], SHORT[y]));
+            let path = dir.join(format!("{slug}-{}-{}.svg", SHORT[x], SHORT[y]));
             let svg = draw(title, points, [x, y, c])
                 .map_err(|e| CliError::failure(format!("cannot draw {}: {e}", path.display())))?;
             // Drawn in memory, then written atomically: a full disk leaves no empty SVG.
@@ -98,18 +118,7 @@ pub fn run(args: PlotArgs) -> CliResult {
             written += 1;
         }
     }
-    let reference = args
-        .reference_point
-        .unwrap_or_else(|| reference_point(&scenario));
-    let hv = hypervolume(&sets[0].2, reference);
-    output::print(&format!(
-        "wrote {written} SVG files for {} solutions to {}; hypervolume {hv:.6e} (reference point {}, {}, {})\n",
-        archive.solutions.len(),
-        args.out.display(),
-        number(reference[0]),
-        number(reference[1]),
-        number(reference[2])
-    ))
+    Ok(written)
 }
 
 /// The scenario to plot against: the `--scenario` file (with a warning when the archive names
@@ -125,7 +134,8 @@ fn scenario_for(
         let scenario = load_scenario(Some(path))?;
         if let Some(n) = named.filter(|n| *n != scenario.name) {
             eprintln!(
-                "coopnav: warning: {archive} was made for scenario \"{}\", plotting it against \"{}\" ({})",
+                "coopnav: warning: {archive} was made for scenario \"{}\", \
+                 plotting it against \"{}\" ({})",
                 name(n),
                 name(&scenario.name),
                 path.display()
@@ -136,13 +146,15 @@ fn scenario_for(
     match named {
         Some(n) => Scenario::shipped(n).ok_or_else(|| {
             CliError::input(format!(
-                "{archive}: the archive was made for scenario \"{}\", which is not shipped with coopnav; pass its scenario file with --scenario",
+                "{archive}: the archive was made for scenario \"{}\", \
+                 which is not shipped with coopnav; pass its scenario file with --scenario",
                 name(n)
             ))
         }),
         None => {
             eprintln!(
-                "coopnav: warning: {archive} names no scenario; plotting it against the embedded paper scenario \"paper-3uav\""
+                "coopnav: warning: {archive} names no scenario; \
+                 plotting it against the embedded paper scenario \"paper-3uav\""
             );
             Ok(Scenario::paper())
         }
