@@ -71,7 +71,7 @@ pub use run::{MAX_ITERATIONS, RELINEARISE_SIGMAS, Update};
 pub use stats::{chi_square_quantile, nees_bounds};
 
 use crate::eval::reference::covariance_history;
-use crate::eval::{Architecture, baseline_structure, ratio};
+use crate::eval::{Architecture, BaselineStructure, baseline_structure, ratio};
 use crate::model::{Design, Scenario};
 use nalgebra::Matrix6;
 use rand::SeedableRng;
@@ -311,10 +311,14 @@ fn validate_counted(
     cancel: &AtomicBool,
 ) -> Result<Validation, Cancelled> {
     let d = &scenario.dynamics;
-    let runs = settings.runs;
-    let first = d.settle_steps.max(1);
-    let (lower, upper) = nees_bounds(runs, 6);
-    let n = scenario.n();
+    let flights = Flights {
+        scenario,
+        settings,
+        tick,
+        cancel,
+        first: d.settle_steps.max(1),
+        bounds: nees_bounds(settings.runs, 6),
+    };
     let mut baselines = Vec::with_capacity(scenario.baselines.len());
     let mut flight = Vec::with_capacity(scenario.baselines.len());
     for (b, (base, t)) in scenario
@@ -324,41 +328,68 @@ fn validate_counted(
         .enumerate()
     {
         let st = baseline_structure(scenario, &design.sc, t);
+        let (validation, deviation) = flights.baseline(b, base, &st)?;
+        flight.push(deviation);
+        baselines.push(validation);
+    }
+    let (lower, upper) = flights.bounds;
+    Ok(Validation {
+        truth: settings.truth,
+        min_separation: settings.min_separation,
+        update: settings.update,
+        report: SimulationReport {
+            runs: settings.runs,
+            seed: settings.seed,
+            first_epoch: flights.first,
+            last_epoch: d.horizon_steps,
+            nees_lower: lower,
+            nees_upper: upper,
+            baselines,
+        },
+        flight,
+    })
+}
+
+/// The flights of one design: what every baseline's runs share.
+struct Flights<'a> {
+    scenario: &'a Scenario,
+    settings: &'a Settings,
+    tick: &'a (dyn Fn() + Sync),
+    cancel: &'a AtomicBool,
+    /// First epoch of the window.
+    first: usize,
+    /// The 95% bounds of the run-averaged NEES.
+    bounds: (f64, f64),
+}
+
+impl Flights<'_> {
+    /// Flies the runs of baseline `b` (structure `st`) and validates its filters; its
+    /// validation and the flight's deviations.
+    fn baseline(
+        &self,
+        b: usize,
+        base: &crate::model::Baseline,
+        st: &BaselineStructure,
+    ) -> Result<(BaselineValidation, FlightDeviation), Cancelled> {
+        let scenario = self.scenario;
+        let settings = self.settings;
+        let runs = settings.runs;
+        let n = scenario.n();
         let plan = run::Plan::new(
             scenario,
-            &st,
-            first,
+            st,
+            self.first,
             settings.truth,
             settings.min_separation,
             settings.update,
         );
-        let history = covariance_history(scenario, &st);
-        let window = history.get(first - 1..).unwrap_or(&[]);
-        let mut sums = Sums::new(n, window.len());
-        let mut start = 0;
-        while start < runs {
-            let end = (start + CHUNK).min(runs);
-            let outcomes: Vec<Option<run::RunOutcome>> = (start..end)
-                .into_par_iter()
-                .map(|r| {
-                    if cancel.load(Ordering::Relaxed) {
-                        return None;
-                    }
-                    let mut rng = ChaCha8Rng::seed_from_u64(run_seed(settings.seed, b, r));
-                    let outcome = plan.run(&mut rng);
-                    tick();
-                    Some(outcome)
-                })
-                .collect();
-            for o in outcomes {
-                sums.add(&o.ok_or(Cancelled)?);
-            }
-            start = end;
-        }
+        let history = covariance_history(scenario, st);
+        let window = history.get(self.first - 1..).unwrap_or(&[]);
+        let sums = self.fly(&plan, b, Sums::new(n, window.len()))?;
         let uavs: Vec<UavValidation> = (0..n)
             .map(|i| {
                 let predicted: Vec<Matrix6<f64>> = window.iter().map(|blocks| blocks[i]).collect();
-                uav_statistics(&sums, i, &predicted, base, runs, (lower, upper))
+                uav_statistics(&sums, i, &predicted, base, runs, self.bounds)
             })
             .collect();
         let filters: Vec<FilterValidation> = st
@@ -374,8 +405,8 @@ fn validate_counted(
                 }
             })
             .collect();
-        flight.push(sums.flight(&plan.nominal_distances()));
-        baselines.push(BaselineValidation {
+        let flight = sums.flight(&plan.nominal_distances());
+        let validation = BaselineValidation {
             name: base.name.clone(),
             architecture: st.architecture,
             consistent: filters.iter().all(|f| f.consistent),
@@ -383,23 +414,36 @@ fn validate_counted(
             predicted_requirement_met: uavs.iter().all(|u| u.predicted_ratio <= 1.0),
             uavs,
             filters,
-        });
+        };
+        Ok((validation, flight))
     }
-    Ok(Validation {
-        truth: settings.truth,
-        min_separation: settings.min_separation,
-        update: settings.update,
-        report: SimulationReport {
-            runs,
-            seed: settings.seed,
-            first_epoch: first,
-            last_epoch: d.horizon_steps,
-            nees_lower: lower,
-            nees_upper: upper,
-            baselines,
-        },
-        flight,
-    })
+
+    /// Flies every run of baseline `b` by `plan`, [`CHUNK`] runs at a time in parallel, and
+    /// adds them to `sums` in run order.
+    fn fly(&self, plan: &run::Plan, b: usize, mut sums: Sums) -> Result<Sums, Cancelled> {
+        let runs = self.settings.runs;
+        let mut start = 0;
+        while start < runs {
+            let end = (start + CHUNK).min(runs);
+            let outcomes: Vec<Option<run::RunOutcome>> = (start..end)
+                .into_par_iter()
+                .map(|r| {
+                    if self.cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let mut rng = ChaCha8Rng::seed_from_u64(run_seed(self.settings.seed, b, r));
+                    let outcome = plan.run(&mut rng);
+                    (self.tick)();
+                    Some(outcome)
+                })
+                .collect();
+            for o in outcomes {
+                sums.add(&o.ok_or(Cancelled)?);
+            }
+            start = end;
+        }
+        Ok(sums)
+    }
 }
 
 /// Running sums over the runs of one baseline, added in run order.

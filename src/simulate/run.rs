@@ -158,28 +158,7 @@ impl<'a> Plan<'a> {
         let mut normal = Gaussian::default();
 
         let mut truth: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
-        let mut x: Vec<DVector<f64>> = self
-            .members
-            .iter()
-            .map(|m| {
-                DVector::from_iterator(
-                    6 * m.len(),
-                    m.iter().flat_map(|&i| scenario.agents[i].estimate),
-                )
-            })
-            .collect();
-        let mut p: Vec<DMatrix<f64>> = self
-            .members
-            .iter()
-            .map(|m| {
-                DMatrix::from_diagonal(&DVector::from_iterator(
-                    6 * m.len(),
-                    m.iter()
-                        .flat_map(|&i| [scenario.agents[i].initial_variance; 6]),
-                ))
-            })
-            .collect();
-
+        let (mut x, mut p) = self.initial_filters();
         // The estimate of every UAV its filter reported at the previous epoch (the
         // controller's input).
         let mut estimate: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.estimate).collect();
@@ -194,91 +173,18 @@ impl<'a> Plan<'a> {
             bearing_deviation: Vec::with_capacity(pair_rows),
         };
         for k in 1..=d.horizon_steps {
-            // The commands of epoch k - 1: u = -K (x̂ - x_nom) per axis (zero in open loop).
-            let commands: Vec<[f64; 2]> = (0..n)
-                .map(|i| match &self.truth {
-                    Truth::OpenLoop => [0.0; 2],
-                    Truth::FormationKeeping(c) => {
-                        let nom = &self.nominal[k - 1][i];
-                        let e = &estimate[i];
-                        [0, 3].map(|o| {
-                            c.command([e[o] - nom[o], e[o + 1] - nom[o + 1], e[o + 2] - nom[o + 2]])
-                        })
-                    }
-                })
-                .collect();
+            let commands = self.commands(k, &estimate);
             // The true flight: x_k = F x_{k-1} + g (u + w) per axis, w ~ N(0, q).
             for (s, u) in truth.iter_mut().zip(&commands) {
                 let w = [sd_w * normal.sample(rng), sd_w * normal.sample(rng)];
                 *s = propagate(&f3, s, g, [u[0] + w[0], u[1] + w[1]]);
             }
             let true_pos: Vec<[f64; 2]> = truth.iter().map(|s| [s[0], s[3]]).collect();
-            // One reading per physical measurement, shared by every filter that fuses it.
-            let readings: Vec<Option<Vec<f64>>> = st
-                .measurements
-                .iter()
-                .map(|m| {
-                    let sd = m.variance.sqrt();
-                    let noise: Vec<f64> = (0..m.rows()).map(|_| sd * normal.sample(rng)).collect();
-                    if too_close(m, &true_pos) {
-                        return None;
-                    }
-                    let z = predict(m, &true_pos, &self.headings);
-                    Some(z.iter().zip(&noise).map(|(z, v)| z + v).collect())
-                })
-                .collect();
-
-            // 1. Propagate the local estimates, with the commands the filters know.
-            for fi in 0..x.len() {
-                x[fi] = &self.phi[fi] * &x[fi];
-                for (s, &i) in self.members[fi].iter().enumerate() {
-                    for (axis, u) in commands[i].iter().enumerate() {
-                        for r in 0..3 {
-                            x[fi][6 * s + 3 * axis + r] += g[r] * u;
-                        }
-                    }
-                }
-                p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
-            }
-            // 2. Local updates, linearised at the priors (and at the filter's own iterates
-            // when relinearised).
+            let readings = self.read_sensors(&true_pos, &mut normal, rng);
+            self.propagate_filters(&mut x, &mut p, &commands, g);
             let plan: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
-            let prior_pos = self.positions(&x);
-            for (fi, filter) in st.filters.iter().enumerate() {
-                let own = &self.members[fi];
-                let linearise = |xi: &DVector<f64>| {
-                    let pos = with_own(&prior_pos, own, xi);
-                    self.stack(&filter.local, &readings, &pos, &plan, own, &[])
-                };
-                measurement_update(&mut x[fi], &mut p[fi], self.update, linearise);
-            }
-            // 3. Interaction updates from the other filters' local posteriors; the results
-            // are reported but never propagated.
-            let post_pos = self.positions(&x);
-            let mut reported: Vec<Option<(DVector<f64>, DMatrix<f64>)>> = vec![None; x.len()];
-            for (fi, filter) in st.filters.iter().enumerate() {
-                if filter.interaction.is_empty() {
-                    continue;
-                }
-                let own = &self.members[fi];
-                let foreign = &self.foreign[fi];
-                let p_for = self.foreign_covariance(foreign, &p);
-                let own_dim = 6 * own.len();
-                let linearise = |xi: &DVector<f64>| {
-                    let pos = with_own(&post_pos, own, xi);
-                    let (h_all, nu, r) =
-                        self.stack(&filter.interaction, &readings, &pos, &plan, own, foreign);
-                    let h_own = h_all.columns(0, own_dim).into_owned();
-                    let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
-                    let noise = &h_for * &p_for * h_for.transpose() + r;
-                    (h_own, nu, noise)
-                };
-                let mut xf = x[fi].clone();
-                let mut pf = p[fi].clone();
-                if measurement_update(&mut xf, &mut pf, self.update, linearise) {
-                    reported[fi] = Some((xf, pf));
-                }
-            }
+            self.local_updates(&mut x, &mut p, &readings, &plan);
+            let reported = self.interaction_updates(&x, &p, &readings, &plan);
             for (i, e) in estimate.iter_mut().enumerate() {
                 let fi = st.host_filter[i];
                 let xr = reported[fi].as_ref().map_or(&x[fi], |(xr, _)| xr);
@@ -288,37 +194,201 @@ impl<'a> Plan<'a> {
             if k < self.first {
                 continue;
             }
-            let nominal_pos: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
-            for (t, nom) in true_pos.iter().zip(&nominal_pos) {
-                out.position_deviation
-                    .push((t[0] - nom[0]).hypot(t[1] - nom[1]));
-            }
-            for &(a, b) in &self.pairs {
-                let geometry = |p: &[[f64; 2]]| {
-                    let (dx, dy) = (p[b][0] - p[a][0], p[b][1] - p[a][1]);
-                    (dx.hypot(dy), dy.atan2(dx))
-                };
-                let (r_true, th_true) = geometry(&true_pos);
-                let (r_nom, th_nom) = geometry(&nominal_pos);
-                out.distance_deviation.push(r_true - r_nom);
-                out.bearing_deviation.push(wrap_angle(th_true - th_nom));
-            }
-            for (i, t) in truth.iter().enumerate() {
-                let fi = st.host_filter[i];
-                let (xr, pr) = match &reported[fi] {
-                    Some((xr, pr)) => (xr, pr),
-                    None => (&x[fi], &p[fi]),
-                };
-                let o = 6 * self.slot[i];
-                let e = Vector6::from_fn(|r, _| xr[o + r] - t[r]);
-                let block: Matrix6<f64> = pr.fixed_view::<6, 6>(o, o).into_owned();
-                out.nees.push(nees(&e, &block));
-                out.variances
-                    .push([block[(0, 0)] + block[(3, 3)], block[(1, 1)] + block[(4, 4)]]);
-                out.errors.push(e);
-            }
+            self.record_deviations(&mut out, k, &true_pos);
+            self.record_errors(&mut out, &truth, &x, &p, &reported);
         }
         out
+    }
+
+    /// Every filter's starting estimate (its UAVs' `estimate`) and covariance
+    /// (`initial_variance * I`).
+    fn initial_filters(&self) -> (Vec<DVector<f64>>, Vec<DMatrix<f64>>) {
+        let scenario = self.scenario;
+        let x: Vec<DVector<f64>> = self
+            .members
+            .iter()
+            .map(|m| {
+                DVector::from_iterator(
+                    6 * m.len(),
+                    m.iter().flat_map(|&i| scenario.agents[i].estimate),
+                )
+            })
+            .collect();
+        let p: Vec<DMatrix<f64>> = self
+            .members
+            .iter()
+            .map(|m| {
+                DMatrix::from_diagonal(&DVector::from_iterator(
+                    6 * m.len(),
+                    m.iter()
+                        .flat_map(|&i| [scenario.agents[i].initial_variance; 6]),
+                ))
+            })
+            .collect();
+        (x, p)
+    }
+
+    /// The commands of epoch `k - 1`: u = -K (x̂ - x_nom) per axis (zero in open loop).
+    fn commands(&self, k: usize, estimate: &[[f64; 6]]) -> Vec<[f64; 2]> {
+        (0..self.scenario.n())
+            .map(|i| match &self.truth {
+                Truth::OpenLoop => [0.0; 2],
+                Truth::FormationKeeping(c) => {
+                    let nom = &self.nominal[k - 1][i];
+                    let e = &estimate[i];
+                    [0, 3].map(|o| {
+                        c.command([e[o] - nom[o], e[o + 1] - nom[o + 1], e[o + 2] - nom[o + 2]])
+                    })
+                }
+            })
+            .collect()
+    }
+
+    /// One reading per physical measurement at the true positions, shared by every filter
+    /// that fuses it (`None` for UAVs too close to measure).
+    fn read_sensors(
+        &self,
+        true_pos: &[[f64; 2]],
+        normal: &mut Gaussian,
+        rng: &mut impl Rng,
+    ) -> Vec<Option<Vec<f64>>> {
+        self.st
+            .measurements
+            .iter()
+            .map(|m| {
+                let sd = m.variance.sqrt();
+                let noise: Vec<f64> = (0..m.rows()).map(|_| sd * normal.sample(rng)).collect();
+                if too_close(m, true_pos) {
+                    return None;
+                }
+                let z = predict(m, true_pos, &self.headings);
+                Some(z.iter().zip(&noise).map(|(z, v)| z + v).collect())
+            })
+            .collect()
+    }
+
+    /// Step 1: propagates the local estimates, with the commands the filters know.
+    fn propagate_filters(
+        &self,
+        x: &mut [DVector<f64>],
+        p: &mut [DMatrix<f64>],
+        commands: &[[f64; 2]],
+        g: [f64; 3],
+    ) {
+        for fi in 0..x.len() {
+            x[fi] = &self.phi[fi] * &x[fi];
+            for (s, &i) in self.members[fi].iter().enumerate() {
+                for (axis, u) in commands[i].iter().enumerate() {
+                    for r in 0..3 {
+                        x[fi][6 * s + 3 * axis + r] += g[r] * u;
+                    }
+                }
+            }
+            p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
+        }
+    }
+
+    /// Step 2: the local updates, linearised at the priors (and at the filter's own iterates
+    /// when relinearised); `plan` is the nominal positions of this epoch.
+    fn local_updates(
+        &self,
+        x: &mut [DVector<f64>],
+        p: &mut [DMatrix<f64>],
+        readings: &[Option<Vec<f64>>],
+        plan: &[[f64; 2]],
+    ) {
+        let prior_pos = self.positions(x);
+        for (fi, filter) in self.st.filters.iter().enumerate() {
+            let own = &self.members[fi];
+            let linearise = |xi: &DVector<f64>| {
+                let pos = with_own(&prior_pos, own, xi);
+                self.stack(&filter.local, readings, &pos, plan, own, &[])
+            };
+            measurement_update(&mut x[fi], &mut p[fi], self.update, linearise);
+        }
+    }
+
+    /// Step 3: the interaction updates from the other filters' local posteriors; what each
+    /// filter reports (`None`: its local posterior), never propagated.
+    fn interaction_updates(
+        &self,
+        x: &[DVector<f64>],
+        p: &[DMatrix<f64>],
+        readings: &[Option<Vec<f64>>],
+        plan: &[[f64; 2]],
+    ) -> Vec<Option<(DVector<f64>, DMatrix<f64>)>> {
+        let post_pos = self.positions(x);
+        let mut reported: Vec<Option<(DVector<f64>, DMatrix<f64>)>> = vec![None; x.len()];
+        for (fi, filter) in self.st.filters.iter().enumerate() {
+            if filter.interaction.is_empty() {
+                continue;
+            }
+            let own = &self.members[fi];
+            let foreign = &self.foreign[fi];
+            let p_for = self.foreign_covariance(foreign, p);
+            let own_dim = 6 * own.len();
+            let linearise = |xi: &DVector<f64>| {
+                let pos = with_own(&post_pos, own, xi);
+                let (h_all, nu, r) =
+                    self.stack(&filter.interaction, readings, &pos, plan, own, foreign);
+                let h_own = h_all.columns(0, own_dim).into_owned();
+                let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
+                let noise = &h_for * &p_for * h_for.transpose() + r;
+                (h_own, nu, noise)
+            };
+            let mut xf = x[fi].clone();
+            let mut pf = p[fi].clone();
+            if measurement_update(&mut xf, &mut pf, self.update, linearise) {
+                reported[fi] = Some((xf, pf));
+            }
+        }
+        reported
+    }
+
+    /// Records how far the true flight at epoch `k` is from the nominal one: every UAV's
+    /// position, every pair's distance and bearing.
+    fn record_deviations(&self, out: &mut RunOutcome, k: usize, true_pos: &[[f64; 2]]) {
+        let nominal_pos: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
+        for (t, nom) in true_pos.iter().zip(&nominal_pos) {
+            out.position_deviation
+                .push((t[0] - nom[0]).hypot(t[1] - nom[1]));
+        }
+        for &(a, b) in &self.pairs {
+            let geometry = |p: &[[f64; 2]]| {
+                let (dx, dy) = (p[b][0] - p[a][0], p[b][1] - p[a][1]);
+                (dx.hypot(dy), dy.atan2(dx))
+            };
+            let (r_true, th_true) = geometry(true_pos);
+            let (r_nom, th_nom) = geometry(&nominal_pos);
+            out.distance_deviation.push(r_true - r_nom);
+            out.bearing_deviation.push(wrap_angle(th_true - th_nom));
+        }
+    }
+
+    /// Records every UAV's error against its reported estimate, its NEES and its reported
+    /// variances.
+    fn record_errors(
+        &self,
+        out: &mut RunOutcome,
+        truth: &[[f64; 6]],
+        x: &[DVector<f64>],
+        p: &[DMatrix<f64>],
+        reported: &[Option<(DVector<f64>, DMatrix<f64>)>],
+    ) {
+        for (i, t) in truth.iter().enumerate() {
+            let fi = self.st.host_filter[i];
+            let (xr, pr) = match &reported[fi] {
+                Some((xr, pr)) => (xr, pr),
+                None => (&x[fi], &p[fi]),
+            };
+            let o = 6 * self.slot[i];
+            let e = Vector6::from_fn(|r, _| xr[o + r] - t[r]);
+            let block: Matrix6<f64> = pr.fixed_view::<6, 6>(o, o).into_owned();
+            out.nees.push(nees(&e, &block));
+            out.variances
+                .push([block[(0, 0)] + block[(3, 3)], block[(1, 1)] + block[(4, 4)]]);
+            out.errors.push(e);
+        }
     }
 
     /// The estimated position of every UAV in the filters' states `x`.
