@@ -240,7 +240,8 @@ fn main() {
         summary.push((target, dec_cases, dec_dis, dec_viol, dec_worst_viol));
     }
     println!(
-        "\n| spread | designs | max relative fast vs reference | property violations | largest violation |"
+        "\n| spread | designs | max relative fast vs reference | property violations \
+         | largest violation |"
     );
     println!("|---|---|---|---|---|");
     for (t, c, d, v, w) in summary {

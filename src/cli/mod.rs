@@ -11,6 +11,7 @@ mod run;
 mod simulate;
 mod tui;
 
+use crate::model::scenario::{MAX_CHAINS, MAX_POPULATION};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -73,7 +74,11 @@ pub type CliResult = Result<(), CliError>;
 #[command(
     name = "coopnav",
     version,
-    about = "Pareto-optimal sensor configuration and integration architecture for multi-UAV cooperative navigation.\n\nWith no command, opens the explorer on the embedded paper scenario."
+    about = concat!(
+        "Pareto-optimal sensor configuration and integration architecture for multi-UAV ",
+        "cooperative navigation.\n\nWith no command, opens the explorer on the embedded ",
+        "paper scenario."
+    )
 )]
 struct Cli {
     #[command(subcommand)]
@@ -183,7 +188,7 @@ pub struct RunArgs {
     pub neighbourhood: Option<String>,
     /// Annealing chains (default: the scenario's optimizer.chains; 1 is the paper's
     /// single-chain Algorithm 1).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=crate::model::scenario::MAX_CHAINS as u64))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_CHAINS as u64))]
     pub chains: Option<u64>,
     /// Worker threads (default: every core). The archive does not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
@@ -192,7 +197,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub algorithm: Option<String>,
     /// Population size of nsga2 (default: the scenario's optimizer.population).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(4..=crate::model::scenario::MAX_POPULATION as u64))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(4..=MAX_POPULATION as u64))]
     pub population: Option<u64>,
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
@@ -212,7 +217,8 @@ fn parse_point(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let bad = || {
         format!(
-            "expected three finite numbers `x,y,z` (sensor cost, communication, computation), got `{s}`"
+            "expected three finite numbers `x,y,z` (sensor cost, communication, computation), \
+             got `{s}`"
         )
     };
     if parts.len() != 3 {

@@ -65,7 +65,8 @@ fn load_archive(path: &Path, scenario: &crate::model::Scenario) -> Result<Vec<De
         && name != scenario.name
     {
         return Err(CliError::input(format!(
-            "{shown}: scenario: the archive was made for scenario `{name}`, not `{}`; pass its file with --scenario",
+            "{shown}: scenario: the archive was made for scenario `{name}`, not `{}`; \
+             pass its file with --scenario",
             scenario.name
         )));
     }

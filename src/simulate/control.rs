@@ -1,4 +1,4 @@
-//! The truth model of a Monte Carlo flight: open loop (today's drift), or formation keeping by
+//! The truth model of a Monte Carlo flight: open loop (drift), or formation keeping by
 //! a per-axis state-feedback law on each UAV's own filter estimate.
 //!
 //! Per UAV and axis the deviation from the nominal trajectory, d = x - x_nom with
@@ -80,7 +80,8 @@ pub enum ControllerError {
     NotFinite([f64; 3]),
     /// The closed loop is not stable.
     #[error(
-        "controller gains {gains:?} are unstable with dt = {dt}: the closed loop F - gK has spectral radius {radius:.6} (must be below 1)"
+        "controller gains {gains:?} are unstable with dt = {dt}: \
+         the closed loop F - gK has spectral radius {radius:.6} (must be below 1)"
     )]
     Unstable {
         /// The gains given.

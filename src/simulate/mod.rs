@@ -1,4 +1,4 @@
-//! Monte Carlo validation of a design (issue 5): fly the scenario many times with process and
+//! Monte Carlo validation of a design: fly the scenario many times with process and
 //! sensor noise, run each baseline's real filters, and compare what they achieve with what the
 //! covariance analysis (docs/spec.md §4) predicts.
 //!
@@ -93,8 +93,9 @@ pub struct Settings {
     /// The truth model.
     pub truth: Truth,
     /// Opt-in gate (m): the filters fuse no relative measurement between UAVs whose
-    /// estimates are closer than this. 0 (the default) keeps the analysed filters (docs/spec.md §3), which skip
-    /// only below [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION).
+    /// estimates are closer than this. 0 (the default) keeps the analysed filters
+    /// (docs/spec.md §3), which skip only below
+    /// [`MIN_SEPARATION`](crate::eval::dynamics::MIN_SEPARATION).
     pub min_separation: f64,
     /// How the filters apply an update ([`Update::Iterated`] by default).
     pub update: Update,
