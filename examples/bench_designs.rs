@@ -1,4 +1,5 @@
-//! Writes the design sets that `coopnav bench` is measured on (docs/performance.md):
+//! Writes the design sets that `coopnav bench` is measured on
+//! (docs/performance.md#benchmark-designs):
 //! `benches/designs/<scenario>/random-K.toml`, K = 1..=6, random genomes of the optimizer's
 //! encoding (seed 1), decoded as the optimizer does, and `richest.toml` (every sensor at its
 //! top level, every measurement, one centralized filter: feasible in every shipped scenario).

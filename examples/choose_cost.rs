@@ -1,4 +1,4 @@
-//! How long one choice of a topology-polish walk takes (docs/model.md, "Topology polish"):
+//! How long one choice of a topology-polish walk takes (docs/model.md#topology-polish):
 //! the choice weighs the removal of up to `CHOICE_WINDOW` bits by their structure counts, and
 //! it is not cancellable, so its length bounds how soon a signal or a pause is answered during
 //! the polish. No covariance is analysed: the walk is given feasible baselines.

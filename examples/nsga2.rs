@@ -1,6 +1,6 @@
 //! NSGA-II on coopnav's problem, to compare with the annealer at an equal number of covariance
-//! analyses (docs/model.md, "What was tried for front coverage", fourth round). Not part of the
-//! product: an established optimizer as a yardstick.
+//! analyses (docs/model.md#the-nsga2-example). Not part of the product: an established
+//! optimizer as a yardstick.
 //!
 //! `cargo run --release --example nsga2 -- <scenario.toml> <seed> [analyses] [population]
 //! [crossover] [x,y,z] [start-up]`

@@ -1,4 +1,4 @@
-//! The precision sweep behind `PRECISION_SPREAD_LIMIT` (docs/model.md, "Precision"): for
+//! The precision sweep behind `PRECISION_SPREAD_LIMIT` (docs/model.md#the-accuracy-sweep): for
 //! precision spreads from 1e3 to 1e11 by decades, on the paper, wedge and a two-UAV scenario,
 //! with the spread produced by each of its drivers (the initial variances, the measurement
 //! variances, the process noise, a long time step), compares the fast evaluator with the

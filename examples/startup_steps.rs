@@ -1,6 +1,6 @@
 //! How long the annealer's steps take during a run's start-up (and its first annealing
 //! steps): what bounds how soon `run` reacts to SIGINT/SIGTERM and the explorer to pause or
-//! stop (docs/performance.md, "Eighth round").
+//! stop (docs/performance.md#responsiveness).
 //!
 //! `cargo run --release --example startup_steps -- <scenario.toml> [seed]`
 //!
