@@ -165,73 +165,107 @@ fn arg<T: std::str::FromStr>(
     }
 }
 
-fn main() -> Result<(), String> {
-    let args: Vec<String> = std::env::args().collect();
-    let Some(path) = args.get(1) else {
-        return Err(
-            "usage: nsga2 <scenario.toml> <seed> [analyses] [population] [crossover] [x,y,z]"
-                .into(),
-        );
-    };
-    let scenario = Scenario::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
-    let seed: u64 = arg(&args, 2, 1, "seed")?;
-    let budget: u64 = arg(&args, 3, 14_249, "analyses")?;
-    let size: usize = arg(&args, 4, 200, "population")?;
-    let crossover: f64 = arg(&args, 5, 0.9, "crossover")?;
-    let reference = match args.get(6) {
-        None => reference_point(&scenario),
-        Some(s) if s == "-" => reference_point(&scenario),
-        Some(s) => {
-            let v: Vec<f64> = s.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-            <[f64; 3]>::try_from(v).map_err(|_| format!("reference point: cannot read `{s}`"))?
-        }
-    };
-    let first: usize = arg(&args, 7, size, "start-up")?;
-    if size < 2 || first < 2 {
-        return Err("population and start-up: at least 2".into());
-    }
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let encoding = Encoding::new(&scenario);
-    let nb = encoding.baselines();
-    // Block k is [bounds[k], bounds[k + 1]): the SC, then each baseline's MT/FT genes.
-    let bounds: Vec<usize> = std::iter::once(0)
-        .chain((0..nb).map(|b| encoding.baseline_offset(b)))
-        .chain([encoding.len()])
-        .collect();
-    let mut analyst = Analyst {
-        evaluator: Evaluator::new(&scenario),
-        encoding: encoding.clone(),
-        archive: Archive::new(),
-        analyses: 0,
-    };
-    let mut seen: HashSet<Vec<u8>> = HashSet::new();
-    let mut pop: Vec<Member> = Vec::new();
-    while pop.len() < first && analyst.analyses < budget {
-        let mut genome = encoding.random(&mut rng);
-        loop {
-            let m = analyst.analyse(&genome);
-            if m.violation == 0.0 {
-                seen.insert(encoding.canonical(&genome));
-                pop.push(m);
-                break;
+/// The command line: the scenario and the search's settings.
+struct Options {
+    scenario: Scenario,
+    seed: u64,
+    budget: u64,
+    size: usize,
+    crossover: f64,
+    reference: [f64; 3],
+    /// Members of the first population.
+    first: usize,
+}
+
+impl Options {
+    fn parse() -> Result<Options, String> {
+        let args: Vec<String> = std::env::args().collect();
+        let Some(path) = args.get(1) else {
+            return Err(
+                "usage: nsga2 <scenario.toml> <seed> [analyses] [population] [crossover] [x,y,z]"
+                    .into(),
+            );
+        };
+        let scenario = Scenario::load(std::path::Path::new(path)).map_err(|e| e.to_string())?;
+        let seed: u64 = arg(&args, 2, 1, "seed")?;
+        let budget: u64 = arg(&args, 3, 14_249, "analyses")?;
+        let size: usize = arg(&args, 4, 200, "population")?;
+        let crossover: f64 = arg(&args, 5, 0.9, "crossover")?;
+        let reference = match args.get(6) {
+            None => reference_point(&scenario),
+            Some(s) if s == "-" => reference_point(&scenario),
+            Some(s) => {
+                let v: Vec<f64> = s.split(',').filter_map(|x| x.trim().parse().ok()).collect();
+                <[f64; 3]>::try_from(v)
+                    .map_err(|_| format!("reference point: cannot read `{s}`"))?
             }
-            if analyst.analyses >= budget || !repair_round(&encoding, &mut genome, &mut rng) {
-                break;
+        };
+        let first: usize = arg(&args, 7, size, "start-up")?;
+        if size < 2 || first < 2 {
+            return Err("population and start-up: at least 2".into());
+        }
+        Ok(Options {
+            scenario,
+            seed,
+            budget,
+            size,
+            crossover,
+            reference,
+            first,
+        })
+    }
+}
+
+/// The search's state: the encoding, the analyses so far and the designs already analysed.
+struct Search {
+    encoding: Encoding,
+    /// Block k is [bounds[k], bounds[k + 1]): the SC, then each baseline's MT/FT genes.
+    bounds: Vec<usize>,
+    analyst: Analyst,
+    seen: HashSet<Vec<u8>>,
+    rng: ChaCha8Rng,
+    budget: u64,
+}
+
+impl Search {
+    /// The first population: random genomes, each repaired until it is feasible.
+    fn start_up(&mut self, first: usize) -> Vec<Member> {
+        let encoding = &self.encoding;
+        let mut pop: Vec<Member> = Vec::new();
+        while pop.len() < first && self.analyst.analyses < self.budget {
+            let mut genome = encoding.random(&mut self.rng);
+            loop {
+                let m = self.analyst.analyse(&genome);
+                if m.violation == 0.0 {
+                    self.seen.insert(encoding.canonical(&genome));
+                    pop.push(m);
+                    break;
+                }
+                if self.analyst.analyses >= self.budget
+                    || !repair_round(encoding, &mut genome, &mut self.rng)
+                {
+                    break;
+                }
             }
         }
+        pop
     }
-    let start_up = analyst.analyses;
-    while analyst.analyses < budget && pop.len() >= 2 {
+
+    /// Up to `size` children of `pop`: tournament parents, block crossover, a mutation that
+    /// avoids designs already analysed.
+    fn offspring(&mut self, pop: &[Member], size: usize, crossover: f64) -> Vec<Member> {
+        let encoding = &self.encoding;
+        let rng = &mut self.rng;
         let mut rank = vec![0usize; pop.len()];
         let mut crowd = vec![0.0; pop.len()];
-        for (r, front) in fronts(&pop).iter().enumerate() {
-            for (k, d) in crowding(&pop, front).into_iter().enumerate() {
+        for (r, front) in fronts(pop).iter().enumerate() {
+            for (k, d) in crowding(pop, front).into_iter().enumerate() {
                 rank[front[k]] = r;
                 crowd[front[k]] = d;
             }
         }
         let mut offspring = Vec::new();
-        while offspring.len() < size && analyst.analyses < budget {
+        while offspring.len() < size && self.analyst.analyses < self.budget {
             let mut pick = || {
                 let a = rng.random_range(0..pop.len());
                 let b = rng.random_range(0..pop.len());
@@ -244,39 +278,78 @@ fn main() -> Result<(), String> {
             let (a, b) = (pick(), pick());
             let mut child = pop[a].genome.clone();
             if rng.random::<f64>() < crossover {
-                for w in bounds.windows(2) {
+                for w in self.bounds.windows(2) {
                     if rng.random_bool(0.5) {
                         child[w[0]..w[1]].copy_from_slice(&pop[b].genome[w[0]..w[1]]);
                     }
                 }
             }
-            let mut candidate = adaptive_move(&encoding, &child, &mut rng);
+            let mut candidate = adaptive_move(encoding, &child, rng);
             for _ in 0..20 {
-                if !seen.contains(&encoding.canonical(&candidate)) {
+                if !self.seen.contains(&encoding.canonical(&candidate)) {
                     break;
                 }
-                candidate = adaptive_move(&encoding, &candidate, &mut rng);
+                candidate = adaptive_move(encoding, &candidate, rng);
             }
-            seen.insert(encoding.canonical(&candidate));
-            offspring.push(analyst.analyse(&candidate));
+            self.seen.insert(encoding.canonical(&candidate));
+            offspring.push(self.analyst.analyse(&candidate));
         }
-        pop.extend(offspring);
-        let mut next: Vec<Member> = Vec::with_capacity(size);
-        for front in fronts(&pop) {
-            if next.len() + front.len() <= size {
-                next.extend(front.iter().map(|&i| pop[i].clone()));
-                continue;
-            }
-            let d = crowding(&pop, &front);
-            let mut order: Vec<usize> = (0..front.len()).collect();
-            order.sort_by(|&x, &y| d[y].total_cmp(&d[x]));
-            let room = size - next.len();
-            next.extend(order.into_iter().take(room).map(|k| pop[front[k]].clone()));
-            break;
-        }
-        pop = next;
+        offspring
     }
-    let points = analyst.archive.points();
+}
+
+/// NSGA-II's elitist survival: whole fronts while they fit, then the most crowded-apart
+/// members of the next.
+fn survivors(pop: &[Member], size: usize) -> Vec<Member> {
+    let mut next: Vec<Member> = Vec::with_capacity(size);
+    for front in fronts(pop) {
+        if next.len() + front.len() <= size {
+            next.extend(front.iter().map(|&i| pop[i].clone()));
+            continue;
+        }
+        let d = crowding(pop, &front);
+        let mut order: Vec<usize> = (0..front.len()).collect();
+        order.sort_by(|&x, &y| d[y].total_cmp(&d[x]));
+        let room = size - next.len();
+        next.extend(order.into_iter().take(room).map(|k| pop[front[k]].clone()));
+        break;
+    }
+    next
+}
+
+fn main() -> Result<(), String> {
+    let options = Options::parse()?;
+    let scenario = &options.scenario;
+    let rng = ChaCha8Rng::seed_from_u64(options.seed);
+    let encoding = Encoding::new(scenario);
+    let nb = encoding.baselines();
+    let bounds: Vec<usize> = std::iter::once(0)
+        .chain((0..nb).map(|b| encoding.baseline_offset(b)))
+        .chain([encoding.len()])
+        .collect();
+    let analyst = Analyst {
+        evaluator: Evaluator::new(scenario),
+        encoding: encoding.clone(),
+        archive: Archive::new(),
+        analyses: 0,
+    };
+    let mut search = Search {
+        encoding,
+        bounds,
+        analyst,
+        seen: HashSet::new(),
+        rng,
+        budget: options.budget,
+    };
+    let mut pop = search.start_up(options.first);
+    let start_up = search.analyst.analyses;
+    while search.analyst.analyses < options.budget && pop.len() >= 2 {
+        let offspring = search.offspring(&pop, options.size, options.crossover);
+        pop.extend(offspring);
+        pop = survivors(&pop, options.size);
+    }
+    let reference = options.reference;
+    let points = search.analyst.archive.points();
     println!(
         "hypervolume {:e} at ({}, {}, {}), archive {}, analyses {} ({} start-up)",
         hypervolume(&points, reference),
@@ -284,7 +357,7 @@ fn main() -> Result<(), String> {
         reference[1],
         reference[2],
         points.len(),
-        analyst.analyses,
+        search.analyst.analyses,
         start_up
     );
     Ok(())

@@ -92,12 +92,7 @@ fn with_spread(base: &Scenario, driver: &str, target: f64) -> Option<Scenario> {
             }
         }
         "r" => {
-            let p0 = s
-                .agents
-                .iter()
-                .map(|a| a.initial_variance)
-                .fold(0.0, f64::max);
-            let f = p0 * rate.max(1.0) / target / r_min(&s);
+            let f = largest_p0(&s) * rate.max(1.0) / target / r_min(&s);
             scale_sensors(&mut s, f);
         }
         "q" => {
@@ -137,38 +132,58 @@ fn main() {
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
     {
-        for base in &scenarios {
-            let mut s = base.clone();
-            s.dynamics.dt = dt;
-            if let Some(f) = std::env::var("SWEEP_R")
-                .ok()
-                .and_then(|v| v.parse::<f64>().ok())
-            {
-                scale_sensors(&mut s, f);
-            }
-            let mut ev = Evaluator::new(&s);
-            let mut rng = common::rng(1);
-            let mut dis = 0.0f64;
-            for k in 0..designs {
-                let d = match k % 4 {
-                    0 => Design::richest(&s),
-                    r => common::random_design(&s, &mut rng, [0.2, 0.5, 0.9][r - 1]),
-                };
-                dis = dis.max(disagreement(&ev.evaluate(&d), &evaluate_reference(&s, &d)));
-            }
-            let p0 = s
-                .agents
-                .iter()
-                .map(|a| a.initial_variance)
-                .fold(0.0, f64::max);
-            println!(
-                "{} dt {dt}: spread {:.1e} max rel {dis:.1e}",
-                s.name,
-                precision_spread(p0, &s.dynamics, &s.sensors)
-            );
-        }
-        return;
+        at_time_step(&scenarios, designs, dt);
+    } else {
+        sweep(&scenarios, designs);
     }
+}
+
+/// The largest initial variance of any UAV.
+fn largest_p0(s: &Scenario) -> f64 {
+    s.agents
+        .iter()
+        .map(|a| a.initial_variance)
+        .fold(0.0, f64::max)
+}
+
+/// Design `k` of a case: the richest, then random designs of three densities in turn.
+fn case_design(s: &Scenario, rng: &mut impl rand::Rng, k: usize) -> Design {
+    match k % 4 {
+        0 => Design::richest(s),
+        r => common::random_design(s, rng, [0.2, 0.5, 0.9][r - 1]),
+    }
+}
+
+/// `SWEEP_DT`: the scenarios as they are with time step `dt` (and every reference variance
+/// scaled by `SWEEP_R`), the evaluator against the reference analysis.
+fn at_time_step(scenarios: &[Scenario], designs: usize, dt: f64) {
+    for base in scenarios {
+        let mut s = base.clone();
+        s.dynamics.dt = dt;
+        if let Some(f) = std::env::var("SWEEP_R")
+            .ok()
+            .and_then(|v| v.parse::<f64>().ok())
+        {
+            scale_sensors(&mut s, f);
+        }
+        let mut ev = Evaluator::new(&s);
+        let mut rng = common::rng(1);
+        let mut dis = 0.0f64;
+        for k in 0..designs {
+            let d = case_design(&s, &mut rng, k);
+            dis = dis.max(disagreement(&ev.evaluate(&d), &evaluate_reference(&s, &d)));
+        }
+        println!(
+            "{} dt {dt}: spread {:.1e} max rel {dis:.1e}",
+            s.name,
+            precision_spread(largest_p0(&s), &s.dynamics, &s.sensors)
+        );
+    }
+}
+
+/// The sweep: every decade of spread, scenario and driver, one row each, then a summary per
+/// decade.
+fn sweep(scenarios: &[Scenario], designs: usize) {
     let drivers = [
         "p0@0.01",
         "p0@0.1",
@@ -188,45 +203,17 @@ fn main() {
     for e in 3..=11 {
         let target = 10f64.powi(e);
         let (mut dec_dis, mut dec_viol, mut dec_cases, mut dec_worst_viol) = (0.0f64, 0, 0, 0.0f64);
-        for base in &scenarios {
+        for base in scenarios {
             for driver in drivers {
                 let Some(s) = with_spread(base, driver, target) else {
                     continue;
                 };
-                let p0 = s
-                    .agents
-                    .iter()
-                    .map(|a| a.initial_variance)
-                    .fold(0.0, f64::max);
-                let spread = precision_spread(p0, &s.dynamics, &s.sensors);
+                let spread = precision_spread(largest_p0(&s), &s.dynamics, &s.sensors);
                 if (spread / target - 1.0).abs() > 1e-6 {
                     continue; // another term dominates
                 }
                 let mut rng = common::rng(e as u64 * 7919 + driver.len() as u64);
-                let mut ev = Evaluator::new(&s);
-                let (mut dis, mut viol, mut worst_viol) = (0.0f64, 0, 0.0f64);
-                for k in 0..designs {
-                    let d = match k % 4 {
-                        0 => Design::richest(&s),
-                        r => common::random_design(&s, &mut rng, [0.2, 0.5, 0.9][r - 1]),
-                    };
-                    let fast = ev.evaluate(&d);
-                    dis = dis.max(disagreement(&fast, &evaluate_reference(&s, &d)));
-                    for sensor in 0..3 {
-                        let mut noisier = s.clone();
-                        let t = match sensor {
-                            0 => &mut noisier.sensors.gnss,
-                            1 => &mut noisier.sensors.uwb,
-                            _ => &mut noisier.sensors.vision,
-                        };
-                        t.reference_variance = (t.reference_variance * 10.0).min(1e12);
-                        let v = property_violation(&fast, &Evaluator::new(&noisier).evaluate(&d));
-                        if v > 0.0 {
-                            viol += 1;
-                            worst_viol = worst_viol.max(v);
-                        }
-                    }
-                }
+                let (dis, viol, worst_viol) = case(&s, designs, &mut rng);
                 println!(
                     "{target:.0e}\t{}\t{driver}\t{designs}\t{dis:.1e}\t{viol}\t{worst_viol:.1e}",
                     s.name
@@ -247,4 +234,31 @@ fn main() {
     for (t, c, d, v, w) in summary {
         println!("| {t:.0e} | {c} | {d:.1e} | {v} | {w:.1e} |");
     }
+}
+
+/// One case of the sweep: the largest disagreement of the evaluator with the reference over
+/// `designs` designs, and the property's violations (how many, the largest).
+fn case(s: &Scenario, designs: usize, rng: &mut impl rand::Rng) -> (f64, usize, f64) {
+    let mut ev = Evaluator::new(s);
+    let (mut dis, mut viol, mut worst_viol) = (0.0f64, 0, 0.0f64);
+    for k in 0..designs {
+        let d = case_design(s, rng, k);
+        let fast = ev.evaluate(&d);
+        dis = dis.max(disagreement(&fast, &evaluate_reference(s, &d)));
+        for sensor in 0..3 {
+            let mut noisier = s.clone();
+            let t = match sensor {
+                0 => &mut noisier.sensors.gnss,
+                1 => &mut noisier.sensors.uwb,
+                _ => &mut noisier.sensors.vision,
+            };
+            t.reference_variance = (t.reference_variance * 10.0).min(1e12);
+            let v = property_violation(&fast, &Evaluator::new(&noisier).evaluate(&d));
+            if v > 0.0 {
+                viol += 1;
+                worst_viol = worst_viol.max(v);
+            }
+        }
+    }
+    (dis, viol, worst_viol)
 }
