@@ -1,5 +1,6 @@
 //! `coopnav tui` (and `coopnav` with no command): the terminal explorer.
 
+use super::interrupt::exit_code;
 use super::{CliError, CliResult, TuiArgs};
 use crate::model::Design;
 use crate::model::Neighbourhood;
@@ -48,7 +49,7 @@ pub fn run(args: TuiArgs) -> CliResult {
         Ok(Exit::Quit) => Ok(()),
         Ok(Exit::Signal(sig)) => Err(CliError {
             message: format!("stopped by {}", signal_name(sig)),
-            code: 128 + sig,
+            code: exit_code(sig),
         }),
         Err(e) => Err(CliError::failure(format!("terminal: {e}"))),
     }
