@@ -21,7 +21,9 @@ pub use simulate::SimulateArgs;
 /// A failure of a command: the message for stderr and the exit code.
 #[derive(Debug)]
 pub struct CliError {
+    /// The message, printed as `coopnav: <message>` (nothing when empty).
     pub message: String,
+    /// The process exit code.
     pub code: i32,
 }
 

@@ -30,7 +30,9 @@ use std::time::Duration;
 /// One archived design with its evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArchiveMember {
+    /// The design.
     pub design: Design,
+    /// Its evaluation under the run's scenario.
     pub evaluation: Evaluation,
 }
 
@@ -40,7 +42,9 @@ pub enum RunState {
     /// Checking the requirements, then drawing the start-up samples (feasible designs for the
     /// energy normalisation).
     Starting,
+    /// Annealing (or breeding), the polish included.
     Running,
+    /// Waiting for `Resume`, a restart or `Stop`.
     Paused,
     /// The schedule ended (T < min_temperature) or Stop was received.
     Finished,
@@ -57,9 +61,11 @@ pub struct Snapshot {
     pub scenario: Arc<Scenario>,
     /// The archive: feasible, mutually non-dominated designs.
     pub archive: Arc<Vec<ArchiveMember>>,
+    /// The annealing temperature.
     pub temperature: f64,
     /// Temperature level reached, of `total_steps`.
     pub step: usize,
+    /// Temperature levels of the schedule.
     pub total_steps: usize,
     /// During the topology polish that ends an annealing run: (analyses done, at most).
     pub polish: Option<(u64, u64)>,
@@ -75,13 +81,16 @@ pub struct Snapshot {
     pub feasible_rate: f64,
     /// Archive insertions so far.
     pub insertions: u64,
+    /// The archive's hypervolume at [`Snapshot::reference_point`].
     pub hypervolume: f64,
     /// The hypervolume reference point (sensor cost, communication, computation).
     pub reference_point: [f64; 3],
     /// Evaluations per second over the last 2 s of running; 0 while paused, finished or in
     /// the first half second of work.
     pub evals_per_sec: f64,
+    /// Running time of the run, pauses left out.
     pub elapsed: Duration,
+    /// What the worker is doing.
     pub state: RunState,
 }
 
@@ -90,7 +99,9 @@ pub struct Snapshot {
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Command {
+    /// Pause the run (the step in progress is cancelled and done again on resume).
     Pause,
+    /// Continue a paused run, or an opened archive warm from its designs.
     Resume,
     /// End the run and the thread.
     Stop,
@@ -103,16 +114,15 @@ pub enum Command {
     },
     /// Restart from nothing with `seed` (and keep that seed for later runs): an empty store,
     /// no warm start, so the run is the one `coopnav run --seed` makes on `scenario`.
-    ColdRestart {
-        scenario: Scenario,
-        seed: u64,
-    },
+    ColdRestart { scenario: Scenario, seed: u64 },
 }
 
 /// How to run.
 #[derive(Debug, Clone)]
 pub struct WorkerOptions {
+    /// The random seed (a cold restart replaces it).
     pub seed: u64,
+    /// The neighbourhood operator.
     pub neighbourhood: Neighbourhood,
     /// Annealing threads (0: every core); never changes the archive.
     pub threads: usize,
@@ -121,11 +131,13 @@ pub struct WorkerOptions {
 /// The caller's side of a running worker.
 #[derive(Debug)]
 pub struct WorkerHandle {
+    /// The latest snapshot, when there is a new one.
     pub snapshots: Receiver<Snapshot>,
     commands: Sender<Command>,
     /// Set by [`WorkerHandle::send`] for a command that interrupts the run, so that the
     /// analyses of the step in progress stop at their next epoch.
     cancel: CancelFlag,
+    /// The worker thread (`None` when it could not be started).
     pub thread: Option<std::thread::JoinHandle<()>>,
 }
 
