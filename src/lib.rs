@@ -18,7 +18,8 @@
 //! | [`cli`] | the `coopnav` commands, thin shells over the layers above |
 //!
 //! Beside them, used by every layer: [`files`] (safe, atomic writes) and [`sync`] (the lock
-//! that survives poisoning, the text of a panic, the one `Cancelled`).
+//! that survives poisoning, the text of a panic, the one `Cancelled`), and [`signals`] (the
+//! names and exit statuses of the signals that end a command).
 //!
 //! # Where to add things
 //!
@@ -38,6 +39,7 @@ pub mod eval;
 pub mod files;
 pub mod model;
 pub mod optimize;
+pub mod signals;
 pub mod simulate;
 pub mod sync;
 pub mod tui;

@@ -43,16 +43,4 @@ impl Interrupt {
     }
 }
 
-/// The signal's name (`SIGINT`, `SIGTERM`).
-pub fn signal_name(sig: i32) -> &'static str {
-    match sig {
-        SIGINT => "SIGINT",
-        SIGTERM => "SIGTERM",
-        _ => "a signal",
-    }
-}
-
-/// The exit status of a command stopped by `sig`: 128 + its number.
-pub fn exit_code(sig: i32) -> i32 {
-    128 + sig
-}
+pub use crate::signals::{exit_code, signal_name};

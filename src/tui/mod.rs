@@ -100,16 +100,7 @@ const ENDING_SIGNALS: [i32; 4] = [
     signal_hook::consts::SIGQUIT,
 ];
 
-/// The name of a signal that ends the explorer (SIGTERM, SIGHUP, SIGINT, SIGQUIT).
-pub fn signal_name(signal: i32) -> &'static str {
-    match signal {
-        signal_hook::consts::SIGTERM => "SIGTERM",
-        signal_hook::consts::SIGHUP => "SIGHUP",
-        signal_hook::consts::SIGINT => "SIGINT",
-        signal_hook::consts::SIGQUIT => "SIGQUIT",
-        _ => "a signal",
-    }
-}
+pub use crate::signals::signal_name;
 
 /// Forwards the ending signals to a channel from a thread of their own; the handle stops it.
 fn spawn_signals() -> std::io::Result<(Receiver<i32>, signal_hook::iterator::Handle)> {
