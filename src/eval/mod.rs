@@ -1,17 +1,15 @@
 //! Pure functions of (Scenario, Design): measurements and filters, the covariance analysis
 //! (local + interaction), the objectives and the architecture class. No I/O.
 
-mod batch;
-pub mod cache;
 pub mod cancel;
 pub mod dynamics;
-mod failures;
-pub mod fast;
+pub mod evaluator;
+mod kernels;
 pub mod reference;
 pub mod structure;
 
 pub use cancel::{CancelFlag, is_cancelled};
-pub use fast::{Evaluator, EvaluatorStats};
+pub use evaluator::{Evaluator, EvaluatorStats};
 pub use structure::{Architecture, BaselineStructure, baseline_structure};
 
 use crate::model::{Criterion, Design, Scenario};

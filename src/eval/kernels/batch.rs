@@ -10,16 +10,14 @@
 //!
 //! The short form loses accuracy when a row's prior variance is far above its noise or when S
 //! is ill-conditioned; [`batch_update_upper`] then declines and the caller fuses the rows one
-//! by one (docs/model.md, "How the evaluator is made fast", point 2). The result differs from
-//! the row-by-row one by rounding only.
+//! by one. The result differs from the row-by-row one by rounding only.
 
-use super::fast::{
-    JOSEPH_PIVOT_SPREAD, JOSEPH_SCALAR_SPREAD, Row, SUM_START, cholesky, forward_substitute,
-};
+use super::cholesky::{cholesky, forward_substitute};
+use super::{JOSEPH_PIVOT_SPREAD, JOSEPH_SCALAR_SPREAD, Row, SUM_START};
 
 /// Buffers reused across epochs by [`batch_update_upper`].
 #[derive(Debug, Default)]
-pub(super) struct BatchScratch {
+pub(in crate::eval) struct BatchScratch {
     /// Whether the CPU has AVX2 and the evaluator may use it.
     avx2: bool,
     /// Per state index, its place in `cols` (usize::MAX when no row reads it).
@@ -46,7 +44,7 @@ pub(super) struct BatchScratch {
 
 impl BatchScratch {
     /// Empty buffers; `avx2` only when the CPU running this has AVX2.
-    pub(super) fn new(avx2: bool) -> Self {
+    pub(in crate::eval) fn new(avx2: bool) -> Self {
         Self {
             avx2,
             ..Self::default()
@@ -68,12 +66,24 @@ fn padded(n: usize) -> usize {
 /// [`JOSEPH_PIVOT_SPREAD`] (where the interaction update does), or an S that is not a
 /// positive definite number.
 #[inline(always)]
-pub(super) fn batch_update_upper(
+pub(in crate::eval) fn batch_update_upper(
     p: &mut [f64],
     dim: usize,
     rows: &[Row],
     w: &mut BatchScratch,
 ) -> bool {
+    gather_read_states(p, dim, rows, w);
+    if !factor_innovation(dim, rows, w) {
+        return false;
+    }
+    gain_rows(dim, rows.len(), w);
+    subtract_gram(p, dim, rows.len(), w);
+    true
+}
+
+/// C (the distinct states the rows read, in the order first read), P_C and H_C into `w`.
+#[inline(always)]
+fn gather_read_states(p: &[f64], dim: usize, rows: &[Row], w: &mut BatchScratch) {
     let m = rows.len();
     w.slot.clear();
     w.slot.resize(dim, usize::MAX);
@@ -85,7 +95,7 @@ pub(super) fn batch_update_upper(
         }
     }
     let nc = w.cols.len();
-    let (stride, mstride) = (padded(dim), padded(m));
+    let stride = padded(dim);
     // P_C: row c of the symmetric P is column c above the diagonal, row c from it.
     w.full.clear();
     w.full.resize(nc * stride, 0.0);
@@ -103,6 +113,14 @@ pub(super) fn batch_update_upper(
             out[w.slot[c]] += v;
         }
     }
+}
+
+/// S = H_C P_CC H_C^T + R and its Cholesky factor into `w`, or false when the batch must
+/// decline (a prior too far above its noise, an S that is not a number, or pivots spread
+/// too far).
+#[inline(always)]
+fn factor_innovation(dim: usize, rows: &[Row], w: &mut BatchScratch) -> bool {
+    let (m, nc, stride) = (rows.len(), w.cols.len(), padded(dim));
     // P_CC, H_C^T; T = H_C P_CC, then S = T H_C^T + R, each row a combination of rows (in
     // the order of k).
     w.pcc.clear();
@@ -141,14 +159,17 @@ pub(super) fn batch_update_upper(
     if w.s.iter().any(|x| !x.is_finite()) {
         return false;
     }
-    match cholesky(&w.s, m, &mut w.chol) {
-        Some(spread) if spread < JOSEPH_PIVOT_SPREAD => {}
-        _ => return false,
-    }
+    matches!(cholesky(&w.s, m, &mut w.chol), Some(spread) if spread < JOSEPH_PIVOT_SPREAD)
+}
+
+/// W = U P_C with U = L^-1 H_C into `w.w`: entry (q, j) sums U_qk P_kj over k in order.
+#[inline(always)]
+fn gain_rows(dim: usize, m: usize, w: &mut BatchScratch) {
+    let nc = w.cols.len();
+    let (stride, mstride) = (padded(dim), padded(m));
     // U = L^-1 H_C, stored transposed for the product W = U P_C.
     forward_substitute(&w.chol, m, &mut w.hc, nc);
     transpose(&w.hc, nc, &mut w.ut, mstride);
-    // W = U P_C: entry (q, j) sums U_qk P_kj over k in order.
     w.w.clear();
     w.w.resize(m * stride, 0.0);
     for q0 in (0..m).step_by(3) {
@@ -161,8 +182,13 @@ pub(super) fn batch_update_upper(
             }
         }
     }
-    // P <- P - W^T W on the upper triangle: tiles of 3 rows from each multiple of 3, 8
-    // columns from the multiple of 4 at or below the diagonal.
+}
+
+/// P <- P - W^T W on the upper triangle: tiles of 3 rows from each multiple of 3, 8 columns
+/// from the multiple of 4 at or below the diagonal.
+#[inline(always)]
+fn subtract_gram(p: &mut [f64], dim: usize, m: usize, w: &BatchScratch) {
+    let stride = padded(dim);
     for i0 in (0..dim).step_by(3) {
         for j0 in (i0 / 4 * 4..dim).step_by(8) {
             let tile = product_tile(&w.w, stride, i0, &w.w, stride, j0, m, w.avx2);
@@ -179,10 +205,8 @@ pub(super) fn batch_update_upper(
             }
         }
     }
-    true
 }
 
-/// `out` <- X^T for X given as rows of length `width`, each row of X^T `out_width` long (at
 /// least X's number of rows; the columns beyond it zero).
 #[inline(always)]
 fn transpose(x: &[f64], width: usize, out: &mut Vec<f64>, out_width: usize) {
@@ -273,137 +297,4 @@ fn product_tile_avx2(
 }
 
 #[cfg(test)]
-mod tests {
-    #![allow(clippy::unwrap_used, clippy::expect_used)] // tests panic on a broken invariant
-
-    use super::*;
-    use nalgebra::DMatrix;
-    use rand::{Rng, SeedableRng};
-
-    /// A random covariance of `n` UAVs (dim = 6 n) with its upper triangle in `p` and NaN
-    /// below (never read), the same matrix whole, and 1 to 3 n random rows on position states.
-    fn case(rng: &mut impl Rng, n: usize) -> (Vec<f64>, DMatrix<f64>, Vec<Row>) {
-        let dim = 6 * n;
-        let a = DMatrix::from_fn(dim, dim, |_, _| rng.random_range(-1.0..1.0));
-        let whole = &a * a.transpose() + DMatrix::identity(dim, dim) * 0.5;
-        let p = (0..dim * dim)
-            .map(|i| {
-                let (r, c) = (i / dim, i % dim);
-                if c >= r { whole[(r, c)] } else { f64::NAN }
-            })
-            .collect();
-        let position =
-            |rng: &mut dyn rand::RngCore| 6 * rng.random_range(0..n) + 3 * rng.random_range(0..2);
-        let rows = (0..rng.random_range(1..=3 * n))
-            .map(|_| {
-                let h = (0..rng.random_range(1..=4))
-                    .map(|_| (position(rng), rng.random_range(-2.0..2.0)))
-                    .collect();
-                (h, rng.random_range(0.05..2.0))
-            })
-            .collect();
-        (p, whole, rows)
-    }
-
-    /// P - P H^T (H P H^T + R)^-1 H P with dense matrices, the rows stacked.
-    fn stacked(whole: &DMatrix<f64>, rows: &[Row]) -> DMatrix<f64> {
-        let dim = whole.nrows();
-        let mut h = DMatrix::zeros(rows.len(), dim);
-        let mut r = DMatrix::zeros(rows.len(), rows.len());
-        for (q, (entries, var)) in rows.iter().enumerate() {
-            for &(c, v) in entries {
-                h[(q, c)] += v;
-            }
-            r[(q, q)] = *var;
-        }
-        let s = &h * whole * h.transpose() + r;
-        let gain = whole * h.transpose() * s.try_inverse().unwrap();
-        whole - &gain * &h * whole
-    }
-
-    #[test]
-    fn the_batch_is_the_stacked_update_and_keeps_off_the_lower_triangle() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut fused = 0;
-        for k in 0..300 {
-            let n = rng.random_range(1..=9);
-            let dim = 6 * n;
-            let (mut p, whole, rows) = case(&mut rng, n);
-            let expected = stacked(&whole, &rows);
-            let before = p.clone();
-            let mut w = BatchScratch::new(false);
-            if !batch_update_upper(&mut p, dim, &rows, &mut w) {
-                // Declined: P untouched (bit for bit; NaN below the diagonal).
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&p), bits(&before), "case {k}");
-                continue;
-            }
-            fused += 1;
-            let scale = whole.amax();
-            for r in 0..dim {
-                for c in 0..dim {
-                    let x = p[r * dim + c];
-                    if c < r {
-                        assert!(x.is_nan(), "case {k}: ({r}, {c}) written");
-                    } else {
-                        let err = (x - expected[(r, c)]).abs() / scale;
-                        assert!(err < 1e-12, "case {k}: ({r}, {c}) off by {err:e}");
-                    }
-                }
-            }
-        }
-        // Most random cases are well conditioned: the test must exercise the batch.
-        assert!(fused > 200, "{fused}");
-    }
-
-    #[test]
-    fn it_declines_a_prior_far_above_the_noise() {
-        // One UAV with a 1e9 prior, measured to 1e-3: spread 1e12 > JOSEPH_SCALAR_SPREAD.
-        let dim = 6;
-        let mut p = vec![0.0; dim * dim];
-        for d in 0..dim {
-            p[d * dim + d] = 1e9;
-        }
-        let rows: Vec<Row> = vec![(vec![(0, 1.0)], 1e-3), (vec![(3, 1.0)], 1e-3)];
-        let before = p.clone();
-        assert!(!batch_update_upper(
-            &mut p,
-            dim,
-            &rows,
-            &mut BatchScratch::new(false)
-        ));
-        assert_eq!(p, before);
-        // The same at a prior of 1: fused, variance 1 * 1e-3 / (1 + 1e-3) along each axis.
-        for d in 0..dim {
-            p[d * dim + d] = 1.0;
-        }
-        assert!(batch_update_upper(
-            &mut p,
-            dim,
-            &rows,
-            &mut BatchScratch::new(false)
-        ));
-        let expected = 1e-3 / (1.0 + 1e-3);
-        assert!((p[0] - expected).abs() < 1e-15 && (p[3 * dim + 3] - expected).abs() < 1e-15);
-        assert_eq!(p[dim + 1], 1.0);
-    }
-
-    #[test]
-    fn the_avx2_tiles_give_the_portable_bits() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
-        }
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
-        for k in 0..100 {
-            let n = rng.random_range(1..=9);
-            let dim = 6 * n;
-            let (p, _, rows) = case(&mut rng, n);
-            let (mut portable, mut wide) = (p.clone(), p);
-            let a = batch_update_upper(&mut portable, dim, &rows, &mut BatchScratch::new(false));
-            let b = batch_update_upper(&mut wide, dim, &rows, &mut BatchScratch::new(true));
-            assert_eq!(a, b, "case {k}");
-            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&portable), bits(&wide), "case {k}");
-        }
-    }
-}
+mod tests;
