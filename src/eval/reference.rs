@@ -1,6 +1,6 @@
-//! The plain covariance analysis of docs/spec.md §4: dense matrices, stacked updates, every epoch.
-//! It is the yardstick the fast evaluator is tested against, and gives the per-epoch
-//! covariances that the Monte Carlo validation compares with.
+//! The plain covariance analysis of docs/spec.md §4: dense matrices, stacked updates, every
+//! epoch. It is the yardstick the evaluator ([`super::evaluator`]) is tested against, and
+//! gives the per-epoch covariances that the Monte Carlo validation compares with.
 
 use super::dynamics::{jacobian, nominal_positions, process_noise, transition};
 use super::structure::{BaselineStructure, Filter, bit};
@@ -18,76 +18,21 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
 
     let mut local: Vec<DMatrix<f64>> = order
         .iter()
-        .map(|m| {
-            let mut p = DMatrix::zeros(6 * m.len(), 6 * m.len());
-            for (s, &i) in m.iter().enumerate() {
-                for d in 0..6 {
-                    p[(6 * s + d, 6 * s + d)] = scenario.agents[i].initial_variance;
-                }
-            }
-            p
-        })
+        .map(|m| initial_covariance(scenario, m))
         .collect();
     let mut history = Vec::with_capacity(dyn_.horizon_steps);
     for pos in &positions[1..] {
         // 1-2. Propagate and fuse local measurements, filter by filter.
         for (fi, filter) in st.filters.iter().enumerate() {
-            let dim = 6 * order[fi].len();
-            let mut phi = DMatrix::zeros(dim, dim);
-            let mut q = DMatrix::zeros(dim, dim);
-            for blk in 0..dim / 3 {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        phi[(3 * blk + r, 3 * blk + c)] = f3[r][c];
-                        q[(3 * blk + r, 3 * blk + c)] = q3[r][c];
-                    }
-                }
-            }
-            let prior = &phi * &local[fi] * phi.transpose() + q;
-            let (h, r) = stack(&filter.local, st, pos, &order[fi], &[]);
-            local[fi] = if h.nrows() == 0 {
-                prior
-            } else if well_conditioned(&h, &prior, &r) {
-                joseph_update(&prior, &h, &r)
-            } else {
-                // The rows' noises are independent: fusing them one at a time is the same
-                // update, and keeps each S a well-defined scalar (docs/model.md, "Precision").
-                (0..h.nrows()).fold(prior, |p, row| {
-                    let hr = h.rows(row, 1).into_owned();
-                    let rr = r.view((row, row), (1, 1)).into_owned();
-                    joseph_update(&p, &hr, &rr)
-                })
-            };
+            let prior = propagate(&local[fi], &f3, &q3);
+            local[fi] = local_update(prior, filter, st, pos, &order[fi]);
         }
         // 3. Interaction updates from the other filters' local posteriors.
         let mut full = local.clone();
         for (fi, filter) in st.filters.iter().enumerate() {
-            if filter.interaction.is_empty() {
-                continue;
+            if let Some(p) = interaction_update(n, fi, filter, st, pos, &order, &local) {
+                full[fi] = p;
             }
-            let foreign: Vec<usize> = (0..n).filter(|&u| filter.foreign & bit(u) != 0).collect();
-            let (h_all, r) = stack(&filter.interaction, st, pos, &order[fi], &foreign);
-            if h_all.nrows() == 0 {
-                continue;
-            }
-            let own_dim = 6 * order[fi].len();
-            let h_own = h_all.columns(0, own_dim).into_owned();
-            let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
-            let mut p_for = DMatrix::zeros(6 * foreign.len(), 6 * foreign.len());
-            for (a, &u) in foreign.iter().enumerate() {
-                for (b, &v) in foreign.iter().enumerate() {
-                    let (gu, gv) = (st.host_filter[u], st.host_filter[v]);
-                    if gu != gv {
-                        continue;
-                    }
-                    let su = slot(&order[gu], u);
-                    let sv = slot(&order[gv], v);
-                    let blk = local[gu].view((6 * su, 6 * sv), (6, 6));
-                    p_for.view_mut((6 * a, 6 * b), (6, 6)).copy_from(&blk);
-                }
-            }
-            let noise = &h_for * &p_for * h_for.transpose() + r;
-            full[fi] = joseph_update(&local[fi], &h_own, &noise);
         }
         history.push(
             (0..n)
@@ -100,6 +45,98 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
         );
     }
     history
+}
+
+/// The initial covariance of a filter with `members`: each one's initial variance on its six
+/// states.
+fn initial_covariance(scenario: &Scenario, members: &[usize]) -> DMatrix<f64> {
+    let mut p = DMatrix::zeros(6 * members.len(), 6 * members.len());
+    for (s, &i) in members.iter().enumerate() {
+        for d in 0..6 {
+            p[(6 * s + d, 6 * s + d)] = scenario.agents[i].initial_variance;
+        }
+    }
+    p
+}
+
+/// Phi P Phi^T + Q with F and Q on every 3-state axis block.
+fn propagate(p: &DMatrix<f64>, f3: &[[f64; 3]; 3], q3: &[[f64; 3]; 3]) -> DMatrix<f64> {
+    let dim = p.nrows();
+    let mut phi = DMatrix::zeros(dim, dim);
+    let mut q = DMatrix::zeros(dim, dim);
+    for blk in 0..dim / 3 {
+        for r in 0..3 {
+            for c in 0..3 {
+                phi[(3 * blk + r, 3 * blk + c)] = f3[r][c];
+                q[(3 * blk + r, 3 * blk + c)] = q3[r][c];
+            }
+        }
+    }
+    &phi * p * phi.transpose() + q
+}
+
+/// A filter's local measurements fused into its `prior`: stacked when S is well conditioned,
+/// else one row at a time.
+fn local_update(
+    prior: DMatrix<f64>,
+    filter: &Filter,
+    st: &BaselineStructure,
+    pos: &[[f64; 2]],
+    members: &[usize],
+) -> DMatrix<f64> {
+    let (h, r) = stack(&filter.local, st, pos, members, &[]);
+    if h.nrows() == 0 {
+        prior
+    } else if well_conditioned(&h, &prior, &r) {
+        joseph_update(&prior, &h, &r)
+    } else {
+        // The rows' noises are independent: fusing them one at a time is the same
+        // update, and keeps each S a well-defined scalar (docs/model.md, "Precision").
+        (0..h.nrows()).fold(prior, |p, row| {
+            let hr = h.rows(row, 1).into_owned();
+            let rr = r.view((row, row), (1, 1)).into_owned();
+            joseph_update(&p, &hr, &rr)
+        })
+    }
+}
+
+/// Filter `fi`'s interaction update from the local posteriors of every filter (`local`), or
+/// `None` when it has no interaction row.
+fn interaction_update(
+    n: usize,
+    fi: usize,
+    filter: &Filter,
+    st: &BaselineStructure,
+    pos: &[[f64; 2]],
+    order: &[Vec<usize>],
+    local: &[DMatrix<f64>],
+) -> Option<DMatrix<f64>> {
+    if filter.interaction.is_empty() {
+        return None;
+    }
+    let foreign: Vec<usize> = (0..n).filter(|&u| filter.foreign & bit(u) != 0).collect();
+    let (h_all, r) = stack(&filter.interaction, st, pos, &order[fi], &foreign);
+    if h_all.nrows() == 0 {
+        return None;
+    }
+    let own_dim = 6 * order[fi].len();
+    let h_own = h_all.columns(0, own_dim).into_owned();
+    let h_for = h_all.columns(own_dim, 6 * foreign.len()).into_owned();
+    let mut p_for = DMatrix::zeros(6 * foreign.len(), 6 * foreign.len());
+    for (a, &u) in foreign.iter().enumerate() {
+        for (b, &v) in foreign.iter().enumerate() {
+            let (gu, gv) = (st.host_filter[u], st.host_filter[v]);
+            if gu != gv {
+                continue;
+            }
+            let su = slot(&order[gu], u);
+            let sv = slot(&order[gv], v);
+            let blk = local[gu].view((6 * su, 6 * sv), (6, 6));
+            p_for.view_mut((6 * a, 6 * b), (6, 6)).copy_from(&blk);
+        }
+    }
+    let noise = &h_for * &p_for * h_for.transpose() + r;
+    Some(joseph_update(&local[fi], &h_own, &noise))
 }
 
 fn slot(members: &[usize], uav: usize) -> usize {
