@@ -1,5 +1,19 @@
 //! Pure functions of (Scenario, Design): measurements and filters, the covariance analysis
 //! (local + interaction), the objectives and the architecture class. No I/O.
+//!
+//! The rooms:
+//! - [`structure`]: a design's measurements and filters per baseline, and the costs; a new
+//!   sensor type starts here (a [`structure::MeasurementKind`]) and gets its Jacobian rows in
+//!   [`dynamics`] (the motion model and the nominal trajectory);
+//! - [`evaluator`]: the [`Evaluator`] that the optimizer, the CLI and the explorer call, the
+//!   production analysis with its caches, early exits and counters;
+//! - [`reference`](mod@reference): the plain dense analysis it is checked against (and that
+//!   the Monte Carlo validation compares with);
+//! - `kernels`: the linear algebra of the evaluator, one file per kernel;
+//! - [`cancel`]: stopping an analysis in progress.
+//!
+//! This file holds the results ([`Evaluation`], [`BaselineEvaluation`]) and the ratio that
+//! both analyses share.
 
 pub mod cancel;
 pub mod dynamics;
@@ -126,9 +140,10 @@ pub fn ratio(p: &Matrix6<f64>, requirement: &[f64; 6], criterion: Criterion) -> 
 }
 
 /// lambda_max of a whitened symmetric 6x6 block: NaN when an entry is NaN or a diagonal entry
-/// is negative, +inf when an entry is infinite, and never below the largest diagonal entry (lambda_max >= every
-/// diagonal entry of a symmetric matrix, so the guard changes nothing where the eigenvalue
-/// solver is accurate, and catches it where it is not, e.g. on entries near overflow).
+/// is negative, +inf when an entry is infinite, and never below the largest diagonal entry
+/// (lambda_max >= every diagonal entry of a symmetric matrix, so the guard changes nothing
+/// where the eigenvalue solver is accurate, and catches it where it is not, e.g. on entries
+/// near overflow).
 pub fn loewner_ratio(m: &Matrix6<f64>) -> f64 {
     if m.iter().any(|x| x.is_nan()) || (0..6).any(|d| m[(d, d)] < 0.0) {
         return f64::NAN;

@@ -91,7 +91,7 @@ fn local_update(
         joseph_update(&prior, &h, &r)
     } else {
         // The rows' noises are independent: fusing them one at a time is the same
-        // update, and keeps each S a well-defined scalar (docs/model.md, "Precision").
+        // update, and keeps each S a well-defined scalar (docs/model.md#precision).
         (0..h.nrows()).fold(prior, |p, row| {
             let hr = h.rows(row, 1).into_owned();
             let rr = r.view((row, row), (1, 1)).into_owned();
@@ -145,7 +145,7 @@ fn slot(members: &[usize], uav: usize) -> usize {
 
 /// The update P+ = P - P H^T S^-1 H P with S = H P H^T + N, computed in the Joseph form
 /// `(I - K H) P (I - K H)^T + K N K^T`, K = P H^T S^-1, with K from a Cholesky solve (no
-/// explicit inverse), symmetrised. Both are for precision (docs/model.md, "Precision"): the
+/// explicit inverse), symmetrised. Both are for precision (docs/model.md#precision): the
 /// Joseph form is first-order insensitive to errors in K and keeps the variance along a
 /// measured direction when the prior exceeds the measurement variance by more than float64
 /// resolves (the short form then gives 0 or a negative number). NaN when S is not a number.

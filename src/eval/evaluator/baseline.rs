@@ -124,7 +124,8 @@ impl Evaluator {
     /// [`Evaluator::analyse_portable`] with the vector instructions of AVX2 allowed. The same
     /// operations in the same order, only wider: no fused multiply-add (Rust never contracts
     /// `a * b + c`) and no reassociation, so every number is the same bit for bit
-    /// (`tests/fast_vs_reference.rs` compares the two on every shipped scenario).
+    /// (docs/model.md#avx2-and-portable-builds; the evaluator-against-reference integration
+    /// tests compare the two on every shipped scenario).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn analyse_avx2(

@@ -1,6 +1,6 @@
 //! Failed local recursions remembered as evidence: a recursion with the same members whose
 //! local measurements are each among a failed one's, at a level no higher, fails too
-//! (docs/model.md, "How the evaluator is made fast", point 14).
+//! (docs/model.md#covered-failures).
 //!
 //! Why it holds: the local recursion is a Kalman covariance recursion from the same prior with
 //! the same dynamics, and dropping a measurement or raising its noise (a lower level has the
@@ -16,7 +16,7 @@ use std::collections::HashMap;
 pub(super) type Fitted = (u64, u64);
 
 /// Relative margin by which a remembered failure's ratio exceeds 1 (the analyses agree to
-/// about 1e-10 with each other and with exact arithmetic; docs/model.md, "Precision").
+/// about 1e-10 with each other and with exact arithmetic; docs/model.md#precision).
 pub(super) const FAILURE_MARGIN: f64 = 1e-6;
 
 /// Most failures remembered per filter (members and baseline); the oldest goes first. The

@@ -75,7 +75,7 @@ impl Evaluator {
         // The update is monotone and sub-homogeneous in the posteriors it reads, so when each
         // of them has a bounded tail (or one posterior all window long), so has the updated
         // one: its window maxima lie in the first BOUND_EPOCHS epochs, to within a factor
-        // 1 + BOUND_SLACK (docs/model.md, point 11).
+        // 1 + BOUND_SLACK (docs/model.md#bounded-tails).
         let tails_bounded = invariant
             && involved
                 .clone()

@@ -32,7 +32,7 @@ const COMPRESS_PRIOR_SPREAD: f64 = 1e8;
 /// of the true ones.
 pub(super) const BOUND_SLACK: f64 = 1e-10;
 /// Rounding margin of that bound's check, relative to the variances: about thirty times the
-/// rounding measured in it (docs/model.md, "How the evaluator is made fast", point 11).
+/// rounding measured in it (docs/model.md#bounded-tails).
 const BOUND_MARGIN: f64 = 1e-13;
 /// Epochs of the window computed before the bound on the later ones applies
 /// ([`tail_is_bounded`]).
@@ -108,7 +108,7 @@ impl Evaluator {
             return hit;
         }
         // A recursion without a kept window: when it may stop at its first failing epoch, a
-        // remembered failure that covers it answers for it (docs/model.md, point 14).
+        // remembered failure that covers it answers for it (docs/model.md#covered-failures).
         let mask = st.filters[fi].mask;
         let fitted = (!keep_window).then(|| fitted_measurements(st, fi));
         if let (Some(b), Some(fitted)) = (stop_for, &fitted) {
@@ -244,7 +244,7 @@ impl Evaluator {
             }
             // A time-invariant recursion whose later posteriors are proven bounded by its
             // first BOUND_EPOCHS ones in the window has its window maxima there, to within a
-            // factor 1 + BOUND_SLACK (docs/model.md, "How the evaluator is made fast", point 11).
+            // factor 1 + BOUND_SLACK (docs/model.md#bounded-tails).
             // A kept window stays whole: the interaction updates reading it use the bound.
             if invariant && k == settle && settle + BOUND_EPOCHS <= horizon {
                 let (f3, q3) = (&self.f3, &self.q3);
@@ -429,7 +429,7 @@ fn fuse_local(
 ) {
     // The compressed rows mix the states of every member; they are used only while the prior
     // along every measured direction stays within COMPRESS_PRIOR_SPREAD of the measurement
-    // variance (docs/model.md, "Precision"). h^T P h <= |h|_1^2 max_i P_ii settles it in
+    // variance (docs/model.md#compressed-rows). h^T P h <= |h|_1^2 max_i P_ii settles it in
     // O(dim) at most epochs.
     let fused = match packed {
         Some(c)
@@ -472,7 +472,7 @@ impl LocalScratch {
 /// Whether the time-invariant recursion `step` (one epoch: propagation and local update, on
 /// the upper triangle) is proven to keep every posterior after `p` (mirrored) below
 /// `(1 + BOUND_SLACK)` times the largest of the next [`BOUND_EPOCHS`] ones, in the Loewner
-/// order (docs/model.md, "How the evaluator is made fast", point 11).
+/// order (docs/model.md#bounded-tails).
 ///
 /// The map R = `step` is monotone (P <= P' gives R(P) <= R(P')) and sub-homogeneous
 /// (R(a P) <= a R(P) for a >= 1: a Q >= Q, and the update's information is not scaled). With

@@ -2,28 +2,29 @@
 //! made fast by
 //! - structured propagation (F acts per 3-state axis block, no dense 6n x 6n products),
 //! - sequential scalar updates for the local measurements (their noises are independent), or
-//!   for large filters all of an epoch's rows in one batch ([`super::kernels::batch`]),
+//!   for large filters all of an epoch's rows in one batch (`kernels::batch`),
 //! - stopping a filter's local recursion at its fixed point when its measurements have constant
 //!   Jacobians (GNSS, or pairs flying with equal velocity and acceleration): later epochs repeat,
 //! - caching each filter's local recursion (it depends only on its members and local
 //!   measurements) and each baseline's result, both bounded,
 //! - remembering failed local recursions: one with the same members and fewer or worse
-//!   measurements fails too, and is not run ([`failures`]),
+//!   measurements fails too, and is not run (`failures`),
 //! - early exits: a feasibility check stops at the first failing UAV and epoch.
 //!
 //! This facade holds the [`Evaluator`] (its caches, its counters and its entry points); the
 //! analysis is in the rooms below, each for one role:
-//! - [`baseline`]: one baseline's analysis, filter by filter (and its AVX2 twin);
-//! - [`local`]: a filter's local recursion (propagation and local measurements);
-//! - [`interaction`]: the interaction update of a filter from the others' local posteriors;
-//! - [`window`]: the running maxima of ratios and variances over the settle window;
-//! - [`keys`]: what each cached result depends on;
-//! - [`cache`] and [`failures`]: the memos.
+//! - `baseline`: one baseline's analysis, filter by filter (and its AVX2 twin);
+//! - `local`: a filter's local recursion (propagation and local measurements);
+//! - `interaction`: the interaction update of a filter from the others' local posteriors;
+//! - `window`: the running maxima of ratios and variances over the settle window;
+//! - `keys`: what each cached result depends on;
+//! - `cache` and `failures`: the memos.
 //!
-//! The linear algebra they call is in [`super::kernels`]. A new early exit or cache goes here
+//! The linear algebra they call is in `eval::kernels`. A new early exit or cache goes here
 //! and in the room it concerns; any change must keep every number the same bits as before,
-//! on the AVX2 and the portable path alike (`tests/fast_vs_reference.rs` compares them with
-//! the reference on random designs and scenarios).
+//! on the AVX2 and the portable path alike (the evaluator-against-reference integration tests
+//! compare them with the reference on random designs and scenarios;
+//! docs/model.md#how-the-evaluator-is-made-fast explains each device).
 
 mod baseline;
 mod cache;
@@ -66,16 +67,16 @@ pub struct EvaluatorStats {
     pub interaction_hits: u64,
     pub interaction_misses: u64,
     /// Local recursions that stopped early in the window with their later epochs bounded
-    /// (docs/model.md, "How the evaluator is made fast", point 11).
+    /// (docs/model.md#bounded-tails).
     pub bounded_tails: u64,
     /// Interaction updates that stopped early in the window because the local recursions
-    /// they read have bounded tails (docs/model.md, "How the evaluator is made fast", point 11).
+    /// they read have bounded tails (docs/model.md#bounded-tails).
     pub bounded_interactions: u64,
     /// Local recursions that stopped at the first epoch failing the baseline that asked (not
     /// cached).
     pub failed_locals: u64,
     /// Local recursions not run: a remembered failure covers them, so they fail too
-    /// (docs/model.md, "How the evaluator is made fast", point 14).
+    /// (docs/model.md#covered-failures).
     pub covered_failures: u64,
 }
 
@@ -254,8 +255,9 @@ impl Evaluator {
     /// An infeasible design costs less: the analysis stops at the first UAV and epoch whose
     /// ratio fails (or is not a number), and skips the remaining filters and baselines. Filters
     /// without interaction are analysed before those with, baselines found in the cache are
-    /// looked at first, and the others in the order of how often each failed this check. A feasible design is analysed completely and cached, so a later
-    /// [`Evaluator::evaluate`] of it is a cache hit.
+    /// looked at first, and the others in the order of how often each failed this check. A
+    /// feasible design is analysed completely and cached, so a later [`Evaluator::evaluate`] of
+    /// it is a cache hit.
     pub fn evaluate_if_feasible(&mut self, design: &Design) -> Option<Evaluation> {
         self.stats.evaluations += 1;
         let sensor_cost = design.sc.cost(&self.scenario);

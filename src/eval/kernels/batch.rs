@@ -10,7 +10,8 @@
 //!
 //! The short form loses accuracy when a row's prior variance is far above its noise or when S
 //! is ill-conditioned; [`batch_update_upper`] then declines and the caller fuses the rows one
-//! by one. The result differs from the row-by-row one by rounding only.
+//! by one (docs/model.md#batch-local-update). The result differs from the row-by-row one by
+//! rounding only.
 
 use super::cholesky::{cholesky, forward_substitute};
 use super::{JOSEPH_PIVOT_SPREAD, JOSEPH_SCALAR_SPREAD, Row, SUM_START};

@@ -1,6 +1,7 @@
 //! A local update's rows compressed to at most two per member: the update depends on the rows
 //! only through their information, which lives on the members' position states, and the
-//! columns of its pivoted Cholesky factor carry the same information in fewer rows.
+//! columns of its pivoted Cholesky factor carry the same information in fewer rows
+//! (docs/model.md#compressed-rows).
 
 use super::{Row, reused};
 
