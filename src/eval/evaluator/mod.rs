@@ -59,11 +59,15 @@ const FAILURE_MEMO_BYTES: usize = 4 << 20;
 /// Counters of the evaluator's work.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct EvaluatorStats {
+    /// Designs evaluated (or checked for feasibility).
     pub evaluations: u64,
+    /// Baseline results found in the cache, and analysed.
     pub baseline_hits: u64,
     pub baseline_misses: u64,
+    /// Local recursions found in the cache, and run.
     pub local_hits: u64,
     pub local_misses: u64,
+    /// Interaction window maxima found in the cache, and computed.
     pub interaction_hits: u64,
     pub interaction_misses: u64,
     /// Local recursions that stopped early in the window with their later epochs bounded
@@ -85,10 +89,15 @@ pub struct EvaluatorStats {
 #[derive(Debug)]
 pub struct Evaluator {
     scenario: Scenario,
+    /// The baselines' normalised weights.
     weights: Vec<f64>,
+    /// The nominal positions, `positions[k][i]` for UAV i at epoch k.
     positions: Vec<Vec<[f64; 2]>>,
+    /// F and Q of one 3-state axis block.
     f3: [[f64; 3]; 3],
     q3: [[f64; 3]; 3],
+    /// `rigid[a * n + b]`: UAVs a and b fly with equal velocity and acceleration, so their
+    /// relative measurements have constant Jacobians.
     rigid: Vec<bool>,
     caches: Arc<Caches>,
     stats: EvaluatorStats,
