@@ -44,6 +44,23 @@ pub struct BaselineEvaluation {
 }
 
 impl BaselineEvaluation {
+    /// The result of a baseline of structure `st` from its per-UAV worst ratios and
+    /// variances; the worst ratio is their largest.
+    pub fn from_worst(
+        st: &BaselineStructure,
+        uav_ratio: Vec<f64>,
+        worst_variance: Vec<[f64; 6]>,
+    ) -> Self {
+        Self {
+            architecture: st.architecture,
+            communication_cost: st.communication_cost,
+            computation_complexity: st.computation_complexity,
+            worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, worst),
+            uav_ratio,
+            worst_variance,
+        }
+    }
+
     /// The requirement is met: worst_ratio is a finite number <= 1. A NaN or infinite ratio
     /// (a covariance that overflowed or is not a number) never meets it.
     pub fn feasible(&self) -> bool {
@@ -197,14 +214,7 @@ pub fn evaluate_reference(scenario: &Scenario, design: &Design) -> Evaluation {
                     }
                 }
             }
-            BaselineEvaluation {
-                architecture: st.architecture,
-                communication_cost: st.communication_cost,
-                computation_complexity: st.computation_complexity,
-                worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, worst),
-                uav_ratio,
-                worst_variance,
-            }
+            BaselineEvaluation::from_worst(&st, uav_ratio, worst_variance)
         })
         .collect();
     Evaluation::from_baselines(

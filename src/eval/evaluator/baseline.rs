@@ -7,8 +7,8 @@ use super::Evaluator;
 use super::keys::local_key;
 use super::local::LocalRun;
 use super::window::WindowMax;
+use crate::eval::BaselineEvaluation;
 use crate::eval::structure::{self, BaselineStructure};
-use crate::eval::{BaselineEvaluation, worst};
 use crate::model::Baseline;
 use std::sync::Arc;
 
@@ -177,14 +177,7 @@ impl Evaluator {
                 break;
             }
         }
-        let result = BaselineEvaluation {
-            architecture: st.architecture,
-            communication_cost: st.communication_cost,
-            computation_complexity: st.computation_complexity,
-            worst_ratio: uav_ratio.iter().copied().fold(f64::NEG_INFINITY, worst),
-            uav_ratio,
-            worst_variance,
-        };
+        let result = BaselineEvaluation::from_worst(st, uav_ratio, worst_variance);
         (result, complete)
     }
 
