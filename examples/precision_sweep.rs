@@ -12,7 +12,7 @@
 //! it evaluates the three scenarios as they are, with that time step, instead; with
 //! `SWEEP_TRACE=1` every worst variance that disagrees beyond 1e-6 is printed on stderr.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/it/util/designs.rs"]
 mod common;
 
 use coopnav::eval::{Evaluation, Evaluator, evaluate_reference};

@@ -1,0 +1,36 @@
+//! The integration tests, in one binary so the crate is linked once: one module per area, and
+//! the helpers and scenario builders they share in [`util`].
+// Tests panic on a broken invariant; index loops mirror the maths.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
+
+mod util;
+
+mod analysis_min_separation;
+mod checkpoint_cluster;
+mod cli_evaluate;
+mod cli_hostile;
+mod evaluate_model;
+mod fast_vs_reference;
+mod file_robustness;
+mod optimize_archive;
+mod optimize_cancel;
+mod optimize_chains;
+mod optimize_cli;
+mod optimize_determinism;
+mod optimize_encoding;
+mod optimize_hypervolume;
+mod optimize_neighbourhood;
+mod optimize_nsga2;
+mod optimize_store;
+mod optimize_worker;
+mod properties;
+mod repository;
+mod run_interrupts;
+mod scenario_extremes;
+mod simulate_chi_square;
+mod simulate_cli;
+mod simulate_formation;
+mod simulate_front;
+mod simulate_one_uav;
+mod simulate_three_uav;
+mod tui_pty;
