@@ -23,16 +23,17 @@ fn the_ci_runs_the_readme_test_commands_verbatim() {
     assert_eq!(commands.len(), 1, "one test command: {commands:?}");
 }
 
-/// `cargo doc --no-deps` with warnings denied, in a target directory of its own (so it never
-/// waits on the build that runs this test).
+/// `cargo doc --no-deps` with warnings denied, in the workspace's own target directory: cargo
+/// releases its lock on it before it runs the tests, and there the dependencies' metadata from
+/// `cargo check` or `cargo clippy`, and the proc macros from the test build, are reused, so a
+/// cold run checks the dependencies once instead of building everything in a directory of its
+/// own.
 #[test]
 fn the_api_docs_build_without_a_warning() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let root = env!("CARGO_MANIFEST_DIR");
     let out = std::process::Command::new(cargo)
         .args(["doc", "--no-deps", "--quiet"])
-        .current_dir(root)
-        .env("CARGO_TARGET_DIR", format!("{root}/target/doc-check"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .env("RUSTDOCFLAGS", "-D warnings")
         .output()
         .expect("cargo runs");
