@@ -208,7 +208,10 @@ fn archive_solutions_are_picked_by_index() {
             .filter(|l| !l.starts_with("scenario") && !l.starts_with('#'))
             .collect::<Vec<_>>()
             .join("\n");
-        text.push_str("\n[[solution]]\nsensor_cost = 1.0\ncommunication_cost = 1.0\ncomputation_complexity = 1.0\n");
+        text.push_str(
+            "\n[[solution]]\nsensor_cost = 1.0\ncommunication_cost = 1.0\n\
+             computation_complexity = 1.0\n",
+        );
         text.push_str(&body.replace("[[baseline]]", "[[solution.baseline]]"));
         text.push('\n');
     }

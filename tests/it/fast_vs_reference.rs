@@ -123,9 +123,10 @@ fn paper_scenario_random_designs() {
 }
 
 /// A walk of `steps` one-gene changes from `start`, a design of `s` (a sensor level one up or
-/// down, an MT bit switched; down more often): every early-exit answer must be the reference's. Failed local
-/// recursions cover those of later designs with fewer or worse measurements, which then fail
-/// without being run (docs/model.md, point 14); returns the early-exit evaluator's counters.
+/// down, an MT bit switched; down more often): every early-exit answer must be the reference's.
+/// Failed local recursions cover those of later designs with fewer or worse measurements, which
+/// then fail without being run (docs/model.md, point 14); returns the early-exit evaluator's
+/// counters.
 fn walk(s: &Scenario, start: Design, steps: usize, seed: u64) -> EvaluatorStats {
     use rand::Rng;
     let mut rng = util::rng(seed);

@@ -10,7 +10,11 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
     #[test]
-    fn mutated_scenarios_never_panic(pos in any::<prop::sample::Index>(), len in 0usize..40, junk in "[ -~\n]{0,12}") {
+    fn mutated_scenarios_never_panic(
+        pos in any::<prop::sample::Index>(),
+        len in 0usize..40,
+        junk in "[ -~\n]{0,12}",
+    ) {
         let text = coopnav::model::scenario::PAPER_SCENARIO;
         let at = pos.index(text.len());
         let end = (at + len).min(text.len());
@@ -23,7 +27,12 @@ proptest! {
     }
 
     #[test]
-    fn mutated_designs_never_panic(pos in any::<prop::sample::Index>(), len in 0usize..20, junk in "[0-9,\\[\\] \n]{0,8}", index in prop::option::of(0usize..4)) {
+    fn mutated_designs_never_panic(
+        pos in any::<prop::sample::Index>(),
+        len in 0usize..20,
+        junk in "[0-9,\\[\\] \n]{0,8}",
+        index in prop::option::of(0usize..4),
+    ) {
         let s = Scenario::paper();
         let at = pos.index(DESIGN.len());
         let end = (at + len).min(DESIGN.len());

@@ -24,7 +24,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn members_stay_feasible_non_dominated_and_distinct(points in prop::collection::vec(point(), 0..60)) {
+    fn members_stay_feasible_non_dominated_and_distinct(
+        points in prop::collection::vec(point(), 0..60),
+    ) {
         let mut a = Archive::new();
         for (k, (p, feasible)) in points.iter().enumerate() {
             let ins = a.insert(*p, *feasible, k);
@@ -47,7 +49,9 @@ proptest! {
         // Every feasible point offered is dominated by or equal to a member.
         for (p, feasible) in &points {
             if *feasible {
-                prop_assert!(m.iter().any(|x| same_objectives(&x.objectives, p) || dominates(&x.objectives, p)));
+                prop_assert!(m
+                    .iter()
+                    .any(|x| same_objectives(&x.objectives, p) || dominates(&x.objectives, p)));
             }
         }
     }

@@ -11,7 +11,11 @@ proptest! {
 
     /// A valid (masked) design survives encode then decode, for the paper and the small scenario.
     #[test]
-    fn decode_of_encode_is_identity(seed in any::<u64>(), density in 0.0f64..1.0, small in any::<bool>()) {
+    fn decode_of_encode_is_identity(
+        seed in any::<u64>(),
+        density in 0.0f64..1.0,
+        small in any::<bool>(),
+    ) {
         let s = if small { util::small_scenario() } else { Scenario::paper() };
         let e = Encoding::new(&s);
         let mut rng = util::rng(seed);

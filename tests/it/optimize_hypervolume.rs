@@ -46,7 +46,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn matches_inclusion_exclusion(pts in prop::collection::vec((0.0f64..10.0, 0.0f64..10.0, 0.0f64..10.0), 0..9)) {
+    fn matches_inclusion_exclusion(
+        pts in prop::collection::vec((0.0f64..10.0, 0.0f64..10.0, 0.0f64..10.0), 0..9),
+    ) {
         let points: Vec<[f64; 3]> = pts.iter().map(|&(a, b, c)| [a, b, c]).collect();
         let r = [8.0, 9.0, 10.0];
         let exact = hypervolume(&points, r);
@@ -56,7 +58,10 @@ proptest! {
 
     #[test]
     fn matches_a_grid_count(pts in prop::collection::vec((0u8..7, 0u8..7, 0u8..7), 0..12)) {
-        let points: Vec<[f64; 3]> = pts.iter().map(|&(a, b, c)| [f64::from(a), f64::from(b), f64::from(c)]).collect();
+        let points: Vec<[f64; 3]> = pts
+            .iter()
+            .map(|&(a, b, c)| [f64::from(a), f64::from(b), f64::from(c)])
+            .collect();
         let r = [6.0, 7.0, 6.0];
         prop_assert_eq!(hypervolume(&points, r), grid(&points, r));
     }

@@ -84,7 +84,12 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
     #[test]
-    fn adding_a_measurement_never_increases_a_ratio(seed in any::<u64>(), which in 0usize..2, pick in any::<usize>(), density in 0.1f64..0.7) {
+    fn adding_a_measurement_never_increases_a_ratio(
+        seed in any::<u64>(),
+        which in 0usize..2,
+        pick in any::<usize>(),
+        density in 0.1f64..0.7,
+    ) {
         let s = &scenarios()[which];
         let mut rng = util::rng(seed);
         let d = util::random_design(s, &mut rng, density);
@@ -94,13 +99,21 @@ proptest! {
         let mut ev = Evaluator::new(s);
         let before = ev.evaluate(&d);
         let after = ev.evaluate(&more);
-        for (i, (x, y)) in before.baselines[b].uav_ratio.iter().zip(&after.baselines[b].uav_ratio).enumerate() {
+        let pairs = before.baselines[b].uav_ratio.iter().zip(&after.baselines[b].uav_ratio);
+        for (i, (x, y)) in pairs.enumerate() {
             prop_assert!(*y <= x * (1.0 + 1e-9) + 1e-12, "UAV {}: {} -> {}", i + 1, x, y);
         }
     }
 
     #[test]
-    fn a_smaller_measurement_variance_never_raises_a_ratio(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -5.0f64..1.0, drop in 0.5f64..7.0, density in 0.1f64..0.8) {
+    fn a_smaller_measurement_variance_never_raises_a_ratio(
+        seed in any::<u64>(),
+        which in 0usize..2,
+        sensor in 0usize..3,
+        exponent in -5.0f64..1.0,
+        drop in 0.5f64..7.0,
+        density in 0.1f64..0.8,
+    ) {
         // Smaller noise gives a smaller posterior in the Loewner order at every step of the
         // analysis (local and interaction updates, propagation), so no ratio may rise. Down
         // to 1e-9, the smallest variance a scenario file may give: beside covariances of
@@ -137,7 +150,16 @@ proptest! {
     }
 
     #[test]
-    fn a_smaller_measurement_variance_never_raises_a_ratio_up_to_the_accurate_spread(seed in any::<u64>(), which in 0usize..2, sensor in 0usize..3, exponent in -4.0f64..1.0, drop in 0.3f64..4.0, density in 0.1f64..0.8, log_spread in 3.0f64..7.0, dt in prop::sample::select(vec![0.1, 1.0])) {
+    fn a_smaller_measurement_variance_never_raises_a_ratio_up_to_the_accurate_spread(
+        seed in any::<u64>(),
+        which in 0usize..2,
+        sensor in 0usize..3,
+        exponent in -4.0f64..1.0,
+        drop in 0.3f64..4.0,
+        density in 0.1f64..0.8,
+        log_spread in 3.0f64..7.0,
+        dt in prop::sample::select(vec![0.1, 1.0]),
+    ) {
         // As above, with every UAV's prior raised so that the scenario with the smaller
         // variance has a precision spread up to 1e7, the bound up to which the evaluator
         // keeps 1e-6 (docs/spec.md §1; above it a scenario is accepted with a warning), at
@@ -175,18 +197,24 @@ proptest! {
         prop_assume!(spread <= PRECISION_SPREAD_ACCURATE);
         let mut coarse = with(v);
         coarse.agents.clone_from(&fine.agents);
-        let (before, after) = (Evaluator::new(&coarse).evaluate(&d), Evaluator::new(&fine).evaluate(&d));
+        let (before, after) =
+            (Evaluator::new(&coarse).evaluate(&d), Evaluator::new(&fine).evaluate(&d));
         for (b, (x, y)) in before.baselines.iter().zip(&after.baselines).enumerate() {
             for i in 0..base.n() {
                 let (rx, ry) = (x.uav_ratio[i], y.uav_ratio[i]);
                 prop_assert!(ry <= rx * (1.0 + 1e-6) + 1e-12,
-                    "baseline {} UAV {}: spread {:e} variance {:e} -> {:e}: ratio {} -> {}", b, i + 1, spread, v, smaller, rx, ry);
+                    "baseline {} UAV {}: spread {:e} variance {:e} -> {:e}: ratio {} -> {}",
+                    b, i + 1, spread, v, smaller, rx, ry);
             }
         }
     }
 
     #[test]
-    fn relabelling_the_uavs_permutes_the_results(seed in any::<u64>(), which in 0usize..2, density in 0.1f64..0.8) {
+    fn relabelling_the_uavs_permutes_the_results(
+        seed in any::<u64>(),
+        which in 0usize..2,
+        density in 0.1f64..0.8,
+    ) {
         let s = &scenarios()[which];
         let n = s.n();
         let mut rng = util::rng(seed);
@@ -210,7 +238,11 @@ proptest! {
     }
 
     #[test]
-    fn a_design_written_and_read_back_is_the_same(seed in any::<u64>(), which in 0usize..2, density in 0.0f64..1.0) {
+    fn a_design_written_and_read_back_is_the_same(
+        seed in any::<u64>(),
+        which in 0usize..2,
+        density in 0.0f64..1.0,
+    ) {
         let s = &scenarios()[which];
         let mut rng = util::rng(seed);
         let d = util::random_design(s, &mut rng, density);

@@ -291,7 +291,9 @@ fn archive_bad_input_exit_2() {
     for (print, warned) in [("0123456789abcdef", true), (own.as_str(), false)] {
         let edited = dir.path().join("edited.toml");
         let run = format!(
-            "[run]\nfingerprint = \"{print}\"\ncomplete = true\nseed = 1\nevaluations = 2\nelapsed_s = 0.1\nhypervolume = 1.0\nreference_point = [1.0, 1.0, 1.0]\nneighbourhood = \"adaptive\"\n\n"
+            "[run]\nfingerprint = \"{print}\"\ncomplete = true\nseed = 1\nevaluations = 2\n\
+             elapsed_s = 0.1\nhypervolume = 1.0\nreference_point = [1.0, 1.0, 1.0]\n\
+             neighbourhood = \"adaptive\"\n\n"
         );
         std::fs::write(
             &edited,
