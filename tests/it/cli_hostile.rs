@@ -1,4 +1,4 @@
-//! The commands as a hostile user runs them (issue 12): values that cannot give finite numbers,
+//! The commands as a hostile user runs them: values that cannot give finite numbers,
 //! names that cannot be meant, files made for another scenario, closed pipes and full disks.
 //! Every test runs the real binary on real files.
 

@@ -125,7 +125,7 @@ fn paper_scenario_random_designs() {
 /// A walk of `steps` one-gene changes from `start`, a design of `s` (a sensor level one up or
 /// down, an MT bit switched; down more often): every early-exit answer must be the reference's.
 /// Failed local recursions cover those of later designs with fewer or worse measurements, which
-/// then fail without being run (docs/model.md, point 14); returns the early-exit evaluator's
+/// then fail without being run (docs/model.md#covered-failures); returns the early-exit evaluator's
 /// counters.
 fn walk(s: &Scenario, start: Design, steps: usize, seed: u64) -> EvaluatorStats {
     use rand::Rng;
@@ -262,9 +262,9 @@ fn twenty_uavs_in_two_drifting_groups() {
 #[test]
 fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
     // A paper design with UAV 2 unobservable (covariance ~1e11 m^2) and 1.8e-5 rad^2 bearings:
-    // at epochs 196, 198 and 200 the Cholesky of the interaction S fails through rounding. The
-    // fast path then skipped the update (ratio 1.02e12) while the reference inverted S (6.1e11);
-    // both now use S's pseudo-inverse with the Joseph form and agree. (A scenario file with
+    // at epochs 196, 198 and 200 the Cholesky of the interaction S fails through rounding. Both
+    // paths then use S's pseudo-inverse with the Joseph form and must agree (skipping the update
+    // gives a ratio of 1.02e12, inverting S 6.1e11). (A scenario file with
     // these numbers is refused: its precision spread, 9.5e12, is above the accepted 1e11 of
     // docs/spec.md §1. The robust forms are kept; this checks them in memory.)
     let mut s = Scenario::paper();
@@ -279,7 +279,7 @@ fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
     assert!(spread > PRECISION_SPREAD_LIMIT, "{spread:e}");
     let (fast, slow) = (Evaluator::new(&s).evaluate(&d), evaluate_reference(&s, &d));
     // Baseline 1 (cruise) is the one traced. (Baseline 2 of this design is ill-conditioned in
-    // another way, and its ratios agree to 3e-5 only: docs/model.md, "Precision".)
+    // another way, and its ratios agree to 3e-5 only: docs/model.md#precision.)
     for (f, r) in fast.baselines.iter().zip(&slow.baselines).take(1) {
         for (x, y) in f.uav_ratio.iter().zip(&r.uav_ratio) {
             assert!(
@@ -290,7 +290,7 @@ fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
             );
         }
         // The variances beside the unobservable UAV agree to about 1e-8 only (ill-conditioned
-        // in float64; docs/model.md, "Precision"); before the fix they differed by 70 %.
+        // in float64; docs/model.md#precision); a skipped update makes them differ by 70 %.
         for (vf, vr) in f.worst_variance.iter().zip(&r.worst_variance) {
             for (x, y) in vf.iter().zip(vr) {
                 assert!(util::rel(*x, *y) < 1e-7, "{vf:?} vs {vr:?}");

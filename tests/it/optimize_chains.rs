@@ -254,10 +254,9 @@ fn one_chain_is_the_annealer_from_before_chains() {
     assert_recorded(1, "one-chain-archives.txt");
 }
 
-/// Eight chains give the archives recorded (`tests/data/multi-chain-archives.txt`) with
-/// commit 66d8cc2, whose multi-chain archives were checked equal to those of f390260 (the
-/// rounds before the look-ahead): how the steps are scheduled, which thread's evaluator
-/// analyses them and which of them are taken again never changes a result.
+/// Eight chains give the recorded archives (`tests/data/multi-chain-archives.txt`): how the
+/// steps are scheduled, which thread's evaluator analyses them and which of them are taken
+/// again never changes a result.
 #[test]
 fn eight_chains_give_the_recorded_archives() {
     assert_recorded(8, "multi-chain-archives.txt");
@@ -318,7 +317,7 @@ fn the_descents_key_is_read_and_checked() {
     }
 }
 
-/// The SC one step lower than `sc` in each way a descent lowers one (docs/model.md).
+/// The SC one step lower than `sc` in each way a descent lowers one (docs/model.md#cost-descents).
 fn one_step_lower(sc: &coopnav::model::SensorConfig) -> Vec<coopnav::model::SensorConfig> {
     let mut out = Vec::new();
     for i in 0..sc.n() {

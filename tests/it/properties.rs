@@ -118,7 +118,7 @@ proptest! {
         // analysis (local and interaction updates, propagation), so no ratio may rise. Down
         // to 1e-9, the smallest variance a scenario file may give: beside covariances of
         // unobservable states up to 1e5 m^2, smaller ones exceed what doubles resolve
-        // (docs/model.md, "Precision"); the richest design, fully observable, is checked down
+        // (docs/model.md#precision); the richest design, fully observable, is checked down
         // to 1e-18 in tests/evaluate_model.rs.
         let s = &scenarios()[which];
         let mut rng = util::rng(seed);
@@ -164,7 +164,7 @@ proptest! {
         // variance has a precision spread up to 1e7, the bound up to which the evaluator
         // keeps 1e-6 (docs/spec.md §1; above it a scenario is accepted with a warning), at
         // the shipped dt = 0.1 and at dt = 1 (where the velocity and acceleration terms
-        // dominate). Within 1e-6 (docs/model.md, "Precision").
+        // dominate). Within 1e-6 (docs/model.md#precision).
         let base = &scenarios()[which];
         let mut rng = util::rng(seed);
         let d = util::random_design(base, &mut rng, density);

@@ -139,7 +139,7 @@ fn check(
     }
     prop_assert!(numbers.iter().all(|x| x.is_finite()), "{numbers:?}\n{text}");
     // Both paths agree on every number to what the precision spread promises (1e-6 up to
-    // 1e7, then what the warning says; docs/model.md, "Precision").
+    // 1e7, then what the warning says; docs/model.md#precision).
     let trusted = trusted_to(spread_of(&scenario));
     for (x, y) in reported_numbers(&e).iter().zip(&reported_numbers(&slow)) {
         let rel = (x - y).abs() / x.abs().max(y.abs()).max(1e-300);
@@ -204,7 +204,7 @@ fn the_corners_of_the_accepted_ranges_give_finite_numbers_or_are_refused() {
     // covariance, on each design. A corner whose precision spread (docs/spec.md §1) exceeds
     // 1e11 is refused with a message naming the keys; every other corner gives finite numbers
     // on both paths, and the two paths agree on feasibility and on every number to what the
-    // spread promises (docs/model.md, "Precision").
+    // spread promises (docs/model.md#precision).
     let corners = |lo: &str, hi: &str| [lo.to_string(), hi.to_string()];
     let (mut checked, mut refused) = (0, 0);
     for dt in corners("1e-6", "1e3") {
