@@ -251,3 +251,13 @@ proptest! {
         prop_assert_eq!(back, Ok(d), "{}", text);
     }
 }
+
+/// proptest replays the failing cases saved for this module before any new case: they are
+/// found from this file's path (`tests/proptest-regressions/properties.txt`, beside the
+/// directory that holds `main.rs`).
+#[test]
+fn the_saved_failing_cases_are_found() {
+    use proptest::test_runner::{FailurePersistence, FileFailurePersistence};
+    let saved = FileFailurePersistence::default().load_persisted_failures2(Some(file!()));
+    assert!(!saved.is_empty(), "no saved case found for {}", file!());
+}
