@@ -27,12 +27,13 @@ fn the_ci_runs_the_readme_test_commands_verbatim() {
 /// releases its lock on it before it runs the tests, and there the dependencies' metadata from
 /// `cargo check` or `cargo clippy`, and the proc macros from the test build, are reused, so a
 /// cold run checks the dependencies once instead of building everything in a directory of its
-/// own.
+/// own. It runs at the lowest priority: the tests beside it in this binary that wait on a
+/// child process with a deadline keep the processor.
 #[test]
 fn the_api_docs_build_without_a_warning() {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let out = std::process::Command::new(cargo)
-        .args(["doc", "--no-deps", "--quiet"])
+    let out = std::process::Command::new("nice")
+        .args(["-n", "19", &cargo, "doc", "--no-deps", "--quiet"])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .env("RUSTDOCFLAGS", "-D warnings")
         .output()
