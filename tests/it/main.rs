@@ -10,7 +10,7 @@ mod checkpoint_cluster;
 mod cli_evaluate;
 mod cli_hostile;
 mod evaluate_model;
-mod fast_vs_reference;
+mod evaluator_vs_reference;
 mod file_robustness;
 mod optimize_archive;
 mod optimize_cancel;

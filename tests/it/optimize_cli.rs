@@ -37,7 +37,7 @@ fn run_writes_an_archive_and_refuses_to_overwrite() {
     assert_eq!(v["seed"], 4);
     // 11 levels of 20 candidates, less the first ones, whose place the cost descents and the
     // polish take: at most 220 / 2 = 110 analyses together, so at most six levels
-    // (tests/optimize_chains.rs, progress_goes_through_the_phases).
+    // (tests/it/optimize_chains.rs, progress_goes_through_the_phases).
     let candidates = v["candidates"].as_u64().unwrap();
     assert!(
         candidates.is_multiple_of(20) && (5 * 20..=10 * 20).contains(&candidates),

@@ -119,7 +119,7 @@ proptest! {
         // to 1e-9, the smallest variance a scenario file may give: beside covariances of
         // unobservable states up to 1e5 m^2, smaller ones exceed what doubles resolve
         // (docs/model.md#precision); the richest design, fully observable, is checked down
-        // to 1e-18 in tests/evaluate_model.rs.
+        // to 1e-18 in tests/it/evaluate_model.rs.
         let s = &scenarios()[which];
         let mut rng = util::rng(seed);
         let d = util::random_design(s, &mut rng, density);
