@@ -21,7 +21,10 @@
 //! - `cache` and `failures`: the memos.
 //!
 //! The linear algebra they call is in `eval::kernels`. A new early exit or cache goes here
-//! and in the room it concerns; any change must keep every number the same bits as before,
+//! and in the room it concerns. A new pruning rule (a recursion or baseline answered without
+//! being run, as `failures` does) gets a room of its own beside `failures`, its proof under a
+//! named heading of docs/model.md, and a test that walks designs and compares every answer
+//! with the reference. Any change must keep every number the same bits,
 //! on the AVX2 and the portable path alike (the evaluator-against-reference integration tests
 //! compare them with the reference on random designs and scenarios;
 //! docs/model.md#how-the-evaluator-is-made-fast explains each device).
