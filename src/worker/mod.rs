@@ -71,9 +71,11 @@ pub struct Snapshot {
     pub polish: Option<(u64, u64)>,
     /// Covariance analyses so far in this run.
     pub evaluated: u64,
-    /// The analyses the run plans ([`Annealer::total_candidates`]: the schedule's candidates,
-    /// whose first levels the start-up's descents and the polish take the place of), so that
+    /// The analyses the run plans ([`total_candidates`]: the schedule's candidates, whose
+    /// first levels the start-up's descents and the polish take the place of), so that
     /// `evaluated / planned` is how far the whole run has come; 0 before a run exists.
+    ///
+    /// [`total_candidates`]: crate::optimize::Annealer::total_candidates
     pub planned: u64,
     /// Accepted moves / candidates, over the run.
     pub acceptance_rate: f64,
