@@ -62,3 +62,84 @@ fn no_document_points_outside_the_repository() {
     }
     assert!(read("README.md").contains("docs/spec.md"));
 }
+
+/// The GitHub anchor of a Markdown heading: lower case, spaces to hyphens, other punctuation
+/// dropped.
+fn anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The anchors of every heading of `docs/<name>`.
+fn anchors_of(name: &str) -> Vec<String> {
+    read(&format!("docs/{name}"))
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .map(|l| anchor(l.trim_start_matches('#')))
+        .collect()
+}
+
+/// Every `docs/<file>.md#<anchor>` cited in the sources and every `<file>.md#<anchor>` link
+/// in the docs and README names a heading that exists, so code can cite decisions by anchor.
+#[test]
+fn every_cited_anchor_names_a_heading() {
+    assert_eq!(anchor("Covered failures"), "covered-failures");
+    assert_eq!(
+        anchor("7. Interfaces: JSON and archive files"),
+        "7-interfaces-json-and-archive-files"
+    );
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut texts = Vec::new();
+    let mut stack = vec![
+        format!("{root}/src"),
+        format!("{root}/docs"),
+        format!("{root}/tests"),
+    ];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path.to_string_lossy().to_string());
+            } else if path.extension().is_some_and(|e| e == "rs" || e == "md") {
+                texts.push((path.clone(), std::fs::read_to_string(&path).unwrap()));
+            }
+        }
+    }
+    texts.push((format!("{root}/README.md").into(), read("README.md")));
+    let mut checked = 0;
+    for (path, text) in &texts {
+        let mut rest = text.as_str();
+        while let Some(at) = rest.find(".md#") {
+            let start = rest[..at]
+                .rfind(|c: char| !(c.is_alphanumeric() || c == '-' || c == '_'))
+                .map_or(0, |i| i + 1);
+            let file = format!("{}.md", &rest[start..at]);
+            let tail = &rest[at + 4..];
+            let end = tail
+                .find(|c: char| !(c.is_alphanumeric() || c == '-' || c == '_'))
+                .unwrap_or(tail.len());
+            let name = &tail[..end];
+            if std::path::Path::new(&format!("{root}/docs/{file}")).exists() && !name.is_empty() {
+                assert!(
+                    anchors_of(&file).iter().any(|a| a == name),
+                    "{}: {file}#{name} names no heading of docs/{file}",
+                    path.display()
+                );
+                checked += 1;
+            }
+            rest = &tail[end..];
+        }
+    }
+    assert!(
+        checked > 30,
+        "only {checked} anchors found: the scan is broken"
+    );
+}
