@@ -161,16 +161,7 @@ fn gated_filters_reproduce_the_gated_analysis_through_the_crossing() {
     // nominal trajectory: the filters' own covariances must equal the gated analysis, which
     // differs from the pinned one (the crossing test above), so both skip the same
     // measurements at the same epochs.
-    let mut s = with_separation("relay-6uav", 6.0);
-    let scale = 1e-6;
-    s.dynamics.accel_noise *= scale;
-    for a in &mut s.agents {
-        a.initial_variance *= scale;
-        a.estimate = a.state;
-    }
-    s.sensors.gnss.reference_variance *= scale;
-    s.sensors.uwb.reference_variance *= scale;
-    s.sensors.vision.reference_variance *= scale;
+    let s = util::with_noise_scaled(with_separation("relay-6uav", 6.0), 1e-6);
     // Group B without GNSS: it leans on the ranges and bearings to group A, which the gate
     // leaves out while the groups cross.
     let mut d = Design::richest(&s);

@@ -93,16 +93,7 @@ fn progress_reaches_the_total() {
 /// interaction updates against docs/spec.md §4 for every architecture class.
 #[test]
 fn filters_reproduce_the_covariance_analysis_when_noise_is_small() {
-    let mut s = scenario();
-    let scale = 1e-6;
-    s.dynamics.accel_noise *= scale;
-    for a in &mut s.agents {
-        a.initial_variance *= scale;
-        a.estimate = a.state;
-    }
-    s.sensors.gnss.reference_variance *= scale;
-    s.sensors.uwb.reference_variance *= scale;
-    s.sensors.vision.reference_variance *= scale;
+    let s = crate::util::with_noise_scaled(scenario(), 1e-6);
     for name in [
         "fully-centralized",
         "locally-centralized",

@@ -7,7 +7,9 @@ pub mod designs;
 pub mod scenarios;
 
 pub use designs::{random_design, rel, rng};
-pub use scenarios::{SMALL, SmallScenario, paper_design, short_paper, small_scenario};
+pub use scenarios::{
+    SMALL, SmallScenario, paper_design, short_paper, small_scenario, with_noise_scaled,
+};
 
 use coopnav::model::Design;
 use coopnav::optimize::Annealer;

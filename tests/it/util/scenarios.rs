@@ -91,3 +91,18 @@ pub fn paper_design(s: &Scenario, name: &str) -> Design {
     let text = std::fs::read_to_string(&path).expect("design file");
     Design::from_toml_str(&text, &path, s).expect("design")
 }
+
+/// `s` with every noise (process, initial, sensor) scaled by `scale` and every estimate on the
+/// true state: with a small scale a flight stays on the nominal trajectory, so the filters'
+/// own covariances must match the covariance analysis.
+pub fn with_noise_scaled(mut s: Scenario, scale: f64) -> Scenario {
+    s.dynamics.accel_noise *= scale;
+    for a in &mut s.agents {
+        a.initial_variance *= scale;
+        a.estimate = a.state;
+    }
+    s.sensors.gnss.reference_variance *= scale;
+    s.sensors.uwb.reference_variance *= scale;
+    s.sensors.vision.reference_variance *= scale;
+    s
+}
