@@ -9,7 +9,7 @@ fn read(path: &str) -> String {
 fn the_ci_runs_the_readme_test_commands_verbatim() {
     let readme = read("README.md");
     let block = readme
-        .split("The tests (exactly what the CI runs, `.ci/run`):\n\n```sh\n")
+        .split("The tests:\n\n```sh\n")
         .nth(1)
         .and_then(|rest| rest.split("```").next())
         .expect("the README's test block");
@@ -19,8 +19,17 @@ fn the_ci_runs_the_readme_test_commands_verbatim() {
         .filter(|l| !l.starts_with('#') && !l.starts_with("set ") && !l.starts_with("cd "))
         .filter(|l| !l.trim().is_empty())
         .collect();
-    assert_eq!(block.lines().collect::<Vec<_>>(), commands);
-    assert_eq!(commands.len(), 1, "one test command: {commands:?}");
+    let (tests, after) = commands.split_at(1);
+    assert_eq!(block.lines().collect::<Vec<_>>(), tests, "the README's test command first");
+    for script in after {
+        assert!(
+            script.starts_with("tests/cluster/") && script.ends_with(".sh"),
+            "after the tests, the CI runs only the cluster recipes: {script}"
+        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/").to_string() + script;
+        assert!(std::path::Path::new(&path).is_file(), "{script} exists");
+        assert!(readme.contains(script), "the README names {script}");
+    }
 }
 
 /// `cargo doc --no-deps` with warnings denied, in the workspace's own target directory: cargo
