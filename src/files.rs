@@ -1,4 +1,8 @@
-//! Writing files safely, for every shell (CLI and explorer).
+//! Reading and writing files safely, for every shell (CLI and explorer).
+//!
+//! Every input is read by [`read_input`]: only a regular file (a symlink is followed), of at
+//! most [`MAX_INPUT_BYTES`], so a named pipe, a device (`/dev/zero`) or a directory is refused
+//! before it is opened and nothing can block the command or fill its memory.
 //!
 //! A destination is *claimed* before any work that will end in writing it
 //! ([`Destination::claim`]): the path is checked (an existing file is replaced only when asked;
@@ -8,17 +12,29 @@
 //! the target is held under an exclusive advisory lock (`flock`) until the process ends, so a
 //! second coopnav writing the same file is refused before it starts. When the target did not
 //! exist, claiming creates it empty; that placeholder is removed again if nothing is written.
+//! A process killed outright leaves its placeholder behind, empty and unlocked
+//! ([`Placeholder::Abandoned`]): a claim takes it over without `--force`, since replacing an
+//! empty file loses nothing.
 //!
 //! [`Destination::write`] writes a temporary file beside the target, syncs it and renames it
 //! over the target, so the target is always either the old or the new complete file; the
-//! temporary is removed on every failure.
+//! temporary is removed on every failure. The temporary's name is short enough beside any
+//! legal target name ([`short_name`]).
 
 use std::fs::{File, OpenOptions};
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Bytes written (and removed) beside a claimed target to prove the disk has room.
 const PROBE_BYTES: usize = 16 * 1024;
+
+/// The largest input file read (1 GiB): far above any file coopnav writes for a run of the
+/// shipped scenarios, and a bound on the memory a hostile input can take.
+pub const MAX_INPUT_BYTES: u64 = 1 << 30;
+
+/// Bytes of a target's name kept in the names of its temporary and rescued files, so that
+/// these stay under the 255-byte limit of a name when the target's own name is long.
+const KEPT_NAME_BYTES: usize = 64;
 
 /// Why a file could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +60,107 @@ pub enum WriteError {
         path: String,
         source: std::io::Error,
     },
+}
+
+/// Why an input file could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The input is a named pipe, a device, a directory or another non-regular file.
+    #[error("{kind}, not a regular file; coopnav reads only regular files")]
+    NotRegular { kind: &'static str },
+    /// The input is larger than the limit.
+    #[error("the file is larger than {limit} bytes, the most coopnav reads")]
+    TooLarge { limit: u64 },
+    /// The input is not UTF-8 text.
+    #[error("the file is not UTF-8 text (invalid byte at offset {offset})")]
+    NotText { offset: usize },
+    /// The operating system refused to open or read it.
+    #[error("cannot read the file: {0}")]
+    Io(std::io::Error),
+}
+
+/// Reads the text of the regular file at `path` (symlinks followed), of at most `limit` bytes.
+/// A non-regular file is refused before it is opened: opening a named pipe would block.
+pub fn read_input(path: &Path, limit: u64) -> Result<String, ReadError> {
+    let meta = std::fs::metadata(path).map_err(ReadError::Io)?;
+    if !meta.is_file() {
+        return Err(ReadError::NotRegular {
+            kind: kind_of(&meta),
+        });
+    }
+    if meta.len() > limit {
+        return Err(ReadError::TooLarge { limit });
+    }
+    let file = File::open(path).map_err(ReadError::Io)?;
+    // The path may have been replaced between the two looks: check what was opened.
+    let opened = file.metadata().map_err(ReadError::Io)?;
+    if !opened.is_file() {
+        return Err(ReadError::NotRegular {
+            kind: kind_of(&opened),
+        });
+    }
+    let mut bytes = Vec::new();
+    // One byte more than the limit tells a file that grew past it from one that fits.
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(ReadError::Io)?;
+    if bytes.len() as u64 > limit {
+        return Err(ReadError::TooLarge { limit });
+    }
+    String::from_utf8(bytes).map_err(|e| ReadError::NotText {
+        offset: e.utf8_error().valid_up_to(),
+    })
+}
+
+/// An empty regular file, as a claim leaves it before the first write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Placeholder {
+    /// No process holds it: the process that claimed it died before writing.
+    Abandoned,
+    /// A process holds its lock: a claim still in progress.
+    Held,
+}
+
+/// What the empty regular file at `path` is; `None` when `path` is not an empty regular file.
+pub fn placeholder(path: &Path) -> Option<Placeholder> {
+    // Looked at before it is opened: opening a named pipe would block.
+    let meta = std::fs::metadata(path).ok()?;
+    if !meta.is_file() || meta.len() != 0 {
+        return None;
+    }
+    let file = File::open(path).ok()?;
+    match file.try_lock_shared() {
+        Ok(()) => Some(Placeholder::Abandoned),
+        Err(std::fs::TryLockError::WouldBlock) => Some(Placeholder::Held),
+        Err(std::fs::TryLockError::Error(_)) => None,
+    }
+}
+
+/// Whether `a` and `b` name the same file: the same device and inode when both exist (links,
+/// hard or symbolic, and every spelling of a path count), else the same canonical directory
+/// and name (symlinks followed).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        return x.dev() == y.dev() && x.ino() == y.ino();
+    }
+    match (canonical_name(a), canonical_name(b)) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// `path` as an absolute path: its directory made canonical, its name kept (a symlink named
+/// by `path` stays a symlink, so that writing it later still writes the file it points to).
+/// `None` when the directory cannot be resolved.
+pub fn absolute(path: &Path) -> Option<PathBuf> {
+    let name = path.file_name()?;
+    Some(parent_of(path).canonicalize().ok()?.join(name))
+}
+
+/// The file `path` names after following symlinks, as a canonical directory and a name.
+fn canonical_name(path: &Path) -> Option<PathBuf> {
+    absolute(&resolve(path, "").ok()?)
 }
 
 impl WriteError {
@@ -103,7 +220,10 @@ impl Destination {
                         kind: kind_of(&meta),
                     });
                 }
-                if !overwrite {
+                // An empty file is a claim's placeholder: replacing it loses nothing. When the
+                // claiming process is alive it holds the lock, and the claim is refused as busy
+                // below; when two claims race on a fresh target, one of them is.
+                if !overwrite && meta.len() > 0 {
                     return Err(WriteError::Exists(shown));
                 }
                 // Opened for reading only: the old contents stay intact until the rename.
@@ -178,14 +298,14 @@ impl Destination {
         }
     }
 
-    /// `.NAME.tmp-PID` beside the target.
+    /// `.NAME.tmp-PID` beside the target, NAME shortened by [`short_name`].
     fn temporary(&self) -> PathBuf {
         let name = self
             .target
             .file_name()
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
-        parent_of(&self.target).join(format!(".{name}.tmp-{}", std::process::id()))
+        parent_of(&self.target).join(format!(".{}.tmp-{}", short_name(&name), std::process::id()))
     }
 }
 
@@ -219,7 +339,11 @@ pub fn write_fallback(target: &Path, text: &str) -> Option<PathBuf> {
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_else(|| "coopnav-output".to_string());
-    let stem = format!("coopnav-rescued-{}-{name}", std::process::id());
+    let stem = format!(
+        "coopnav-rescued-{}-{}",
+        std::process::id(),
+        short_name(&name)
+    );
     for dir in [std::env::temp_dir(), PathBuf::from(".")] {
         let path = dir.join(&stem);
         let written = (|| -> std::io::Result<()> {
@@ -238,6 +362,22 @@ pub fn write_fallback(target: &Path, text: &str) -> Option<PathBuf> {
         }
     }
     None
+}
+
+/// `name` when it has at most [`KEPT_NAME_BYTES`] bytes; else its first bytes, `~` and eight
+/// hexadecimal digits of a hash of the whole name (names that share their start differ).
+fn short_name(name: &str) -> String {
+    if name.len() <= KEPT_NAME_BYTES {
+        return name.to_string();
+    }
+    let mut cut = KEPT_NAME_BYTES;
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    use std::hash::{Hash, Hasher};
+    let mut hasher = std::hash::DefaultHasher::new();
+    name.hash(&mut hasher);
+    format!("{}~{:08x}", &name[..cut], hasher.finish() as u32)
 }
 
 /// The directory holding `path` (`.` for a bare name).
@@ -351,6 +491,81 @@ mod tests {
         drop(first);
         // Once the first is done, a forced claim succeeds.
         assert!(Destination::claim(&f, true).is_ok());
+    }
+
+    #[test]
+    fn inputs_are_read_only_from_regular_files_within_the_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.toml");
+        std::fs::write(&f, "12345").unwrap();
+        assert_eq!(read_input(&f, 5).unwrap(), "12345");
+        assert!(matches!(
+            read_input(&f, 4),
+            Err(ReadError::TooLarge { limit: 4 })
+        ));
+        assert!(matches!(
+            read_input(dir.path(), 100),
+            Err(ReadError::NotRegular {
+                kind: "a directory"
+            })
+        ));
+        assert!(matches!(
+            read_input(Path::new("/dev/zero"), 100),
+            Err(ReadError::NotRegular { kind: "a device" })
+        ));
+        std::fs::write(&f, b"ok\xff").unwrap();
+        assert!(matches!(
+            read_input(&f, 100),
+            Err(ReadError::NotText { offset: 2 })
+        ));
+    }
+
+    #[test]
+    fn an_abandoned_placeholder_is_taken_over_without_force() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.toml");
+        File::create(&f).unwrap();
+        assert_eq!(placeholder(&f), Some(Placeholder::Abandoned));
+        let mut claimed = Destination::claim(&f, false).unwrap();
+        assert_eq!(placeholder(&f), Some(Placeholder::Held));
+        assert!(matches!(
+            Destination::claim(&f, false),
+            Err(WriteError::Busy(_))
+        ));
+        claimed.write("new").unwrap();
+        assert_eq!(placeholder(&f), None);
+    }
+
+    #[test]
+    fn the_same_file_is_found_behind_every_spelling_and_link() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().canonicalize().unwrap();
+        let (a, b) = (d.join("a.toml"), d.join("b.toml"));
+        // Not yet existing: the same directory and name.
+        std::fs::create_dir(d.join("sub")).unwrap();
+        assert!(same_file(&a, &d.join("sub/../a.toml")));
+        assert!(same_file(&a, &d.join(".").join("a.toml")));
+        assert!(!same_file(&a, &b));
+        std::os::unix::fs::symlink(&a, d.join("link")).unwrap();
+        assert!(same_file(&a, &d.join("link")));
+        std::fs::write(&a, "x").unwrap();
+        std::fs::hard_link(&a, &b).unwrap();
+        assert!(same_file(&a, &b));
+        assert!(same_file(&d.join("link"), &b));
+        std::fs::write(d.join("c.toml"), "x").unwrap();
+        assert!(!same_file(&a, &d.join("c.toml")));
+    }
+
+    #[test]
+    fn temporaries_of_long_names_stay_short_and_distinct() {
+        let long = "a".repeat(250);
+        let other = format!("{}b", "a".repeat(249));
+        assert!(short_name(&long).len() <= KEPT_NAME_BYTES + 9);
+        assert_ne!(short_name(&long), short_name(&other));
+        assert_eq!(short_name("r.toml"), "r.toml");
+        // A cut inside a multi-byte character moves back to its start.
+        let wide = "é".repeat(100);
+        assert!(short_name(&wide).starts_with(&"é".repeat(32)));
     }
 
     #[test]

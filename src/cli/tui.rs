@@ -58,8 +58,7 @@ pub fn run(args: TuiArgs) -> CliResult {
 /// The designs of an archive file made for `scenario` (by name).
 fn load_archive(path: &Path, scenario: &crate::model::Scenario) -> Result<Vec<Design>, CliError> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::input(format!("--archive {shown}: {e}")))?;
+    let text = crate::model::read_text(path)?;
     // The scenario's name first: designs of another scenario fail on their shape otherwise.
     if let Ok(table) = text.parse::<toml::Table>()
         && let Some(name) = table.get("scenario").and_then(|v| v.as_str())

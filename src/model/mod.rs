@@ -1,5 +1,6 @@
 //! The problem as data: scenarios, designs and archives, their file forms and validation.
-//! No maths and no terminal here; the only I/O is reading a named file's text.
+//! No maths and no terminal here; the only I/O is reading a named file's text (through
+//! [`crate::files::read_input`]).
 //!
 //! - [`scenario`]: the problem (dynamics, agents, sensor catalogue, baselines, options), by
 //!   layer: types, file form, validation, ranges, conditioning, the shipped scenarios;
@@ -27,22 +28,13 @@ pub use scenario::{
     Algorithm, AnalysisOptions, Baseline, Criterion, Neighbourhood, Scenario, SensorKind,
 };
 
-/// Reads a file's text, turning I/O and encoding failures into a [`FileError`].
+/// Reads an input file's text ([`crate::files::read_input`]: a regular file of at most
+/// [`crate::files::MAX_INPUT_BYTES`]), turning every failure into a [`FileError`].
 pub fn read_text(path: &std::path::Path) -> Result<String, FileError> {
-    let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| FileError {
-        path: shown.clone(),
+    crate::files::read_input(path, crate::files::MAX_INPUT_BYTES).map_err(|e| FileError {
+        path: path.display().to_string(),
         key: String::new(),
         position: None,
-        message: format!("cannot read the file: {e}"),
-    })?;
-    String::from_utf8(bytes).map_err(|e| FileError {
-        path: shown,
-        key: String::new(),
-        position: None,
-        message: format!(
-            "the file is not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
+        message: e.to_string(),
     })
 }

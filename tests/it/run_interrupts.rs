@@ -178,25 +178,23 @@ fn a_second_run_on_the_same_destination_is_refused_before_it_runs() {
     let (sc_s, out_s) = (sc.to_str().unwrap(), out.to_str().unwrap());
     let first = spawn(&["run", "--scenario", sc_s, "--out", out_s]);
     wait_for(&out);
-    // Without --force: the claimed file exists. With --force: it is locked by the first run.
-    let plain = Command::new(BIN)
-        .args(["run", "--scenario", sc_s, "--out", out_s])
-        .output()
-        .unwrap();
-    assert_eq!(plain.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&plain.stderr).contains("exists; pass --force"));
-    let forced = Command::new(BIN)
-        .args(["run", "--scenario", sc_s, "--out", out_s, "--force"])
-        .output()
-        .unwrap();
-    let msg = String::from_utf8_lossy(&forced.stderr);
-    assert_eq!(forced.status.code(), Some(2), "{msg}");
-    assert!(
-        msg.contains("being written by another coopnav process"),
-        "{msg}"
-    );
-    // Refused before running: no summary was printed.
-    assert!(forced.stdout.is_empty());
+    // With or without --force: the claimed file (still the first run's empty placeholder,
+    // which an abandoned one would not be) is locked by the first run.
+    for extra in [None, Some("--force")] {
+        let second = Command::new(BIN)
+            .args(["run", "--scenario", sc_s, "--out", out_s])
+            .args(extra)
+            .output()
+            .unwrap();
+        let msg = String::from_utf8_lossy(&second.stderr);
+        assert_eq!(second.status.code(), Some(2), "{msg}");
+        assert!(
+            msg.contains("being written by another coopnav process"),
+            "{msg}"
+        );
+        // Refused before running: no summary was printed.
+        assert!(second.stdout.is_empty());
+    }
     signal(&first, "TERM");
     let o = finish(first);
     assert_eq!(o.status.code(), Some(143));
