@@ -7,11 +7,12 @@
 
 mod plan;
 mod progress;
+mod recorded;
 mod summary;
 
 use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, RunArgs, output};
-use crate::files::{Destination, WriteError, write_fallback};
+use crate::files::{Destination, WriteError, same_file, write_fallback};
 use crate::model::fingerprint::fingerprint;
 use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, objective_order};
 use crate::optimize::{AnnealError, AnnealOptions, Annealer, Solution, hypervolume};
@@ -30,6 +31,12 @@ pub fn run(args: RunArgs) -> CliResult {
         None => fresh_plan(&args)?,
     };
     let (mut out, checkpoint) = claim(&plan, args.force)?;
+    if let (Some(resumed), Some(out)) = (&args.resume, &plan.recorded_out) {
+        eprintln!(
+            "coopnav: resuming {}; the archive goes to {out}",
+            resumed.display()
+        );
+    }
     let start = Instant::now();
     let bar = Bar::new();
     let mut annealer = make_annealer(&plan, &args, &bar)?;
@@ -76,11 +83,13 @@ pub fn run(args: RunArgs) -> CliResult {
 /// destination is refused now, not after hours of annealing.
 fn claim(plan: &Plan, force: bool) -> Result<(Option<Destination>, Option<Destination>), CliError> {
     if let (Some(o), Some(c)) = (&plan.out, &plan.checkpoint)
-        && o == c
+        && same_file(o, c)
     {
         return Err(CliError::input(format!(
-            "--out and --checkpoint both name {}; give them different files",
-            o.display()
+            "the checkpoint and the archive are the same file (--out {}, --checkpoint {}); \
+             give them different files",
+            o.display(),
+            c.display()
         )));
     }
     let out = match &plan.out {

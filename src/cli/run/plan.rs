@@ -2,6 +2,8 @@
 //! against the flags and the scenario file it was made from; and the checkpoint a run writes.
 
 use super::super::{CliError, RunArgs};
+use super::recorded::{check_own_archive, empty_checkpoint, recorded, to_record};
+use crate::files::same_file;
 use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::{Algorithm, Neighbourhood, Scenario, read_text};
 use crate::optimize::Annealer;
@@ -12,12 +14,15 @@ use std::time::Duration;
 /// What a run starts from: a scenario file, or a checkpoint.
 pub(super) struct Plan {
     pub(super) scenario: Scenario,
+    /// The scenario file's absolute path, for the checkpoint.
     pub(super) scenario_path: String,
     pub(super) scenario_text: String,
     pub(super) seed: u64,
     pub(super) neighbourhood: Neighbourhood,
     pub(super) reference_point: Option<[f64; 3]>,
     pub(super) out: Option<PathBuf>,
+    /// The out file's absolute path, for the checkpoint.
+    pub(super) recorded_out: Option<String>,
     /// The out file belongs to the run being resumed (it may hold its incomplete archive).
     pub(super) own_out: bool,
     pub(super) checkpoint: Option<PathBuf>,
@@ -49,12 +54,13 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
     }
     Ok(Plan {
         scenario,
-        scenario_path: shown,
+        scenario_path: to_record(&path),
         scenario_text: text,
         seed,
         neighbourhood,
         reference_point: args.reference_point,
         out: args.out.clone(),
+        recorded_out: args.out.as_deref().map(to_record),
         own_out: false,
         checkpoint: args.checkpoint.clone(),
         own_checkpoint: false,
@@ -84,6 +90,9 @@ fn parse_neighbourhood(s: &str) -> Result<Neighbourhood, CliError> {
 pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
     let shown = path.display().to_string();
     let text = read_text(path)?;
+    if text.is_empty() {
+        return Err(empty_checkpoint(path));
+    }
     let ck = Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
     let mut scenario = Scenario::from_toml_str(
         &ck.scenario_text,
@@ -94,7 +103,8 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
             "{shown}: the checkpoint is damaged (its scenario does not match its fingerprint)"
         )));
     }
-    check_scenario_file(&shown, &ck, &scenario, args)?;
+    let scenario_file = recorded(path, &ck.scenario_path);
+    check_scenario_file(&shown, &scenario_file, &scenario, args)?;
     let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
         .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
     let algorithm = parse_algorithm(&ck.algorithm)
@@ -104,18 +114,29 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
     scenario.optimizer.chains = ck.chains;
     scenario.optimizer.algorithm = algorithm;
     scenario.optimizer.population = population;
-    let own_out = args.out.is_none()
-        || args.out.as_deref().map(Path::new) == ck.out.as_deref().map(Path::new);
+    let recorded_out = ck.out.as_deref().map(|o| recorded(path, o));
+    let out = args.out.clone().or(recorded_out.clone());
+    let own_out = match (&out, &recorded_out) {
+        (Some(o), Some(r)) => same_file(o, r),
+        _ => false,
+    };
+    if let Some(o) = out.as_deref().filter(|_| own_out && !args.force) {
+        check_own_archive(o, &ck)?;
+    }
     Ok(Plan {
         scenario,
-        scenario_path: ck.scenario_path.clone(),
+        scenario_path: scenario_file.display().to_string(),
         scenario_text: ck.scenario_text.clone(),
         seed: ck.seed,
         neighbourhood,
         reference_point: args.reference_point.or(ck.reference_point),
-        out: args.out.clone().or(ck.out.as_ref().map(PathBuf::from)),
+        recorded_out: out.as_deref().map(to_record),
+        out,
         own_out,
-        own_checkpoint: args.checkpoint.is_none(),
+        own_checkpoint: args
+            .checkpoint
+            .as_deref()
+            .is_none_or(|c| same_file(c, path)),
         checkpoint: Some(
             args.checkpoint
                 .clone()
@@ -126,17 +147,17 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
     })
 }
 
-/// Refuses to resume when the scenario file (`--scenario`, or where the run found it, when
-/// it is still there) no longer says what the checkpoint's copy `scenario` says.
+/// Refuses to resume when the scenario file (`--scenario`, or `recorded`, where the run found
+/// it, when it is still there) no longer says what the checkpoint's copy `scenario` says.
 fn check_scenario_file(
     shown: &str,
-    ck: &Checkpoint,
+    recorded: &Path,
     scenario: &Scenario,
     args: &RunArgs,
 ) -> Result<(), CliError> {
     let (file, given) = match &args.scenario {
         Some(p) => (p.clone(), true),
-        None => (PathBuf::from(&ck.scenario_path), false),
+        None => (recorded.to_path_buf(), false),
     };
     if given || file.exists() {
         let now = Scenario::load(&file)?;
@@ -152,7 +173,7 @@ fn check_scenario_file(
     } else {
         eprintln!(
             "coopnav: {} is gone; resuming with the checkpoint's copy of it",
-            ck.scenario_path
+            recorded.display()
         );
     }
     Ok(())
@@ -221,7 +242,7 @@ pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> S
         population: (plan.scenario.optimizer.algorithm == Algorithm::Nsga2)
             .then_some(plan.scenario.optimizer.population),
         reference_point: plan.reference_point,
-        out: plan.out.as_ref().map(|p| p.display().to_string()),
+        out: plan.recorded_out.clone(),
         elapsed_s: elapsed.as_secs_f64(),
         state: a.checkpoint_state(),
     }
