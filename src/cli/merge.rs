@@ -7,7 +7,7 @@
 use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, MergeArgs, load_scenario, output};
 use crate::eval::Evaluator;
-use crate::files::Destination;
+use crate::files::{Destination, Placeholder, placeholder};
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::fingerprint::fingerprint;
 use crate::model::{ArchiveFile, ArchivedSolution, RunInfo, Scenario, read_text};
@@ -266,6 +266,9 @@ fn read_input(
 ) -> Result<(ArchiveFile, bool), CliError> {
     let shown = path.display().to_string();
     let text = read_text(path)?;
+    if text.is_empty() {
+        return Err(empty_input(path));
+    }
     let table: toml::Table = match toml::from_str(&text) {
         Ok(t) => t,
         // The archive reader gives the located message.
@@ -274,6 +277,11 @@ fn read_input(
             return Err(CliError::input(format!("{shown}: not an archive file")));
         }
     };
+    if !table.contains_key("run") && !table.contains_key("solution") {
+        return Err(CliError::input(format!(
+            "{shown}: not an archive file (no [run] table and no [[solution]])"
+        )));
+    }
     let run = table.get("run").and_then(|r| r.as_table());
     let named = table
         .get("scenario")
@@ -313,6 +321,21 @@ fn read_input(
     }
     let archive = archive_from_toml_str(&text, &shown, scenario)?;
     Ok((archive, run_complete(run)))
+}
+
+/// The refusal of an empty input: a claim's placeholder (docs/cluster.md), not an archive.
+fn empty_input(path: &Path) -> CliError {
+    let shown = path.display();
+    CliError::input(match placeholder(path) {
+        Some(Placeholder::Held) => format!(
+            "{shown} is empty: a coopnav run still in progress holds it; \
+             wait for the run to end, or leave the file out of the merge"
+        ),
+        _ => format!(
+            "{shown} is empty (0 bytes): the placeholder of a run that died before writing its \
+             archive, not an archive; leave it out of the merge (or run that seed again)"
+        ),
+    })
 }
 
 fn run_complete(run: Option<&toml::Table>) -> bool {

@@ -25,6 +25,14 @@ const SHORT: [&str; 3] = ["cost", "comm", "comp"];
 
 /// Runs the command.
 pub fn run(args: PlotArgs) -> CliResult {
+    if let Ok(meta) = std::fs::metadata(&args.out)
+        && !meta.is_dir()
+    {
+        return Err(CliError::input(format!(
+            "--out {}: not a directory; --out names the directory for the SVG files",
+            args.out.display()
+        )));
+    }
     let text = read_text(&args.archive)?;
     let shown = args.archive.display().to_string();
     let named = scenario_name_from_toml_str(&text, &shown)?;
