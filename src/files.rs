@@ -185,7 +185,8 @@ pub struct Destination {
 }
 
 impl Destination {
-    /// Claims `path` for writing; an existing file is accepted only when `overwrite` is true.
+    /// Claims `path` for writing; an existing file is accepted only when `overwrite` is true
+    /// or when it is empty (a placeholder; refused as busy when a live claim holds it).
     pub fn claim(path: &Path, overwrite: bool) -> Result<Self, WriteError> {
         let shown = path.display().to_string();
         let io = |source| WriteError::Io {

@@ -55,7 +55,8 @@ pub struct Checkpoint {
     pub version: u32,
     /// The scenario's fingerprint ([`crate::model::fingerprint`]).
     pub fingerprint: String,
-    /// The scenario file's path when the run started.
+    /// The scenario file's absolute path (relative in files of an older coopnav: then taken
+    /// from the checkpoint's directory).
     pub scenario_path: String,
     /// The scenario file's text.
     pub scenario_text: String,
@@ -75,7 +76,7 @@ pub struct Checkpoint {
     pub population: Option<usize>,
     /// A hypervolume reference point given on the command line.
     pub reference_point: Option<[f64; 3]>,
-    /// The archive file of the run, if any.
+    /// The archive file of the run, if any, as an absolute path (as `scenario_path`).
     pub out: Option<String>,
     /// Seconds of annealing before this checkpoint (all sessions).
     pub elapsed_s: f64,
