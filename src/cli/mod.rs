@@ -170,7 +170,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "SECONDS", default_value_t = 300.0, value_parser = parse_seconds)]
     pub checkpoint_every: f64,
     /// Continue the run saved in checkpoint FILE (and keep checkpointing to it, unless
-    /// --checkpoint names another file); --out defaults to the run's own.
+    /// --checkpoint names another file); --out defaults to the run's own, which is replaced
+    /// only when it holds the run's own archive (or with --force).
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
     /// Random seed (default: the scenario's optimizer.seed).
@@ -182,7 +183,8 @@ pub struct RunArgs {
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Overwrite an existing --out or --checkpoint file (never a directory or a device).
+    /// Overwrite an existing --out or --checkpoint file (never a directory or a device; an
+    /// empty file that no process holds is replaced without it).
     #[arg(long)]
     pub force: bool,
     /// Neighbourhood operator: adaptive (default) or paper.
