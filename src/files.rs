@@ -19,7 +19,7 @@
 //! [`Destination::write`] writes a temporary file beside the target, syncs it and renames it
 //! over the target, so the target is always either the old or the new complete file; the
 //! temporary is removed on every failure. The temporary's name is short enough beside any
-//! legal target name ([`short_name`]).
+//! legal target name (a long name is cut and a hash of it added).
 
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Write};
