@@ -5,7 +5,7 @@ use super::evaluate::load_design;
 use super::{BenchArgs, CliError, CliResult, load_scenario, output};
 use crate::eval::Evaluator;
 use crate::model::archive_file::archive_from_toml_str;
-use crate::model::text::number;
+use crate::model::text::{fixed, number};
 use crate::model::{Design, Scenario, read_text};
 use crate::optimize::Encoding;
 use crate::optimize::neighbourhood::adaptive_move;
@@ -24,6 +24,9 @@ pub fn run(args: BenchArgs) -> CliResult {
             "--seconds must be in (0, 3600], got {}",
             number(args.seconds)
         )));
+    }
+    if args.warm && args.walk {
+        eprintln!("coopnav: warning: --warm does nothing with --walk, which keeps the caches");
     }
     let scenario = load_scenario(Some(&args.scenario))?;
     let designs = load_designs(&args, &scenario)?;
@@ -111,9 +114,10 @@ fn report(
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "designs: {}  evaluations: {count}  feasible: {feasible}  seconds: {elapsed:.3}  \
+        "designs: {}  evaluations: {count}  feasible: {feasible}  seconds: {}  \
          (checksum {checksum:.6e})",
-        designs
+        designs,
+        fixed(elapsed, 3)
     );
     if args.warm || args.walk {
         let _ = writeln!(
@@ -128,6 +132,6 @@ fn report(
         "portable"
     };
     let _ = writeln!(out, "analysis code: {code}");
-    let _ = writeln!(out, "evaluations/s: {:.0}", count as f64 / elapsed);
+    let _ = writeln!(out, "evaluations/s: {}", fixed(count as f64 / elapsed, 0));
     out
 }

@@ -3,7 +3,7 @@
 
 use super::{CliResult, EvaluateArgs, output};
 use crate::eval::{BaselineStructure, Evaluation, Evaluator, baseline_structure};
-use crate::model::archive_file::design_or_solution_from_toml_str;
+use crate::model::archive_file::{design_or_solution_from_toml_str, trusted_values};
 use crate::model::text::{fixed, name, number};
 use crate::model::{Design, Scenario, read_text};
 use serde_json::json;
@@ -20,19 +20,23 @@ pub fn run(args: EvaluateArgs) -> CliResult {
     }
 }
 
-/// Loads a design file, or solution `index` of an archive file.
+/// Loads a design file, or solution `index` of an archive file (with a warning when the
+/// archive's values were merged with `--trust`).
 pub fn load_design(
     path: &std::path::Path,
     scenario: &Scenario,
     index: Option<usize>,
 ) -> Result<Design, super::CliError> {
     let text = read_text(path)?;
-    Ok(design_or_solution_from_toml_str(
-        &text,
-        &path.display().to_string(),
-        scenario,
-        index,
-    )?)
+    let shown = path.display().to_string();
+    let design = design_or_solution_from_toml_str(&text, &shown, scenario, index)?;
+    if trusted_values(&text) {
+        eprintln!(
+            "coopnav: warning: {shown}: the archive was merged with --trust: its stored \
+             objective values were never checked; the design is evaluated afresh here"
+        );
+    }
+    Ok(design)
 }
 
 /// The JSON object of docs/spec.md §7.

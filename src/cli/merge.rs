@@ -10,6 +10,7 @@ use crate::eval::Evaluator;
 use crate::files::Destination;
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::fingerprint::fingerprint;
+use crate::model::text::{fixed, name};
 use crate::model::{ArchiveFile, ArchivedSolution, RunInfo, Scenario, read_text};
 use crate::optimize::archive::same_objectives;
 use crate::optimize::{Archive, hypervolume, reference_point};
@@ -61,6 +62,7 @@ pub fn run(args: MergeArgs) -> CliResult {
         neighbourhood: String::new(),
         algorithm: String::new(),
         merged_from: reports.iter().map(|r| r.file.clone()).collect(),
+        trusted: args.trust,
     };
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     out.write(&file.to_toml(&scenario))
@@ -203,15 +205,22 @@ impl Merged<'_> {
         let _ = writeln!(
             text,
             "merged {} archives of `{}`: {} Pareto solutions, hypervolume {:.6e} \
-             (reference point {:.1}, {:.2}, {:.1})",
+             (reference point {}, {}, {})",
             self.reports.len(),
-            self.scenario.name,
+            name(&self.scenario.name),
             self.front_size,
             self.hypervolume,
-            rp[0],
-            rp[1],
-            rp[2]
+            fixed(rp[0], 1),
+            fixed(rp[1], 2),
+            fixed(rp[2], 1)
         );
+        if args.trust {
+            let _ = writeln!(
+                text,
+                "  the objective values were taken as stored (--trust), not re-evaluated: \
+                 infeasible designs and wrong values were not caught"
+            );
+        }
         for r in self.reports {
             let _ = writeln!(
                 text,

@@ -9,6 +9,7 @@ pub mod output;
 mod plot;
 mod run;
 mod simulate;
+mod status_log;
 mod tui;
 
 use crate::model::scenario::{MAX_CHAINS, MAX_POPULATION};
@@ -166,9 +167,9 @@ pub struct RunArgs {
     /// on SIGINT/SIGTERM and at the end, so the run can be resumed with --resume.
     #[arg(long, value_name = "FILE")]
     pub checkpoint: Option<PathBuf>,
-    /// Seconds between two checkpoints.
-    #[arg(long, value_name = "SECONDS", default_value_t = 300.0, value_parser = parse_seconds)]
-    pub checkpoint_every: f64,
+    /// Seconds between two checkpoints (default 300; needs --checkpoint or --resume).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    pub checkpoint_every: Option<f64>,
     /// Continue the run saved in checkpoint FILE (and keep checkpointing to it, unless
     /// --checkpoint names another file); --out defaults to the run's own.
     #[arg(long, value_name = "FILE")]
@@ -192,13 +193,15 @@ pub struct RunArgs {
     /// single-chain Algorithm 1).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_CHAINS as u64))]
     pub chains: Option<u64>,
-    /// Worker threads (default: every core). The archive does not depend on it.
+    /// Worker threads (default: every core; more than 4 per core are capped, with a warning).
+    /// The archive does not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
     pub threads: Option<u64>,
     /// Search algorithm: annealing or nsga2 (default: the scenario's optimizer.algorithm).
     #[arg(long)]
     pub algorithm: Option<String>,
-    /// Population size of nsga2 (default: the scenario's optimizer.population).
+    /// Population size of nsga2 (default: the scenario's optimizer.population; refused for
+    /// an annealing run).
     #[arg(long, value_parser = clap::value_parser!(u64).range(4..=MAX_POPULATION as u64))]
     pub population: Option<u64>,
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
@@ -214,13 +217,19 @@ fn parse_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses `x,y,z` (three finite numbers).
+/// The largest coordinate of a hypervolume reference point. Every objective is >= 0, so
+/// each span of the dominated region is at most this and the hypervolume at most its cube,
+/// 1e300, which float64 holds (up to 1.8e308): the printed and archived hypervolume is
+/// always finite (docs/spec.md#output-conventions).
+pub const MAX_REFERENCE: f64 = 1e100;
+
+/// Parses `x,y,z`: three finite numbers above 0 and at most [`MAX_REFERENCE`].
 fn parse_point(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let bad = || {
         format!(
-            "expected three finite numbers `x,y,z` (sensor cost, communication, computation), \
-             got `{s}`"
+            "expected three numbers `x,y,z` (sensor cost, communication, computation), got `{}`",
+            crate::model::text::name(s)
         )
     };
     if parts.len() != 3 {
@@ -229,11 +238,26 @@ fn parse_point(s: &str) -> Result<[f64; 3], String> {
     let mut p = [0.0; 3];
     for (k, t) in parts.iter().enumerate() {
         p[k] = t.parse::<f64>().map_err(|_| bad())?;
-        if !p[k].is_finite() {
-            return Err(bad());
+    }
+    check_reference_point(p)?;
+    Ok(p)
+}
+
+/// Refuses a reference point with a coordinate that is not finite, not above 0 or above
+/// [`MAX_REFERENCE`] (the message names the first such coordinate).
+pub fn check_reference_point(p: [f64; 3]) -> Result<(), String> {
+    const AXES: [&str; 3] = ["sensor cost", "communication", "computation"];
+    for (k, x) in p.iter().enumerate() {
+        if !(x.is_finite() && *x > 0.0 && *x <= MAX_REFERENCE) {
+            return Err(format!(
+                "the reference point's {} is {}; each coordinate must be above 0 and at most \
+                 1e100",
+                AXES[k],
+                crate::model::text::number(*x)
+            ));
         }
     }
-    Ok(p)
+    Ok(())
 }
 
 /// A scenario and one design of it (a design file, or a solution of an archive).
@@ -383,7 +407,19 @@ mod tests {
     fn reference_points_parse() {
         assert_eq!(parse_point("2800,40,4000"), Ok([2800.0, 40.0, 4000.0]));
         assert_eq!(parse_point(" 1.5, 2 ,3e3"), Ok([1.5, 2.0, 3000.0]));
-        for bad in ["", "1,2", "1,2,3,4", "1,x,3", "1,inf,3", "1,,3"] {
+        assert_eq!(parse_point("1e100,1e-300,1"), Ok([1e100, 1e-300, 1.0]));
+        for bad in [
+            "",
+            "1,2",
+            "1,2,3,4",
+            "1,x,3",
+            "1,inf,3",
+            "1,,3",
+            "0,1,1",
+            "1,-2,3",
+            "1,1,1.1e100",
+            "1e308,1e308,1e308",
+        ] {
             assert!(parse_point(bad).is_err(), "{bad}");
         }
     }

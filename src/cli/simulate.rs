@@ -2,19 +2,25 @@
 //! solution of an archive (one row per solution).
 
 use super::evaluate::load_design;
+use super::status_log::StatusLog;
 use super::{CliError, CliResult, output};
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::fingerprint::fingerprint;
+use crate::model::scenario::SEPARATION_RANGE;
+use crate::model::text::{fixed, number};
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
     BaselineValidation, Controller, DesignVerdict, FlightDeviation, Settings, Truth, Update,
     Validation, validate, validate_front,
 };
+use crate::sync::lock;
 use clap::{Args, ValueEnum};
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write as _};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
+use std::time::Instant;
 
 /// The largest `--runs` of `coopnav simulate`.
 pub const MAX_RUNS: u64 = 10_000;
@@ -86,10 +92,11 @@ pub fn run(args: SimulateArgs) -> CliResult {
     if args.runs == 0 {
         return Err(CliError::input("--runs must be at least 1"));
     }
-    if !(args.min_separation.is_finite() && args.min_separation >= 0.0) {
+    // The scenario key's range (docs/spec.md §1): the gate is the same rule either way.
+    if !SEPARATION_RANGE.contains(args.min_separation) {
         return Err(CliError::input(format!(
-            "--min-separation must be a finite distance >= 0 m, got {}",
-            args.min_separation
+            "--min-separation must be a distance from 0 to 1e6 m, got {}",
+            number(args.min_separation)
         )));
     }
     let settings = Settings {
@@ -262,15 +269,19 @@ fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliErro
     Ok(archive)
 }
 
-/// Runs `work` with a progress bar on stderr when stderr is a terminal (about a hundred
-/// redraws whatever the total), cleared afterwards.
+/// Runs `work` with its progress on stderr: a bar when stderr is a terminal (about a hundred
+/// redraws whatever the total, cleared afterwards), else the status lines of [`StatusLog`].
 fn with_progress<T>(unit: &str, work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> T) -> T {
     let show = std::io::stderr().is_terminal();
+    let start = Instant::now();
+    let log = Mutex::new(StatusLog::default());
     let progress = |done: usize, total: usize| {
         if show && (done == total || done.is_multiple_of((total / 100).max(1))) {
             let mut err = std::io::stderr().lock();
             let _ = write!(err, "\r{}", progress_bar(done, total, unit));
             let _ = err.flush();
+        } else if !show && done < total {
+            lock(&log).offer(start.elapsed(), || status_text(done, total, unit));
         }
     };
     let out = work(&progress);
@@ -278,6 +289,11 @@ fn with_progress<T>(unit: &str, work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)
         eprint!("\r\x1b[2K");
     }
     out
+}
+
+/// The status line's text without a terminal: `simulating: 37/200 runs`.
+fn status_text(done: usize, total: usize, unit: &str) -> String {
+    format!("simulating: {done}/{total} {unit}")
 }
 
 /// `simulating [######------] 37/200 runs`.
@@ -326,8 +342,10 @@ fn truth_line(settings: &Settings) -> String {
     let mut line = match settings.truth {
         Truth::OpenLoop => "truth open-loop".to_string(),
         Truth::FormationKeeping(c) => format!(
-            "truth formation-keeping, gains K = [{:.4}, {:.4}, {:.4}]",
-            c.gains[0], c.gains[1], c.gains[2]
+            "truth formation-keeping, gains K = [{}, {}, {}]",
+            fixed(c.gains[0], 4),
+            fixed(c.gains[1], 4),
+            fixed(c.gains[2], 4)
         ),
     };
     line.push_str(match settings.update {
@@ -338,7 +356,7 @@ fn truth_line(settings: &Settings) -> String {
         let _ = write!(
             line,
             "; filters gate relative measurements below {} m",
-            settings.min_separation
+            number(settings.min_separation)
         );
     }
     line
@@ -395,14 +413,21 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     let _ = writeln!(out, "{header}");
     for r in rows {
         let mut line = format!(
-            "{:>4}  {:>7.1}  {:>6.2}  {:>9.1}",
-            r.index, r.objectives[0], r.objectives[1], r.objectives[2]
+            "{:>4}  {:>7}  {:>6}  {:>9}",
+            r.index,
+            fixed(r.objectives[0], 1),
+            fixed(r.objectives[1], 2),
+            fixed(r.objectives[2], 1)
         );
         for b in &r.verdict.baselines {
             let _ = write!(
                 line,
                 "  {:>17}",
-                format!("{:.3} / {:.3}", b.predicted_ratio, b.simulated_ratio)
+                format!(
+                    "{} / {}",
+                    fixed(b.predicted_ratio, 3),
+                    fixed(b.simulated_ratio, 3)
+                )
             );
         }
         let _ = write!(
@@ -445,8 +470,9 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
     );
     let _ = writeln!(
         out,
-        "NEES: 6 states, averaged over the runs at each epoch; 95% bounds [{:.3}, {:.3}]",
-        r.nees_lower, r.nees_upper
+        "NEES: 6 states, averaged over the runs at each epoch; 95% bounds [{}, {}]",
+        fixed(r.nees_lower, 3),
+        fixed(r.nees_upper, 3)
     );
     for (b, bv) in r.baselines.iter().enumerate() {
         baseline_section(&mut out, b, bv);
@@ -483,22 +509,22 @@ fn baseline_section(out: &mut String, b: usize, bv: &BaselineValidation) {
     for (i, u) in bv.uavs.iter().enumerate() {
         let _ = writeln!(
             out,
-            "  {:>3}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.4}  {:>8.4}  {:>8.4}  {:>7.3}  \
-             {:>9.3}  {:>8.3}  {:>6.2}  {:>5.2}  {:>9.4}  {:>10.4}",
+            "  {:>3}  {:>7}  {:>8}  {:>8}  {:>7}  {:>8}  {:>8}  {:>7}  \
+             {:>9}  {:>8}  {:>6}  {:>5}  {:>9}  {:>10}",
             i + 1,
-            u.rms_position,
-            u.predicted_position_std,
-            u.filter_position_std,
-            u.rms_velocity,
-            u.predicted_velocity_std,
-            u.filter_velocity_std,
-            u.excess,
-            u.nees_mean,
-            u.nees_max,
-            u.nees_inside,
-            u.nees_above,
-            u.sample_ratio,
-            u.predicted_ratio
+            fixed(u.rms_position, 4),
+            fixed(u.predicted_position_std, 4),
+            fixed(u.filter_position_std, 4),
+            fixed(u.rms_velocity, 4),
+            fixed(u.predicted_velocity_std, 4),
+            fixed(u.filter_velocity_std, 4),
+            fixed(u.excess, 3),
+            fixed(u.nees_mean, 3),
+            fixed(u.nees_max, 3),
+            fixed(u.nees_inside, 2),
+            fixed(u.nees_above, 2),
+            fixed(u.sample_ratio, 4),
+            fixed(u.predicted_ratio, 4)
         );
     }
     for f in &bv.filters {
@@ -532,7 +558,7 @@ fn flight_section(out: &mut String, flight: &FlightDeviation) {
         .uavs
         .iter()
         .enumerate()
-        .map(|(i, d)| format!("UAV {} {:.3} / {:.3} m", i + 1, d.rms, d.max))
+        .map(|(i, d)| format!("UAV {} {} / {} m", i + 1, fixed(d.rms, 3), fixed(d.max, 3)))
         .collect();
     let _ = writeln!(out, "    position: {}", positions.join(", "));
     let _ = writeln!(
@@ -542,21 +568,37 @@ fn flight_section(out: &mut String, flight: &FlightDeviation) {
     for p in &flight.pairs {
         let _ = writeln!(
             out,
-            "    {:>2}-{:<2}  {:>9.3}   {:>12.3} / {:>9.3}   {:>13.2} / {:>9.2}",
+            "    {:>2}-{:<2}  {:>9}   {:>12} / {:>9}   {:>13} / {:>9}",
             p.a + 1,
             p.b + 1,
-            p.nominal_distance,
-            p.distance.rms,
-            p.distance.max,
-            p.bearing.rms.to_degrees(),
-            p.bearing.max.to_degrees()
+            fixed(p.nominal_distance, 3),
+            fixed(p.distance.rms, 3),
+            fixed(p.distance.max, 3),
+            fixed(p.bearing.rms.to_degrees(), 2),
+            fixed(p.bearing.max.to_degrees(), 2)
         );
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{parse_gains, progress_bar};
+    use super::{StatusLog, parse_gains, progress_bar, status_text};
+    use std::time::Duration;
+
+    #[test]
+    fn without_a_terminal_the_runs_are_logged_as_run_logs_its_levels() {
+        let mut log = StatusLog::default();
+        let at = |log: &mut StatusLog, s: u64, done: usize| {
+            log.line(Duration::from_secs(s), || status_text(done, 200, "runs"))
+        };
+        assert_eq!(at(&mut log, 9, 30), None);
+        assert_eq!(
+            at(&mut log, 10, 37).as_deref(),
+            Some("coopnav: 10 s: simulating: 37/200 runs")
+        );
+        assert_eq!(at(&mut log, 69, 150), None);
+        assert!(at(&mut log, 70, 160).is_some());
+    }
 
     #[test]
     fn progress_bar_fills() {

@@ -4,8 +4,8 @@ use super::interrupt::exit_code;
 use super::{CliError, CliResult, TuiArgs};
 use crate::model::Design;
 use crate::model::Neighbourhood;
-use crate::model::archive_file::archive_from_toml_str;
-use crate::tui::app::App;
+use crate::model::archive_file::{archive_from_toml_str, trusted_values};
+use crate::tui::app::{App, Status};
 use crate::tui::{Exit, signal_name};
 use crate::worker::{WorkerOptions, spawn, spawn_paused};
 use std::io::IsTerminal;
@@ -39,8 +39,14 @@ pub fn run(args: TuiArgs) -> CliResult {
     let mut app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
     app.seed = options.seed;
     let worker = match opened {
-        Some(designs) => {
+        Some((designs, trusted)) => {
             app.archive.opened = args.archive.clone();
+            if trusted {
+                app.status = Some(Status::error(
+                    "this archive was merged with --trust: its stored values were never \
+                     checked; the designs are shown as evaluated here",
+                ));
+            }
             spawn_paused(scenario, options, designs)
         }
         None => spawn(scenario, options),
@@ -55,8 +61,12 @@ pub fn run(args: TuiArgs) -> CliResult {
     }
 }
 
-/// The designs of an archive file made for `scenario` (by name).
-fn load_archive(path: &Path, scenario: &crate::model::Scenario) -> Result<Vec<Design>, CliError> {
+/// The designs of an archive file made for `scenario` (by name), and whether its values were
+/// merged with `--trust`.
+fn load_archive(
+    path: &Path,
+    scenario: &crate::model::Scenario,
+) -> Result<(Vec<Design>, bool), CliError> {
     let shown = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::input(format!("--archive {shown}: {e}")))?;
@@ -77,5 +87,6 @@ fn load_archive(path: &Path, scenario: &crate::model::Scenario) -> Result<Vec<De
             "{shown}: solution: the archive holds no design"
         )));
     }
-    Ok(file.solutions.into_iter().map(|s| s.design).collect())
+    let designs = file.solutions.into_iter().map(|s| s.design).collect();
+    Ok((designs, trusted_values(&text)))
 }

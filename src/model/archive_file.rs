@@ -68,6 +68,9 @@ pub struct RunInfo {
     pub algorithm: String,
     /// For a merge: the archive files merged.
     pub merged_from: Vec<String>,
+    /// For a merge with `--trust`: the objective values were taken as stored, never
+    /// re-evaluated (written as `trusted = true`; nothing when false).
+    pub trusted: bool,
 }
 
 /// The contents of an archive file.
@@ -135,6 +138,12 @@ impl ArchiveFile {
             if !run.merged_from.is_empty() {
                 let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();
                 let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
+            }
+            if run.trusted {
+                let _ = writeln!(
+                    out,
+                    "trusted = true  # merged with --trust: the objective values were not checked"
+                );
             }
         }
         for (k, s) in self.solutions.iter().enumerate() {
@@ -311,5 +320,17 @@ pub fn scenario_name_from_toml_str(text: &str, path: &str) -> Result<Option<Stri
     Ok(match table.get("scenario") {
         Some(toml::Value::String(s)) => Some(s.trim().to_string()),
         _ => None,
+    })
+}
+
+/// Whether archive `text` says in its `[run]` table that its objective values were merged
+/// with `--trust` (`trusted = true`: taken as stored, never checked by the evaluator). False
+/// for any other text, a design file included.
+pub fn trusted_values(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| {
+        t.get("run")
+            .and_then(|r| r.get("trusted"))
+            .and_then(toml::Value::as_bool)
+            == Some(true)
     })
 }

@@ -8,6 +8,7 @@
 //! reported by the filter that estimates it. The default K is the discrete LQR gain of (F, g)
 //! with the weights of [`LqrWeights::default`].
 
+use crate::model::text::{fixed, number};
 use nalgebra::{Matrix3, RowVector3, Vector3};
 use serde::Serialize;
 
@@ -72,16 +73,28 @@ impl Truth {
     }
 }
 
+/// The largest magnitude of a gain. With `dt` at most 1e3 s (docs/spec.md §1) the entries of
+/// F - g K are then below 1e106, so its eigenvalues (bounded by its Frobenius norm, below
+/// 1e107) and every product the eigenvalue solver forms (below 1e214) are finite: the
+/// spectral radius of any accepted gain is a finite number.
+pub const MAX_GAIN: f64 = 1e100;
+
 /// A controller setting that cannot be flown.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControllerError {
-    /// Some gain is not a finite number.
-    #[error("controller gains must be finite numbers, got {0:?}")]
-    NotFinite([f64; 3]),
+    /// Some gain is not a finite number of magnitude at most [`MAX_GAIN`].
+    #[error(
+        "controller gains must be finite numbers of magnitude at most 1e100, got {}",
+        shown(.0)
+    )]
+    OutOfRange([f64; 3]),
     /// The closed loop is not stable.
     #[error(
-        "controller gains {gains:?} are unstable with dt = {dt}: \
-         the closed loop F - gK has spectral radius {radius:.6} (must be below 1)"
+        "controller gains {} are unstable with dt = {}: \
+         the closed loop F - gK has spectral radius {} (must be below 1)",
+        shown(.gains),
+        number(*.dt),
+        fixed(*.radius, 6)
     )]
     Unstable {
         /// The gains given.
@@ -91,6 +104,12 @@ pub enum ControllerError {
         /// The spectral radius of F - g K.
         radius: f64,
     },
+}
+
+/// `[kp, kv, ka]` in the text form of reports.
+fn shown(gains: &[f64; 3]) -> String {
+    let k: Vec<String> = gains.iter().map(|x| number(*x)).collect();
+    format!("[{}]", k.join(", "))
 }
 
 /// F and g of one axis.
@@ -106,8 +125,11 @@ impl Controller {
     /// The controller with gains `gains`, refused when they are not finite or the closed loop
     /// is not stable (spectral radius of F - g K >= 1).
     pub fn new(dt: f64, gains: [f64; 3]) -> Result<Controller, ControllerError> {
-        if gains.iter().any(|k| !k.is_finite()) {
-            return Err(ControllerError::NotFinite(gains));
+        if gains
+            .iter()
+            .any(|k| !(k.is_finite() && k.abs() <= MAX_GAIN))
+        {
+            return Err(ControllerError::OutOfRange(gains));
         }
         let radius = spectral_radius(dt, gains);
         if radius.is_finite() && radius < 1.0 {
@@ -185,7 +207,17 @@ mod tests {
         ));
         assert!(matches!(
             Controller::new(0.1, [f64::NAN, 0.0, 0.0]),
-            Err(ControllerError::NotFinite(_))
+            Err(ControllerError::OutOfRange(_))
+        ));
+        // The largest gains accepted give a finite radius; a larger one is refused.
+        let big = Controller::new(1e3, [MAX_GAIN, -MAX_GAIN, MAX_GAIN]).unwrap_err();
+        let ControllerError::Unstable { radius, .. } = big else {
+            panic!("{big:?}")
+        };
+        assert!(radius.is_finite() && radius > 1.0, "{radius}");
+        assert!(matches!(
+            Controller::new(0.1, [1.7e308, 0.0, 0.0]),
+            Err(ControllerError::OutOfRange(_))
         ));
     }
 

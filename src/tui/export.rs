@@ -163,6 +163,7 @@ impl ExportPrompt {
             neighbourhood: scenario.optimizer.neighbourhood.key().to_string(),
             algorithm: scenario.optimizer.algorithm.run_note(),
             merged_from: Vec::new(),
+            trusted: false,
         });
         let file = ArchiveFile::from_front(scenario, solutions, run);
         let prompt = ExportPrompt::opening(

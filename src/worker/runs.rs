@@ -5,7 +5,7 @@ use super::commands::{Next, Worker};
 use super::outbox::idle_snapshot;
 use super::snapshots::{RunView, front_of, members_of};
 use super::{ArchiveMember, Command, RunState, SNAPSHOT_INTERVAL};
-use crate::model::{Design, Scenario};
+use crate::model::{Design, Scenario, text};
 use crate::optimize::store::DEFAULT_STORE_BYTES;
 use crate::optimize::{AnnealError, AnnealOptions, Annealer, Phase, Store, hypervolume};
 use crossbeam_channel::TryRecvError;
@@ -33,7 +33,7 @@ fn infeasible_message(scenario: &Scenario, e: &AnnealError) -> String {
         .map(|(b, r)| {
             let name = scenario.baselines.get(b).map_or("?", |x| x.name.as_str());
             let verdict = if *r > 1.0 { "missed" } else { "met" };
-            format!("{name} {r:.3} ({verdict})")
+            format!("{} {} ({verdict})", text::name(name), text::fixed(*r, 3))
         })
         .collect();
     format!(

@@ -9,6 +9,7 @@ mod analysis_min_separation;
 mod checkpoint_cluster;
 mod cli_evaluate;
 mod cli_hostile;
+mod cli_numbers;
 mod evaluate_model;
 mod evaluator_vs_reference;
 mod file_robustness;

@@ -578,3 +578,48 @@ fn v_validates_the_front_and_the_table_shows_what_simulate_archive_finds() {
     want.sort();
     assert_eq!(shown, want, "{text}");
 }
+
+#[test]
+fn an_archive_merged_with_trust_opens_with_a_warning() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(BIN).args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let made = tmp.path().join("run.toml");
+    let merged = tmp.path().join("merged.toml");
+    let (made_s, merged_s) = (made.to_str().unwrap(), merged.to_str().unwrap());
+    run(&["run", "--scenario", SMALL, "--out", made_s]);
+    run(&[
+        "merge",
+        made_s,
+        "--scenario",
+        SMALL,
+        "--out",
+        merged_s,
+        "--trust",
+    ]);
+    let open = |archive: &Path| {
+        let args = [
+            "tui".as_ref(),
+            "--scenario".as_ref(),
+            SMALL.as_ref(),
+            "--archive".as_ref(),
+            archive.as_os_str(),
+        ];
+        let mut s = Session::start(30, 160, &args, tmp.path());
+        let text = s.wait_for("the opened archive", |t| {
+            t.contains("PAUSED") && t.contains("▶")
+        });
+        s.quit();
+        text
+    };
+    let text = open(&merged);
+    assert!(
+        text.contains("this archive was merged with --trust: its stored values were never"),
+        "{text}"
+    );
+    // The run's own archive opens without it.
+    let text = open(&made);
+    assert!(!text.contains("--trust"), "{text}");
+}

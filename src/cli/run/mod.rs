@@ -5,6 +5,7 @@
 //! it shows on stderr while it runs, `summary` what it prints at the end; this file makes the
 //! run and writes its checkpoints and its archive.
 
+mod flags;
 mod plan;
 mod progress;
 mod summary;
@@ -22,6 +23,9 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 use summary::Summary;
 
+/// Seconds between two checkpoints when `--checkpoint-every` is not given.
+const CHECKPOINT_EVERY: f64 = 300.0;
+
 /// Runs the command.
 pub fn run(args: RunArgs) -> CliResult {
     let interrupt = Interrupt::install()?;
@@ -29,6 +33,7 @@ pub fn run(args: RunArgs) -> CliResult {
         Some(path) => resume_plan(path, &args)?,
         None => fresh_plan(&args)?,
     };
+    flags::check_flags(&args, &plan)?;
     let (mut out, checkpoint) = claim(&plan, args.force)?;
     let start = Instant::now();
     let bar = Bar::new();
@@ -41,7 +46,7 @@ pub fn run(args: RunArgs) -> CliResult {
     let mut session = Session {
         plan: &plan,
         checkpoint,
-        every: Duration::from_secs_f64(args.checkpoint_every),
+        every: Duration::from_secs_f64(args.checkpoint_every.unwrap_or(CHECKPOINT_EVERY)),
         start,
         bar,
         reference,
@@ -101,7 +106,7 @@ fn make_annealer(plan: &Plan, args: &RunArgs, bar: &Bar) -> Result<Annealer, Cli
     // (or the re-evaluation of a resumed archive) waits for it, so that the run can then save
     // what a stopped run saves (an empty, incomplete archive; a checkpoint to resume from).
     let options = AnnealOptions {
-        threads: args.threads.map_or(0, |t| t as usize),
+        threads: flags::thread_count(args.threads),
         ..AnnealOptions::new(plan.seed, plan.neighbourhood)
     };
     bar.note(&format!(
@@ -227,6 +232,7 @@ fn archive_file(
         neighbourhood: plan.neighbourhood.key().to_string(),
         algorithm: scenario.optimizer.algorithm.run_note(),
         merged_from: Vec::new(),
+        trusted: false,
     };
     ArchiveFile::from_front(scenario, solutions, Some(run))
 }

@@ -1,7 +1,9 @@
 //! The progress of a headless run on stderr: an indicatif bar on a terminal, a status line
 //! now and then in a batch job's log.
 
+use super::super::status_log::StatusLog;
 use crate::model::Algorithm;
+use crate::model::text::fixed;
 use crate::optimize::{Annealer, Phase, Progress, hypervolume};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -12,12 +14,11 @@ const PROGRESS_EVERY: Duration = Duration::from_millis(200);
 
 /// The progress bar of a headless run on a terminal (indicatif: elapsed time, analyses of
 /// the schedule, the status text, estimated time left). When stderr is not a terminal (a
-/// batch job's log) a run that lasts longer than [`LOG_AFTER`] writes a plain status line
-/// then and every [`LOG_EVERY`] after; short runs write nothing.
+/// batch job's log) the run writes the plain status lines of [`StatusLog`].
 pub(super) struct Bar {
     bar: Option<ProgressBar>,
     last: Option<Instant>,
-    logged: Option<Duration>,
+    log: StatusLog,
     /// The bar shows the schedule (bar and ETA): off before and during the start-up, which
     /// has no share of the schedule to show.
     scheduled: bool,
@@ -36,10 +37,6 @@ fn bar_style(scheduled: bool) -> ProgressStyle {
         .progress_chars("=> ")
 }
 
-/// When a run without a terminal writes its first status line, and how often after that.
-const LOG_AFTER: Duration = Duration::from_secs(10);
-const LOG_EVERY: Duration = Duration::from_secs(60);
-
 impl Bar {
     /// The bar on a terminal, else the batch log.
     pub(super) fn new() -> Self {
@@ -55,7 +52,7 @@ impl Bar {
         Self {
             bar,
             last: None,
-            logged: None,
+            log: StatusLog::default(),
             scheduled: false,
         }
     }
@@ -78,10 +75,9 @@ impl Bar {
         last: bool,
     ) {
         let Some(bar) = &self.bar else {
-            if !last && log_due(self.logged, elapsed) {
-                self.logged = Some(elapsed);
-                let text = status_text(a, reference, elapsed);
-                eprintln!("coopnav: {:.0} s: {text}", elapsed.as_secs_f64());
+            if !last {
+                self.log
+                    .offer(elapsed, || status_text(a, reference, elapsed));
             }
             return;
         };
@@ -110,15 +106,6 @@ impl Bar {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
-    }
-}
-
-/// Whether a run without a terminal, last logged at `logged` (None: never), writes a status
-/// line at `elapsed`.
-fn log_due(logged: Option<Duration>, elapsed: Duration) -> bool {
-    match logged {
-        None => elapsed >= LOG_AFTER,
-        Some(at) => elapsed >= at + LOG_EVERY,
     }
 }
 
@@ -155,39 +142,32 @@ fn progress_text(p: &Progress, hv: f64, search: &str, threads: usize, elapsed: D
             p.evaluations + p.evaluations_ahead
         ),
         Phase::Polishing => format!(
-            "topology polish {}/{}  {} evals ({:.0}/s, {} threads)  archive {}  HV {:.6e}",
-            p.polish_analyses, p.polish_budget, p.evaluations, rate, threads, p.archive, hv
-        ),
-        Phase::Annealing | Phase::Finished => format!(
-            "{}  {} evals ({:.0}/s, {search}, {} threads)  archive {}  HV {:.6e}",
-            if search.starts_with("nsga2") {
-                format!("generation {}/{}", p.level, p.total_levels)
-            } else {
-                format!(
-                    "level {}/{}  T {:.3}",
-                    p.level, p.total_levels, p.temperature
-                )
-            },
+            "topology polish {}/{}  {} evals ({}/s, {} threads)  archive {}  HV {:.6e}",
+            p.polish_analyses,
+            p.polish_budget,
             p.evaluations,
-            rate,
+            fixed(rate, 0),
             threads,
             p.archive,
             hv
         ),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_log_without_terminal_starts_after_ten_seconds_then_every_minute() {
-        let s = Duration::from_secs;
-        assert!(!log_due(None, s(9)));
-        assert!(log_due(None, s(10)));
-        assert!(!log_due(Some(s(10)), s(69)));
-        assert!(log_due(Some(s(10)), s(70)));
-        assert!(log_due(Some(s(70)), s(200)));
+        Phase::Annealing | Phase::Finished => format!(
+            "{}  {} evals ({}/s, {search}, {} threads)  archive {}  HV {:.6e}",
+            if search.starts_with("nsga2") {
+                format!("generation {}/{}", p.level, p.total_levels)
+            } else {
+                format!(
+                    "level {}/{}  T {}",
+                    p.level,
+                    p.total_levels,
+                    fixed(p.temperature, 3)
+                )
+            },
+            p.evaluations,
+            fixed(rate, 0),
+            threads,
+            p.archive,
+            hv
+        ),
     }
 }

@@ -3,6 +3,7 @@
 use super::progress::search_label;
 use crate::eval::Architecture;
 use crate::model::fingerprint::fingerprint;
+use crate::model::text::fixed;
 use crate::model::{Algorithm, Neighbourhood, Scenario};
 use crate::optimize::{Annealer, Solution};
 use serde_json::json;
@@ -123,24 +124,25 @@ impl Summary<'_> {
         );
         let _ = writeln!(
             out,
-            "  {} evaluations ({} candidates, {} rejected without covariance) in {secs:.2} s \
-             ({:.0}/s); feasible {:.1}%, accepted {:.1}%",
+            "  {} evaluations ({} candidates, {} rejected without covariance) in {} s \
+             ({}/s); feasible {}%, accepted {}%",
             s.evaluations,
             s.candidates,
             s.skipped,
-            s.evaluations as f64 / secs.max(1e-9),
-            100.0 * s.feasible_rate(),
-            100.0 * s.acceptance_rate()
+            fixed(secs, 2),
+            fixed(s.evaluations as f64 / secs.max(1e-9), 0),
+            fixed(100.0 * s.feasible_rate(), 1),
+            fixed(100.0 * s.acceptance_rate(), 1)
         );
         let rp = self.reference;
         let _ = writeln!(
             out,
-            "  {} Pareto solutions; hypervolume {:.6e} (reference point {:.1}, {:.2}, {:.1})",
+            "  {} Pareto solutions; hypervolume {:.6e} (reference point {}, {}, {})",
             self.members.len(),
             self.hypervolume,
-            rp[0],
-            rp[1],
-            rp[2]
+            fixed(rp[0], 1),
+            fixed(rp[1], 2),
+            fixed(rp[2], 1)
         );
         let names: Vec<&str> = self
             .scenario
@@ -162,11 +164,11 @@ impl Summary<'_> {
             let arch: Vec<&str> = e.baselines.iter().map(|b| b.architecture.name()).collect();
             let _ = writeln!(
                 out,
-                "  {:>3}  {:>10.1}  {:>8.2}  {:>10.1}  {}",
+                "  {:>3}  {:>10}  {:>8}  {:>10}  {}",
                 k + 1,
-                e.sensor_cost,
-                e.communication_cost,
-                e.computation_complexity,
+                fixed(e.sensor_cost, 1),
+                fixed(e.communication_cost, 2),
+                fixed(e.computation_complexity, 1),
                 arch.join(" / ")
             );
         }

@@ -56,6 +56,7 @@ use super::hypervolume::hypervolume;
 use super::runners_up::RunnersUp;
 use super::store::Store;
 use crate::eval::{CancelFlag, Evaluation, Evaluator};
+use crate::model::text::fixed;
 use crate::model::{Algorithm, Neighbourhood, Scenario};
 use crate::sync::lock;
 use chains::MultiChain;
@@ -106,7 +107,7 @@ pub enum AnnealError {
 fn fmt_ratios(r: &[f64]) -> String {
     r.iter()
         .enumerate()
-        .map(|(b, x)| format!("baseline {}: {x:.4}", b + 1))
+        .map(|(b, x)| format!("baseline {}: {}", b + 1, fixed(*x, 6)))
         .collect::<Vec<_>>()
         .join(", ")
 }
