@@ -3,7 +3,7 @@
 
 use super::{CliResult, EvaluateArgs, output};
 use crate::eval::{BaselineStructure, Evaluation, Evaluator, baseline_structure};
-use crate::model::archive_file::{design_or_solution_from_toml_str, trusted_values};
+use crate::model::archive_file::design_or_solution_from_toml_str;
 use crate::model::text::{fixed, name, number};
 use crate::model::{Design, Scenario, read_text};
 use serde_json::json;
@@ -30,12 +30,7 @@ pub fn load_design(
     let text = read_text(path)?;
     let shown = path.display().to_string();
     let design = design_or_solution_from_toml_str(&text, &shown, scenario, index)?;
-    if trusted_values(&text) {
-        eprintln!(
-            "coopnav: warning: {shown}: the archive was merged with --trust: its stored \
-             objective values were never checked; the design is evaluated afresh here"
-        );
-    }
+    super::files::warn_if_trusted(&shown, &text, "the design is evaluated afresh here");
     Ok(design)
 }
 

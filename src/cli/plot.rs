@@ -30,6 +30,11 @@ pub fn run(args: PlotArgs) -> CliResult {
     let named = scenario_name_from_toml_str(&text, &shown)?;
     let scenario = scenario_for(args.scenario.as_deref(), named.as_deref(), &shown)?;
     let archive = archive_from_toml_str(&text, &shown, &scenario)?;
+    super::files::warn_if_trusted(
+        &shown,
+        &text,
+        "the weighted projections show them as stored",
+    );
     if archive.solutions.is_empty() {
         return Err(CliError::input(format!(
             "{}: the archive has no solutions to plot",

@@ -246,6 +246,11 @@ fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliErro
         )));
     }
     let archive = archive_from_toml_str(&text, &path.display().to_string(), scenario)?;
+    super::files::warn_if_trusted(
+        &path.display().to_string(),
+        &text,
+        "the objectives shown are the stored ones; the designs are analysed and flown afresh",
+    );
     // Same name, other numbers (an edited scenario file): the designs still fit it, so they
     // are flown, but the user hears that they were optimized for another problem.
     let print = fingerprint(scenario);

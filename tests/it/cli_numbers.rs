@@ -234,6 +234,37 @@ fn a_trusted_merge_says_its_values_were_not_checked() {
     assert_eq!(json_trusted, json_forged);
     let v: serde_json::Value = serde_json::from_str(&json_trusted).unwrap();
     assert!(v["sensor_cost"].as_f64().unwrap() > 1.0, "{v}");
+    // simulate --archive and plot show the stored values: they warn too.
+    let o = coopnav(&[
+        "simulate",
+        "--scenario",
+        SMALL,
+        "--archive",
+        s(&trusted),
+        "--runs",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("merged with --trust"), "{}", stderr(&o));
+    let pics = dir.path().join("pics");
+    for (archive, warned) in [(&trusted, true), (&checked, false)] {
+        let o = coopnav(&[
+            "plot",
+            "--archive",
+            s(archive),
+            "--scenario",
+            SMALL,
+            "--out",
+            s(&pics),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            stderr(&o).contains("merged with --trust"),
+            warned,
+            "{}",
+            stderr(&o)
+        );
+    }
 }
 
 #[test]
