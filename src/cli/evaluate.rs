@@ -20,19 +20,18 @@ pub fn run(args: EvaluateArgs) -> CliResult {
     }
 }
 
-/// Loads a design file, or solution `index` of an archive file.
+/// Loads a design file, or solution `index` of an archive file (with a warning when the
+/// archive's values were merged with `--trust`).
 pub fn load_design(
     path: &std::path::Path,
     scenario: &Scenario,
     index: Option<usize>,
 ) -> Result<Design, super::CliError> {
     let text = read_text(path)?;
-    Ok(design_or_solution_from_toml_str(
-        &text,
-        &path.display().to_string(),
-        scenario,
-        index,
-    )?)
+    let shown = path.display().to_string();
+    let design = design_or_solution_from_toml_str(&text, &shown, scenario, index)?;
+    super::files::warn_if_trusted(&shown, &text, "the design is evaluated afresh here");
+    Ok(design)
 }
 
 /// The JSON object of docs/spec.md §7.
