@@ -163,8 +163,8 @@ pub fn fingerprint(s: &Scenario) -> String {
     format!("{:016x}", fnv1a64(text.as_bytes()))
 }
 
-/// 64-bit FNV-1a.
-fn fnv1a64(bytes: &[u8]) -> u64 {
+/// 64-bit FNV-1a (also the checkpoints' checksum).
+pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
     })

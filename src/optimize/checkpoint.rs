@@ -1,5 +1,6 @@
 //! Checkpoints: the resumable state of an annealing run as plain data, and its file form
-//! (versioned JSON, every float exact). No I/O here: the CLI reads and writes the text.
+//! (versioned JSON, every float exact, sealed by a checksum). No I/O here: the CLI reads and
+//! writes the text.
 //!
 //! A checkpoint taken between two steps holds everything the next steps read: every chain
 //! (current genome, energy factors, random stream, counters), the archive's genomes in member
@@ -8,16 +9,35 @@
 //! recomputed on resume (the evaluator is deterministic, so they are the same bits); the store
 //! of every evaluated design is not kept (a headless run does not read it). A checkpoint taken
 //! during start-up has no state: the start-up is a function of the seed alone and is redone.
+//!
+//! The file's last key, `checksum`, is `fnv1a64:` and 16 hexadecimal digits of 64-bit FNV-1a
+//! over the file's text without that key (the text up to the comma before it, then the closing
+//! brace). Any one byte changed is always found (each FNV-1a step is a bijection of the hash),
+//! even a digit beyond a float's precision; more changes escape it with probability about
+//! 2^-64. It finds damage, not forgery. Reading also
+//! checks every value that does not need the scenario ([`Checkpoint::from_json`]); the
+//! annealer checks the rest against the scenario on resume.
 
 use super::chain::{Chain, Stats};
 use super::genetic::Population;
 use super::runners_up::RunnerUp;
+use crate::model::fingerprint::fnv1a64;
+use crate::model::scenario::MAX_CHAINS;
+use crate::model::text::number;
 use serde::{Deserialize, Serialize};
 
 /// The `format` value of every checkpoint file.
 pub const FORMAT: &str = "coopnav-checkpoint";
-/// The version of the file form written by this coopnav.
-pub const VERSION: u32 = 1;
+/// The version of the file form written by this coopnav (2: sealed by a `checksum`).
+pub const VERSION: u32 = 2;
+/// The version written by older coopnav builds: the same keys without a `checksum`. Read with
+/// a warning, since damage to it cannot be found ([`Integrity::Unsealed`]).
+pub const UNSEALED_VERSION: u32 = 1;
+/// The prefix of the `checksum` value: the name of its hash.
+const CHECKSUM_PREFIX: &str = "fnv1a64:";
+/// Largest `elapsed_s` (seconds) a checkpoint may hold, about 31 700 years: any run's time, and
+/// far enough below `Duration`'s limit that later sessions add to it without overflow.
+pub const MAX_ELAPSED_S: f64 = 1e12;
 
 /// The annealer's state after its start-up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,16 +107,41 @@ fn annealing() -> String {
     "annealing".into()
 }
 
+/// How far a checkpoint read by [`Checkpoint::from_json`] was checked for damage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrity {
+    /// Its `checksum` matches its contents.
+    Sealed,
+    /// A file of [`UNSEALED_VERSION`] (an older coopnav): it has no checksum to check.
+    Unsealed,
+}
+
+/// The message of a value no run writes: names the key.
+fn damaged(key: &str, what: impl std::fmt::Display) -> String {
+    format!("the checkpoint is damaged: `{key}` {what}")
+}
+
 impl Checkpoint {
-    /// The file text.
+    /// The file text: the contents, sealed by their checksum as the last key.
     pub fn to_json(&self) -> String {
+        let content = self.content();
+        // The contents are a JSON object: the checksum goes in before its closing brace.
+        match content.strip_suffix('}') {
+            Some(open) => format!("{open},\"checksum\":\"{}\"}}", checksum(&content)),
+            None => content,
+        }
+    }
+
+    /// The contents: the file text without its checksum.
+    fn content(&self) -> String {
         // Serialising plain data into a string cannot fail (no maps with non-string keys).
         serde_json::to_string(self).unwrap_or_default()
     }
 
-    /// Reads a checkpoint's text; the error is one line saying what is wrong.
-    pub fn from_json(text: &str) -> Result<Checkpoint, String> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+    /// Reads a checkpoint's text, checks its checksum (version 2) and the values that do not
+    /// need the scenario; the error is one line saying what is wrong.
+    pub fn from_json(text: &str) -> Result<(Checkpoint, Integrity), String> {
+        let mut value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
             if e.is_eof() {
                 "the checkpoint is truncated (it ends before its last value)".to_string()
             } else {
@@ -107,17 +152,143 @@ impl Checkpoint {
             Some(FORMAT) => {}
             _ => return Err("not a coopnav checkpoint (no `format` of a checkpoint)".into()),
         }
-        match value.get("version").and_then(|v| v.as_u64()) {
-            Some(v) if v == u64::from(VERSION) => {}
+        let version = match value.get("version").and_then(|v| v.as_u64()) {
+            Some(v) if v == u64::from(VERSION) || v == u64::from(UNSEALED_VERSION) => v,
             Some(v) => {
                 return Err(format!(
-                    "checkpoint version {v}; this coopnav reads version {VERSION}"
+                    "checkpoint version {v}; this coopnav reads versions \
+                     {UNSEALED_VERSION} and {VERSION}"
                 ));
             }
             None => return Err("the checkpoint has no version".into()),
+        };
+        let integrity = if version == u64::from(VERSION) {
+            unseal(text)?;
+            Integrity::Sealed
+        } else {
+            Integrity::Unsealed
+        };
+        if let Some(m) = value.as_object_mut() {
+            m.remove("checksum");
         }
-        serde_json::from_value(value).map_err(|e| format!("the checkpoint is damaged: {e}"))
+        let ck: Checkpoint =
+            serde_json::from_value(value).map_err(|e| format!("the checkpoint is damaged: {e}"))?;
+        ck.check_values()?;
+        Ok((ck, integrity))
     }
+
+    /// Refuses a value no run writes, among those that do not need the scenario.
+    fn check_values(&self) -> Result<(), String> {
+        if !(0.0..=MAX_ELAPSED_S).contains(&self.elapsed_s) {
+            return Err(damaged(
+                "elapsed_s",
+                format!(
+                    "is {}, not a run's time (0 to {} s)",
+                    number(self.elapsed_s),
+                    number(MAX_ELAPSED_S)
+                ),
+            ));
+        }
+        if !(1..=MAX_CHAINS).contains(&self.chains) {
+            return Err(damaged(
+                "chains",
+                format!("is {}, not a chain count (1 to {MAX_CHAINS})", self.chains),
+            ));
+        }
+        if let Some(p) = self.reference_point
+            && !p.iter().all(|x| x.is_finite())
+        {
+            return Err(damaged("reference_point", "is not finite"));
+        }
+        match &self.state {
+            Some(state) => state.check_values(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl AnnealerState {
+    /// Refuses a value no run writes, among those that do not need the scenario.
+    fn check_values(&self) -> Result<(), String> {
+        if !(self.temperature.is_finite() && self.temperature > 0.0) {
+            return Err(damaged(
+                "state.temperature",
+                format!("is {}, not a temperature (> 0)", number(self.temperature)),
+            ));
+        }
+        if !self
+            .energy_weights
+            .iter()
+            .all(|w| w.is_finite() && *w >= 0.0)
+        {
+            return Err(damaged("state.energy_weights", "are not finite and >= 0"));
+        }
+        if self.finished && self.round != 0 {
+            return Err(damaged(
+                "state.finished",
+                format!("is true in a level under way (round {})", self.round),
+            ));
+        }
+        if self.stats.evaluations == 0 {
+            // The check of the richest design is the first analysis of every run.
+            return Err(damaged("state.stats.evaluations", "is 0"));
+        }
+        check_stats("state.stats", &self.stats)?;
+        for (k, c) in self.chains.iter().enumerate() {
+            let key = format!("state.chains[{k}]");
+            check_stats(&format!("{key}.stats"), &c.stats)?;
+            if c.stats.candidates > self.stats.candidates {
+                return Err(damaged(
+                    &format!("{key}.stats.candidates"),
+                    format!("exceeds the run's ({})", self.stats.candidates),
+                ));
+            }
+            if !(c.energy.is_finite() && c.factors.iter().all(|f| f.is_finite())) {
+                return Err(damaged(
+                    &key,
+                    "has an energy or a factor that is not finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Refuses counters that cannot come from one run: the candidates found feasible, skipped,
+/// accepted or unchanged are among the candidates, and the feasible ones are among those
+/// analysed (not skipped).
+fn check_stats(key: &str, s: &Stats) -> Result<(), String> {
+    let parts = [
+        ("feasible + skipped", s.feasible.checked_add(s.skipped)),
+        ("accepted", Some(s.accepted)),
+        ("unchanged", Some(s.unchanged)),
+    ];
+    for (what, n) in parts {
+        if n.is_none_or(|n| n > s.candidates) {
+            return Err(damaged(
+                key,
+                format!("counts more {what} than candidates ({})", s.candidates),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that `text` ends with the `checksum` of the text before it (trailing white space
+/// aside).
+fn unseal(text: &str) -> Result<(), String> {
+    let Some((open, sealed)) = text.trim_end().rsplit_once(",\"checksum\":\"") else {
+        return Err("the checkpoint is damaged: it has no `checksum`".into());
+    };
+    match sealed.strip_suffix("\"}") {
+        Some(sum) if sum == checksum(&format!("{open}}}")) => Ok(()),
+        _ => Err("the checkpoint is damaged: its text does not match its `checksum`".into()),
+    }
+}
+
+/// The `checksum` value of `content`.
+fn checksum(content: &str) -> String {
+    format!("{CHECKSUM_PREFIX}{:016x}", fnv1a64(content.as_bytes()))
 }
 
 #[cfg(test)]
@@ -148,7 +319,15 @@ mod tests {
                 finished: false,
                 temperature: 1000.0 * 0.95f64.powi(3),
                 energy_weights: [1.0 / 7.0, std::f64::consts::PI, 5e-324],
-                stats: Stats::default(),
+                stats: Stats {
+                    evaluations: 40,
+                    candidates: 20,
+                    feasible: 9,
+                    accepted: 7,
+                    insertions: 2,
+                    unchanged: 1,
+                    skipped: 3,
+                },
                 chains: vec![Chain {
                     index: 0,
                     factors: [0.1, 0.7, 2.2],
@@ -176,7 +355,8 @@ mod tests {
     #[test]
     fn the_file_form_round_trips_every_bit() {
         let c = sample();
-        let back = Checkpoint::from_json(&c.to_json()).unwrap();
+        let (back, integrity) = Checkpoint::from_json(&c.to_json()).unwrap();
+        assert_eq!(integrity, Integrity::Sealed);
         assert_eq!(back, c);
         let (a, b) = (c.state.unwrap(), back.state.unwrap());
         assert_eq!(
@@ -198,7 +378,7 @@ mod tests {
             let e = Checkpoint::from_json(foreign).unwrap_err();
             assert!(e.starts_with("not a coopnav checkpoint"), "{foreign}: {e}");
         }
-        let newer = text.replace("\"version\":1", "\"version\":9");
+        let newer = text.replace("\"version\":2", "\"version\":9");
         assert!(
             Checkpoint::from_json(&newer)
                 .unwrap_err()
@@ -217,5 +397,114 @@ mod tests {
                 .count(),
             1
         );
+    }
+
+    #[test]
+    fn any_one_digit_changed_is_refused() {
+        let text = sample().to_json();
+        let mut changed = 0;
+        for (at, b) in text.bytes().enumerate() {
+            if !b.is_ascii_digit() {
+                continue;
+            }
+            for d in [b'0', b'5', b'9'].into_iter().filter(|&d| d != b) {
+                let mut bytes = text.clone().into_bytes();
+                bytes[at] = d;
+                let damaged = String::from_utf8(bytes).unwrap();
+                assert!(
+                    Checkpoint::from_json(&damaged).is_err(),
+                    "digit {at} set to {}: accepted",
+                    d as char
+                );
+                changed += 1;
+            }
+        }
+        // The sample's numbers: word positions, genes, floats, counters, the checksum's own.
+        assert!(changed > 300, "{changed}");
+    }
+
+    #[test]
+    fn the_checksum_is_fnv1a_of_the_text_without_it() {
+        let text = sample().to_json();
+        let (content, sum) = text.rsplit_once(",\"checksum\":\"").unwrap();
+        let sum = sum.strip_suffix("\"}").unwrap();
+        // 64-bit FNV-1a by hand: offset basis, then xor and multiply by the prime per byte.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in format!("{content}}}").bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+        assert_eq!(sum, format!("fnv1a64:{h:016x}"));
+    }
+
+    #[test]
+    fn an_older_file_without_checksum_is_read_unsealed_and_a_newer_one_is_refused() {
+        let mut c = sample();
+        c.version = UNSEALED_VERSION;
+        let old = serde_json::to_string(&c).unwrap();
+        let (back, integrity) = Checkpoint::from_json(&old).unwrap();
+        assert_eq!((back, integrity), (c, Integrity::Unsealed));
+        let unsealed = serde_json::to_string(&sample()).unwrap();
+        let e = Checkpoint::from_json(&unsealed).unwrap_err();
+        assert!(e.contains("damaged: it has no `checksum`"), "{e}");
+    }
+
+    /// The error of reading `c` sealed: its values are checked after its checksum.
+    fn refusal(c: &Checkpoint) -> String {
+        Checkpoint::from_json(&c.to_json()).unwrap_err()
+    }
+
+    #[test]
+    fn values_no_run_writes_are_refused_naming_the_key() {
+        let with_state = |edit: fn(&mut AnnealerState)| {
+            let mut c = sample();
+            edit(c.state.as_mut().unwrap());
+            refusal(&c)
+        };
+        let cases = [
+            (
+                with_state(|s| s.temperature = 0.0),
+                "`state.temperature` is 0",
+            ),
+            (
+                with_state(|s| s.temperature = -1.0),
+                "`state.temperature` is -1",
+            ),
+            (
+                with_state(|s| s.finished = true),
+                "`state.finished` is true",
+            ),
+            (
+                with_state(|s| s.stats.evaluations = 0),
+                "`state.stats.evaluations` is 0",
+            ),
+            (
+                with_state(|s| s.stats.accepted = 21),
+                "`state.stats` counts more accepted",
+            ),
+            (
+                with_state(|s| s.stats.skipped = 12),
+                "more feasible + skipped",
+            ),
+            (
+                with_state(|s| s.chains[0].stats.candidates = 21),
+                "`state.chains[0].stats.candidates` exceeds",
+            ),
+            (
+                with_state(|s| s.energy_weights[1] = -1.0),
+                "`state.energy_weights`",
+            ),
+        ];
+        for (e, expected) in cases {
+            assert!(e.starts_with("the checkpoint is damaged: "), "{e}");
+            assert!(e.contains(expected), "{expected}: {e}");
+        }
+        let mut c = sample();
+        c.elapsed_s = 1e308;
+        assert!(refusal(&c).contains("`elapsed_s` is 1e308"));
+        c.elapsed_s = -1.0;
+        assert!(refusal(&c).contains("`elapsed_s` is -1"));
+        let mut c = sample();
+        c.chains = 0;
+        assert!(refusal(&c).contains("`chains` is 0"));
     }
 }

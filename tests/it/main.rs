@@ -7,6 +7,7 @@ mod util;
 
 mod analysis_min_separation;
 mod checkpoint_cluster;
+mod checkpoint_integrity;
 mod cli_evaluate;
 mod cli_hostile;
 mod evaluate_model;

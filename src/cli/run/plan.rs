@@ -5,7 +5,7 @@ use super::super::{CliError, RunArgs};
 use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::{Algorithm, Neighbourhood, Scenario, read_text};
 use crate::optimize::Annealer;
-use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
+use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint, Integrity};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -84,7 +84,15 @@ fn parse_neighbourhood(s: &str) -> Result<Neighbourhood, CliError> {
 pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError> {
     let shown = path.display().to_string();
     let text = read_text(path)?;
-    let ck = Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    let (ck, integrity) =
+        Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    if integrity == Integrity::Unsealed {
+        eprintln!(
+            "coopnav: warning: {shown} is a checkpoint of an older coopnav (version {}, without \
+             a checksum): its values are checked, but damage to it cannot be detected",
+            checkpoint::UNSEALED_VERSION
+        );
+    }
     let mut scenario = Scenario::from_toml_str(
         &ck.scenario_text,
         &format!("{shown} (its copy of {})", ck.scenario_path),
@@ -121,7 +129,8 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
                 .clone()
                 .unwrap_or_else(|| path.to_path_buf()),
         ),
-        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s.max(0.0)),
+        // `from_json` bounds `elapsed_s` to [0, MAX_ELAPSED_S], which a Duration holds.
+        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s),
         state: ck.state,
     })
 }
@@ -207,6 +216,11 @@ fn check_flags(
 
 /// The checkpoint file's text for the run's present state.
 pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
+    sealed_checkpoint(plan, a.checkpoint_state(), elapsed)
+}
+
+/// The checkpoint file's text for `state` after `elapsed` of annealing.
+fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duration) -> String {
     Checkpoint {
         format: checkpoint::FORMAT.to_string(),
         version: checkpoint::VERSION,
@@ -223,7 +237,7 @@ pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> S
         reference_point: plan.reference_point,
         out: plan.out.as_ref().map(|p| p.display().to_string()),
         elapsed_s: elapsed.as_secs_f64(),
-        state: a.checkpoint_state(),
+        state,
     }
     .to_json()
 }

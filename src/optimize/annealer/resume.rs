@@ -1,12 +1,20 @@
 //! Checkpoints of a run ([`crate::optimize::checkpoint`]): the state a checkpoint holds, and a
 //! run continued from one.
 
+use super::chains::quota;
 use super::parallel::cancellable;
 use super::{AnnealOptions, Annealer, Stage, Strategy};
 use crate::model::Scenario;
+use crate::model::text::number;
+use crate::optimize::chain::stream;
 use crate::optimize::checkpoint::AnnealerState;
 use crate::optimize::encoding::Encoding;
 use crate::optimize::runners_up::RunnersUp;
+
+/// The message of a value no run of the scenario writes: names the key.
+fn damaged(key: &str, what: impl std::fmt::Display) -> String {
+    format!("the checkpoint is damaged: `{key}` {what}")
+}
 
 /// Whether `genome` is a genome of `encoding` (its length, every gene within its range).
 fn fits(encoding: &Encoding, genome: &[u8]) -> bool {
@@ -53,7 +61,7 @@ impl Annealer {
 
     /// Continues a run of `scenario` and `options` from a checkpoint's `state`: the archive
     /// members are re-evaluated (same bits) and re-inserted in order. The error says what in
-    /// the state does not fit the scenario.
+    /// the state does not fit the scenario or the seed, naming the key.
     pub fn resume(
         scenario: &Scenario,
         options: AnnealOptions,
@@ -85,6 +93,8 @@ impl Annealer {
         if genetic {
             a.total_levels = a.planned_generations();
         }
+        a.check_schedule(state)?;
+        a.check_streams(state)?;
         a.stage = if state.finished {
             Stage::Finished
         } else {
@@ -119,7 +129,10 @@ impl Annealer {
                 || !fits(&self.encoding, &c.genome)
                 || !fits(&self.encoding, &c.canonical)
             {
-                return Err(format!("chain {} does not fit the scenario", k + 1));
+                return Err(damaged(
+                    &format!("state.chains[{k}]"),
+                    "does not fit the scenario",
+                ));
             }
         }
         Ok(())
@@ -129,9 +142,9 @@ impl Annealer {
     fn reinsert_archive(&mut self, genomes: &[Vec<u8>]) -> Result<(), String> {
         for (k, genome) in genomes.iter().enumerate() {
             if !fits(&self.encoding, genome) {
-                return Err(format!(
-                    "archive member {} does not fit the scenario",
-                    k + 1
+                return Err(damaged(
+                    &format!("state.archive[{k}]"),
+                    "does not fit the scenario",
                 ));
             }
             let design = self.encoding.decode(genome);
@@ -158,9 +171,109 @@ impl Annealer {
                 && pop.children.iter().all(|c| fits(encoding, c))
                 && pop.results.len() <= pop.children.len();
             if !ok {
-                return Err("its population does not fit the scenario".into());
+                return Err(damaged("state.population", "does not fit the scenario"));
             }
             g.population = Some(pop.clone());
+        }
+        Ok(())
+    }
+
+    /// Whether the state's place in the schedule (level, round, temperature, counters, end)
+    /// is one that a run of the scenario reaches. Called once the schedule's length is known.
+    fn check_schedule(&self, state: &AnnealerState) -> Result<(), String> {
+        let o = &self.scenario.optimizer;
+        if let Some(pop) = &state.population {
+            if state.level != pop.generation {
+                return Err(damaged(
+                    "state.level",
+                    format!(
+                        "is {}, the population's generation {}",
+                        state.level, pop.generation
+                    ),
+                ));
+            }
+            // An nsga2 run never cools.
+            if state.temperature.to_bits() != o.initial_temperature.to_bits() {
+                return Err(damaged(
+                    "state.temperature",
+                    format!(
+                        "is {}, not optimizer.initial_temperature ({})",
+                        number(state.temperature),
+                        number(o.initial_temperature)
+                    ),
+                ));
+            }
+            return Ok(());
+        }
+        let levels = self.total_levels;
+        if state.level > levels {
+            return Err(damaged(
+                "state.level",
+                format!("is {}, beyond the schedule's {levels} levels", state.level),
+            ));
+        }
+        if state.finished && state.level < levels {
+            return Err(damaged(
+                "state.finished",
+                format!("is true at level {} of {levels}", state.level),
+            ));
+        }
+        // The temperature after `level` coolings, multiplied as the run multiplies it.
+        let expected = (0..state.level).fold(o.initial_temperature, |t, _| t * o.cooling);
+        if state.temperature.to_bits() != expected.to_bits() {
+            return Err(damaged(
+                "state.temperature",
+                format!(
+                    "is {}, not the temperature of level {} ({})",
+                    number(state.temperature),
+                    state.level,
+                    number(expected)
+                ),
+            ));
+        }
+        let rounds = quota(o.inner_iterations.max(1), self.chain_count(), 0);
+        if state.round >= rounds {
+            return Err(damaged(
+                "state.round",
+                format!("is {}, beyond a level's {rounds} rounds", state.round),
+            ));
+        }
+        if state.stats.candidates > self.schedule_candidates() {
+            return Err(damaged(
+                "state.stats.candidates",
+                format!(
+                    "is {}, beyond the schedule's {}",
+                    state.stats.candidates,
+                    self.schedule_candidates()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether every random stream of the state is the one the run's seed gives it: chain k
+    /// draws from stream k + 1 (one chain: stream 0, its start-up's), an nsga2 population from
+    /// stream 1, all keyed by the seed.
+    fn check_streams(&self, state: &AnnealerState) -> Result<(), String> {
+        let key = stream(self.seed, 0).get_seed();
+        let first = u64::from(!matches!(self.strategy, Strategy::OneChain));
+        let chains = state
+            .chains
+            .iter()
+            .enumerate()
+            .map(|(k, c)| (format!("state.chains[{k}].rng"), &c.rng, first + k as u64));
+        let population = state
+            .population
+            .iter()
+            .map(|p| ("state.population.rng".to_string(), &p.rng, 1));
+        for (name, rng, number) in chains.chain(population) {
+            if rng.get_seed() != key || rng.get_stream() != number {
+                return Err(format!(
+                    "the checkpoint is damaged: `seed` ({}) is not the seed of its random \
+                     streams (`{name}`)",
+                    self.seed
+                ));
+            }
         }
         Ok(())
     }
