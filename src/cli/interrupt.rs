@@ -1,11 +1,12 @@
-//! SIGINT and SIGTERM as a flag the long loops poll (signal-hook): the first signal asks the
-//! command to stop at the next candidate and save what it has; the process then exits with
-//! 128 + the signal number (130 for SIGINT, 143 for SIGTERM). The signal also sets a
+//! SIGINT, SIGTERM and SIGHUP as a flag the long loops poll (signal-hook): the first signal
+//! asks the command to stop at the next candidate and save what it has; the process then exits
+//! with 128 + the signal number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP: a closed
+//! terminal or a hung-up SSH session stops a run as a time limit does). The signal also sets a
 //! [`CancelFlag`], so that an analysis in progress stops at its next epoch.
 
 use super::CliError;
 use crate::eval::CancelFlag;
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -14,14 +15,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub struct Interrupt(Arc<AtomicUsize>, CancelFlag);
 
 impl Interrupt {
-    /// Installs the handlers for SIGINT and SIGTERM.
+    /// Installs the handlers for SIGINT, SIGTERM and SIGHUP.
     pub fn install() -> Result<Self, CliError> {
         let flag = Arc::new(AtomicUsize::new(0));
         let cancel = CancelFlag::new();
         let failed = |e: std::io::Error| {
             CliError::failure(format!("cannot install the signal handlers: {e}"))
         };
-        for sig in [SIGINT, SIGTERM] {
+        for sig in [SIGINT, SIGTERM, SIGHUP] {
             signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize)
                 .map_err(failed)?;
             signal_hook::flag::register(sig, cancel.shared()).map_err(failed)?;

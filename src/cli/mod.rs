@@ -162,8 +162,9 @@ pub struct RunArgs {
     /// Scenario file (with --resume: optional, checked against the checkpoint's copy).
     #[arg(long, required_unless_present = "resume")]
     pub scenario: Option<PathBuf>,
-    /// Write the whole optimizer state to FILE (atomically) every --checkpoint-every seconds,
-    /// on SIGINT/SIGTERM and at the end, so the run can be resumed with --resume.
+    /// Write the whole optimizer state to FILE (atomically) at the start, every
+    /// --checkpoint-every seconds, on SIGINT/SIGTERM/SIGHUP and at the end, so the run can be
+    /// resumed with --resume.
     #[arg(long, value_name = "FILE")]
     pub checkpoint: Option<PathBuf>,
     /// Seconds between two checkpoints.

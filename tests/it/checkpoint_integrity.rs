@@ -1,11 +1,18 @@
 //! Checkpoints that nothing can corrupt, with the built binary: a changed digit is refused by
-//! the checksum, a value no run writes is refused even under a valid checksum, and an older
-//! build's checkpoint resumes with a warning.
+//! the checksum, a value no run writes is refused even under a valid checksum, SIGHUP saves
+//! like SIGTERM, a run killed at once leaves a checkpoint to resume from, and a periodic
+//! checkpoint on a full disk still saves the archive.
 
 use crate::util::SmallScenario;
-use crate::util::cli::{coopnav, stderr};
+use crate::util::cli::{coopnav, signal, spawn, stderr};
+use coopnav::eval::Evaluator;
+use coopnav::model::Scenario;
+use coopnav::model::archive_file::archive_from_toml_str;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -16,6 +23,46 @@ fn scenario(dir: &Path, inner: usize) -> PathBuf {
     SmallScenario::new()
         .inner_iterations(inner)
         .write(dir, &format!("s{inner}.toml"))
+}
+
+/// Waits (at most a minute) until `ready` holds for the text of `path`.
+fn wait_for_text(path: &Path, ready: impl Fn(&str) -> bool) {
+    let t = Instant::now();
+    while !std::fs::read_to_string(path).is_ok_and(|t| ready(&t)) {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "{path:?} never became ready"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Whether a checkpoint's text holds a run's state (not a start-up checkpoint).
+fn has_state(text: &str) -> bool {
+    serde_json::from_str::<Value>(text).is_ok_and(|v| v["state"].is_object())
+}
+
+/// Waits for the child (killing it after a minute: a run that ignores signals fails the test).
+fn finish(mut child: Child) -> Output {
+    let t = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("the run did not stop");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// The archive file without its timing line.
+fn without_timing(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("elapsed_s"))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// 64-bit FNV-1a, written out from its definition (offset basis, then per byte: xor, times
@@ -210,4 +257,198 @@ fn a_checkpoint_of_an_older_build_resumes_with_a_warning() {
         timing(&std::fs::read_to_string(&out).unwrap()),
         timing(&whole)
     );
+}
+
+#[test]
+fn a_checkpoint_period_beyond_any_run_is_taken_as_never() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario(dir.path(), 20);
+    let (ck, out) = (dir.path().join("c.json"), dir.path().join("a.toml"));
+    let o = coopnav(&[
+        "run",
+        "--scenario",
+        s(&sc),
+        "--checkpoint",
+        s(&ck),
+        "--checkpoint-every",
+        "1e20",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(has_state(&std::fs::read_to_string(&ck).unwrap()));
+}
+
+/// The uninterrupted run of `sc` (release-speed levels of 0.2 s) into `dir/whole.toml`.
+fn uninterrupted(dir: &Path, sc: &Path) -> PathBuf {
+    let whole = dir.join("whole.toml");
+    let o = coopnav(&["run", "--scenario", s(sc), "--out", s(&whole)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    whole
+}
+
+#[test]
+fn sighup_saves_and_exits_129_like_sigterm_and_the_run_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario(dir.path(), 20000);
+    let whole = uninterrupted(dir.path(), &sc);
+    let (ck, out) = (dir.path().join("h.json"), dir.path().join("h.toml"));
+    let child = spawn(&[
+        "run",
+        "--scenario",
+        s(&sc),
+        "--out",
+        s(&out),
+        "--checkpoint",
+        s(&ck),
+        "--checkpoint-every",
+        "0.05",
+    ]);
+    wait_for_text(&ck, has_state);
+    signal(&child, "HUP");
+    let o = finish(child);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(129), "{msg}");
+    assert!(msg.contains("interrupted by SIGHUP"), "{msg}");
+    assert!(msg.contains(&format!("continue with `coopnav run --resume {}`", s(&ck))));
+    assert!(
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .contains("complete = false")
+    );
+    let o = coopnav(&["run", "--resume", s(&ck)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(without_timing(&out), without_timing(&whole));
+}
+
+#[test]
+fn a_run_killed_at_once_leaves_a_checkpoint_that_resumes_to_the_uninterrupted_archive() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario(dir.path(), 20000);
+    let whole = uninterrupted(dir.path(), &sc);
+    for sig in ["KILL", "TERM"] {
+        let (ck, out) = (
+            dir.path().join(format!("{sig}.json")),
+            dir.path().join(format!("{sig}.toml")),
+        );
+        // The default period (300 s) is far beyond the time the run is given.
+        let child = spawn(&[
+            "run",
+            "--scenario",
+            s(&sc),
+            "--out",
+            s(&out),
+            "--checkpoint",
+            s(&ck),
+        ]);
+        let first = Mutex::new(String::new());
+        wait_for_text(&ck, |t| {
+            *first.lock().unwrap() = t.to_string();
+            !t.is_empty()
+        });
+        signal(&child, sig);
+        let o = finish(child);
+        assert_ne!(
+            o.status.code(),
+            Some(0),
+            "{sig}: the run ended before the signal"
+        );
+        // The first text of the file is a whole checkpoint of the start-up (no state), not
+        // the final one of a run that ended.
+        let v: Value = serde_json::from_str(&first.into_inner().unwrap()).unwrap();
+        assert_eq!(v["format"], "coopnav-checkpoint", "{sig}");
+        assert!(v["state"].is_null(), "{sig}: {v}");
+        let o = coopnav(&["run", "--resume", s(&ck)]);
+        assert!(o.status.success(), "{sig}: {}", stderr(&o));
+        assert_eq!(without_timing(&out), without_timing(&whole), "{sig}");
+    }
+}
+
+/// A tmpfs mounted for the test, unmounted on drop.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    /// A tmpfs of `size` at `dir/mnt`, where the platform lets us mount one (root on Linux).
+    fn mount(dir: &Path, size: &str) -> Option<Tmpfs> {
+        let mnt = dir.join("mnt");
+        std::fs::create_dir(&mnt).unwrap();
+        let opts = format!("size={size}");
+        let mounted = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &opts, "tmpfs", s(&mnt)])
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|st| st.success());
+        mounted.then_some(Tmpfs(mnt))
+    }
+
+    /// Writes a file until the file system is full.
+    fn fill(&self) {
+        let f = std::fs::File::create(self.0.join("fill")).unwrap();
+        let mut w = std::io::BufWriter::new(f);
+        while std::io::Write::write_all(&mut w, &[0u8; 4096]).is_ok() {}
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_periodic_checkpoint_on_a_full_disk_saves_the_archive_before_it_stops() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(disk) = Tmpfs::mount(dir.path(), "256k") else {
+        eprintln!("cannot mount a tmpfs here; full-disk checkpoint check not run");
+        return;
+    };
+    let sc = scenario(dir.path(), 20000);
+    let scen = Scenario::load(&sc).unwrap();
+    let (ck, out) = (disk.0.join("c.json"), dir.path().join("a.toml"));
+    let child = spawn(&[
+        "run",
+        "--scenario",
+        s(&sc),
+        "--out",
+        s(&out),
+        "--checkpoint",
+        s(&ck),
+        "--checkpoint-every",
+        "0.05",
+    ]);
+    wait_for_text(&ck, has_state);
+    disk.fill();
+    let o = finish(child);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(msg.contains("No space left on device"), "{msg}");
+    assert!(
+        msg.contains(&format!("marked incomplete) is in {}", s(&out))),
+        "{msg}"
+    );
+    // The checkpoint that could not be written was rescued, whole.
+    let rescued = msg
+        .split("the checkpoint was saved to ")
+        .nth(1)
+        .and_then(|r| r.split(" instead").next())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| panic!("{msg}"));
+    assert!(has_state(&std::fs::read_to_string(&rescued).unwrap()));
+    std::fs::remove_file(&rescued).unwrap();
+    // The archive so far: whole, incomplete, every point true.
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("complete = false"), "{text}");
+    let archive = archive_from_toml_str(&text, "a.toml", &scen).unwrap();
+    assert!(!archive.solutions.is_empty());
+    let mut ev = Evaluator::new(&scen);
+    for x in &archive.solutions {
+        let e = ev.evaluate(&x.design);
+        assert!(e.feasible());
+        let p = [
+            x.sensor_cost,
+            x.communication_cost,
+            x.computation_complexity,
+        ];
+        assert_eq!(e.objectives(), p);
+    }
 }

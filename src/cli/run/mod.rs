@@ -15,7 +15,7 @@ use crate::files::{Destination, WriteError, write_fallback};
 use crate::model::fingerprint::fingerprint;
 use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, objective_order};
 use crate::optimize::{AnnealError, AnnealOptions, Annealer, Solution, hypervolume};
-use plan::{Plan, checkpoint_text, fresh_plan, resume_plan};
+use plan::{Plan, checkpoint_text, fresh_plan, resume_plan, startup_checkpoint_text};
 use progress::Bar;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -41,12 +41,23 @@ pub fn run(args: RunArgs) -> CliResult {
     let mut session = Session {
         plan: &plan,
         checkpoint,
-        every: Duration::from_secs_f64(args.checkpoint_every),
+        // Past Duration's range (centuries): no periodic checkpoint, as for any long period.
+        every: Duration::try_from_secs_f64(args.checkpoint_every).unwrap_or(Duration::MAX),
         start,
         bar,
         reference,
     };
-    let stopped = session.anneal(&mut annealer, &interrupt)?;
+    let stopped = match session.anneal(&mut annealer, &interrupt)? {
+        Stop::Ended => None,
+        Stop::Signal(sig) => Some(sig),
+        Stop::CheckpointFailed(e) => {
+            let elapsed = session.plan.prior_elapsed + session.start.elapsed();
+            session.bar.clear();
+            return Err(checkpoint_failed(
+                e, &plan, &annealer, out, elapsed, reference,
+            ));
+        }
+    };
     let elapsed = session.finish(&annealer)?;
     let members = ranked_members(&annealer);
     let hv = hypervolume(&annealer.archive().points(), reference);
@@ -73,7 +84,7 @@ pub fn run(args: RunArgs) -> CliResult {
 }
 
 /// Claims the archive and checkpoint files before any work, so that an unwritable or busy
-/// destination is refused now, not after hours of annealing.
+/// destination is refused now, not after hours of annealing; writes the start-up checkpoint.
 fn claim(plan: &Plan, force: bool) -> Result<(Option<Destination>, Option<Destination>), CliError> {
     if let (Some(o), Some(c)) = (&plan.out, &plan.checkpoint)
         && o == c
@@ -87,10 +98,18 @@ fn claim(plan: &Plan, force: bool) -> Result<(Option<Destination>, Option<Destin
         Some(p) => Some(Destination::claim(p, force || plan.own_out).map_err(write_error)?),
         None => None,
     };
-    let checkpoint = match &plan.checkpoint {
+    let mut checkpoint = match &plan.checkpoint {
         Some(p) => Some(Destination::claim(p, force || plan.own_checkpoint).map_err(write_error)?),
         None => None,
     };
+    // A claimed checkpoint file is empty: one to resume from is written at once, so that a run
+    // killed before its first periodic checkpoint (SIGKILL, a node failure) leaves a valid
+    // one. The file being resumed already is one.
+    if let Some(dest) = &mut checkpoint
+        && !plan.own_checkpoint
+    {
+        save(dest, &startup_checkpoint_text(plan), "checkpoint")?;
+    }
     Ok((out, checkpoint))
 }
 
@@ -132,35 +151,40 @@ struct Session<'a> {
     reference: [f64; 3],
 }
 
+/// Why [`Session::anneal`] stopped.
+enum Stop {
+    /// The schedule ended.
+    Ended,
+    /// This signal arrived.
+    Signal(i32),
+    /// A periodic checkpoint could not be written (the error says where it was saved).
+    CheckpointFailed(CliError),
+}
+
 impl Session<'_> {
-    /// Steps `annealer` until its schedule ends or a signal arrives (the signal), writing a
-    /// checkpoint every [`Session::every`].
-    fn anneal(
-        &mut self,
-        annealer: &mut Annealer,
-        interrupt: &Interrupt,
-    ) -> Result<Option<i32>, CliError> {
+    /// Steps `annealer` until its schedule ends, a signal arrives or a checkpoint cannot be
+    /// written, writing a checkpoint every [`Session::every`].
+    fn anneal(&mut self, annealer: &mut Annealer, interrupt: &Interrupt) -> Result<Stop, CliError> {
         let mut last_checkpoint = Instant::now();
         loop {
             self.bar
                 .update(annealer, self.reference, self.start.elapsed(), false);
             if let Some(sig) = interrupt.received() {
-                return Ok(Some(sig));
+                return Ok(Stop::Signal(sig));
             }
             if let Some(dest) = &mut self.checkpoint
                 && last_checkpoint.elapsed() >= self.every
             {
                 let elapsed = self.plan.prior_elapsed + self.start.elapsed();
-                save(
-                    dest,
-                    &checkpoint_text(self.plan, annealer, elapsed),
-                    "checkpoint",
-                )?;
+                let text = checkpoint_text(self.plan, annealer, elapsed);
+                if let Err(e) = save(dest, &text, "checkpoint") {
+                    return Ok(Stop::CheckpointFailed(e));
+                }
                 last_checkpoint = Instant::now();
             }
             match annealer.step() {
                 Ok(true) => {}
-                Ok(false) => return Ok(None),
+                Ok(false) => return Ok(Stop::Ended),
                 // Only a signal sets the cancel flag; the loop's next turn sees it.
                 Err(AnnealError::Cancelled) => {}
                 Err(e) => {
@@ -284,6 +308,43 @@ fn interrupted(sig: i32, a: &Annealer, saved: usize, plan: &Plan) -> CliError {
         message,
         code: exit_code(sig),
     }
+}
+
+/// The error of a run whose periodic checkpoint could not be written (`e`, saying where the
+/// checkpoint went instead): the archive so far is written to `out` first (or rescued), and
+/// the error says where it is.
+fn checkpoint_failed(
+    e: CliError,
+    plan: &Plan,
+    annealer: &Annealer,
+    out: Option<Destination>,
+    elapsed: Duration,
+    reference: [f64; 3],
+) -> CliError {
+    let p = annealer.progress();
+    let mut message = format!(
+        "{}; the run stopped at level {} of {}",
+        e.message, p.level, p.total_levels
+    );
+    if let Some(mut dest) = out {
+        let members = ranked_members(annealer);
+        let hv = hypervolume(&annealer.archive().points(), reference);
+        let file = archive_file(plan, annealer, &members, reference, elapsed, hv);
+        match save(&mut dest, &file.to_toml(&plan.scenario), "archive") {
+            Ok(()) => {
+                let _ = write!(
+                    message,
+                    "; the archive so far ({} solutions, marked incomplete) is in {}",
+                    members.len(),
+                    dest.shown()
+                );
+            }
+            Err(a) => {
+                let _ = write!(message, "; {}", a.message);
+            }
+        }
+    }
+    CliError::input(message)
 }
 
 /// Every problem with an output file is the user's to fix (exit 2): a busy, unwritable or

@@ -219,6 +219,13 @@ pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> S
     sealed_checkpoint(plan, a.checkpoint_state(), elapsed)
 }
 
+/// The checkpoint file's text before the run exists: the plan's own state (none for a run
+/// from a scenario file: the start-up is redone), written as soon as the file is claimed so
+/// that it never stays empty.
+pub(super) fn startup_checkpoint_text(plan: &Plan) -> String {
+    sealed_checkpoint(plan, plan.state.clone(), plan.prior_elapsed)
+}
+
 /// The checkpoint file's text for `state` after `elapsed` of annealing.
 fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duration) -> String {
     Checkpoint {
