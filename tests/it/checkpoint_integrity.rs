@@ -1,7 +1,7 @@
 //! Checkpoints that nothing can corrupt, with the built binary: a changed digit is refused by
 //! the checksum, a value no run writes is refused even under a valid checksum, SIGHUP saves
-//! like SIGTERM, a run killed at once leaves a checkpoint to resume from, and a periodic
-//! checkpoint on a full disk still saves the archive.
+//! like SIGTERM, a run killed at once leaves a checkpoint to resume from, a periodic checkpoint
+//! on a full disk still saves the archive, and the level cap is announced and recorded.
 
 use crate::util::SmallScenario;
 use crate::util::cli::{coopnav, signal, spawn, stderr};
@@ -451,4 +451,56 @@ fn a_periodic_checkpoint_on_a_full_disk_saves_the_archive_before_it_stops() {
         ];
         assert_eq!(e.objectives(), p);
     }
+}
+
+#[test]
+fn a_schedule_cut_by_the_level_cap_is_announced_and_its_archive_is_incomplete() {
+    let dir = tempfile::tempdir().unwrap();
+    // From 10 to 1 at cooling 1 - 1e-6: about 2.3 million levels, past the cap of a million.
+    let cooling = 0.999999f64;
+    let sc = SmallScenario::new()
+        .replace("cooling = 0.8", &format!("cooling = {cooling}"))
+        .inner_iterations(1)
+        .write(dir.path(), "capped.toml");
+    let (ck, out) = (dir.path().join("c.json"), dir.path().join("a.toml"));
+    let child = spawn(&[
+        "run",
+        "--scenario",
+        s(&sc),
+        "--chains",
+        "1",
+        "--out",
+        s(&out),
+        "--checkpoint",
+        s(&ck),
+        "--checkpoint-every",
+        "0.05",
+    ]);
+    wait_for_text(&ck, has_state);
+    signal(&child, "TERM");
+    let o = finish(child);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(143), "{msg}");
+    assert!(
+        msg.contains("takes more than 1000000 levels; the run stops at 1000000"),
+        "{msg}"
+    );
+    // The run moved on to its last level (the temperature as the run multiplies it): one
+    // step ends the schedule at the cap.
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
+    let last = 999_999;
+    let t = (0..last).fold(10.0f64, |t, _| t * cooling);
+    v["state"]["level"] = last.into();
+    v["state"]["round"] = 0.into();
+    v["state"]["temperature"] = t.into();
+    std::fs::write(&ck, sealed(&v)).unwrap();
+    let o = coopnav(&["run", "--resume", s(&ck), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["complete"], false);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("complete = false"), "{text}");
+    let state: Value = serde_json::from_str(&std::fs::read_to_string(&ck).unwrap()).unwrap();
+    assert_eq!(state["state"]["finished"], true);
+    assert_eq!(state["state"]["level"], 1_000_000);
 }

@@ -14,6 +14,7 @@ use super::{CliError, CliResult, RunArgs, output};
 use crate::files::{Destination, WriteError, write_fallback};
 use crate::model::fingerprint::fingerprint;
 use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, objective_order};
+use crate::optimize::annealer::{MAX_LEVELS, level_cap_cuts};
 use crate::optimize::{AnnealError, AnnealOptions, Annealer, Solution, hypervolume};
 use plan::{Plan, checkpoint_text, fresh_plan, resume_plan, startup_checkpoint_text};
 use progress::Bar;
@@ -29,6 +30,7 @@ pub fn run(args: RunArgs) -> CliResult {
         Some(path) => resume_plan(path, &args)?,
         None => fresh_plan(&args)?,
     };
+    warn_of_level_cap(&plan);
     let (mut out, checkpoint) = claim(&plan, args.force)?;
     let start = Instant::now();
     let bar = Bar::new();
@@ -74,13 +76,32 @@ pub fn run(args: RunArgs) -> CliResult {
         elapsed,
         reference,
         hypervolume: hv,
-        complete: annealer.finished(),
+        complete: complete(&annealer),
     };
     print_summary(&summary, &plan, args.json)?;
     match stopped {
         None => Ok(()),
         Some(sig) => Err(interrupted(sig, &annealer, members.len(), &plan)),
     }
+}
+
+/// Warns when the scenario's schedule is longer than the annealer's level cap.
+fn warn_of_level_cap(plan: &Plan) {
+    let o = &plan.scenario.optimizer;
+    if level_cap_cuts(o.initial_temperature, o.min_temperature, o.cooling) {
+        eprintln!(
+            "coopnav: warning: scenario `{}`: cooling from optimizer.initial_temperature to \
+             optimizer.min_temperature takes more than {MAX_LEVELS} levels; the run stops at \
+             {MAX_LEVELS} and its archive says complete = false",
+            plan.scenario.name
+        );
+    }
+}
+
+/// Whether the run did the whole schedule the scenario asks for: it finished, and the level
+/// cap did not cut it short.
+fn complete(annealer: &Annealer) -> bool {
+    annealer.finished() && !annealer.level_capped()
 }
 
 /// Claims the archive and checkpoint files before any work, so that an unwritable or busy
@@ -242,7 +263,7 @@ fn archive_file(
         .collect();
     let run = RunInfo {
         fingerprint: fingerprint(scenario),
-        complete: annealer.finished(),
+        complete: complete(annealer),
         seed: Some(plan.seed),
         evaluations: annealer.stats().evaluations,
         elapsed_s: elapsed.as_secs_f64(),

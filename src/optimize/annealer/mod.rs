@@ -44,7 +44,7 @@ pub use crate::optimize::chain::Stats;
 pub use chains::direction;
 pub use look_ahead::LOOK_AHEAD_TIME;
 pub use repair::repair_round;
-pub use start::count_levels;
+pub use start::{MAX_LEVELS, count_levels, level_cap_cuts};
 
 use super::Solution;
 use super::archive::Archive;
@@ -348,9 +348,17 @@ impl Annealer {
 
 /// What a run shows of itself.
 impl Annealer {
-    /// The schedule has ended (T < min_temperature), or a chain failed.
+    /// The schedule has ended (T < min_temperature, or [`MAX_LEVELS`] reached), or a chain
+    /// failed.
     pub fn finished(&self) -> bool {
         matches!(self.stage, Stage::Finished)
+    }
+
+    /// The scenario's schedule is longer than [`MAX_LEVELS`]: the run ends at the cap, above
+    /// `min_temperature` (its archive says `complete = false`).
+    pub fn level_capped(&self) -> bool {
+        let o = &self.scenario.optimizer;
+        level_cap_cuts(o.initial_temperature, o.min_temperature, o.cooling)
     }
 
     /// Where the run is.

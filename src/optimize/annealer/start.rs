@@ -23,8 +23,9 @@ use crate::optimize::store::{DEFAULT_STORE_BYTES, Store};
 use std::collections::VecDeque;
 use std::sync::Mutex;
 
-/// Largest number of temperature levels (guards a cooling factor outside (0, 1)).
-const MAX_LEVELS: usize = 1_000_000;
+/// Largest number of temperature levels: a schedule whose cooling factor is so close to 1
+/// that it would take more ends here, above `min_temperature` ([`level_cap_cuts`]).
+pub const MAX_LEVELS: usize = 1_000_000;
 /// First stream number of the start-up samples of a multi-chain run (chains use 1..=C).
 const SAMPLE_STREAMS: u64 = 1 << 32;
 /// First random stream of the cost descents (one per descent, after the samples' streams).
@@ -369,16 +370,30 @@ fn richest_evaluation(evaluator: &mut Evaluator) -> Result<Evaluation, AnnealErr
     }
 }
 
-/// Number of temperature levels T0, T0 c, T0 c², … that are >= `t_min`.
+/// Number of temperature levels T0, T0 c, T0 c², … that are >= `t_min`, at most
+/// [`MAX_LEVELS`].
 pub fn count_levels(t0: f64, t_min: f64, cooling: f64) -> usize {
+    schedule_levels(t0, t_min, cooling).0
+}
+
+/// Whether [`MAX_LEVELS`] ends the schedule before its temperature falls below `t_min`.
+pub fn level_cap_cuts(t0: f64, t_min: f64, cooling: f64) -> bool {
+    schedule_levels(t0, t_min, cooling).1
+}
+
+/// The schedule's levels, and whether the cap cut it.
+fn schedule_levels(t0: f64, t_min: f64, cooling: f64) -> (usize, bool) {
     if !(t0.is_finite() && t_min > 0.0 && cooling > 0.0 && cooling < 1.0) {
-        return usize::from(t0 >= t_min);
+        return (usize::from(t0 >= t_min), false);
     }
     let mut t = t0;
     let mut levels = 0;
-    while t >= t_min && levels < MAX_LEVELS {
+    while t >= t_min {
+        if levels == MAX_LEVELS {
+            return (levels, true);
+        }
         levels += 1;
         t *= cooling;
     }
-    levels
+    (levels, false)
 }

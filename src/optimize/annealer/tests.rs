@@ -83,6 +83,19 @@ fn paper_schedule_has_149_levels() {
 }
 
 #[test]
+fn the_level_cap_cuts_only_schedules_longer_than_it() {
+    // From 10 to 1 at cooling 1 - 1e-6: ln 10 / 1e-6, about 2.3 million levels.
+    let cooling = 1.0 - 1e-6;
+    assert!(level_cap_cuts(10.0, 1.0, cooling));
+    assert_eq!(count_levels(10.0, 1.0, cooling), MAX_LEVELS);
+    // From 10 to 2: about 1.6 million; to 5: about 0.69 million, under the cap.
+    assert!(level_cap_cuts(10.0, 2.0, cooling));
+    assert!(!level_cap_cuts(10.0, 5.0, cooling));
+    assert!(count_levels(10.0, 5.0, cooling) < MAX_LEVELS);
+    assert!(!level_cap_cuts(1000.0, 0.5, 0.95));
+}
+
+#[test]
 fn a_panicking_start_up_task_is_reported_by_its_index() {
     let s = Scenario::paper();
     let mut a = match Annealer::new(&s, AnnealOptions::new(7, Neighbourhood::Adaptive)) {
