@@ -183,27 +183,7 @@ impl Annealer {
     fn check_schedule(&self, state: &AnnealerState) -> Result<(), String> {
         let o = &self.scenario.optimizer;
         if let Some(pop) = &state.population {
-            if state.level != pop.generation {
-                return Err(damaged(
-                    "state.level",
-                    format!(
-                        "is {}, the population's generation {}",
-                        state.level, pop.generation
-                    ),
-                ));
-            }
-            // An nsga2 run never cools.
-            if state.temperature.to_bits() != o.initial_temperature.to_bits() {
-                return Err(damaged(
-                    "state.temperature",
-                    format!(
-                        "is {}, not optimizer.initial_temperature ({})",
-                        number(state.temperature),
-                        number(o.initial_temperature)
-                    ),
-                ));
-            }
-            return Ok(());
+            return check_generation(state, pop.generation, o.initial_temperature);
         }
         let levels = self.total_levels;
         if state.level > levels {
@@ -277,4 +257,29 @@ impl Annealer {
         }
         Ok(())
     }
+}
+
+/// Whether an nsga2 state's level is its population's `generation` and its temperature the
+/// `initial` one (an nsga2 run never cools).
+fn check_generation(state: &AnnealerState, generation: usize, initial: f64) -> Result<(), String> {
+    if state.level != generation {
+        return Err(damaged(
+            "state.level",
+            format!(
+                "is {}, the population's generation {generation}",
+                state.level
+            ),
+        ));
+    }
+    if state.temperature.to_bits() != initial.to_bits() {
+        return Err(damaged(
+            "state.temperature",
+            format!(
+                "is {}, not optimizer.initial_temperature ({})",
+                number(state.temperature),
+                number(initial)
+            ),
+        ));
+    }
+    Ok(())
 }
