@@ -7,7 +7,7 @@ use crate::files::same_file;
 use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::{Algorithm, Neighbourhood, Scenario, read_text};
 use crate::optimize::Annealer;
-use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint};
+use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint, Integrity};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -93,7 +93,15 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
     if text.is_empty() {
         return Err(empty_checkpoint(path));
     }
-    let ck = Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    let (ck, integrity) =
+        Checkpoint::from_json(&text).map_err(|e| CliError::input(format!("{shown}: {e}")))?;
+    if integrity == Integrity::Unsealed {
+        eprintln!(
+            "coopnav: warning: {shown} is a checkpoint of an older coopnav (version {}, without \
+             a checksum): its values are checked, but damage to it cannot be detected",
+            checkpoint::UNSEALED_VERSION
+        );
+    }
     let mut scenario = Scenario::from_toml_str(
         &ck.scenario_text,
         &format!("{shown} (its copy of {})", ck.scenario_path),
@@ -142,7 +150,8 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
                 .clone()
                 .unwrap_or_else(|| path.to_path_buf()),
         ),
-        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s.max(0.0)),
+        // `from_json` bounds `elapsed_s` to [0, MAX_ELAPSED_S], which a Duration holds.
+        prior_elapsed: Duration::from_secs_f64(ck.elapsed_s),
         state: ck.state,
     })
 }
@@ -228,6 +237,18 @@ fn check_flags(
 
 /// The checkpoint file's text for the run's present state.
 pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
+    sealed_checkpoint(plan, a.checkpoint_state(), elapsed)
+}
+
+/// The checkpoint file's text before the run exists: the plan's own state (none for a run
+/// from a scenario file: the start-up is redone), written as soon as the file is claimed so
+/// that it never stays empty.
+pub(super) fn startup_checkpoint_text(plan: &Plan) -> String {
+    sealed_checkpoint(plan, plan.state.clone(), plan.prior_elapsed)
+}
+
+/// The checkpoint file's text for `state` after `elapsed` of annealing.
+fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duration) -> String {
     Checkpoint {
         format: checkpoint::FORMAT.to_string(),
         version: checkpoint::VERSION,
@@ -244,7 +265,7 @@ pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> S
         reference_point: plan.reference_point,
         out: plan.recorded_out.clone(),
         elapsed_s: elapsed.as_secs_f64(),
-        state: a.checkpoint_state(),
+        state,
     }
     .to_json()
 }
