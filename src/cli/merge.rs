@@ -237,8 +237,28 @@ impl Merged<'_> {
             self.front_size,
             args.out.display()
         );
+        if let Some(line) = interrupted_summary(self.reports) {
+            let _ = writeln!(text, "{line}");
+        }
         text
     }
+}
+
+/// The closing line of a merge with interrupted inputs (`2 of 3 inputs are interrupted runs;
+/// this front is not final`), so that a study's log ends with it; none when every run finished.
+fn interrupted_summary(reports: &[InputReport]) -> Option<String> {
+    let interrupted = reports.iter().filter(|r| !r.complete).count();
+    let verb = if interrupted == 1 {
+        "is an interrupted run"
+    } else {
+        "are interrupted runs"
+    };
+    (interrupted > 0).then(|| {
+        format!(
+            "{interrupted} of {} inputs {verb}; this front is not final",
+            reports.len()
+        )
+    })
 }
 
 impl InputReport {

@@ -385,3 +385,41 @@ fn merge_refuses_other_scenarios_and_corrects_false_points() {
             .contains("sensor_cost = 1.0")
     );
 }
+
+#[test]
+fn a_merge_of_interrupted_runs_ends_by_saying_its_front_is_not_final() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario(dir.path(), 10);
+    let finished = dir.path().join("finished.toml");
+    let o = coopnav(&["run", "--scenario", s(&sc), "--out", s(&finished)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&finished).unwrap();
+    assert!(text.contains("\ncomplete = true\n"), "{text}");
+    // An interrupted run's archive differs from a finished one only in its `complete` key.
+    let stopped: Vec<PathBuf> = (1..=2)
+        .map(|k| {
+            let path = dir.path().join(format!("stopped{k}.toml"));
+            let edited = text.replace("\ncomplete = true\n", "\ncomplete = false\n");
+            std::fs::write(&path, edited).unwrap();
+            path
+        })
+        .collect();
+    let last_line = |inputs: &[&Path]| {
+        let out = dir.path().join("m.toml");
+        let mut args = vec!["merge", "--scenario", s(&sc), "--force", "--out", s(&out)];
+        args.extend(inputs.iter().map(|p| s(p)));
+        let o = coopnav(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8(o.stdout).unwrap();
+        stdout.lines().last().unwrap().to_string()
+    };
+    assert!(last_line(&[&finished]).starts_with("wrote "));
+    assert_eq!(
+        last_line(&[&finished, &stopped[0]]),
+        "1 of 2 inputs is an interrupted run; this front is not final"
+    );
+    assert_eq!(
+        last_line(&[&stopped[0], &stopped[1], &finished]),
+        "2 of 3 inputs are interrupted runs; this front is not final"
+    );
+}

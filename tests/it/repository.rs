@@ -20,7 +20,11 @@ fn the_ci_runs_the_readme_test_commands_verbatim() {
         .filter(|l| !l.trim().is_empty())
         .collect();
     let (tests, after) = commands.split_at(1);
-    assert_eq!(block.lines().collect::<Vec<_>>(), tests, "the README's test command first");
+    assert_eq!(
+        block.lines().collect::<Vec<_>>(),
+        tests,
+        "the README's test command first"
+    );
     for script in after {
         assert!(
             script.starts_with("tests/cluster/") && script.ends_with(".sh"),

@@ -38,15 +38,16 @@ pub fn run(args: RunArgs) -> CliResult {
     flags::check_flags(&args, &plan)?;
     warn_of_level_cap(&plan);
     let (mut out, checkpoint) = claim(&plan, args.force)?;
+    let start = Instant::now();
+    let bar = Bar::new();
+    let mut annealer = make_annealer(&plan, &args, &bar)?;
+    // Said once the checkpoint has passed every check, so that a refusal stays one line.
     if let (Some(resumed), Some(out)) = (&args.resume, &plan.recorded_out) {
         eprintln!(
             "coopnav: resuming {}; the archive goes to {out}",
             resumed.display()
         );
     }
-    let start = Instant::now();
-    let bar = Bar::new();
-    let mut annealer = make_annealer(&plan, &args, &bar)?;
     // From here on a signal stops the analyses of the step in progress.
     annealer.set_cancel(Some(interrupt.cancel_flag().clone()));
     let reference = plan
