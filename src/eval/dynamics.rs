@@ -2,14 +2,13 @@
 
 use super::structure::{Measurement, MeasurementKind};
 use crate::model::Scenario;
+use std::f64::consts::PI;
+
+/// F for one axis, [p, v, a].
+pub use crate::model::scenario::transition;
 
 /// Two UAVs closer than this (m) skip their relative measurements at that epoch.
 pub const MIN_SEPARATION: f64 = 1e-9;
-
-/// F for one axis, [p, v, a].
-pub fn transition(dt: f64) -> [[f64; 3]; 3] {
-    [[1.0, dt, dt * dt / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]]
-}
 
 /// Q = q g g^T for one axis, g = [dt^2/2, dt, 1].
 pub fn process_noise(dt: f64, q: f64) -> [[f64; 3]; 3] {
@@ -25,41 +24,58 @@ pub fn process_noise(dt: f64, q: f64) -> [[f64; 3]; 3] {
 
 /// Nominal positions: `positions[k][i]` = (px, py) of UAV i at epoch k, k = 0..=horizon.
 pub fn nominal_positions(scenario: &Scenario) -> Vec<Vec<[f64; 2]>> {
-    let f = transition(scenario.dynamics.dt);
-    let mut states: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
-    let mut out = Vec::with_capacity(scenario.dynamics.horizon_steps + 1);
-    out.push(states.iter().map(|s| [s[0], s[3]]).collect());
-    for _ in 0..scenario.dynamics.horizon_steps {
-        for s in &mut states {
-            for axis in 0..2 {
-                let x = [s[3 * axis], s[3 * axis + 1], s[3 * axis + 2]];
-                for (r, row) in f.iter().enumerate() {
-                    s[3 * axis + r] = row[0] * x[0] + row[1] * x[1] + row[2] * x[2];
-                }
-            }
-        }
-        out.push(states.iter().map(|s| [s[0], s[3]]).collect());
-    }
-    out
+    scenario.nominal_flight().positions
 }
 
 /// One nonzero of a Jacobian row: (UAV, state index 0..6, value).
 pub type Entry = (usize, usize, f64);
 
-/// The Jacobian rows of `m` at the positions `p`, each with its noise variance, or `None` when
-/// the two UAVs are closer than `m.min_distance` ([`MIN_SEPARATION`] unless the scenario's
-/// `[analysis] min_separation` asks for more). Rows have at most four nonzeros.
-pub fn jacobian(m: &Measurement, p: &[[f64; 2]]) -> Option<Vec<(Vec<Entry>, f64)>> {
+/// The Jacobian rows of `m` at the positions `p` (bearing frames `headings`, read only with a
+/// field of view), each with its noise variance, or `None` when the measurement is not fused
+/// there: the two UAVs are closer than `m.min_distance` ([`MIN_SEPARATION`] unless the
+/// scenario's `[analysis] min_separation` asks for more), farther apart than `m.max_distance`,
+/// or the target is outside the observer's field of view. Rows have at most four nonzeros.
+pub fn jacobian(
+    m: &Measurement,
+    p: &[[f64; 2]],
+    headings: &[f64],
+) -> Option<Vec<(Vec<Entry>, f64)>> {
     let mut rows = Vec::with_capacity(2);
-    for_each_jacobian_row(m, p, |entries, var| rows.push((entries.to_vec(), var))).then_some(rows)
+    let fused = for_each_jacobian_row(m, p, headings, |entries, var| {
+        rows.push((entries.to_vec(), var))
+    });
+    fused.then_some(rows)
+}
+
+/// Whether relative measurement `m` is within its sensor's range and field of view at the
+/// positions `p` and bearing frames `headings` (always true for a GNSS fix and without
+/// limits).
+pub fn within_limits(m: &Measurement, p: &[[f64; 2]], headings: &[f64]) -> bool {
+    let (a, b) = match m.kind {
+        MeasurementKind::Gnss { .. } => return true,
+        MeasurementKind::Range { a, b } => (a, b),
+        MeasurementKind::Bearing { observer, target } => (observer, target),
+    };
+    let (dx, dy) = (p[b][0] - p[a][0], p[b][1] - p[a][1]);
+    if dx.hypot(dy) > m.max_distance {
+        return false;
+    }
+    let bearing = matches!(m.kind, MeasurementKind::Bearing { .. });
+    !(bearing && m.half_view.is_finite() && !within_angle(dy.atan2(dx) - headings[a], m.half_view))
+}
+
+/// Whether the angle `a` (rad) lies within `half` of 0, modulo 2 pi.
+pub fn within_angle(a: f64, half: f64) -> bool {
+    ((a + PI).rem_euclid(2.0 * PI) - PI).abs() <= half
 }
 
 /// Calls `row` with each of [`jacobian`]'s rows (entries, variance) without allocating; false
-/// (and no call) when the measurement is not available at `p`.
+/// (and no call) when the measurement is not fused at `p`.
 #[inline(always)]
 pub fn for_each_jacobian_row(
     m: &Measurement,
     p: &[[f64; 2]],
+    headings: &[f64],
     mut row: impl FnMut(&[Entry], f64),
 ) -> bool {
     match m.kind {
@@ -71,7 +87,7 @@ pub fn for_each_jacobian_row(
             let dx = p[a][0] - p[b][0];
             let dy = p[a][1] - p[b][1];
             let r = dx.hypot(dy);
-            if r < m.min_distance {
+            if r < m.min_distance || r > m.max_distance {
                 return false;
             }
             let (ux, uy) = (dx / r, dy / r);
@@ -84,7 +100,12 @@ pub fn for_each_jacobian_row(
             let dx = p[target][0] - p[observer][0];
             let dy = p[target][1] - p[observer][1];
             let r = dx.hypot(dy);
-            if r < m.min_distance {
+            if r < m.min_distance || r > m.max_distance {
+                return false;
+            }
+            if m.half_view.is_finite()
+                && !within_angle(dy.atan2(dx) - headings[observer], m.half_view)
+            {
                 return false;
             }
             let r2 = r * r;
@@ -104,11 +125,14 @@ pub fn for_each_jacobian_row(
 }
 
 /// Whether the relative geometry of UAVs `a` and `b` is constant on the nominal trajectory
-/// (same velocity and acceleration on both axes, exactly), so their relative measurements have
-/// the same Jacobian at every epoch.
+/// (both fly constant-acceleration lines with fixed bearing frames, and with the same velocity
+/// and acceleration on both axes, exactly), so their relative measurements have the same
+/// Jacobian, and are fused or not, at every epoch.
 pub fn rigid_pair(scenario: &Scenario, a: usize, b: usize) -> bool {
     let (sa, sb) = (&scenario.agents[a].state, &scenario.agents[b].state);
-    [1, 2, 4, 5].iter().all(|&d| sa[d] == sb[d])
+    scenario.flies_straight(a)
+        && scenario.flies_straight(b)
+        && [1, 2, 4, 5].iter().all(|&d| sa[d] == sb[d])
 }
 
 #[cfg(test)]

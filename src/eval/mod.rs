@@ -195,18 +195,19 @@ pub fn pseudo_inverse(s: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
 
 /// Evaluates a design with the plain reference analysis (slow; for tests and checks).
 pub fn evaluate_reference(scenario: &Scenario, design: &Design) -> Evaluation {
-    let settle = scenario.dynamics.settle_steps;
     let baselines = scenario
         .baselines
         .iter()
         .zip(&design.topologies)
-        .map(|(b, t)| {
+        .enumerate()
+        .map(|(index, (b, t))| {
+            let (first, last) = scenario.window(index);
             let st = baseline_structure(scenario, &design.sc, t);
             let history = reference::covariance_history(scenario, &st);
             let n = scenario.n();
             let mut uav_ratio = vec![f64::NEG_INFINITY; n];
             let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
-            for blocks in &history[settle - 1..] {
+            for blocks in &history[first - 1..last] {
                 for (i, p) in blocks.iter().enumerate() {
                     uav_ratio[i] = worst(uav_ratio[i], ratio(p, &b.requirement, b.criterion));
                     for d in 0..6 {

@@ -2,7 +2,7 @@
 //! epoch. It is the yardstick the evaluator ([`super::evaluator`]) is tested against, and
 //! gives the per-epoch covariances that the Monte Carlo validation compares with.
 
-use super::dynamics::{jacobian, nominal_positions, process_noise, transition};
+use super::dynamics::{jacobian, process_noise, transition};
 use super::structure::{BaselineStructure, Filter, bit};
 use crate::model::Scenario;
 use nalgebra::{DMatrix, Matrix6};
@@ -13,7 +13,7 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
     let dyn_ = &scenario.dynamics;
     let f3 = transition(dyn_.dt);
     let q3 = process_noise(dyn_.dt, dyn_.accel_noise);
-    let positions = nominal_positions(scenario);
+    let flight = scenario.nominal_flight();
     let order: Vec<Vec<usize>> = st.filters.iter().map(Filter::members).collect();
 
     let mut local: Vec<DMatrix<f64>> = order
@@ -21,16 +21,18 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
         .map(|m| initial_covariance(scenario, m))
         .collect();
     let mut history = Vec::with_capacity(dyn_.horizon_steps);
-    for pos in &positions[1..] {
+    for (k, pos) in flight.positions.iter().enumerate().skip(1) {
+        let headings = flight.headings.get(k).map_or(&[][..], Vec::as_slice);
+        let epoch = Epoch { pos, headings };
         // 1-2. Propagate and fuse local measurements, filter by filter.
         for (fi, filter) in st.filters.iter().enumerate() {
             let prior = propagate(&local[fi], &f3, &q3);
-            local[fi] = local_update(prior, filter, st, pos, &order[fi]);
+            local[fi] = local_update(prior, filter, st, &epoch, &order[fi]);
         }
         // 3. Interaction updates from the other filters' local posteriors.
         let mut full = local.clone();
         for (fi, filter) in st.filters.iter().enumerate() {
-            if let Some(p) = interaction_update(n, fi, filter, st, pos, &order, &local) {
+            if let Some(p) = interaction_update(n, fi, filter, st, &epoch, &order, &local) {
                 full[fi] = p;
             }
         }
@@ -45,6 +47,13 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
         );
     }
     history
+}
+
+/// The nominal geometry of one epoch: every UAV's position and bearing frame (the frames are
+/// empty when no field of view reads them).
+struct Epoch<'a> {
+    pos: &'a [[f64; 2]],
+    headings: &'a [f64],
 }
 
 /// The initial covariance of a filter with `members`: each one's initial variance on its six
@@ -81,10 +90,10 @@ fn local_update(
     prior: DMatrix<f64>,
     filter: &Filter,
     st: &BaselineStructure,
-    pos: &[[f64; 2]],
+    epoch: &Epoch,
     members: &[usize],
 ) -> DMatrix<f64> {
-    let (h, r) = stack(&filter.local, st, pos, members, &[]);
+    let (h, r) = stack(&filter.local, st, epoch, members, &[]);
     if h.nrows() == 0 {
         prior
     } else if well_conditioned(&h, &prior, &r) {
@@ -107,7 +116,7 @@ fn interaction_update(
     fi: usize,
     filter: &Filter,
     st: &BaselineStructure,
-    pos: &[[f64; 2]],
+    epoch: &Epoch,
     order: &[Vec<usize>],
     local: &[DMatrix<f64>],
 ) -> Option<DMatrix<f64>> {
@@ -115,7 +124,7 @@ fn interaction_update(
         return None;
     }
     let foreign: Vec<usize> = (0..n).filter(|&u| filter.foreign & bit(u) != 0).collect();
-    let (h_all, r) = stack(&filter.interaction, st, pos, &order[fi], &foreign);
+    let (h_all, r) = stack(&filter.interaction, st, epoch, &order[fi], &foreign);
     if h_all.nrows() == 0 {
         return None;
     }
@@ -198,13 +207,13 @@ fn solve(s: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 fn stack(
     idx: &[usize],
     st: &BaselineStructure,
-    pos: &[[f64; 2]],
+    epoch: &Epoch,
     own: &[usize],
     foreign: &[usize],
 ) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut rows = Vec::new();
     for &k in idx {
-        if let Some(r) = jacobian(&st.measurements[k], pos) {
+        if let Some(r) = jacobian(&st.measurements[k], epoch.pos, epoch.headings) {
             rows.extend(r);
         }
     }

@@ -30,6 +30,24 @@ pub struct Measurement {
     /// A relative measurement is skipped at an epoch when its two UAVs are closer than this
     /// (m): [`MIN_SEPARATION`], or the scenario's opt-in `[analysis] min_separation`.
     pub min_distance: f64,
+    /// A relative measurement is skipped at an epoch when its two UAVs are farther apart than
+    /// this (m): its sensor's `max_range`, or infinity.
+    pub max_distance: f64,
+    /// A bearing is skipped at an epoch when the target lies more than this (rad) off the
+    /// observer's heading: half the camera's `field_of_view`, or infinity (no check).
+    pub half_view: f64,
+}
+
+impl Measurement {
+    /// The same measurement without the sensors' range and field of view: what the simulated
+    /// filters linearise at their estimates, once the flight plan has let it through.
+    pub fn without_limits(&self) -> Measurement {
+        Measurement {
+            max_distance: f64::INFINITY,
+            half_view: f64::INFINITY,
+            ..*self
+        }
+    }
 }
 
 impl Measurement {
@@ -87,6 +105,10 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
     let n = scenario.n();
     let s = &scenario.sensors;
     let min_distance = scenario.analysis.min_separation.max(MIN_SEPARATION);
+    let unlimited = f64::INFINITY;
+    let uwb_range = s.uwb.max_range.unwrap_or(unlimited);
+    let vision_range = s.vision.max_range.unwrap_or(unlimited);
+    let half_view = s.vision.field_of_view.map_or(unlimited, |w| w / 2.0);
     let mut out = Vec::new();
     for i in 0..n {
         if t.mt(LAYER_RANGE, i, i) && sc.gnss[i] > 0 {
@@ -96,6 +118,8 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
                 variance: s.gnss.variance(sc.gnss[i]),
                 level: sc.gnss[i],
                 min_distance,
+                max_distance: unlimited,
+                half_view: unlimited,
             });
         }
     }
@@ -114,6 +138,8 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
                     variance: s.uwb.variance(uwb_level),
                     level: uwb_level,
                     min_distance,
+                    max_distance: uwb_range,
+                    half_view: unlimited,
                 });
             }
         }
@@ -134,6 +160,8 @@ pub fn measurements(scenario: &Scenario, sc: &SensorConfig, t: &Topology) -> Vec
                         variance: s.vision.variance(sc.vision[observer]),
                         level: sc.vision[observer],
                         min_distance,
+                        max_distance: vision_range,
+                        half_view,
                     });
                 }
             }

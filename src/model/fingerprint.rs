@@ -6,9 +6,13 @@
 //! true initial `state`, `initial_variance` and `heading` (number and order of agents
 //! included), the sensor catalogue (costs and reference variances), and every baseline's
 //! `weight`, `requirement` and `criterion` (number and order included), and the opt-in
-//! `[analysis] min_separation` when it is switched on (> 0). Not covered: names and
+//! `[analysis] min_separation` when it is switched on (> 0), and the mission keys when given:
+//! an agent's `heading = "course"`, its path (`waypoints` or `path`, as the points read) and
+//! its `sensors` limits when one is below the catalogue's top level, a sensor's `max_range`
+//! and `field_of_view`, a baseline's `window`. Not covered: names and
 //! the description (labels only), the agents' `estimate` (Monte Carlo only) and the
-//! `[optimizer]` table (how the front is searched, not what it is), so runs of the same problem
+//! `[optimizer]` table (how the front is searched, not what it is), `[analysis]
+//! warn_separation` (a warning only), so runs of the same problem
 //! with different schedules merge.
 //!
 //! The hash is 64-bit FNV-1a over the lines `key = value` of the covered entries, each number
@@ -16,8 +20,8 @@
 //! every platform and in every version of coopnav that keeps this list.
 
 use super::scenario::{
-    Agent, AnalysisOptions, Baseline, Dynamics, OptimizerSettings, Scenario, SensorCatalogue,
-    SensorKind,
+    Agent, AnalysisOptions, Baseline, Dynamics, Heading, OptimizerSettings, Scenario,
+    SensorCatalogue, SensorKind,
 };
 
 /// One scenario value: its dotted key, its value as text, and whether the fingerprint covers it.
@@ -37,7 +41,7 @@ fn entries(s: &Scenario) -> Vec<Entry> {
     let mut out = Entries::default();
     out.push("name".into(), format!("{:?}", s.name), false);
     out.dynamics(&s.dynamics);
-    out.agents(&s.agents);
+    out.agents(&s.agents, s.sensors.max_level());
     out.sensors(&s.sensors);
     out.baselines(&s.baselines);
     out.analysis(&s.analysis);
@@ -77,8 +81,8 @@ impl Entries {
         );
     }
 
-    /// The number of agents, then each agent's values.
-    fn agents(&mut self, agents: &[Agent]) {
+    /// The number of agents, then each agent's values (`top`: the catalogue's top level).
+    fn agents(&mut self, agents: &[Agent], top: u8) {
         self.push("agents".into(), agents.len().to_string(), true);
         for (k, a) in agents.iter().enumerate() {
             let at = format!("agent[{}]", k + 1);
@@ -90,7 +94,28 @@ impl Entries {
                 format!("{:?}", a.initial_variance),
                 true,
             );
-            self.push(format!("{at}.heading"), format!("{:?}", a.heading), true);
+            let heading = match a.heading {
+                Heading::Fixed(h) => format!("{h:?}"),
+                Heading::Course => "\"course\"".into(),
+            };
+            self.push(format!("{at}.heading"), heading, true);
+            // The mission keys are covered only when given, so that a scenario without them
+            // keeps its fingerprint.
+            let path = a.path.as_ref().map(|p| {
+                let points: Vec<String> = p.iter().map(|&q| list(q)).collect();
+                format!("[{}]", points.join(", "))
+            });
+            self.push(
+                format!("{at}.path"),
+                path.clone().unwrap_or_else(|| "none".into()),
+                path.is_some(),
+            );
+            let levels = a.max_levels.map(f64::from);
+            self.push(
+                format!("{at}.sensors"),
+                list(levels),
+                a.max_levels.iter().any(|&l| l < top),
+            );
         }
     }
 
@@ -104,6 +129,16 @@ impl Entries {
                 format!("{:?}", t.reference_variance),
                 true,
             );
+            for (key, limit) in [
+                ("max_range", t.max_range),
+                ("field_of_view", t.field_of_view),
+            ] {
+                self.push(
+                    format!("{at}.{key}"),
+                    limit.map_or_else(|| "none".into(), |x| format!("{x:?}")),
+                    limit.is_some(),
+                );
+            }
         }
     }
 
@@ -120,6 +155,11 @@ impl Entries {
                 b.criterion.key().to_string(),
                 true,
             );
+            self.push(
+                format!("{at}.window"),
+                b.window.map_or_else(|| "none".into(), list),
+                b.window.is_some(),
+            );
         }
     }
 
@@ -130,6 +170,12 @@ impl Entries {
             "analysis.min_separation".into(),
             format!("{:?}", a.min_separation),
             a.min_separation > 0.0,
+        );
+        // A warning only: it changes no number.
+        self.push(
+            "analysis.warn_separation".into(),
+            format!("{:?}", a.warn_separation),
+            false,
         );
     }
 

@@ -211,6 +211,10 @@ pub struct BaselineValidation {
     pub requirement_met: bool,
     /// The requirement holds in the covariance analysis (every `predicted_ratio` <= 1).
     pub predicted_requirement_met: bool,
+    /// The epochs (first, last) of this baseline's statistics when it has a `window`
+    /// (otherwise the report's `first_epoch..=last_epoch`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub window: Option<(usize, usize)>,
 }
 
 /// The consistency of one filter.
@@ -364,6 +368,14 @@ struct Flights<'a> {
 }
 
 impl Flights<'_> {
+    /// The epochs (first, last) of baseline `b`'s statistics: its `window`, or the report's.
+    fn window(&self, b: usize) -> (usize, usize) {
+        match self.scenario.baselines[b].window {
+            Some(_) => self.scenario.window(b),
+            None => (self.first, self.scenario.dynamics.horizon_steps),
+        }
+    }
+
     /// Flies the runs of baseline `b` (structure `st`) and validates its filters; its
     /// validation and the flight's deviations.
     fn baseline(
@@ -376,16 +388,17 @@ impl Flights<'_> {
         let settings = self.settings;
         let runs = settings.runs;
         let n = scenario.n();
+        let window = self.window(b);
         let plan = run::Plan::new(
             scenario,
             st,
-            self.first,
+            window,
             settings.truth,
             settings.min_separation,
             settings.update,
         );
         let history = covariance_history(scenario, st);
-        let window = history.get(self.first - 1..).unwrap_or(&[]);
+        let window = history.get(window.0 - 1..window.1).unwrap_or(&[]);
         let sums = self.fly(&plan, b, Sums::new(n, window.len()))?;
         let uavs: Vec<UavValidation> = (0..n)
             .map(|i| {
@@ -413,6 +426,7 @@ impl Flights<'_> {
             consistent: filters.iter().all(|f| f.consistent),
             requirement_met: uavs.iter().all(|u| u.sample_ratio <= 1.0),
             predicted_requirement_met: uavs.iter().all(|u| u.predicted_ratio <= 1.0),
+            window: base.window.map(|_| self.window(b)),
             uavs,
             filters,
         };

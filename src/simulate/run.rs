@@ -3,9 +3,10 @@
 
 use super::control::Truth;
 use crate::eval::BaselineStructure;
-use crate::eval::dynamics::{MIN_SEPARATION, jacobian, process_noise, transition};
+use crate::eval::dynamics::{MIN_SEPARATION, jacobian, process_noise, transition, within_limits};
 use crate::eval::structure::{self, Measurement, MeasurementKind};
 use crate::model::Scenario;
+use crate::model::scenario::{heading_at, path_state};
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 use rand::Rng;
 use serde::Serialize;
@@ -49,9 +50,11 @@ pub(super) struct Plan<'a> {
     slot: Vec<usize>,
     phi: Vec<DMatrix<f64>>,
     q: Vec<DMatrix<f64>>,
-    headings: Vec<f64>,
-    /// First epoch of the window.
+    /// `headings[k][i]`: the bearing frame of UAV i at epoch k (known on board).
+    headings: Vec<Vec<f64>>,
+    /// First and last epoch of the window.
     first: usize,
+    last: usize,
     truth: Truth,
     /// Relative measurements are not fused when the estimated separation is below this, m.
     min_separation: f64,
@@ -59,18 +62,21 @@ pub(super) struct Plan<'a> {
     update: Update,
     /// The nominal state of every UAV at epochs 0..=horizon.
     nominal: Vec<Vec<[f64; 6]>>,
+    /// `feed_forward[k][i]`: what a UAV on a path adds to F x at epoch k to follow it,
+    /// x_nom(k) - F x_nom(k - 1) (`None`: a constant-acceleration flight, which needs none).
+    feed_forward: Vec<Vec<Option<[f64; 6]>>>,
     pairs: Vec<(usize, usize)>,
 }
 
 impl<'a> Plan<'a> {
     /// Prepares the runs of baseline structure `st` flown with `truth`; statistics are kept
-    /// from epoch `first`; the filters fuse no relative measurement between UAVs whose
+    /// on epochs `window` (first, last); the filters fuse no relative measurement between UAVs whose
     /// estimates are closer than `min_separation` (at least [`MIN_SEPARATION`]) and apply
     /// their updates by `update`.
     pub fn new(
         scenario: &'a Scenario,
         st: &'a BaselineStructure,
-        first: usize,
+        window: (usize, usize),
         truth: Truth,
         min_separation: f64,
         update: Update,
@@ -104,15 +110,15 @@ impl<'a> Plan<'a> {
         };
         let phi = members.iter().map(|m| block(&f3, 6 * m.len())).collect();
         let q = members.iter().map(|m| block(&q3, 6 * m.len())).collect();
-        let mut state: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
-        let mut nominal = Vec::with_capacity(d.horizon_steps + 1);
-        nominal.push(state.clone());
-        for _ in 0..d.horizon_steps {
-            for s in &mut state {
-                *s = propagate(&f3, s, [0.0; 3], [0.0; 2]);
-            }
-            nominal.push(state.clone());
-        }
+        let nominal = nominal_states(scenario, &f3);
+        let feed_forward = feed_forward(scenario, &f3, &nominal);
+        let headings = nominal
+            .iter()
+            .map(|states| {
+                let frames = states.iter().zip(&scenario.agents);
+                frames.map(|(s, a)| heading_at(a.heading, s)).collect()
+            })
+            .collect();
         Plan {
             scenario,
             st,
@@ -121,19 +127,21 @@ impl<'a> Plan<'a> {
             slot,
             phi,
             q,
-            headings: scenario.agents.iter().map(|a| a.heading).collect(),
-            first,
+            headings,
+            first: window.0,
+            last: window.1,
             truth,
             min_separation: min_separation.max(MIN_SEPARATION),
             update,
             nominal,
+            feed_forward,
             pairs: pairs(n),
         }
     }
 
     /// The nominal distance of every pair (in [`pairs`] order) averaged over the window.
     pub fn nominal_distances(&self) -> Vec<f64> {
-        let window = self.nominal.get(self.first..).unwrap_or(&[]);
+        let window = self.nominal.get(self.first..=self.last).unwrap_or(&[]);
         self.pairs
             .iter()
             .map(|&(a, b)| {
@@ -162,7 +170,7 @@ impl<'a> Plan<'a> {
         // The estimate of every UAV its filter reported at the previous epoch (the
         // controller's input).
         let mut estimate: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.estimate).collect();
-        let window = d.horizon_steps + 1 - self.first.min(d.horizon_steps + 1);
+        let window = (self.last + 1).saturating_sub(self.first);
         let pair_rows = window * self.pairs.len();
         let mut out = RunOutcome {
             errors: Vec::with_capacity(window * n),
@@ -175,23 +183,27 @@ impl<'a> Plan<'a> {
         for k in 1..=d.horizon_steps {
             let commands = self.commands(k, &estimate);
             // The true flight: x_k = F x_{k-1} + g (u + w) per axis, w ~ N(0, q).
-            for (s, u) in truth.iter_mut().zip(&commands) {
+            for (i, (s, u)) in truth.iter_mut().zip(&commands).enumerate() {
                 let w = [sd_w * normal.sample(rng), sd_w * normal.sample(rng)];
                 *s = propagate(&f3, s, g, [u[0] + w[0], u[1] + w[1]]);
+                if let Some(c) = &self.feed_forward[k][i] {
+                    s.iter_mut().zip(c).for_each(|(x, c)| *x += c);
+                }
             }
             let true_pos: Vec<[f64; 2]> = truth.iter().map(|s| [s[0], s[3]]).collect();
-            let readings = self.read_sensors(&true_pos, &mut normal, rng);
-            self.propagate_filters(&mut x, &mut p, &commands, g);
+            let readings = self.read_sensors(k, &true_pos, &mut normal, rng);
+            self.propagate_filters(k, &mut x, &mut p, &commands, g);
             let plan: Vec<[f64; 2]> = self.nominal[k].iter().map(|s| [s[0], s[3]]).collect();
-            self.local_updates(&mut x, &mut p, &readings, &plan);
-            let reported = self.interaction_updates(&x, &p, &readings, &plan);
+            let epoch = (&plan[..], &self.headings[k][..]);
+            self.local_updates(&mut x, &mut p, &readings, epoch);
+            let reported = self.interaction_updates(&x, &p, &readings, epoch);
             for (i, e) in estimate.iter_mut().enumerate() {
                 let fi = st.host_filter[i];
                 let xr = reported[fi].as_ref().map_or(&x[fi], |(xr, _)| xr);
                 let o = 6 * self.slot[i];
                 *e = std::array::from_fn(|r| xr[o + r]);
             }
-            if k < self.first {
+            if k < self.first || k > self.last {
                 continue;
             }
             self.record_deviations(&mut out, k, &true_pos);
@@ -248,6 +260,7 @@ impl<'a> Plan<'a> {
     /// that fuses it (`None` for UAVs too close to measure).
     fn read_sensors(
         &self,
+        k: usize,
         true_pos: &[[f64; 2]],
         normal: &mut Gaussian,
         rng: &mut impl Rng,
@@ -261,15 +274,17 @@ impl<'a> Plan<'a> {
                 if too_close(m, true_pos) {
                     return None;
                 }
-                let z = predict(m, true_pos, &self.headings);
+                let z = predict(m, true_pos, &self.headings[k]);
                 Some(z.iter().zip(&noise).map(|(z, v)| z + v).collect())
             })
             .collect()
     }
 
-    /// Step 1: propagates the local estimates, with the commands the filters know.
+    /// Step 1: propagates the local estimates to epoch `k`, with the commands and the paths'
+    /// feed-forward the filters know.
     fn propagate_filters(
         &self,
+        k: usize,
         x: &mut [DVector<f64>],
         p: &mut [DMatrix<f64>],
         commands: &[[f64; 2]],
@@ -283,19 +298,24 @@ impl<'a> Plan<'a> {
                         x[fi][6 * s + 3 * axis + r] += g[r] * u;
                     }
                 }
+                if let Some(c) = &self.feed_forward[k][i] {
+                    for (r, c) in c.iter().enumerate() {
+                        x[fi][6 * s + r] += c;
+                    }
+                }
             }
             p[fi] = &self.phi[fi] * &p[fi] * self.phi[fi].transpose() + &self.q[fi];
         }
     }
 
     /// Step 2: the local updates, linearised at the priors (and at the filter's own iterates
-    /// when relinearised); `plan` is the nominal positions of this epoch.
+    /// when relinearised); `plan` is the nominal positions and bearing frames of this epoch.
     fn local_updates(
         &self,
         x: &mut [DVector<f64>],
         p: &mut [DMatrix<f64>],
         readings: &[Option<Vec<f64>>],
-        plan: &[[f64; 2]],
+        plan: Epoch,
     ) {
         let prior_pos = self.positions(x);
         for (fi, filter) in self.st.filters.iter().enumerate() {
@@ -315,7 +335,7 @@ impl<'a> Plan<'a> {
         x: &[DVector<f64>],
         p: &[DMatrix<f64>],
         readings: &[Option<Vec<f64>>],
-        plan: &[[f64; 2]],
+        plan: Epoch,
     ) -> Vec<Option<(DVector<f64>, DMatrix<f64>)>> {
         let post_pos = self.positions(x);
         let mut reported: Vec<Option<(DVector<f64>, DMatrix<f64>)>> = vec![None; x.len()];
@@ -425,16 +445,19 @@ impl<'a> Plan<'a> {
     /// `[analysis] min_separation` both where the flight plan (the nominal positions `plan` of
     /// this epoch) brings its UAVs closer than it, as the analysis does, and where their
     /// estimates are that close: the filters never fuse what the analysis does not credit.
+    /// So is one the plan puts beyond its sensor's range or outside the camera's field of
+    /// view.
     #[allow(clippy::too_many_arguments)]
     fn stack(
         &self,
         idx: &[usize],
         readings: &[Option<Vec<f64>>],
         pos: &[[f64; 2]],
-        plan: &[[f64; 2]],
+        plan: Epoch,
         own: &[usize],
         foreign: &[usize],
     ) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>) {
+        let (plan_pos, headings) = plan;
         let mut rows = Vec::new();
         for &k in idx {
             let m = &self.st.measurements[k];
@@ -442,14 +465,17 @@ impl<'a> Plan<'a> {
             if self.min_separation > MIN_SEPARATION && closer_than(m, pos, self.min_separation) {
                 continue;
             }
-            if m.min_distance > MIN_SEPARATION && closer_than(m, plan, m.min_distance) {
+            if m.min_distance > MIN_SEPARATION && closer_than(m, plan_pos, m.min_distance) {
+                continue;
+            }
+            if !within_limits(m, plan_pos, headings) {
                 continue;
             }
             // Nor is it linearised at estimates that close (what made EKFs diverge).
-            let Some(jac) = jacobian(m, pos) else {
+            let Some(jac) = jacobian(&m.without_limits(), pos, headings) else {
                 continue;
             };
-            let h = predict(m, pos, &self.headings);
+            let h = predict(m, pos, headings);
             for ((entries, var), (z, h)) in jac.into_iter().zip(z.iter().zip(&h)) {
                 let nu = match m.kind {
                     MeasurementKind::Bearing { .. } => wrap_angle(z - h),
@@ -475,6 +501,50 @@ impl<'a> Plan<'a> {
         }
         (h, nu, r)
     }
+}
+
+/// The nominal positions and bearing frames of one epoch.
+type Epoch<'a> = (&'a [[f64; 2]], &'a [f64]);
+
+/// The nominal state of every UAV at epochs 0..=horizon: F-propagated from its `state`, or
+/// read off its path.
+fn nominal_states(scenario: &Scenario, f3: &[[f64; 3]; 3]) -> Vec<Vec<[f64; 6]>> {
+    let d = &scenario.dynamics;
+    let mut state: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
+    let mut nominal = Vec::with_capacity(d.horizon_steps + 1);
+    nominal.push(state.clone());
+    for k in 1..=d.horizon_steps {
+        for (s, a) in state.iter_mut().zip(&scenario.agents) {
+            *s = match &a.path {
+                Some(path) => path_state(path, k as f64 * d.dt),
+                None => propagate(f3, s, [0.0; 3], [0.0; 2]),
+            };
+        }
+        nominal.push(state.clone());
+    }
+    nominal
+}
+
+/// Per epoch and UAV on a path, x_nom(k) - F x_nom(k - 1): the increment the plan adds to the
+/// motion model (epoch 0 has none).
+fn feed_forward(
+    scenario: &Scenario,
+    f3: &[[f64; 3]; 3],
+    nominal: &[Vec<[f64; 6]>],
+) -> Vec<Vec<Option<[f64; 6]>>> {
+    (0..nominal.len())
+        .map(|k| {
+            let on_path = scenario.agents.iter().enumerate();
+            on_path
+                .map(|(i, a)| {
+                    (k > 0 && a.path.is_some()).then(|| {
+                        let moved = propagate(f3, &nominal[k - 1][i], [0.0; 3], [0.0; 2]);
+                        std::array::from_fn(|r| nominal[k][i][r] - moved[r])
+                    })
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// One step of both axes of state `s` = [px, vx, ax, py, vy, ay]: F s + g u per axis.

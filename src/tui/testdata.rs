@@ -185,6 +185,7 @@ pub fn simulation_report() -> SimulationReport {
                 consistent: true,
                 requirement_met: true,
                 predicted_requirement_met: true,
+                window: None,
             },
             BaselineValidation {
                 name: "approach".to_string(),
@@ -198,6 +199,7 @@ pub fn simulation_report() -> SimulationReport {
                 consistent: false,
                 requirement_met: false,
                 predicted_requirement_met: true,
+                window: None,
             },
         ],
     }

@@ -53,8 +53,9 @@ impl Evaluator {
     ) -> (Vec<WindowMax>, bool) {
         let (st, runs) = (pass.st, &pass.runs);
         let filter = &st.filters[fi];
-        let dyn_ = &self.scenario.dynamics;
-        let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
+        let base = self.window_base();
+        let (settle, horizon) = self.scenario.window(pass.b);
+        let tails = !self.scenario.has_windows();
         // Epochs after `last` repeat when the runs involved reached their fixed points and
         // the interaction Jacobians are constant.
         let invariant = filter
@@ -63,12 +64,13 @@ impl Evaluator {
             .all(|&k| self.time_invariant(st.measurements[k].kind));
         let involved = partners.iter().chain(std::iter::once(&fi));
         let last = if invariant && involved.clone().all(|&g| runs[g].settled) {
-            settle
+            let repeats_from = base
                 + involved
                     .clone()
                     .map(|&g| runs[g].len() - 1)
                     .max()
-                    .unwrap_or(0)
+                    .unwrap_or(0);
+            repeats_from.clamp(settle, horizon)
         } else {
             horizon
         };
@@ -76,7 +78,8 @@ impl Evaluator {
         // of them has a bounded tail (or one posterior all window long), so has the updated
         // one: its window maxima lie in the first BOUND_EPOCHS epochs, to within a factor
         // 1 + BOUND_SLACK (docs/model.md#bounded-tails).
-        let tails_bounded = invariant
+        let tails_bounded = tails
+            && invariant
             && involved
                 .clone()
                 .all(|&g| runs[g].bounded_tail || (runs[g].settled && runs[g].len() == 1));
@@ -91,7 +94,7 @@ impl Evaluator {
             if !invariant && k > settle {
                 self.interaction_plan(st, fi, &pass.orders, k, &mut plan);
             }
-            plan.update(runs, k - settle, &mut scratch);
+            plan.update(runs, k - base, &mut scratch);
             for (s, t) in trackers.iter_mut().enumerate() {
                 t.add(&scratch.out, dim, s);
             }
@@ -127,7 +130,8 @@ impl Evaluator {
         plan.noise_terms.clear();
         let mut n = 0;
         for &mi in &st.filters[fi].interaction {
-            for_each_jacobian_row(&st.measurements[mi], &self.positions[k], |entries, var| {
+            let (positions, headings) = (&self.positions[k], self.headings_at(k));
+            for_each_jacobian_row(&st.measurements[mi], positions, headings, |entries, var| {
                 let o = reused(&mut plan.own_rows, n);
                 o.clear();
                 let f = reused(&mut plan.for_rows, n);

@@ -202,7 +202,9 @@ impl Evaluator {
         let order = f.members();
         let dim = 6 * order.len();
         let dyn_ = &self.scenario.dynamics;
-        let (settle, horizon) = (dyn_.settle_steps, dyn_.horizon_steps);
+        let (settle, horizon) = (self.window_base(), dyn_.horizon_steps);
+        // The bound on a tail holds for windows that end at the horizon (docs/model.md).
+        let tails = !self.scenario.has_windows();
         let invariant = f
             .local
             .iter()
@@ -219,7 +221,7 @@ impl Evaluator {
             self.poll_cancel();
             propagate_upper(&mut p, dim, &self.f3, &self.q3);
             if k == 1 || !invariant {
-                rows.linearise(st, f, &order, &self.positions[k]);
+                rows.linearise(st, f, &order, &self.positions[k], self.headings_at(k));
             }
             rows.fuse(&mut p, dim, &mut scratch);
             // The fixed point is looked for every FIXED_POINT_STRIDE epochs (from the change
@@ -234,7 +236,7 @@ impl Evaluator {
             if in_window || converged {
                 mirror_upper(&mut p, dim);
             }
-            if in_window && kept.add(&p, dim, stop_for) {
+            if in_window && kept.add(&p, dim, stop_for, k, converged) {
                 end = LocalEnd::Failed;
                 break;
             }
@@ -246,7 +248,7 @@ impl Evaluator {
             // first BOUND_EPOCHS ones in the window has its window maxima there, to within a
             // factor 1 + BOUND_SLACK (docs/model.md#bounded-tails).
             // A kept window stays whole: the interaction updates reading it use the bound.
-            if invariant && k == settle && settle + BOUND_EPOCHS <= horizon {
+            if tails && invariant && k == settle && settle + BOUND_EPOCHS <= horizon {
                 let (f3, q3) = (&self.f3, &self.q3);
                 let step = |x: &mut [f64], w: &mut LocalScratch| {
                     propagate_upper(x, dim, f3, q3);
@@ -297,7 +299,10 @@ impl Evaluator {
                 .iter()
                 .map(|b| vec![WindowMax::new(b); members])
                 .collect();
-            Kept::Maxima(trackers)
+            let windows = (0..self.scenario.baselines.len())
+                .map(|b| self.scenario.window(b))
+                .collect();
+            Kept::Maxima(trackers, windows)
         }
     }
 }
@@ -306,22 +311,34 @@ impl Evaluator {
 enum Kept {
     /// Every posterior of the window, one after the other.
     Window(Vec<f64>),
-    /// Per baseline, the window maxima of each member.
-    Maxima(Vec<Vec<WindowMax>>),
+    /// Per baseline, the window maxima of each member, and its window (first, last epoch).
+    Maxima(Vec<Vec<WindowMax>>, Vec<(usize, usize)>),
 }
 
 impl Kept {
-    /// Adds the (mirrored) posterior of an epoch in the window; true when a member fails
-    /// `stop_for`, the baseline that asked (its answer is then known).
+    /// Adds the (mirrored) posterior of epoch `k` in the window, to the maxima of every
+    /// baseline whose window holds `k` (or, at the fixed point, whose window has epochs from
+    /// `k` on, which all repeat it); true when a member fails `stop_for`, the baseline that
+    /// asked (its answer is then known).
     #[inline(always)]
-    fn add(&mut self, p: &[f64], dim: usize, stop_for: Option<usize>) -> bool {
+    fn add(
+        &mut self,
+        p: &[f64],
+        dim: usize,
+        stop_for: Option<usize>,
+        k: usize,
+        converged: bool,
+    ) -> bool {
         match self {
             Kept::Window(mats) => {
                 mats.extend_from_slice(p);
                 false
             }
-            Kept::Maxima(trackers) => {
-                for per_slot in trackers.iter_mut() {
+            Kept::Maxima(trackers, windows) => {
+                for (per_slot, &(first, last)) in trackers.iter_mut().zip(windows.iter()) {
+                    if k > last || (k < first && !converged) {
+                        continue;
+                    }
                     for (slot, t) in per_slot.iter_mut().enumerate() {
                         t.add(p, dim, slot);
                     }
@@ -337,7 +354,7 @@ impl Kept {
     fn decided(&self) -> bool {
         match self {
             Kept::Window(_) => false,
-            Kept::Maxima(trackers) => trackers
+            Kept::Maxima(trackers, _) => trackers
                 .iter()
                 .flatten()
                 .all(|t| t.decided_within(BOUND_SLACK)),
@@ -354,7 +371,7 @@ impl Kept {
     ) -> (Vec<f64>, Vec<OnceLock<Vec<WindowMax>>>) {
         match self {
             Kept::Window(mats) => (mats, empty()),
-            Kept::Maxima(trackers) => (
+            Kept::Maxima(trackers, _) => (
                 p.to_vec(),
                 trackers.into_iter().map(OnceLock::from).collect(),
             ),
@@ -384,12 +401,13 @@ impl LocalRows {
         f: &Filter,
         order: &[usize],
         positions: &[[f64; 2]],
+        headings: &[f64],
     ) {
         let slot_of = |uav: usize| order.iter().position(|&m| m == uav);
         let rows = &mut self.rows;
         let mut n = 0;
         for &mi in &f.local {
-            for_each_jacobian_row(&st.measurements[mi], positions, |e, var| {
+            for_each_jacobian_row(&st.measurements[mi], positions, headings, |e, var| {
                 let (h, v) = reused(rows, n);
                 h.clear();
                 h.extend(

@@ -38,7 +38,7 @@ mod local;
 mod window;
 
 use super::cancel::CancelFlag;
-use super::dynamics::{nominal_positions, process_noise, rigid_pair, transition};
+use super::dynamics::{process_noise, rigid_pair, transition};
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use super::{BaselineEvaluation, Evaluation};
 use crate::model::{Design, Scenario, Topology};
@@ -96,6 +96,8 @@ pub struct Evaluator {
     weights: Vec<f64>,
     /// The nominal positions, `positions[k][i]` for UAV i at epoch k.
     positions: Vec<Vec<[f64; 2]>>,
+    /// The nominal bearing frames, `headings[k][i]`; empty without a field of view.
+    headings: Vec<Vec<f64>>,
     /// F and Q of one 3-state axis block.
     f3: [[f64; 3]; 3],
     q3: [[f64; 3]; 3],
@@ -160,9 +162,11 @@ impl Evaluator {
                 rigid[a * n + b] = rigid_pair(scenario, a, b);
             }
         }
+        let flight = scenario.nominal_flight();
         Self {
             weights: scenario.normalized_weights(),
-            positions: nominal_positions(scenario),
+            positions: flight.positions,
+            headings: flight.headings,
             f3: transition(scenario.dynamics.dt),
             q3: process_noise(scenario.dynamics.dt, scenario.dynamics.accel_noise),
             rigid,
@@ -196,6 +200,7 @@ impl Evaluator {
             scenario: self.scenario.clone(),
             weights: self.weights.clone(),
             positions: self.positions.clone(),
+            headings: self.headings.clone(),
             f3: self.f3,
             q3: self.q3,
             rigid: self.rigid.clone(),
@@ -395,6 +400,17 @@ impl Evaluator {
         (0..self.scenario.baselines.len())
             .map(|_| OnceLock::new())
             .collect()
+    }
+
+    /// The nominal bearing frames at epoch `k` (empty when no field of view reads them).
+    fn headings_at(&self, k: usize) -> &[f64] {
+        self.headings.get(k).map_or(&[], Vec::as_slice)
+    }
+
+    /// The epoch the kept posteriors of a local recursion start at: the first epoch of any
+    /// baseline's window (settle_steps without windows).
+    fn window_base(&self) -> usize {
+        self.scenario.first_window_epoch()
     }
 
     /// Whether a measurement's Jacobian is the same at every epoch (GNSS, or a pair flying

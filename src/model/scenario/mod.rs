@@ -36,6 +36,8 @@
 
 mod conditioning;
 mod embedded;
+mod flight;
+mod mission;
 mod ranges;
 mod raw;
 mod types;
@@ -47,15 +49,17 @@ pub use conditioning::{
     trusted_to,
 };
 pub use embedded::{PAPER_SCENARIO, SHIPPED_SCENARIOS};
+pub use flight::{NominalEpochs, NominalFlight, heading_at, path_state, transition};
+pub use mission::FileReader;
 pub use ranges::{
     ACCEL_NOISE_RANGE, COST_RANGE, DT_RANGE, HEADING_RANGE, LONG_NAME, MAX_AGENTS, MAX_CHAINS,
-    MAX_DESCENTS, MAX_POPULATION, MEASUREMENT_VARIANCE_RANGE, Range, SEPARATION_RANGE, STATE_RANGE,
-    VARIANCE_RANGE,
+    MAX_DESCENTS, MAX_POPULATION, MEASUREMENT_VARIANCE_RANGE, RANGE_LIMIT_RANGE, Range,
+    SEPARATION_RANGE, STATE_RANGE, VARIANCE_RANGE, WARN_SEPARATION_RANGE,
 };
 pub use types::{
     Agent, Algorithm, AnalysisOptions, Baseline, Criterion, DEFAULT_CHAINS, DEFAULT_DESCENTS,
-    DEFAULT_POPULATION, Dynamics, Neighbourhood, OptimizerSettings, Scenario, SensorCatalogue,
-    SensorKind, SensorType,
+    DEFAULT_POPULATION, DEFAULT_WARN_SEPARATION, Dynamics, Heading, Neighbourhood,
+    OptimizerSettings, Scenario, SensorCatalogue, SensorKind, SensorType,
 };
 
 #[cfg(test)]

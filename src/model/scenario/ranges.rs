@@ -40,6 +40,10 @@ pub const HEADING_RANGE: Range = Range::new(-1e3, 1e3);
 pub const COST_RANGE: Range = Range::new(0.0, 1e12);
 /// `[analysis] min_separation`, in m.
 pub const SEPARATION_RANGE: Range = Range::new(0.0, 1e6);
+/// A sensor's `max_range`, in m (above 0).
+pub const RANGE_LIMIT_RANGE: Range = Range::new(0.0, 1e7);
+/// `[analysis] warn_separation`, in m.
+pub const WARN_SEPARATION_RANGE: Range = Range::new(0.0, 1e6);
 /// The largest number of UAVs a scenario may have (UAV sets are 64-bit masks).
 pub const MAX_AGENTS: usize = 64;
 /// Names longer than this many characters are accepted with a warning.

@@ -26,6 +26,7 @@ pub(super) struct RawScenario {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawAnalysis {
     pub(super) min_separation: Option<Spanned<f64>>,
+    pub(super) warn_separation: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -41,12 +42,32 @@ pub(super) struct RawDynamics {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawAgent {
     pub(super) name: Spanned<String>,
-    pub(super) state: Spanned<Vec<Spanned<f64>>>,
+    #[serde(default)]
+    pub(super) state: Option<Spanned<Vec<Spanned<f64>>>>,
+    #[serde(default)]
+    pub(super) waypoints: Option<RawPoints>,
+    #[serde(default)]
+    pub(super) path: Option<Spanned<String>>,
     #[serde(default)]
     pub(super) estimate: Option<Spanned<Vec<Spanned<f64>>>>,
     pub(super) initial_variance: Spanned<f64>,
+    /// A number (rad) or the word "course".
     #[serde(default)]
-    pub(super) heading: Option<Spanned<f64>>,
+    pub(super) heading: Option<Spanned<toml::Value>>,
+    #[serde(default)]
+    pub(super) sensors: Option<Spanned<RawLimits>>,
+}
+
+/// `waypoints = [[t, x, y], ...]`, each number with its place.
+pub(super) type RawPoints = Spanned<Vec<Spanned<Vec<Spanned<f64>>>>>;
+
+/// `sensors = { gnss = 3, uwb = 0, vision = 2 }` of an agent: the highest level of each type.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLimits {
+    pub(super) gnss: Option<Spanned<i64>>,
+    pub(super) uwb: Option<Spanned<i64>>,
+    pub(super) vision: Option<Spanned<i64>>,
 }
 
 #[derive(Deserialize)]
@@ -62,6 +83,10 @@ pub(super) struct RawSensors {
 pub(super) struct RawSensorType {
     pub(super) cost: Spanned<Vec<Spanned<f64>>>,
     pub(super) reference_variance: Spanned<f64>,
+    #[serde(default)]
+    pub(super) max_range: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub(super) field_of_view: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -72,6 +97,8 @@ pub(super) struct RawBaseline {
     pub(super) requirement: Spanned<toml::Value>,
     #[serde(default)]
     pub(super) criterion: Option<Spanned<String>>,
+    #[serde(default)]
+    pub(super) window: Option<Spanned<Vec<Spanned<f64>>>>,
 }
 
 #[derive(Deserialize)]

@@ -24,12 +24,27 @@ pub struct Scenario {
 
 /// The `[analysis]` table: opt-in changes of the covariance analysis (docs/spec.md §4). The
 /// defaults are the pinned analysis, which a scenario without the table gets.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnalysisOptions {
     /// Ranges and bearings between two UAVs closer than this (m) are not fused at that epoch:
     /// at their nominal positions, by the analysis and by the simulated filters alike.
     /// 0 (the default): only below 1e-9 m, as docs/spec.md §3 pins.
     pub min_separation: f64,
+    /// Two UAVs whose nominal positions come closer than this (m) are named in a warning
+    /// (docs/spec.md §1); it changes no number.
+    pub warn_separation: f64,
+}
+
+/// The default `[analysis] warn_separation`, m.
+pub const DEFAULT_WARN_SEPARATION: f64 = 0.5;
+
+impl Default for AnalysisOptions {
+    fn default() -> Self {
+        Self {
+            min_separation: 0.0,
+            warn_separation: DEFAULT_WARN_SEPARATION,
+        }
+    }
 }
 
 /// The discrete Wiener-process acceleration model and the analysis window.
@@ -56,8 +71,32 @@ pub struct Agent {
     pub estimate: [f64; 6],
     /// P0 block = initial_variance * I6.
     pub initial_variance: f64,
-    /// Heading in rad, known exactly.
-    pub heading: f64,
+    /// The frame of its bearings, known exactly.
+    pub heading: Heading,
+    /// The nominal path `[t, x, y]` (s, m, m) from `waypoints` or a `path` file, t strictly
+    /// increasing from 0 to at least the horizon; `None`: the constant-acceleration flight
+    /// from `state`. With a path, `state` is its start: the first point, the first segment's
+    /// velocity and no acceleration.
+    pub path: Option<Vec<[f64; 3]>>,
+    /// The highest level of each sensor type (in [`SensorKind::ALL`] order) the UAV may
+    /// carry (`sensors = { ... }`; 0: cannot be fitted); the catalogue's top level by default.
+    pub max_levels: [u8; 3],
+}
+
+impl Agent {
+    /// The highest level of `kind` the UAV may carry.
+    pub fn max_level(&self, kind: SensorKind) -> u8 {
+        self.max_levels[kind.index()]
+    }
+}
+
+/// The frame in which a UAV's camera takes its bearings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Heading {
+    /// A fixed heading, rad (`heading = 0.3`; 0 when the key is absent).
+    Fixed(f64),
+    /// `heading = "course"`: the direction of the nominal velocity at each epoch.
+    Course,
 }
 
 /// Which sensor a catalogue entry describes.
@@ -74,6 +113,15 @@ pub enum SensorKind {
 impl SensorKind {
     /// All kinds, in SC row order.
     pub const ALL: [SensorKind; 3] = [SensorKind::Gnss, SensorKind::Uwb, SensorKind::Vision];
+
+    /// The place of the kind in [`SensorKind::ALL`] (its SC row).
+    pub fn index(self) -> usize {
+        match self {
+            SensorKind::Gnss => 0,
+            SensorKind::Uwb => 1,
+            SensorKind::Vision => 2,
+        }
+    }
 
     /// The key used in files.
     pub fn key(self) -> &'static str {
@@ -92,6 +140,12 @@ pub struct SensorType {
     pub cost: Vec<f64>,
     /// Level-1 variance; level L has reference_variance / L.
     pub reference_variance: f64,
+    /// UWB and vision: a range or bearing is fused only between UAVs at most this far apart
+    /// (m) at their nominal positions; `None`: unlimited.
+    pub max_range: Option<f64>,
+    /// Vision: the full width (rad) of the field of view, centred on the observer's heading;
+    /// `None`: all around.
+    pub field_of_view: Option<f64>,
 }
 
 impl SensorType {
@@ -170,6 +224,9 @@ pub struct Baseline {
     pub requirement: [f64; 6],
     /// How the covariance is compared with the requirement.
     pub criterion: Criterion,
+    /// `window = [t_from, t_to]` (s): the requirement is checked on the epochs k with k dt in
+    /// it; `None`: on settle_steps..=horizon_steps ([`Scenario::window`]).
+    pub window: Option<[f64; 2]>,
 }
 
 /// Which neighbourhood operator the annealer uses.
@@ -305,6 +362,31 @@ impl Scenario {
         self.agents.len()
     }
 
+    /// The epochs (first, last) on which baseline `b`'s requirement is checked: those of its
+    /// `window`, or settle_steps..=horizon_steps. Validation keeps the window inside the
+    /// horizon and holding at least one epoch.
+    pub fn window(&self, b: usize) -> (usize, usize) {
+        let d = &self.dynamics;
+        match self.baselines.get(b).and_then(|x| x.window) {
+            None => (d.settle_steps, d.horizon_steps),
+            Some([from, to]) => window_epochs(from, to, d.dt, d.horizon_steps),
+        }
+    }
+
+    /// The first epoch of any baseline's window: where the analyses start keeping posteriors.
+    pub fn first_window_epoch(&self) -> usize {
+        (0..self.baselines.len())
+            .map(|b| self.window(b).0)
+            .min()
+            .unwrap_or(self.dynamics.settle_steps)
+    }
+
+    /// Whether some baseline has a `window` (the analyses then check each baseline on its own
+    /// epochs).
+    pub fn has_windows(&self) -> bool {
+        self.baselines.iter().any(|b| b.window.is_some())
+    }
+
     /// Baseline weights normalised to sum to 1. The weights are first divided by the largest,
     /// so that no sum overflows whatever finite positive weights are given.
     pub fn normalized_weights(&self) -> Vec<f64> {
@@ -317,4 +399,26 @@ impl Scenario {
         let total: f64 = scaled.iter().sum();
         scaled.iter().map(|w| w / total).collect()
     }
+}
+
+/// The epochs k in 1..=horizon with `from <= k dt <= to`, as (first, last); first > last when
+/// there is none.
+pub(super) fn window_epochs(from: f64, to: f64, dt: f64, horizon: usize) -> (usize, usize) {
+    let time = |k: usize| k as f64 * dt;
+    // The quotients land within an epoch of the answer; the loops settle it on k dt itself.
+    let mut first = ((from / dt).ceil().max(1.0) as usize).min(horizon + 1);
+    while first > 1 && time(first - 1) >= from {
+        first -= 1;
+    }
+    while first <= horizon && time(first) < from {
+        first += 1;
+    }
+    let mut last = ((to / dt).floor().max(0.0) as usize).min(horizon);
+    while last < horizon && time(last + 1) <= to {
+        last += 1;
+    }
+    while last > 0 && time(last) > to {
+        last -= 1;
+    }
+    (first, last)
 }

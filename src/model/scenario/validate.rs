@@ -3,9 +3,10 @@
 //! collecting warnings for what is accepted but probably not meant.
 
 use super::conditioning::precision_spread_within_limit;
+use super::mission::{FileReader, check_flight, field_of_view, max_range, window};
 use super::ranges::{
-    ACCEL_NOISE_RANGE, COST_RANGE, DT_RANGE, HEADING_RANGE, MAX_AGENTS, MAX_CHAINS, MAX_DESCENTS,
-    MAX_POPULATION, MEASUREMENT_VARIANCE_RANGE, SEPARATION_RANGE, VARIANCE_RANGE,
+    ACCEL_NOISE_RANGE, COST_RANGE, DT_RANGE, MAX_AGENTS, MAX_CHAINS, MAX_DESCENTS, MAX_POPULATION,
+    MEASUREMENT_VARIANCE_RANGE, SEPARATION_RANGE, VARIANCE_RANGE, WARN_SEPARATION_RANGE,
 };
 use super::raw::{
     RawAgent, RawBaseline, RawDynamics, RawOptimizer, RawScenario, RawSensorType, RawSensors,
@@ -33,10 +34,30 @@ impl Scenario {
         text: &str,
         path: &str,
     ) -> Result<(Scenario, Vec<FileError>), FileError> {
+        let base = std::path::Path::new(path)
+            .parent()
+            .map(std::path::Path::to_path_buf);
+        let files = move |name: &str| {
+            let file = match &base {
+                Some(dir) => dir.join(name),
+                None => std::path::PathBuf::from(name),
+            };
+            std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))
+        };
+        Scenario::from_toml_str_reading(text, path, &files)
+    }
+
+    /// Like [`Scenario::from_toml_str_with_warnings`], with the files the scenario names (its
+    /// agents' `path`) read by `files` instead of from the scenario's directory.
+    pub fn from_toml_str_reading(
+        text: &str,
+        path: &str,
+        files: FileReader,
+    ) -> Result<(Scenario, Vec<FileError>), FileError> {
         let site = ErrorSite::new(path, text);
         let raw: RawScenario = toml::from_str(text).map_err(|e| site.from_toml(&e))?;
         let mut warnings = Vec::new();
-        let scenario = raw.validate(&site, &mut warnings)?;
+        let scenario = raw.validate(&site, &mut warnings, files)?;
         Ok((scenario, warnings))
     }
 
@@ -60,6 +81,7 @@ impl RawScenario {
         self,
         site: &ErrorSite,
         warnings: &mut Vec<FileError>,
+        files: FileReader,
     ) -> Result<Scenario, FileError> {
         let name = name(site, "name", &self.name, warnings)?;
         let description = match &self.description {
@@ -77,11 +99,14 @@ impl RawScenario {
                 format!("at most {MAX_AGENTS} agents are supported"),
             ));
         }
-        let agents = self
+        let mut agents = self
             .agent
             .iter()
             .enumerate()
-            .map(|(i, a)| a.get_ref().validate(site, i + 1, warnings))
+            .map(|(i, a)| {
+                a.get_ref()
+                    .validate(site, i + 1, warnings, &dynamics, files)
+            })
             .collect::<Result<Vec<_>, _>>()?;
         unique(
             site,
@@ -92,6 +117,10 @@ impl RawScenario {
                 .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
         )?;
         let sensors = self.sensors.validate(site, warnings)?;
+        for (i, (a, raw)) in agents.iter_mut().zip(&self.agent).enumerate() {
+            let key = format!("agent[{}]", i + 1);
+            a.max_levels = raw.get_ref().limits(site, &key, sensors.max_level())?;
+        }
         precision_spread_within_limit(site, &self, &dynamics, &agents, &sensors, warnings)?;
         if self.baseline.is_empty() {
             return Err(site.nowhere("baseline", "at least one [[baseline]] is required"));
@@ -100,7 +129,7 @@ impl RawScenario {
             .baseline
             .iter()
             .enumerate()
-            .map(|(i, b)| b.get_ref().validate(site, i + 1, warnings))
+            .map(|(i, b)| b.get_ref().validate(site, i + 1, warnings, &dynamics))
             .collect::<Result<Vec<_>, _>>()?;
         unique(
             site,
@@ -123,6 +152,22 @@ impl RawScenario {
             analysis.min_separation =
                 finite_in(site, "analysis.min_separation", d, SEPARATION_RANGE)?;
         }
+        if let Some(d) = self
+            .analysis
+            .as_ref()
+            .and_then(|a| a.warn_separation.as_ref())
+        {
+            analysis.warn_separation =
+                finite_in(site, "analysis.warn_separation", d, WARN_SEPARATION_RANGE)?;
+        }
+        check_flight(
+            site,
+            &self.agent,
+            &agents,
+            &dynamics,
+            analysis.warn_separation,
+            warnings,
+        )?;
         Ok(Scenario {
             name,
             description,
@@ -183,10 +228,12 @@ impl RawAgent {
         site: &ErrorSite,
         index: usize,
         warnings: &mut Vec<FileError>,
+        dynamics: &Dynamics,
+        files: FileReader,
     ) -> Result<Agent, FileError> {
         let key = format!("agent[{index}]");
         let name = name(site, &format!("{key}.name"), &self.name, warnings)?;
-        let state = state6(site, &format!("{key}.state"), &self.state)?;
+        let (state, path) = self.flight(site, &key, dynamics, files)?;
         let estimate = match &self.estimate {
             Some(e) => state6(site, &format!("{key}.estimate"), e)?,
             None => state,
@@ -197,16 +244,16 @@ impl RawAgent {
             &self.initial_variance,
             VARIANCE_RANGE,
         )?;
-        let heading = match &self.heading {
-            Some(h) => finite_in(site, &format!("{key}.heading"), h, HEADING_RANGE)?,
-            None => 0.0,
-        };
+        let heading = self.heading(site, &key)?;
         Ok(Agent {
             name,
             state,
             estimate,
             initial_variance,
             heading,
+            path,
+            // The catalogue's levels, set once it is read (RawScenario::validate).
+            max_levels: [0; 3],
         })
     }
 }
@@ -323,6 +370,8 @@ impl RawSensorType {
         Ok(SensorType {
             cost,
             reference_variance,
+            max_range: max_range(site, key, &self.max_range)?,
+            field_of_view: field_of_view(site, key, &self.field_of_view)?,
         })
     }
 }
@@ -333,6 +382,7 @@ impl RawBaseline {
         site: &ErrorSite,
         index: usize,
         warnings: &mut Vec<FileError>,
+        dynamics: &Dynamics,
     ) -> Result<Baseline, FileError> {
         let key = format!("baseline[{index}]");
         let name = name(site, &format!("{key}.name"), &self.name, warnings)?;
@@ -357,6 +407,7 @@ impl RawBaseline {
             weight,
             requirement,
             criterion,
+            window: window(site, &key, &self.window, dynamics)?,
         })
     }
 }
