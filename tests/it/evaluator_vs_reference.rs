@@ -298,3 +298,93 @@ fn an_interaction_update_whose_s_rounding_leaves_indefinite() {
         }
     }
 }
+
+/// A random mission on the paper's sensors, 60 epochs: each UAV on its paper line or on a
+/// random path of four waypoints, with a fixed or a course heading; random UWB and camera
+/// ranges and field of view (or none); each baseline with a random window (or none).
+fn random_mission(rng: &mut impl rand::Rng) -> Scenario {
+    let paper = std::fs::read_to_string("scenarios/paper-3uav.toml").unwrap();
+    let states = [
+        "state = [1.0, 0.0, 1.0, 1.5, 1.0, 1.0]",
+        "state = [2.0, 0.0, 1.0, 0.0, 1.0, 1.0]",
+        "state = [3.0, 0.0, 1.0, 2.0, 1.0, 1.0]",
+    ];
+    let mut text = paper
+        .replace("horizon_steps = 200", "horizon_steps = 60")
+        .replace("settle_steps = 100", "settle_steps = 20")
+        .replace("requirement = 0.23", "requirement = 6.0")
+        .replace("requirement = 0.17", "requirement = 4.5")
+        .replace("heading = 0.0\n", "");
+    for (i, line) in states.iter().enumerate() {
+        let mut flight = if rng.random_bool(0.5) {
+            line.to_string()
+        } else {
+            let mut c = || rng.random_range(-6.0..6.0f64);
+            let points: Vec<String> = [0.0, 2.0, 4.5, 6.0]
+                .iter()
+                .map(|t| format!("[{t:?}, {:?}, {:?}]", c() + i as f64, c()))
+                .collect();
+            format!("waypoints = [{}]", points.join(", "))
+        };
+        if rng.random_bool(0.5) && !flight.starts_with("state") {
+            flight.push_str("\nheading = \"course\"");
+        }
+        text = text.replacen(&format!("{line}\n"), &format!("{flight}\n"), 1);
+    }
+    let uwb = limit(rng, 1.0, 6.0, "max_range");
+    let vision = limit(rng, 1.0, 6.0, "max_range")
+        + &limit(rng, 0.5, std::f64::consts::TAU, "field_of_view");
+    let (w1, w2) = (window(rng), window(rng));
+    text = text
+        .replace(
+            "reference_variance = 0.05 ",
+            &format!("{uwb}reference_variance = 0.05 "),
+        )
+        .replace(
+            "reference_variance = 0.001 ",
+            &format!("{vision}reference_variance = 0.001 "),
+        )
+        .replace("weight = 0.7\n", &format!("weight = 0.7\n{w1}"))
+        .replace("weight = 0.3\n", &format!("weight = 0.3\n{w2}"));
+    Scenario::from_toml_str(&text, "mission.toml").unwrap()
+}
+
+/// `key = x` with x uniform in [lo, hi), or nothing (three times in ten).
+fn limit(rng: &mut impl rand::Rng, lo: f64, hi: f64, key: &str) -> String {
+    if rng.random_bool(0.7) {
+        format!("{key} = {:?}\n", rng.random_range(lo..hi))
+    } else {
+        String::new()
+    }
+}
+
+/// `window = [from, to]` inside the 6 s flight, or nothing (four times in ten).
+fn window(rng: &mut impl rand::Rng) -> String {
+    if rng.random_bool(0.6) {
+        let from = rng.random_range(1.0..4.0f64);
+        format!(
+            "window = [{from:?}, {:?}]\n",
+            rng.random_range(from + 0.2..6.0)
+        )
+    } else {
+        String::new()
+    }
+}
+
+#[test]
+fn random_missions_with_paths_windows_ranges_and_fields_of_view() {
+    let mut rng = util::rng(40);
+    let (mut paths, mut windows, mut limits) = (0, 0, 0);
+    for k in 0..10 {
+        let s = random_mission(&mut rng);
+        paths += s.agents.iter().filter(|a| a.path.is_some()).count();
+        windows += s.baselines.iter().filter(|b| b.window.is_some()).count();
+        limits += usize::from(s.sensors.uwb.max_range.is_some());
+        limits += usize::from(s.sensors.vision.field_of_view.is_some());
+        compare(&s, 8, 100 + k);
+    }
+    assert!(
+        paths > 0 && windows > 0 && limits > 0,
+        "{paths} {windows} {limits}"
+    );
+}

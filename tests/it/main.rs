@@ -12,6 +12,8 @@ mod cli_hostile;
 mod evaluate_model;
 mod evaluator_vs_reference;
 mod file_robustness;
+mod mission;
+mod mission_input;
 mod optimize_archive;
 mod optimize_cancel;
 mod optimize_chains;

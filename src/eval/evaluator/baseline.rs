@@ -19,6 +19,9 @@ pub(super) struct BaselinePass<'a> {
     pub(super) b: usize,
     /// Whether the analysis stops at the first failing ratio.
     pub(super) stop_early: bool,
+    /// The epoch of the first kept posterior, and the baseline's window (first, last epoch).
+    base: usize,
+    window: (usize, usize),
     /// Per filter, its local recursion's cache key.
     pub(super) keys: Vec<Vec<u64>>,
     /// Per filter, its members.
@@ -33,7 +36,13 @@ pub(super) struct BaselinePass<'a> {
 impl<'a> BaselinePass<'a> {
     /// No local recursion run yet.
     #[inline(always)]
-    fn new(st: &'a BaselineStructure, b: usize, stop_early: bool) -> Self {
+    fn new(
+        st: &'a BaselineStructure,
+        b: usize,
+        stop_early: bool,
+        base: usize,
+        window: (usize, usize),
+    ) -> Self {
         let nf = st.filters.len();
         let keys: Vec<Vec<u64>> = (0..nf).map(|fi| local_key(st, fi)).collect();
         // Filters with interaction, and the filters whose estimates they use, need every
@@ -62,6 +71,8 @@ impl<'a> BaselinePass<'a> {
             st,
             b,
             stop_early,
+            base,
+            window,
             keys,
             orders,
             keep_window,
@@ -71,14 +82,20 @@ impl<'a> BaselinePass<'a> {
     }
 
     /// The window maxima of filter `fi`'s members when it has no interaction: from its local
-    /// recursion alone, computed once per recursion and baseline.
+    /// recursion alone, over the baseline's window, computed once per recursion and baseline.
     #[inline(always)]
     fn local_summary(&self, fi: usize, baseline: &Baseline) -> Vec<WindowMax> {
         let run = &self.runs[fi];
+        let (first, mut last) = self.window;
+        if run.settled {
+            // The stored posteriors end where the recursion settled; later epochs repeat.
+            last = last.min((self.base + run.len() - 1).max(first));
+        }
         run.summaries[self.b]
             .get_or_init(|| {
                 let mut trackers = vec![WindowMax::new(baseline); self.orders[fi].len()];
-                for m in run.mats.chunks_exact(run.dim * run.dim) {
+                for k in first..=last {
+                    let m = run.at(k - self.base);
                     for (s, t) in trackers.iter_mut().enumerate() {
                         t.add(m, run.dim, s);
                     }
@@ -149,7 +166,8 @@ impl Evaluator {
         stop_early: bool,
     ) -> (BaselineEvaluation, bool) {
         let n = self.scenario.n();
-        let mut pass = BaselinePass::new(st, b, stop_early);
+        let (base, window) = (self.window_base(), self.scenario.window(b));
+        let mut pass = BaselinePass::new(st, b, stop_early, base, window);
         let mut uav_ratio = vec![f64::NEG_INFINITY; n];
         let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
         // Filters without interaction first: they are cheaper and need no other filter.

@@ -370,6 +370,12 @@ pub(super) fn window(
     Ok(Some([from, to]))
 }
 
+/// The time of epoch `k`, rounded to the nanosecond for people (`2.9`, not
+/// `2.9000000000000004`).
+fn epoch_time(k: usize, dt: f64) -> String {
+    text::number((k as f64 * dt * 1e9).round() / 1e9)
+}
+
 /// A nominal speed below this (m/s) leaves a course heading undefined.
 const STANDSTILL_SPEED: f64 = 1e-9;
 
@@ -396,7 +402,7 @@ pub(super) fn check_flight(
                     format!(
                         "\"course\" needs the UAV to move, but its nominal velocity is 0 at \
                          t = {} s",
-                        text::number(k as f64 * d.dt)
+                        epoch_time(k, d.dt)
                     ),
                 ));
             }
@@ -418,14 +424,14 @@ pub(super) fn check_flight(
                     format!("agent[{}]", b + 1),
                     raw[b].get_ref().name.span(),
                     format!(
-                        "UAV {} \"{}\" and UAV {} \"{}\" pass {} m apart at t = {} s, closer \
-                         than analysis.warn_separation ({} m): their nominal paths collide",
+                        "UAV {} \"{}\" and UAV {} \"{}\" pass {r:.3} m apart at t = {} s \
+                         (epoch {k}), closer than analysis.warn_separation ({} m): their \
+                         nominal paths collide",
                         a + 1,
                         agents[a].name,
                         b + 1,
                         agents[b].name,
-                        text::number(r),
-                        text::number(k as f64 * d.dt),
+                        epoch_time(k, d.dt),
                         text::number(warn)
                     ),
                 ));
