@@ -2,7 +2,7 @@
 //! topologies (docs/spec.md §2), with the reading, validation and writing of design files.
 
 use super::location::{ErrorSite, FileError};
-use super::scenario::Scenario;
+use super::scenario::{Scenario, SensorKind};
 use super::text;
 use serde::Deserialize;
 use std::fmt::Write as _;
@@ -26,6 +26,34 @@ impl SensorConfig {
     /// The common UWB level (0 when no UAV has UWB).
     pub fn uwb_level(&self) -> u8 {
         self.uwb.iter().copied().find(|&l| l > 0).unwrap_or(0)
+    }
+
+    /// The first level above its UAV's `sensors` limit (docs/spec.md §1): (SC row 0..3,
+    /// UAV, level, limit), or `None` when the configuration fits every airframe.
+    pub fn beyond_limits(&self, scenario: &Scenario) -> Option<(usize, usize, u8, u8)> {
+        let rows = [&self.gnss, &self.uwb, &self.vision];
+        for (r, (row, kind)) in rows.iter().zip(SensorKind::ALL).enumerate() {
+            for (i, (&level, agent)) in row.iter().zip(&scenario.agents).enumerate() {
+                let limit = agent.max_level(kind);
+                if level > limit {
+                    return Some((r, i, level, limit));
+                }
+            }
+        }
+        None
+    }
+
+    /// Lowers every level to its UAV's `sensors` limit; a UAV whose UWB limit is below the
+    /// common level has no UWB (its level would differ from the others'). No change without
+    /// limits.
+    pub fn clamp_to_limits(&mut self, scenario: &Scenario) {
+        for (i, agent) in scenario.agents.iter().enumerate().take(self.n()) {
+            self.gnss[i] = self.gnss[i].min(agent.max_level(SensorKind::Gnss));
+            self.vision[i] = self.vision[i].min(agent.max_level(SensorKind::Vision));
+            if self.uwb[i] > agent.max_level(SensorKind::Uwb) {
+                self.uwb[i] = 0;
+            }
+        }
     }
 
     /// Sensor cost (docs/spec.md §5).
@@ -164,10 +192,24 @@ impl Design {
             }
         }
         t.host = vec![0; n];
-        Design {
+        let mut d = Design {
             sc,
             topologies: vec![t; scenario.baselines.len()],
+        };
+        // Within the airframes' limits, with the MT bits their missing hardware leaves off
+        // (neither changes anything without `sensors` limits).
+        if scenario.has_sensor_limits() {
+            // One UWB level for all: the highest every UAV that takes UWB can carry.
+            let common = (scenario.agents.iter())
+                .map(|a| a.max_level(SensorKind::Uwb))
+                .filter(|&l| l > 0)
+                .min()
+                .unwrap_or(0);
+            d.sc.uwb = vec![common; n];
+            d.sc.clamp_to_limits(scenario);
+            d.apply_hardware_mask();
         }
+        d
     }
 
     /// Reads and validates a design from the TOML text of a design file.
@@ -407,6 +449,19 @@ impl RawDesign {
             uwb: rows.pop().unwrap_or_default(),
             gnss: rows.pop().unwrap_or_default(),
         };
+        if let Some((r, i, level, limit)) = sc.beyond_limits(scenario) {
+            let kind = SensorKind::ALL[r];
+            return Err(site.at(
+                format!("{key}[{}][{}]", r + 1, i + 1),
+                self.sc.get_ref()[r].get_ref()[i].span(),
+                format!(
+                    "UAV {} can carry {} up to level {limit} (agent[{}].sensors), got {level}",
+                    i + 1,
+                    kind.key(),
+                    i + 1
+                ),
+            ));
+        }
         let uwb_row = &self.sc.get_ref()[1];
         let common = sc.uwb_level();
         if let Some(i) = sc.uwb.iter().position(|&l| l != 0 && l != common) {

@@ -41,6 +41,8 @@ pub struct Encoding {
     baselines: usize,
     top: u8,
     kinds: Vec<GeneKind>,
+    /// Per UAV, the highest GNSS, UWB and vision level its airframe takes (`sensors`).
+    limits: Vec<[u8; 3]>,
 }
 
 impl Encoding {
@@ -79,6 +81,7 @@ impl Encoding {
             baselines,
             top: scenario.sensors.max_level(),
             kinds,
+            limits: scenario.agents.iter().map(|a| a.max_levels).collect(),
         }
     }
 
@@ -170,12 +173,22 @@ impl Encoding {
         let n = self.n;
         let uwb_level = genome.get(3 * n).copied().unwrap_or(0).min(self.top);
         let gene = |g: usize| genome.get(g).copied().unwrap_or(0);
+        // Levels above an airframe's limit decode to the limit (a UWB level above it to no
+        // UWB): the optimizer never proposes more than a UAV can carry.
+        let limit = |i: usize, r: usize| self.limits.get(i).map_or(self.top, |l| l[r]);
         let sc = SensorConfig {
-            gnss: (0..n).map(|i| gene(3 * i).min(self.top)).collect(),
-            uwb: (0..n)
-                .map(|i| if gene(3 * i + 1) > 0 { uwb_level } else { 0 })
+            gnss: (0..n)
+                .map(|i| gene(3 * i).min(self.top).min(limit(i, 0)))
                 .collect(),
-            vision: (0..n).map(|i| gene(3 * i + 2).min(self.top)).collect(),
+            uwb: (0..n)
+                .map(|i| {
+                    let fitted = gene(3 * i + 1) > 0 && uwb_level <= limit(i, 1);
+                    if fitted { uwb_level } else { 0 }
+                })
+                .collect(),
+            vision: (0..n)
+                .map(|i| gene(3 * i + 2).min(self.top).min(limit(i, 2)))
+                .collect(),
         };
         let mut topologies = vec![Topology::empty(n); self.baselines];
         for (g, k) in self.kinds.iter().enumerate() {

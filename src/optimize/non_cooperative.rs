@@ -23,14 +23,20 @@ pub fn design(scenario: &Scenario, levels: &[u8]) -> Design {
     for i in 0..n {
         t.set_mt(LAYER_RANGE, i, i, true);
     }
-    Design {
+    let mut d = Design {
         sc: SensorConfig {
             gnss: levels.to_vec(),
             uwb: vec![0; n],
             vision: vec![0; n],
         },
         topologies: vec![t; scenario.baselines.len()],
+    };
+    // A UAV whose airframe takes less GNSS gets its highest level (none: no fix).
+    if scenario.has_sensor_limits() {
+        d.sc.clamp_to_limits(scenario);
+        d.apply_hardware_mask();
     }
+    d
 }
 
 /// Analyses, with `evaluate`, the non-cooperative design of every GNSS level (the same on

@@ -259,3 +259,66 @@ fn paths_that_collide_are_named_in_a_warning() {
     let (_, none) = Scenario::from_toml_str_with_warnings(&quiet, "s.toml").unwrap();
     assert!(none.is_empty(), "{none:?}");
 }
+
+/// The designs of a run of the small optimizer scenario with `limits` on UAV A.
+fn front_with(limits: &str) -> Vec<coopnav::model::Design> {
+    let dir = tempfile::tempdir().unwrap();
+    let text = crate::util::SmallScenario::new()
+        .replace(
+            "state = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0]",
+            &format!("state = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0]\n{limits}"),
+        )
+        .write(dir.path(), "s.toml");
+    let out = dir.path().join("a.toml");
+    let o = cli::coopnav(&[
+        "run",
+        "--scenario",
+        &text.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{limits}: {}", cli::stderr(&o));
+    let s = Scenario::load(&text).unwrap();
+    let archive = std::fs::read_to_string(&out).unwrap();
+    let a = coopnav::model::archive_file::archive_from_toml_str(&archive, "a.toml", &s).unwrap();
+    a.solutions.into_iter().map(|m| m.design).collect()
+}
+
+#[test]
+fn the_optimizer_never_fits_more_than_an_airframe_takes() {
+    // Unlimited, the front fits A with a camera above level 1.
+    let above = |d: &coopnav::model::Design| d.sc.vision[0] > 1;
+    let free = front_with("");
+    assert!(free.iter().any(above), "{free:?}");
+    let limited = front_with("sensors = { vision = 1 }");
+    assert!(!limited.is_empty());
+    assert!(!limited.iter().any(above), "{limited:?}");
+}
+
+#[test]
+fn a_design_beyond_an_airframe_is_refused_with_the_entry_named() {
+    let b = "state = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]\nsensors = { vision = 1 }";
+    let s = Scenario::from_toml_str(&two_uavs(A, b, "", "", ""), "s.toml").unwrap();
+    let design = "sc = [[1, 1], [0, 0], [0, 2]]\n[[baseline]]\nname = \"b\"\n\
+                  mt = [[[1, 0], [0, 1]], [[0, 0], [0, 0]], [[0, 0], [0, 0]]]\n\
+                  ft = [[1, 0], [0, 1]]\n";
+    let e = coopnav::model::Design::from_toml_str(design, "d.toml", &s).unwrap_err();
+    assert_eq!(e.key, "sc[3][2]", "{e}");
+    assert_eq!(e.position.unwrap().0, 1);
+    assert!(
+        e.message
+            .contains("UAV 2 can carry vision up to level 1 (agent[2].sensors), got 2"),
+        "{e}"
+    );
+    let fits = design.replace("[0, 2]]", "[0, 1]]");
+    assert!(coopnav::model::Design::from_toml_str(&fits, "d.toml", &s).is_ok());
+    assert_eq!(coopnav::model::Design::richest(&s).sc.vision, vec![3, 1]);
+    // Whatever the genes say, the decoded design fits: a genome of top levels decodes to
+    // B's limit.
+    let enc = coopnav::optimize::encoding::Encoding::new(&s);
+    let top = enc.decode(&vec![3; enc.len()]);
+    assert_eq!(top.sc.vision, vec![3, 1]);
+    assert_eq!(top.sc.beyond_limits(&s), None);
+}

@@ -381,6 +381,14 @@ impl Scenario {
             .unwrap_or(self.dynamics.settle_steps)
     }
 
+    /// Whether some UAV has a `sensors` limit below the catalogue's top level.
+    pub fn has_sensor_limits(&self) -> bool {
+        let top = self.sensors.max_level();
+        self.agents
+            .iter()
+            .any(|a| a.max_levels.iter().any(|&l| l < top))
+    }
+
     /// Whether some baseline has a `window` (the analyses then check each baseline on its own
     /// epochs).
     pub fn has_windows(&self) -> bool {
