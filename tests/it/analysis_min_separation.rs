@@ -8,9 +8,14 @@ use crate::util;
 use coopnav::eval::{Evaluator, evaluate_reference};
 use coopnav::model::{Design, Scenario};
 
-/// A shipped scenario's text with `[analysis] min_separation = m` appended.
+/// A shipped scenario's text (`relay-6uav`: the version whose trios cross,
+/// tests/data/relay-6uav-crossing.toml) with `[analysis] min_separation = m` appended.
 fn with_separation(name: &str, m: f64) -> Scenario {
-    let path = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let file = match name {
+        "relay-6uav" => "tests/data/relay-6uav-crossing.toml".to_string(),
+        other => format!("scenarios/{other}.toml"),
+    };
+    let path = format!("{}/{file}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
     let text = format!("{text}\n[analysis]\nmin_separation = {m:?}\n");
     let s = Scenario::from_toml_str(&text, &path).unwrap();
@@ -83,7 +88,7 @@ fn below_every_distance_nothing_changes() {
 #[test]
 fn crossing_uavs_fast_and_reference_agree_and_lose_accuracy() {
     // relay-6uav: A_i and B_i meet at t = 10 s.
-    let pinned = Scenario::shipped("relay-6uav").unwrap();
+    let pinned = with_separation("relay-6uav", 0.0);
     let gated = with_separation("relay-6uav", 2.0);
     let mut rng = util::rng(11);
     let mut changed = 0;

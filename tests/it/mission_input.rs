@@ -322,3 +322,43 @@ fn a_design_beyond_an_airframe_is_refused_with_the_entry_named() {
     assert_eq!(top.sc.vision, vec![3, 1]);
     assert_eq!(top.sc.beyond_limits(&s), None);
 }
+
+#[test]
+fn no_shipped_scenario_flies_its_uavs_into_each_other() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
+    let mut missions = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let (s, warnings) = Scenario::load_with_warnings(&path).unwrap();
+        let collisions: Vec<_> = warnings
+            .iter()
+            .filter(|w| w.message.contains("warn_separation"))
+            .collect();
+        assert!(collisions.is_empty(), "{}: {collisions:?}", path.display());
+        missions += usize::from(s.agents.iter().any(|a| a.path.is_some()));
+    }
+    assert!(missions >= 2, "the survey and corridor missions");
+    // The relay trios pass at least 2 m apart (2.5 m: A3 and B1 at t = 10 s).
+    let relay = Scenario::load(std::path::Path::new(&format!("{dir}/relay-6uav.toml"))).unwrap();
+    let closest = relay
+        .nominal_flight()
+        .positions
+        .iter()
+        .flat_map(|p| {
+            (0..6).flat_map(move |a| {
+                (a + 1..6).map(move |b| (p[a][0] - p[b][0]).hypot(p[a][1] - p[b][1]))
+            })
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!((closest - 2.5).abs() < 1e-9, "{closest}");
+    // The corridor's leader flies the CSV beside it.
+    let corridor =
+        Scenario::load(std::path::Path::new(&format!("{dir}/corridor-4uav.toml"))).unwrap();
+    assert_eq!(
+        corridor.agents[0].path.as_ref().unwrap()[6],
+        [60.0, 200.0, 0.0]
+    );
+}
