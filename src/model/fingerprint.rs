@@ -293,6 +293,59 @@ mod tests {
     }
 
     #[test]
+    fn every_mission_key_changes_the_fingerprint_and_only_when_given() {
+        use crate::model::scenario::Heading;
+        let s = Scenario::paper();
+        let f = fingerprint(&s);
+        let top = s.sensors.max_level();
+        type Edit = Box<dyn Fn(&mut Scenario)>;
+        let mut edits: Vec<(&str, Edit)> = vec![
+            (
+                "agent[1].heading",
+                Box::new(|x| x.agents[0].heading = Heading::Course),
+            ),
+            (
+                "agent[2].path",
+                Box::new(|x| x.agents[1].path = Some(vec![[0.0, 2.0, 0.0], [20.0, 2.0, 30.0]])),
+            ),
+            (
+                "agent[3].sensors",
+                Box::new(|x| x.agents[2].max_levels[2] = 1),
+            ),
+            (
+                "sensors.uwb.max_range",
+                Box::new(|x| x.sensors.uwb.max_range = Some(3.0)),
+            ),
+            (
+                "sensors.vision.max_range",
+                Box::new(|x| x.sensors.vision.max_range = Some(3.0)),
+            ),
+            (
+                "sensors.vision.field_of_view",
+                Box::new(|x| x.sensors.vision.field_of_view = Some(1.0)),
+            ),
+            (
+                "baseline[2].window",
+                Box::new(|x| x.baselines[1].window = Some([5.0, 9.0])),
+            ),
+        ];
+        for (key, edit) in edits.drain(..) {
+            let mut e = s.clone();
+            edit(&mut e);
+            assert_ne!(fingerprint(&e), f, "{key}");
+            let d = differences(&s, &e);
+            assert_eq!(d.len(), 1, "{d:?}");
+            assert!(d[0].starts_with(&format!("{key}: ")), "{d:?}");
+        }
+        // Written with their default values, the keys change nothing: limits at the top
+        // level, and the warning threshold (a warning only) at any value.
+        let mut same = s.clone();
+        same.agents[0].max_levels = [top; 3];
+        same.analysis.warn_separation = 7.0;
+        assert_eq!(fingerprint(&same), f);
+    }
+
+    #[test]
     fn the_fingerprint_is_stable() {
         // Pinned: a change of this value breaks the merging of existing archives, and must be
         // deliberate (and documented).
