@@ -25,6 +25,34 @@ pub struct Editor {
     pub focus: (usize, Field),
     /// The last validation failure.
     pub error: Option<String>,
+    /// The airframes' `sensors` limits, one read-only line per limited UAV (none without
+    /// limits): what the optimizer never exceeds.
+    pub limits: Vec<String>,
+}
+
+/// One line per UAV with a `sensors` limit below the catalogue's top level:
+/// `UAV 2 B: GNSS <= 3, UWB none, vision <= 2`.
+pub fn limit_lines(scenario: &Scenario) -> Vec<String> {
+    let top = scenario.sensors.max_level();
+    let shown = |key: &str, l: u8| match l {
+        0 => format!("{key} none"),
+        l => format!("{key} <= {l}"),
+    };
+    let limited = scenario.agents.iter().enumerate();
+    limited
+        .filter(|(_, a)| a.max_levels.iter().any(|&l| l < top))
+        .map(|(i, a)| {
+            let [g, u, v] = a.max_levels;
+            let name: String = a.name.chars().take(12).collect();
+            format!(
+                "UAV {} {name}: {}, {}, {}",
+                i + 1,
+                shown("GNSS", g),
+                shown("UWB", u),
+                shown("vision", v)
+            )
+        })
+        .collect()
 }
 
 /// A number as the editor shows it: the shortest form that reads back exactly, in exponent
@@ -63,6 +91,7 @@ impl Editor {
                 .collect(),
             focus: (0, Field::Requirement),
             error: None,
+            limits: limit_lines(scenario),
         }
     }
 
@@ -224,6 +253,18 @@ mod tests {
             assert_eq!(show_number(x), shown);
             assert_eq!(shown.parse::<f64>(), Ok(x));
         }
+    }
+
+    #[test]
+    fn the_airframes_limits_are_listed_and_only_when_given() {
+        let s = Scenario::paper();
+        assert!(Editor::new(&s).limits.is_empty());
+        let mut limited = s.clone();
+        limited.agents[1].max_levels = [3, 0, 2];
+        assert_eq!(
+            Editor::new(&limited).limits,
+            vec!["UAV 2 UAV2: GNSS <= 3, UWB none, vision <= 2"]
+        );
     }
 
     #[test]

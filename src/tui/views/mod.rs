@@ -314,6 +314,23 @@ mod tests {
     }
 
     #[test]
+    fn the_editor_lists_the_airframes_limits() {
+        let mut limited = Scenario::paper();
+        limited.agents[2].max_levels = [1, 3, 0];
+        let mut a = app();
+        a.popup = crate::tui::app::Popup::Editor(crate::tui::editor::Editor::new(&limited));
+        let s = screen(&a, 80, 24);
+        assert!(
+            s.contains("UAV 3 UAV3: GNSS <= 1, UWB <= 3, vision none"),
+            "{s}"
+        );
+        // Without limits the popup has no such line.
+        let mut plain = app();
+        plain.update(press(KeyCode::Char('w')));
+        assert!(!screen(&plain, 80, 24).contains("airframes"));
+    }
+
+    #[test]
     fn popups() {
         let mut a = app();
         a.update(press(KeyCode::Char('?')));

@@ -186,7 +186,12 @@ fn field(text: &str, focused: bool, width: usize) -> Span<'static> {
 }
 
 fn editor(f: &mut Frame, area: Rect, e: &Editor) {
-    let h = e.names.len() as u16 + 7;
+    let shown_limits = if e.limits.is_empty() {
+        0
+    } else {
+        e.limits.len() + 1
+    };
+    let h = (e.names.len() + shown_limits) as u16 + 7;
     let r = centred(area, 76, h);
     f.render_widget(Clear, r);
     let mut lines = vec![Line::from(Span::styled(
@@ -202,6 +207,13 @@ fn editor(f: &mut Frame, area: Rect, e: &Editor) {
             Span::raw(" weight "),
             field(&e.weights[b], e.focus == (b, Field::Weight), 10),
         ]));
+    }
+    if !e.limits.is_empty() {
+        lines.push(Line::from(Span::styled(
+            "airframes (agent sensors; the optimizer never fits more):",
+            muted(),
+        )));
+        lines.extend(e.limits.iter().map(|l| Line::from(Span::raw(l.clone()))));
     }
     lines.push(Line::from(""));
     lines.push(match &e.error {
