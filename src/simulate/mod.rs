@@ -62,6 +62,7 @@
 
 pub mod control;
 mod front;
+mod nominal;
 mod run;
 mod stats;
 

@@ -2,11 +2,12 @@
 //! filters (EKFs with the local / interaction split of docs/spec.md §4).
 
 use super::control::Truth;
+use super::nominal::{feed_forward, nominal_states};
 use crate::eval::BaselineStructure;
 use crate::eval::dynamics::{MIN_SEPARATION, jacobian, process_noise, transition, within_limits};
 use crate::eval::structure::{self, Measurement, MeasurementKind};
 use crate::model::Scenario;
-use crate::model::scenario::{heading_at, path_state};
+use crate::model::scenario::heading_at;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 use rand::Rng;
 use serde::Serialize;
@@ -506,49 +507,8 @@ impl<'a> Plan<'a> {
 /// The nominal positions and bearing frames of one epoch.
 type Epoch<'a> = (&'a [[f64; 2]], &'a [f64]);
 
-/// The nominal state of every UAV at epochs 0..=horizon: F-propagated from its `state`, or
-/// read off its path.
-fn nominal_states(scenario: &Scenario, f3: &[[f64; 3]; 3]) -> Vec<Vec<[f64; 6]>> {
-    let d = &scenario.dynamics;
-    let mut state: Vec<[f64; 6]> = scenario.agents.iter().map(|a| a.state).collect();
-    let mut nominal = Vec::with_capacity(d.horizon_steps + 1);
-    nominal.push(state.clone());
-    for k in 1..=d.horizon_steps {
-        for (s, a) in state.iter_mut().zip(&scenario.agents) {
-            *s = match &a.path {
-                Some(path) => path_state(path, k as f64 * d.dt),
-                None => propagate(f3, s, [0.0; 3], [0.0; 2]),
-            };
-        }
-        nominal.push(state.clone());
-    }
-    nominal
-}
-
-/// Per epoch and UAV on a path, x_nom(k) - F x_nom(k - 1): the increment the plan adds to the
-/// motion model (epoch 0 has none).
-fn feed_forward(
-    scenario: &Scenario,
-    f3: &[[f64; 3]; 3],
-    nominal: &[Vec<[f64; 6]>],
-) -> Vec<Vec<Option<[f64; 6]>>> {
-    (0..nominal.len())
-        .map(|k| {
-            let on_path = scenario.agents.iter().enumerate();
-            on_path
-                .map(|(i, a)| {
-                    (k > 0 && a.path.is_some()).then(|| {
-                        let moved = propagate(f3, &nominal[k - 1][i], [0.0; 3], [0.0; 2]);
-                        std::array::from_fn(|r| nominal[k][i][r] - moved[r])
-                    })
-                })
-                .collect()
-        })
-        .collect()
-}
-
 /// One step of both axes of state `s` = [px, vx, ax, py, vy, ay]: F s + g u per axis.
-fn propagate(f: &[[f64; 3]; 3], s: &[f64; 6], g: [f64; 3], u: [f64; 2]) -> [f64; 6] {
+pub(super) fn propagate(f: &[[f64; 3]; 3], s: &[f64; 6], g: [f64; 3], u: [f64; 2]) -> [f64; 6] {
     let mut out = [0.0; 6];
     for (axis, u) in u.iter().enumerate() {
         let o = 3 * axis;
