@@ -15,6 +15,8 @@ mod evaluate_model;
 mod evaluator_vs_reference;
 mod file_robustness;
 mod input_files;
+mod mission;
+mod mission_input;
 mod optimize_archive;
 mod optimize_cancel;
 mod optimize_chains;
