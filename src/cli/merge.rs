@@ -4,6 +4,7 @@
 //! a stale or hand-edited archive cannot bring in a point that is not true: an infeasible design
 //! is dropped, wrong objective values are replaced by the evaluator's.
 
+use super::exact::{Certificate, merge_certificates};
 use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, MergeArgs, load_scenario, output};
 use crate::eval::Evaluator;
@@ -43,7 +44,9 @@ pub fn run(args: MergeArgs) -> CliResult {
     let print = fingerprint(&scenario);
     let mut out =
         Destination::claim(&args.out, args.force).map_err(|e| CliError::input(e.to_string()))?;
-    let (front, mut reports, evaluations) = merge_inputs(&args, &scenario, &print, &interrupt)?;
+    let (front, mut reports, evaluations, certified) =
+        merge_inputs(&args, &scenario, &print, &interrupt)?;
+    let certificate = merge_certificates(&certified).map_err(CliError::input)?;
     for m in front.members() {
         reports[m.item.0].contributed += 1;
     }
@@ -63,7 +66,11 @@ pub fn run(args: MergeArgs) -> CliResult {
         merged_from: reports.iter().map(|r| r.file.clone()).collect(),
     };
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
-    out.write(&file.to_toml(&scenario))
+    let tables = certificate
+        .as_ref()
+        .map(Certificate::to_toml)
+        .unwrap_or_default();
+    out.write(&file.to_toml_with(&scenario, &tables))
         .map_err(|e| CliError::input(e.to_string()))?;
     let merged = Merged {
         scenario: &scenario,
@@ -76,25 +83,53 @@ pub fn run(args: MergeArgs) -> CliResult {
     if args.json {
         output::print(&format!("{}\n", merged.json(&args)))
     } else {
-        output::print(&merged.text(&args))
+        let mut text = merged.text(&args);
+        if let Some(c) = &certificate {
+            text.push_str(&certificate_line(c));
+        }
+        output::print(&text)
     }
 }
 
+/// What an exact search's certificate says of the merge.
+fn certificate_line(c: &Certificate) -> String {
+    if c.complete() {
+        format!(
+            "certificate: all {} parts present, the front is exact\n",
+            c.parts
+        )
+    } else {
+        format!(
+            "certificate: INCOMPLETE, parts missing {:?} of {}: the front is exact only for the \
+             parts present\n",
+            c.missing(),
+            c.parts
+        )
+    }
+}
+
+/// The inputs' certificates: (file, certificate) of those that carry one.
+type Certified = Vec<(String, Certificate)>;
+
 /// Reads every input in order and offers its solutions to the front (re-evaluated unless
-/// `--trust`); the front, one report per input and the number of evaluations. A signal
-/// stops it before anything is written.
+/// `--trust`); the front, one report per input, the number of evaluations and the inputs'
+/// certificates. A signal stops it before anything is written.
 fn merge_inputs(
     args: &MergeArgs,
     scenario: &Scenario,
     print: &str,
     interrupt: &Interrupt,
-) -> Result<(Front, Vec<InputReport>, u64), CliError> {
+) -> Result<(Front, Vec<InputReport>, u64, Certified), CliError> {
     let mut evaluator = Evaluator::new(scenario);
     let mut front: Front = Archive::new();
     let mut reports = Vec::with_capacity(args.archives.len());
     let mut evaluations = 0u64;
+    let mut certified = Vec::new();
     for (k, path) in args.archives.iter().enumerate() {
-        let (archive, complete) = read_input(path, scenario, print, args)?;
+        let (archive, complete, certificate) = read_input(path, scenario, print, args)?;
+        if let Some(c) = certificate {
+            certified.push((path.display().to_string(), c));
+        }
         let mut report = InputReport {
             file: path.display().to_string(),
             solutions: archive.solutions.len(),
@@ -122,7 +157,7 @@ fn merge_inputs(
         }
         reports.push(report);
     }
-    Ok((front, reports, evaluations))
+    Ok((front, reports, evaluations, certified))
 }
 
 /// The objective values `s` enters the front with, `None` when it is infeasible. With an
@@ -256,14 +291,14 @@ impl InputReport {
     }
 }
 
-/// Reads one input archive after checking its fingerprint; returns it and whether its run
-/// completed.
+/// Reads one input archive after checking its fingerprint; returns it, whether its run
+/// completed and its exact search's certificate if it has one.
 fn read_input(
     path: &Path,
     scenario: &Scenario,
     print: &str,
     args: &MergeArgs,
-) -> Result<(ArchiveFile, bool), CliError> {
+) -> Result<(ArchiveFile, bool, Option<Certificate>), CliError> {
     let shown = path.display().to_string();
     let text = read_text(path)?;
     let table: toml::Table = match toml::from_str(&text) {
@@ -308,11 +343,17 @@ fn read_input(
             scenario.name
         ),
     }
+    let certificate = match table.get("certificate").and_then(|c| c.as_table()) {
+        Some(c) => {
+            Some(Certificate::from_table(c).map_err(|e| CliError::input(format!("{shown}: {e}")))?)
+        }
+        None => None,
+    };
     if !table.contains_key("solution") {
-        return Ok((ArchiveFile::default(), run_complete(run)));
+        return Ok((ArchiveFile::default(), run_complete(run), certificate));
     }
     let archive = archive_from_toml_str(&text, &shown, scenario)?;
-    Ok((archive, run_complete(run)))
+    Ok((archive, run_complete(run), certificate))
 }
 
 fn run_complete(run: Option<&toml::Table>) -> bool {

@@ -2,6 +2,7 @@
 
 mod bench;
 mod evaluate;
+mod exact;
 mod files;
 mod interrupt;
 mod merge;
@@ -130,6 +131,12 @@ enum Command {
     Simulate(SimulateArgs),
     /// Merge archives of one scenario into their non-dominated union (re-evaluated).
     Merge(MergeArgs),
+    /// The exact Pareto front of a small scenario (2 to 4 UAVs), with a certificate.
+    ///
+    /// Writes an archive (as `run`) with a [certificate] table: the size of the space, the
+    /// candidates each proven rule removed, the analyses, wall and CPU time (docs/model.md,
+    /// "Exact search"). --check F re-verifies such an archive.
+    Exact(ExactArgs),
 }
 
 /// Arguments of `coopnav tui`.
@@ -341,6 +348,44 @@ pub struct MergeArgs {
     pub json: bool,
 }
 
+/// Arguments of `coopnav exact`.
+#[derive(Args, Debug)]
+pub struct ExactArgs {
+    /// Scenario file (with --check: optional, default the shipped scenario the archive names).
+    #[arg(long, required_unless_present = "check")]
+    pub scenario: Option<PathBuf>,
+    /// Archive file to write.
+    #[arg(long, required_unless_present = "check")]
+    pub out: Option<PathBuf>,
+    /// Search part K of M (1-based): disjoint parts whose merge (`coopnav merge`) is the front.
+    #[arg(long, value_name = "K/M", value_parser = parse_part)]
+    pub part: Option<(u64, u64)>,
+    /// Worker threads (default: every core). The front and the counts do not depend on it.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+    /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    pub reference_point: Option<[f64; 3]>,
+    /// Re-verify the archive F written by `exact` (or merged from its parts).
+    #[arg(long, value_name = "F", conflicts_with_all = ["out", "part", "threads", "force"])]
+    pub check: Option<PathBuf>,
+}
+
+/// Parses `K/M` with 1 <= K <= M <= 1,000,000.
+fn parse_part(s: &str) -> Result<(u64, u64), String> {
+    let bad = || format!("expected K/M with 1 <= K <= M <= 1000000, got `{s}`");
+    let (k, m) = s.split_once('/').ok_or_else(bad)?;
+    let k: u64 = k.trim().parse().map_err(|_| bad())?;
+    let m: u64 = m.trim().parse().map_err(|_| bad())?;
+    if k == 0 || k > m || m > 1_000_000 {
+        return Err(bad());
+    }
+    Ok((k, m))
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
@@ -363,6 +408,7 @@ pub fn main() -> i32 {
         Some(Command::Plot(a)) => plot::run(a),
         Some(Command::Simulate(a)) => simulate::run(a),
         Some(Command::Merge(a)) => merge::run(a),
+        Some(Command::Exact(a)) => exact::run(a),
     };
     match result {
         Ok(()) => 0,
@@ -377,7 +423,15 @@ pub fn main() -> i32 {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_point;
+    use super::{parse_part, parse_point};
+
+    #[test]
+    fn parts_parse() {
+        assert_eq!(parse_part("2/5"), Ok((2, 5)));
+        for bad in ["", "0/3", "4/3", "1/0", "1/2000000", "a/b", "3"] {
+            assert!(parse_part(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn reference_points_parse() {

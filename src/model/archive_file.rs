@@ -96,6 +96,12 @@ impl ArchiveFile {
 
     /// The archive as TOML text.
     pub fn to_toml(&self, scenario: &Scenario) -> String {
+        self.to_toml_with(scenario, "")
+    }
+
+    /// The archive as TOML text with `tables` (whole TOML tables, e.g. exact search's
+    /// `[certificate]`) after the `[run]` table.
+    pub fn to_toml_with(&self, scenario: &Scenario, tables: &str) -> String {
         let mut out = String::new();
         let _ = writeln!(
             out,
@@ -137,6 +143,7 @@ impl ArchiveFile {
                 let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
             }
         }
+        out.push_str(tables);
         for (k, s) in self.solutions.iter().enumerate() {
             let _ = writeln!(out, "\n[[solution]]  # {}", k + 1);
             write_objectives(

@@ -8,6 +8,7 @@
 //! - [`annealer`]: the run, by stage and strategy (one chain, several chains, `nsga2`);
 //! - [`chain`]: one chain as a value; [`genetic`]: the `nsga2` population;
 //! - [`evaluation`]: baselines in parallel (one-chain runs);
+//! - [`exact`]: exact search, the proven front of a small scenario;
 //! - [`descent`]: cost descents of the sensor configuration (multi-chain start-up);
 //! - [`lean_hosts`]: the lean fusion topologies of the richest SC, where lean descents start;
 //! - [`non_cooperative`]: the designs where every UAV navigates on its own GNSS alone;
@@ -23,6 +24,7 @@ pub mod checkpoint;
 pub mod descent;
 pub mod encoding;
 pub mod evaluation;
+pub mod exact;
 pub mod genetic;
 pub mod hypervolume;
 pub mod lean_hosts;

@@ -331,6 +331,21 @@ impl Evaluator {
             .collect()
     }
 
+    /// Baseline `b` of a design of SC `design.sc` with topology `t`, analysed with the early
+    /// exit: the complete result (`evaluate(design).baselines[b]`) when it meets its
+    /// requirement; otherwise a result whose `worst_ratio` is a failing ratio computed at one
+    /// UAV and epoch of the window (above 1, or not a number), so at most the complete one's.
+    /// Counts one evaluation.
+    pub fn baseline_check(
+        &mut self,
+        design: &Design,
+        b: usize,
+        t: &Topology,
+    ) -> BaselineEvaluation {
+        self.stats.evaluations += 1;
+        self.evaluate_baseline(b, design, t, true).0
+    }
+
     /// Whether a design is feasible: `self.evaluate(design).feasible()`, with the early exits
     /// of [`Evaluator::evaluate_if_feasible`].
     pub fn feasible(&mut self, design: &Design) -> bool {

@@ -51,7 +51,7 @@ pub const ENUMERATED_HOSTS: usize = 4096;
 
 /// Inserts `block` into a 2-D (communication, computation) front unless a block there is no
 /// worse in both; drops the blocks it beats.
-fn insert_block(front: &mut Vec<Block>, block: Block) {
+pub(crate) fn insert_block(front: &mut Vec<Block>, block: Block) {
     let key = |b: &Block| (b.result.communication_cost, b.result.computation_complexity);
     let (c, p) = key(&block);
     if front.iter().any(|f| key(f).0 <= c && key(f).1 <= p) {
@@ -305,47 +305,63 @@ impl Polish {
     pub fn designs(&self, scenario: &Scenario, weights: &[f64]) -> Vec<(Design, Evaluation)> {
         let mut out = Vec::new();
         for (sc, fronts) in self.scs.iter().zip(&self.fronts) {
-            if fronts.iter().any(Vec::is_empty) {
-                continue;
-            }
-            // Partial combinations: weighted sums so far and the chosen block per baseline.
-            let mut combos: Vec<(f64, f64, Vec<usize>)> = vec![(0.0, 0.0, Vec::new())];
-            for (b, front) in fronts.iter().enumerate() {
-                let mut next = Vec::with_capacity(combos.len() * front.len());
-                for (c, p, chosen) in &combos {
-                    for (k, block) in front.iter().enumerate() {
-                        let mut chosen = chosen.clone();
-                        chosen.push(k);
-                        next.push((
-                            c + weights[b] * block.result.communication_cost as f64,
-                            p + weights[b] * block.result.computation_complexity as f64,
-                            chosen,
-                        ));
-                    }
-                }
-                next.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
-                let mut kept: Vec<(f64, f64, Vec<usize>)> = Vec::new();
-                for x in next {
-                    if kept.last().is_none_or(|k| x.1 < k.1) {
-                        kept.push(x);
-                    }
-                }
-                combos = kept;
-            }
-            for (_, _, chosen) in combos {
-                let blocks: Vec<&Block> = chosen.iter().zip(fronts).map(|(&k, f)| &f[k]).collect();
-                let design = Design {
-                    sc: sc.clone(),
-                    topologies: blocks.iter().map(|b| b.topology.clone()).collect(),
-                };
-                let e = Evaluation::from_baselines(
-                    sc.cost(scenario),
-                    blocks.iter().map(|b| b.result.clone()).collect(),
-                    weights,
-                );
-                out.push((design, e));
-            }
+            out.extend(combine_blocks(scenario, sc, fronts, weights));
         }
         out
     }
+}
+
+/// The designs of `sc` from its baselines' fronts (`fronts[b]`: feasible blocks of baseline
+/// b): the combinations of one block per baseline whose weighted (communication,
+/// computation) no other combination beats (one per such pair), with their exact evaluations
+/// (`Evaluation::from_baselines` of the blocks' results, as the evaluator combines them).
+/// None when a baseline has no block.
+pub fn combine_blocks(
+    scenario: &Scenario,
+    sc: &SensorConfig,
+    fronts: &[Vec<Block>],
+    weights: &[f64],
+) -> Vec<(Design, Evaluation)> {
+    let mut out = Vec::new();
+    if fronts.iter().any(Vec::is_empty) {
+        return out;
+    }
+    // Partial combinations: weighted sums so far and the chosen block per baseline.
+    let mut combos: Vec<(f64, f64, Vec<usize>)> = vec![(0.0, 0.0, Vec::new())];
+    for (b, front) in fronts.iter().enumerate() {
+        let mut next = Vec::with_capacity(combos.len() * front.len());
+        for (c, p, chosen) in &combos {
+            for (k, block) in front.iter().enumerate() {
+                let mut chosen = chosen.clone();
+                chosen.push(k);
+                next.push((
+                    c + weights[b] * block.result.communication_cost as f64,
+                    p + weights[b] * block.result.computation_complexity as f64,
+                    chosen,
+                ));
+            }
+        }
+        next.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.total_cmp(&y.1)));
+        let mut kept: Vec<(f64, f64, Vec<usize>)> = Vec::new();
+        for x in next {
+            if kept.last().is_none_or(|k| x.1 < k.1) {
+                kept.push(x);
+            }
+        }
+        combos = kept;
+    }
+    for (_, _, chosen) in combos {
+        let blocks: Vec<&Block> = chosen.iter().zip(fronts).map(|(&k, f)| &f[k]).collect();
+        let design = Design {
+            sc: sc.clone(),
+            topologies: blocks.iter().map(|b| b.topology.clone()).collect(),
+        };
+        let e = Evaluation::from_baselines(
+            sc.cost(scenario),
+            blocks.iter().map(|b| b.result.clone()).collect(),
+            weights,
+        );
+        out.push((design, e));
+    }
+    out
 }

@@ -1,0 +1,249 @@
+//! Exact search against a plain enumeration of every genome (docs/model.md#exact-search-proof):
+//! on tiny random scenarios both give the same front, and a wrong extra rule is caught.
+
+use super::*;
+use crate::eval::{Evaluation, Evaluator};
+use crate::model::Scenario;
+use crate::optimize::Encoding;
+use crate::optimize::archive::{Archive, same_objectives};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::fmt::Write as _;
+
+/// A random scenario of two UAVs with `levels` sensor levels and `phases` phases, short
+/// horizons so that enumerating every genome stays cheap.
+fn tiny_scenario(rng: &mut ChaCha8Rng, levels: usize, phases: usize) -> Scenario {
+    let mut t = String::from("name = \"tiny\"\n[dynamics]\ndt = 0.1\naccel_noise = 0.01\n");
+    t.push_str("horizon_steps = 40\nsettle_steps = 20\n");
+    for a in 0..2 {
+        let mut state = [0.0; 6];
+        for x in &mut state {
+            *x = rng.random_range(-3.0..3.0);
+        }
+        let p0 = rng.random_range(1.0..5.0);
+        let _ = writeln!(
+            t,
+            "[[agent]]\nname = \"U{a}\"\nstate = {state:?}\ninitial_variance = {p0}"
+        );
+    }
+    for (sensor, variance) in [("gnss", 1.0), ("uwb", 0.05), ("vision", 0.001)] {
+        let mut cost = vec![0.0];
+        for _ in 0..levels {
+            let last: f64 = cost[cost.len() - 1];
+            cost.push(last + rng.random_range(1..200) as f64);
+        }
+        let v = variance * rng.random_range(0.5..2.0);
+        let _ = writeln!(
+            t,
+            "[sensors.{sensor}]\ncost = {cost:?}\nreference_variance = {v}"
+        );
+    }
+    // Requirements from the richest design's ratios at 1 m^2, loosened 1.3 to 4 times, so
+    // that it meets them with room for many poorer designs.
+    let mut probe = t.clone();
+    for p in 0..phases {
+        let _ = writeln!(
+            probe,
+            "[[baseline]]\nname = \"p{p}\"\nweight = 1.0\nrequirement = 1.0"
+        );
+    }
+    let s = parse(&probe);
+    let rich = Evaluator::new(&s).evaluate(&crate::model::Design::richest(&s));
+    for (p, b) in rich.baselines.iter().enumerate() {
+        let w = rng.random_range(0.1..1.0);
+        let r = b.worst_ratio * rng.random_range(1.3..4.0);
+        let _ = writeln!(
+            t,
+            "[[baseline]]\nname = \"p{p}\"\nweight = {w}\nrequirement = {r}"
+        );
+    }
+    parse(&t)
+}
+
+fn parse(t: &str) -> Scenario {
+    match Scenario::from_toml_str(t, "tiny.toml") {
+        Ok(s) => s,
+        Err(e) => panic!("tiny scenario refused: {e}\n{t}"),
+    }
+}
+
+/// Every genome evaluated, no rule: per SC genome and phase, every block genome (SC genes and
+/// that phase's MT and FT genes, decoded with the hardware mask) analysed on the phase alone;
+/// a design's evaluation is its phases' results combined (what `Evaluator::evaluate` does),
+/// so every combination of feasible blocks is offered. Blocks are grouped only by equal
+/// (communication, computation), which gives equal objective vectors.
+fn brute_front(s: &Scenario) -> Vec<[f64; 3]> {
+    let weights = s.normalized_weights();
+    let phases: Vec<(Scenario, Encoding)> = s
+        .baselines
+        .iter()
+        .map(|b| {
+            let mut one = s.clone();
+            one.baselines = vec![b.clone()];
+            let e = Encoding::new(&one);
+            (one, e)
+        })
+        .collect();
+    let mut evaluators: Vec<Evaluator> =
+        phases.iter().map(|(one, _)| Evaluator::new(one)).collect();
+    let enc = &phases[0].1;
+    let sc_genes = 3 * s.n() + 1;
+    let mut archive: Archive<()> = Archive::new();
+    for_each_genome(
+        &(0..sc_genes)
+            .map(|g| enc.cardinality(g))
+            .collect::<Vec<_>>(),
+        &mut |scg| {
+            let mut per_phase: Vec<Vec<crate::eval::BaselineEvaluation>> = Vec::new();
+            for ((_, e), ev) in phases.iter().zip(&mut evaluators) {
+                let cards: Vec<u8> = (sc_genes..e.len()).map(|g| e.cardinality(g)).collect();
+                let mut found: Vec<crate::eval::BaselineEvaluation> = Vec::new();
+                for_each_genome(&cards, &mut |block| {
+                    let genome: Vec<u8> = scg.iter().chain(block).copied().collect();
+                    let r = ev.evaluate(&e.decode(&genome)).baselines.remove(0);
+                    let pair = (r.communication_cost, r.computation_complexity);
+                    let seen = found
+                        .iter()
+                        .any(|f| (f.communication_cost, f.computation_complexity) == pair);
+                    if r.feasible() && !seen {
+                        found.push(r);
+                    }
+                });
+                per_phase.push(found);
+            }
+            let sc = enc
+                .decode(
+                    &scg.iter()
+                        .copied()
+                        .chain(std::iter::repeat_n(0, enc.len() - sc_genes))
+                        .collect::<Vec<_>>(),
+                )
+                .sc;
+            let cost = sc.cost(s);
+            let mut combo = vec![0usize; per_phase.len()];
+            if per_phase.iter().any(Vec::is_empty) {
+                return;
+            }
+            loop {
+                let results = combo
+                    .iter()
+                    .zip(&per_phase)
+                    .map(|(&k, f)| f[k].clone())
+                    .collect();
+                let e = Evaluation::from_baselines(cost, results, &weights);
+                archive.insert(e.objectives(), e.feasible(), ());
+                let mut k = 0;
+                while k < combo.len() && combo[k] + 1 == per_phase[k].len() {
+                    combo[k] = 0;
+                    k += 1;
+                }
+                if k == combo.len() {
+                    break;
+                }
+                combo[k] += 1;
+            }
+        },
+    );
+    archive.members().iter().map(|m| m.objectives).collect()
+}
+
+/// Calls `f` with every vector whose entry g is below `cards[g]`.
+fn for_each_genome(cards: &[u8], f: &mut dyn FnMut(&[u8])) {
+    let mut v = vec![0u8; cards.len()];
+    loop {
+        f(&v);
+        let mut k = 0;
+        while k < v.len() && v[k] + 1 == cards[k] {
+            v[k] = 0;
+            k += 1;
+        }
+        if k == v.len() {
+            return;
+        }
+        v[k] += 1;
+    }
+}
+
+/// The same objective vectors, each matched within the archive's tolerance.
+fn same_front(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
+    a.len() == b.len()
+        && a.iter().all(|x| b.iter().any(|y| same_objectives(x, y)))
+        && b.iter().all(|x| a.iter().any(|y| same_objectives(x, y)))
+}
+
+/// The scenarios of the comparison: levels 1 and 2, one and two phases.
+fn tiny_scenarios() -> Vec<Scenario> {
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    [(1, 1), (1, 2), (2, 1), (1, 2), (2, 2), (1, 1)]
+        .iter()
+        .map(|&(levels, phases)| tiny_scenario(&mut rng, levels, phases))
+        .collect()
+}
+
+fn exact_objectives(s: &Scenario, options: &ExactOptions) -> (Vec<[f64; 3]>, ExactFront) {
+    let r = match exact_front(s, options) {
+        Ok(r) => r,
+        Err(e) => panic!("{e}"),
+    };
+    (r.front.iter().map(|(_, e)| e.objectives()).collect(), r)
+}
+
+#[test]
+fn exact_search_equals_the_enumeration_of_every_genome() {
+    let mut several = 0;
+    for s in tiny_scenarios() {
+        let brute = brute_front(&s);
+        let (exact, r) = exact_objectives(&s, &ExactOptions::default());
+        assert!(
+            same_front(&brute, &exact),
+            "brute {brute:?}\nexact {exact:?}\n{:?}",
+            r.counts
+        );
+        assert!(r.counts.consistent(), "{:?}", r.counts);
+        let mut ev = Evaluator::new(&s);
+        for (d, e) in &r.front {
+            assert_eq!(&ev.evaluate(d), e);
+        }
+        // Every rule of a phase removed sets, so the comparison tests them.
+        let p = &r.counts.phases;
+        assert!(!brute.is_empty() && p.infeasible > 0 && p.bound > 0 && p.repeated > 0);
+        if brute.len() >= 2 {
+            several += 1;
+        }
+    }
+    assert!(several >= 2, "only {several} fronts of two or more designs");
+}
+
+#[test]
+fn a_rule_that_prunes_too_much_is_caught() {
+    let wrong = ExactOptions {
+        wrong_stop: true,
+        ..ExactOptions::default()
+    };
+    let caught = tiny_scenarios()
+        .iter()
+        .filter(|s| !same_front(&brute_front(s), &exact_objectives(s, &wrong).0))
+        .count();
+    assert!(caught >= 1);
+}
+
+#[test]
+fn parts_divide_the_search_and_their_union_is_the_front() {
+    let s = &tiny_scenarios()[4];
+    let (whole, r) = exact_objectives(s, &ExactOptions::default());
+    let mut union: Archive<()> = Archive::new();
+    let mut owned = 0;
+    for part in 1..=3 {
+        let (front, p) = exact_objectives(
+            s,
+            &ExactOptions::part(part, 3),
+        );
+        owned += p.counts.sc_owned;
+        for x in front {
+            union.insert(x, true, ());
+        }
+    }
+    assert_eq!(owned, r.counts.sc_owned);
+    let union: Vec<[f64; 3]> = union.members().iter().map(|m| m.objectives).collect();
+    assert!(same_front(&whole, &union));
+}
