@@ -11,6 +11,7 @@ mod cli_evaluate;
 mod cli_hostile;
 mod evaluate_model;
 mod evaluator_vs_reference;
+mod exact_cli;
 mod file_robustness;
 mod optimize_archive;
 mod optimize_cancel;

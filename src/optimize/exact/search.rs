@@ -7,6 +7,7 @@ use super::counts::{Counts, PhaseCounts};
 use super::phase::PhaseSearch;
 use super::space::{ScCounts, SpaceSize, physical_scs, raised};
 use crate::eval::{Evaluation, Evaluator};
+use crate::model::scenario::{PRECISION_SPREAD_ACCURATE, precision_spread};
 use crate::model::{Design, Scenario, SensorConfig};
 use crate::optimize::Archive;
 use crate::optimize::polish::{Block, combine_blocks, every_host_assignment};
@@ -55,6 +56,12 @@ pub enum ExactError {
         genomes = .0.genomes, phase = .0.phase_genomes, limit = super::space::MAX_PHASE_GENOMES
     )]
     TooLarge(SpaceSize),
+    #[error(
+        "the precision spread is {0:.3e}, above {limit:.0e}: the analyses are not accurate to \
+         the 1e-6 margin the pruning proofs need (docs/model.md#exact-search-one-phase)",
+        limit = PRECISION_SPREAD_ACCURATE
+    )]
+    Imprecise(f64),
 }
 
 /// The result: the exact front of the part (non-dominated, one design per objective vector)
@@ -76,11 +83,21 @@ struct ScSearch {
     skipped: u64,
 }
 
-/// The checks a search runs before any work: the space is small enough, the part is valid.
+/// The checks a search runs before any work: the space is small enough and the analyses
+/// accurate enough for the proofs' margin.
 pub fn check(scenario: &Scenario, options: &ExactOptions) -> Result<SpaceSize, ExactError> {
     let size = SpaceSize::of(scenario);
     if !size.searchable() {
         return Err(ExactError::TooLarge(size));
+    }
+    let p0 = scenario
+        .agents
+        .iter()
+        .map(|a| a.initial_variance)
+        .fold(0.0, f64::max);
+    let spread = precision_spread(p0, &scenario.dynamics, &scenario.sensors);
+    if spread > PRECISION_SPREAD_ACCURATE {
+        return Err(ExactError::Imprecise(spread));
     }
     debug_assert!(options.part >= 1 && options.part <= options.parts);
     Ok(size)

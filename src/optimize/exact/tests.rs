@@ -234,10 +234,7 @@ fn parts_divide_the_search_and_their_union_is_the_front() {
     let mut union: Archive<()> = Archive::new();
     let mut owned = 0;
     for part in 1..=3 {
-        let (front, p) = exact_objectives(
-            s,
-            &ExactOptions::part(part, 3),
-        );
+        let (front, p) = exact_objectives(s, &ExactOptions::part(part, 3));
         owned += p.counts.sc_owned;
         for x in front {
             union.insert(x, true, ());
