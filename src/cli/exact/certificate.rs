@@ -33,6 +33,7 @@ impl Certificate {
     pub fn complete(&self) -> bool {
         self.parts_present == (1..=self.parts).collect::<Vec<u64>>()
             && self.counts.sc_owned == self.counts.sc_physical
+            && self.counts.sc_unsearched == 0
     }
 
     /// The parts missing.
@@ -57,6 +58,11 @@ impl Certificate {
         let missing = self.missing();
         let note = if self.complete() {
             "every part of the space is covered: the front is exact".to_string()
+        } else if self.counts.sc_unsearched > 0 {
+            format!(
+                "stopped by a signal: {} SCs not reached; exact only for the SCs decided",
+                self.counts.sc_unsearched
+            )
         } else {
             format!("parts missing: {missing:?}; the front is exact only for the parts present")
         };
@@ -68,7 +74,7 @@ impl Certificate {
             "genomes = {:e}  # the space, docs/spec.md §6",
             c.genomes
         );
-        let rows: [(&str, u128, &str); 21] = [
+        let rows: [(&str, u128, &str); 22] = [
             (
                 "sc_genomes",
                 c.sc_genomes.into(),
@@ -84,7 +90,7 @@ impl Certificate {
             (
                 "sc_owned",
                 c.sc_owned.into(),
-                "= searched + no_design + bounded",
+                "= searched + no_design + bounded + unsearched",
             ),
             ("sc_searched", c.sc_searched.into(), ""),
             (
@@ -96,6 +102,11 @@ impl Certificate {
                 "sc_bounded",
                 c.sc_bounded.into(),
                 "rule: raised SC's relaxation beaten",
+            ),
+            (
+                "sc_unsearched",
+                c.sc_unsearched.into(),
+                "not reached: stopped by a signal",
             ),
             (
                 "sc_for_bounds",
@@ -213,6 +224,7 @@ impl Certificate {
             sc_searched: small("sc_searched")?,
             sc_no_design: small("sc_no_design")?,
             sc_bounded: small("sc_bounded")?,
+            sc_unsearched: small("sc_unsearched")?,
             sc_for_bounds: small("sc_for_bounds")?,
             phases,
             phases_skipped: small("phases_skipped")?,
@@ -248,6 +260,7 @@ impl Certificate {
             a.sc_searched += b.sc_searched;
             a.sc_no_design += b.sc_no_design;
             a.sc_bounded += b.sc_bounded;
+            a.sc_unsearched += b.sc_unsearched;
             a.sc_for_bounds += b.sc_for_bounds;
             a.phases.add(&b.phases);
             a.phases_skipped += b.phases_skipped;

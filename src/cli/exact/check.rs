@@ -78,6 +78,8 @@ pub fn run(path: &Path, scenario: Option<&Path>) -> CliResult {
     }
     let status = if cert.complete() {
         "complete: the front is exact".to_string()
+    } else if cert.counts.sc_unsearched > 0 {
+        format!("incomplete: {} SCs not reached", cert.counts.sc_unsearched)
     } else {
         format!("incomplete: parts missing {:?}", cert.missing())
     };

@@ -6,6 +6,7 @@ mod check;
 
 pub use certificate::{Certificate, merge_certificates};
 
+use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, ExactArgs, load_scenario, output};
 use crate::files::Destination;
 use crate::model::fingerprint::fingerprint;
@@ -35,6 +36,8 @@ pub fn run(args: ExactArgs) -> CliResult {
     check_space(&scenario, &options)
         .map_err(|e| CliError::input(format!("{}: {e}", scenario_path.display())))?;
     let mut out = Destination::claim(out_path, args.force)?;
+    let interrupt = Interrupt::install()?;
+    let stop = Some(interrupt.cancel_flag());
     let start = Instant::now();
     let cpu_start = cpu_seconds();
     let found = match args.threads {
@@ -42,8 +45,8 @@ pub fn run(args: ExactArgs) -> CliResult {
             .num_threads(usize::try_from(t).unwrap_or(1))
             .build()
             .map_err(|e| CliError::failure(format!("cannot start {t} threads: {e}")))?
-            .install(|| exact_front(&scenario, &options)),
-        None => exact_front(&scenario, &options),
+            .install(|| exact_front(&scenario, &options, stop)),
+        None => exact_front(&scenario, &options, stop),
     }
     .map_err(|e| CliError::input(format!("{}: {e}", scenario_path.display())))?;
     let wall_s = start.elapsed().as_secs_f64();
@@ -71,7 +74,19 @@ pub fn run(args: ExactArgs) -> CliResult {
         &certificate,
         file.1,
         out.shown(),
-    ))
+    ))?;
+    match interrupt.received() {
+        None => Ok(()),
+        Some(sig) => Err(CliError {
+            message: format!(
+                "interrupted by {}: {} SCs not reached; the front written is exact only for the \
+                 SCs decided (the certificate says complete = false)",
+                signal_name(sig),
+                certificate.counts.sc_unsearched
+            ),
+            code: exit_code(sig),
+        }),
+    }
 }
 
 /// The archive file of a front with its `[run]` table; and the reference point used.
@@ -104,6 +119,8 @@ fn summary(s: &Scenario, f: &ArchiveFile, c: &Certificate, rp: [f64; 3], out: &s
     let hv = f.run.as_ref().map_or(0.0, |r| r.hypervolume);
     let what = if c.complete() {
         "exact front".to_string()
+    } else if n.sc_unsearched > 0 {
+        format!("partial front ({} SCs not reached)", n.sc_unsearched)
     } else {
         format!("exact front of part {}/{}", c.parts_present[0], c.parts)
     };

@@ -52,7 +52,7 @@ pub struct Counts {
     pub sc_repeated: u64,
     pub sc_lone_uwb: u64,
     /// The part: `part` of `parts` (1-based), and the physical SCs it owns;
-    /// `sc_owned = sc_searched + sc_no_design + sc_bounded`.
+    /// `sc_owned = sc_searched + sc_no_design + sc_bounded + sc_unsearched`.
     pub part: u64,
     pub parts: u64,
     pub sc_owned: u64,
@@ -62,6 +62,8 @@ pub struct Counts {
     pub sc_no_design: u64,
     /// Owned SCs whose every design the front so far matches or beats (relaxation).
     pub sc_bounded: u64,
+    /// Owned SCs not reached: the search was stopped (a signal) before their batch.
+    pub sc_unsearched: u64,
     /// SCs of other parts searched only for their relaxation (raised SCs).
     pub sc_for_bounds: u64,
     /// Blocks of every phase searched (owned and for bounds).
@@ -81,7 +83,8 @@ impl Counts {
     /// Every identity of the counts holds.
     pub fn consistent(&self) -> bool {
         let scs = self.sc_physical + self.sc_repeated + self.sc_lone_uwb == self.sc_genomes;
-        let owned = self.sc_searched + self.sc_no_design + self.sc_bounded == self.sc_owned;
+        let owned = self.sc_searched + self.sc_no_design + self.sc_bounded + self.sc_unsearched
+            == self.sc_owned;
         let part = self.parts >= 1 && (1..=self.parts).contains(&self.part);
         scs && owned
             && part

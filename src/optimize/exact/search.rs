@@ -6,7 +6,7 @@
 use super::counts::{Counts, PhaseCounts};
 use super::phase::PhaseSearch;
 use super::space::{ScCounts, SpaceSize, physical_scs, raised};
-use crate::eval::{Evaluation, Evaluator};
+use crate::eval::{CancelFlag, Evaluation, Evaluator};
 use crate::model::scenario::{PRECISION_SPREAD_ACCURATE, precision_spread};
 use crate::model::{Design, Scenario, SensorConfig};
 use crate::optimize::Archive;
@@ -103,8 +103,14 @@ pub fn check(scenario: &Scenario, options: &ExactOptions) -> Result<SpaceSize, E
     Ok(size)
 }
 
-/// The exact front of `scenario` (of the part `options` names).
-pub fn exact_front(scenario: &Scenario, options: &ExactOptions) -> Result<ExactFront, ExactError> {
+/// The exact front of `scenario` (of the part `options` names). When `stop` is set the search
+/// ends after the batch under way (the raised SCs are one batch): the front is then exact for
+/// the SCs decided, and `sc_unsearched` counts the others.
+pub fn exact_front(
+    scenario: &Scenario,
+    options: &ExactOptions,
+    stop: Option<&CancelFlag>,
+) -> Result<ExactFront, ExactError> {
     let size = check(scenario, options)?;
     let sc_counts = ScCounts::of(scenario);
     let mut counts = Counts {
@@ -159,7 +165,11 @@ pub fn exact_front(scenario: &Scenario, options: &ExactOptions) -> Result<ExactF
     }
     let rest: Vec<&SensorConfig> = owned.iter().filter(|s| !raised_scs.contains(s)).collect();
     for batch in rest.chunks(BATCH) {
-        search.batch(batch);
+        if stop.is_some_and(CancelFlag::is_set) {
+            search.counts.sc_unsearched += batch.len() as u64;
+        } else {
+            search.batch(batch);
+        }
     }
     let mut front: Vec<(Design, Evaluation)> = search
         .archive

@@ -181,7 +181,7 @@ fn tiny_scenarios() -> Vec<Scenario> {
 }
 
 fn exact_objectives(s: &Scenario, options: &ExactOptions) -> (Vec<[f64; 3]>, ExactFront) {
-    let r = match exact_front(s, options) {
+    let r = match exact_front(s, options, None) {
         Ok(r) => r,
         Err(e) => panic!("{e}"),
     };
@@ -225,6 +225,18 @@ fn a_rule_that_prunes_too_much_is_caught() {
         .filter(|s| !same_front(&brute_front(s), &exact_objectives(s, &wrong).0))
         .count();
     assert!(caught >= 1);
+}
+
+#[test]
+fn a_stopped_search_counts_the_scs_it_did_not_reach() {
+    let s = &tiny_scenarios()[4];
+    let stop = crate::eval::CancelFlag::new();
+    stop.set();
+    let r = exact_front(s, &ExactOptions::default(), Some(&stop)).unwrap_or_else(|e| panic!("{e}"));
+    let c = &r.counts;
+    assert!(c.consistent(), "{c:?}");
+    assert_eq!(c.sc_unsearched, c.sc_owned - c.sc_searched);
+    assert!(c.sc_unsearched > 0 && c.sc_no_design + c.sc_bounded == 0);
 }
 
 #[test]
