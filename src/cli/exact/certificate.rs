@@ -46,7 +46,6 @@ impl Certificate {
     /// The table as TOML.
     pub fn to_toml(&self) -> String {
         let c = &self.counts;
-        let p = &c.phases;
         let mut out =
             String::from("\n[certificate]  # exact search (docs/model.md#exact-search)\n");
         let _ = writeln!(
@@ -74,83 +73,7 @@ impl Certificate {
             "genomes = {:e}  # the space, docs/spec.md §6",
             c.genomes
         );
-        let rows: [(&str, u128, &str); 22] = [
-            (
-                "sc_genomes",
-                c.sc_genomes.into(),
-                "SC genomes = physical + repeated + lone_uwb",
-            ),
-            ("sc_physical", c.sc_physical.into(), ""),
-            (
-                "sc_repeated",
-                c.sc_repeated.into(),
-                "rule: redundant SC genes",
-            ),
-            ("sc_lone_uwb", c.sc_lone_uwb.into(), "rule: UWB on one UAV"),
-            (
-                "sc_owned",
-                c.sc_owned.into(),
-                "= searched + no_design + bounded + unsearched",
-            ),
-            ("sc_searched", c.sc_searched.into(), ""),
-            (
-                "sc_no_design",
-                c.sc_no_design.into(),
-                "rule: raised SC has no design",
-            ),
-            (
-                "sc_bounded",
-                c.sc_bounded.into(),
-                "rule: raised SC's relaxation beaten",
-            ),
-            (
-                "sc_unsearched",
-                c.sc_unsearched.into(),
-                "not reached: stopped by a signal",
-            ),
-            (
-                "sc_for_bounds",
-                c.sc_for_bounds.into(),
-                "raised SCs of other parts",
-            ),
-            (
-                "phase_topologies",
-                p.topologies,
-                "= repeated + infeasible + bound + leaves",
-            ),
-            ("phase_repeated", p.repeated, "rule: redundant MT genes"),
-            (
-                "phase_infeasible",
-                p.infeasible,
-                "rule: under a proven infeasible top",
-            ),
-            (
-                "phase_bound",
-                p.bound,
-                "rule: costs matched by the phase front",
-            ),
-            ("phase_leaves", p.leaves, "fusion sets evaluated"),
-            ("phase_feasible", p.feasible, ""),
-            ("analyses", p.analyses, "baseline analyses run"),
-            (
-                "phases_skipped",
-                c.phases_skipped.into(),
-                "rule: an earlier phase has none",
-            ),
-            ("combinations", c.combinations, "of the SCs' phase fronts"),
-            (
-                "combinations_kept",
-                c.combinations_kept,
-                "after the Minkowski sum",
-            ),
-            ("offered", c.offered.into(), "designs offered to the front"),
-            (
-                "front",
-                c.front.into(),
-                "the part's front (merged: the sum)",
-            ),
-        ];
-        for (key, value, note) in rows {
+        for (key, value, note) in count_rows(c) {
             let _ = write!(out, "{key} = {}", integer(value));
             let _ = if note.is_empty() {
                 writeln!(out)
@@ -173,28 +96,6 @@ impl Certificate {
 
     /// Reads a `[certificate]` table; the message names the key that is missing or wrong.
     pub fn from_table(t: &toml::Table) -> Result<Self, String> {
-        let text = |k: &str| {
-            t.get(k)
-                .and_then(|v| v.as_str())
-                .map(str::to_string)
-                .ok_or_else(|| format!("key `certificate.{k}`: missing or not a string"))
-        };
-        let num = |k: &str| -> Result<u128, String> {
-            let bad = || format!("key `certificate.{k}`: missing or not a whole number >= 0");
-            match t.get(k) {
-                Some(toml::Value::Integer(i)) => u128::try_from(*i).map_err(|_| bad()),
-                Some(toml::Value::String(s)) => s.parse::<u128>().map_err(|_| bad()),
-                _ => Err(bad()),
-            }
-        };
-        let small = |k: &str| -> Result<u64, String> {
-            u64::try_from(num(k)?).map_err(|_| format!("key `certificate.{k}`: too large"))
-        };
-        let float = |k: &str| -> Result<f64, String> {
-            t.get(k)
-                .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
-                .ok_or_else(|| format!("key `certificate.{k}`: missing or not a number"))
-        };
         let parts_present = match t.get("parts_present").and_then(|v| v.as_array()) {
             Some(a) => a
                 .iter()
@@ -203,44 +104,15 @@ impl Certificate {
                 .ok_or("key `certificate.parts_present`: not a list of part numbers")?,
             None => return Err("key `certificate.parts_present`: missing".into()),
         };
-        let phases = PhaseCounts {
-            topologies: num("phase_topologies")?,
-            repeated: num("phase_repeated")?,
-            infeasible: num("phase_infeasible")?,
-            bound: num("phase_bound")?,
-            leaves: num("phase_leaves")?,
-            feasible: num("phase_feasible")?,
-            analyses: num("analyses")?,
-        };
-        let counts = Counts {
-            genomes: float("genomes")?,
-            sc_genomes: small("sc_genomes")?,
-            sc_physical: small("sc_physical")?,
-            sc_repeated: small("sc_repeated")?,
-            sc_lone_uwb: small("sc_lone_uwb")?,
-            part: 0,
-            parts: small("parts")?,
-            sc_owned: small("sc_owned")?,
-            sc_searched: small("sc_searched")?,
-            sc_no_design: small("sc_no_design")?,
-            sc_bounded: small("sc_bounded")?,
-            sc_unsearched: small("sc_unsearched")?,
-            sc_for_bounds: small("sc_for_bounds")?,
-            phases,
-            phases_skipped: small("phases_skipped")?,
-            combinations: num("combinations")?,
-            combinations_kept: num("combinations_kept")?,
-            offered: small("offered")?,
-            front: small("front")?,
-        };
+        let counts = counts_from(t)?;
         Ok(Self {
-            fingerprint: text("fingerprint")?,
-            build: text("build")?,
+            fingerprint: text(t, "fingerprint")?,
+            build: text(t, "build")?,
             parts_present,
             parts: counts.parts,
             counts,
-            wall_s: float("wall_s")?,
-            cpu_s: float("cpu_s")?,
+            wall_s: float(t, "wall_s")?,
+            cpu_s: float(t, "cpu_s")?,
         })
     }
 
@@ -274,6 +146,151 @@ impl Certificate {
         m.counts.part = 0;
         Some(m)
     }
+}
+
+/// The counts of a `[certificate]` table.
+fn counts_from(t: &toml::Table) -> Result<Counts, String> {
+    let phases = PhaseCounts {
+        topologies: num(t, "phase_topologies")?,
+        repeated: num(t, "phase_repeated")?,
+        infeasible: num(t, "phase_infeasible")?,
+        bound: num(t, "phase_bound")?,
+        leaves: num(t, "phase_leaves")?,
+        feasible: num(t, "phase_feasible")?,
+        analyses: num(t, "analyses")?,
+    };
+    Ok(Counts {
+        genomes: float(t, "genomes")?,
+        sc_genomes: small(t, "sc_genomes")?,
+        sc_physical: small(t, "sc_physical")?,
+        sc_repeated: small(t, "sc_repeated")?,
+        sc_lone_uwb: small(t, "sc_lone_uwb")?,
+        part: 0,
+        parts: small(t, "parts")?,
+        sc_owned: small(t, "sc_owned")?,
+        sc_searched: small(t, "sc_searched")?,
+        sc_no_design: small(t, "sc_no_design")?,
+        sc_bounded: small(t, "sc_bounded")?,
+        sc_unsearched: small(t, "sc_unsearched")?,
+        sc_for_bounds: small(t, "sc_for_bounds")?,
+        phases,
+        phases_skipped: small(t, "phases_skipped")?,
+        combinations: num(t, "combinations")?,
+        combinations_kept: num(t, "combinations_kept")?,
+        offered: small(t, "offered")?,
+        front: small(t, "front")?,
+    })
+}
+
+/// A whole number >= 0: a TOML integer, or a string of digits (beyond 2^63).
+fn num(t: &toml::Table, k: &str) -> Result<u128, String> {
+    let bad = || format!("key `certificate.{k}`: missing or not a whole number >= 0");
+    match t.get(k) {
+        Some(toml::Value::Integer(i)) => u128::try_from(*i).map_err(|_| bad()),
+        Some(toml::Value::String(s)) => s.parse::<u128>().map_err(|_| bad()),
+        _ => Err(bad()),
+    }
+}
+
+/// A whole number >= 0 below 2^64.
+fn small(t: &toml::Table, k: &str) -> Result<u64, String> {
+    u64::try_from(num(t, k)?).map_err(|_| format!("key `certificate.{k}`: too large"))
+}
+
+/// A number.
+fn float(t: &toml::Table, k: &str) -> Result<f64, String> {
+    t.get(k)
+        .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+        .ok_or_else(|| format!("key `certificate.{k}`: missing or not a number"))
+}
+
+/// A string.
+fn text(t: &toml::Table, k: &str) -> Result<String, String> {
+    t.get(k)
+        .and_then(|v| v.as_str())
+        .map(str::to_string)
+        .ok_or_else(|| format!("key `certificate.{k}`: missing or not a string"))
+}
+
+/// The counts of the table in its order: key, value, the rule or identity it records.
+fn count_rows(c: &Counts) -> [(&'static str, u128, &'static str); 22] {
+    let p = &c.phases;
+    [
+        (
+            "sc_genomes",
+            c.sc_genomes.into(),
+            "SC genomes = physical + repeated + lone_uwb",
+        ),
+        ("sc_physical", c.sc_physical.into(), ""),
+        (
+            "sc_repeated",
+            c.sc_repeated.into(),
+            "rule: redundant SC genes",
+        ),
+        ("sc_lone_uwb", c.sc_lone_uwb.into(), "rule: UWB on one UAV"),
+        (
+            "sc_owned",
+            c.sc_owned.into(),
+            "= searched + no_design + bounded + unsearched",
+        ),
+        ("sc_searched", c.sc_searched.into(), ""),
+        (
+            "sc_no_design",
+            c.sc_no_design.into(),
+            "rule: raised SC has no design",
+        ),
+        (
+            "sc_bounded",
+            c.sc_bounded.into(),
+            "rule: raised SC's relaxation beaten",
+        ),
+        (
+            "sc_unsearched",
+            c.sc_unsearched.into(),
+            "not reached: stopped by a signal",
+        ),
+        (
+            "sc_for_bounds",
+            c.sc_for_bounds.into(),
+            "raised SCs of other parts",
+        ),
+        (
+            "phase_topologies",
+            p.topologies,
+            "= repeated + infeasible + bound + leaves",
+        ),
+        ("phase_repeated", p.repeated, "rule: redundant MT genes"),
+        (
+            "phase_infeasible",
+            p.infeasible,
+            "rule: under a proven infeasible top",
+        ),
+        (
+            "phase_bound",
+            p.bound,
+            "rule: costs matched by the phase front",
+        ),
+        ("phase_leaves", p.leaves, "fusion sets evaluated"),
+        ("phase_feasible", p.feasible, ""),
+        ("analyses", p.analyses, "baseline analyses run"),
+        (
+            "phases_skipped",
+            c.phases_skipped.into(),
+            "rule: an earlier phase has none",
+        ),
+        ("combinations", c.combinations, "of the SCs' phase fronts"),
+        (
+            "combinations_kept",
+            c.combinations_kept,
+            "after the Minkowski sum",
+        ),
+        ("offered", c.offered.into(), "designs offered to the front"),
+        (
+            "front",
+            c.front.into(),
+            "the part's front (merged: the sum)",
+        ),
+    ]
 }
 
 /// A count as TOML: an integer when it fits, else its decimal digits as a string.

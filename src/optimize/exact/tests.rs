@@ -1,4 +1,5 @@
-//! Exact search against a plain enumeration of every genome (docs/model.md#exact-search-proof):
+//! Exact search against a plain enumeration of every genome
+//! (docs/model.md#exact-search-proof-by-enumeration):
 //! on tiny random scenarios both give the same front, and a wrong extra rule is caught.
 
 use super::*;
@@ -120,31 +121,35 @@ fn brute_front(s: &Scenario) -> Vec<[f64; 3]> {
                 )
                 .sc;
             let cost = sc.cost(s);
-            let mut combo = vec![0usize; per_phase.len()];
-            if per_phase.iter().any(Vec::is_empty) {
-                return;
-            }
-            loop {
-                let results = combo
-                    .iter()
-                    .zip(&per_phase)
-                    .map(|(&k, f)| f[k].clone())
-                    .collect();
-                let e = Evaluation::from_baselines(cost, results, &weights);
-                archive.insert(e.objectives(), e.feasible(), ());
-                let mut k = 0;
-                while k < combo.len() && combo[k] + 1 == per_phase[k].len() {
-                    combo[k] = 0;
-                    k += 1;
-                }
-                if k == combo.len() {
-                    break;
-                }
-                combo[k] += 1;
-            }
+            offer_every_combination(&mut archive, cost, &per_phase, &weights);
         },
     );
     archive.members().iter().map(|m| m.objectives).collect()
+}
+
+/// Offers every combination of one result per phase (`per_phase[b]`) to `archive`.
+fn offer_every_combination(
+    archive: &mut Archive<()>,
+    cost: f64,
+    per_phase: &[Vec<crate::eval::BaselineEvaluation>],
+    weights: &[f64],
+) {
+    if per_phase.iter().any(Vec::is_empty) {
+        return;
+    }
+    let cards: Vec<u8> = per_phase
+        .iter()
+        .map(|f| u8::try_from(f.len()).expect("under 256 distinct pairs per phase"))
+        .collect();
+    for_each_genome(&cards, &mut |combo| {
+        let results = combo
+            .iter()
+            .zip(per_phase)
+            .map(|(&k, f)| f[usize::from(k)].clone())
+            .collect();
+        let e = Evaluation::from_baselines(cost, results, weights);
+        archive.insert(e.objectives(), e.feasible(), ());
+    });
 }
 
 /// Calls `f` with every vector whose entry g is below `cards[g]`.
