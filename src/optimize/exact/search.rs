@@ -62,6 +62,8 @@ pub enum ExactError {
         limit = PRECISION_SPREAD_ACCURATE
     )]
     Imprecise(f64),
+    #[error("part {0} of {1}: a part is 1 to the number of parts")]
+    BadPart(u64, u64),
 }
 
 /// The result: the exact front of the part (non-dominated, one design per objective vector)
@@ -99,7 +101,9 @@ pub fn check(scenario: &Scenario, options: &ExactOptions) -> Result<SpaceSize, E
     if spread > PRECISION_SPREAD_ACCURATE {
         return Err(ExactError::Imprecise(spread));
     }
-    debug_assert!(options.part >= 1 && options.part <= options.parts);
+    if options.part == 0 || options.part > options.parts {
+        return Err(ExactError::BadPart(options.part, options.parts));
+    }
     Ok(size)
 }
 
@@ -218,6 +222,7 @@ impl Search<'_> {
         let top = self.scenario.sensors.max_level();
         let mut todo = Vec::new();
         for &sc in batch {
+            // Every owned SC's raised SC was searched first, so its relaxation is there.
             let relaxed = &self.relaxations[&raised(sc, top)];
             let cost = sc.cost(self.scenario);
             if relaxed.is_empty() {

@@ -245,6 +245,29 @@ fn a_stopped_search_counts_the_scs_it_did_not_reach() {
 }
 
 #[test]
+fn the_front_and_the_counts_do_not_depend_on_the_threads() {
+    let s = &tiny_scenarios()[4];
+    let on = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build();
+        let pool = pool.unwrap_or_else(|e| panic!("{e}"));
+        pool.install(|| exact_objectives(s, &ExactOptions::default()))
+    };
+    let (one, r1) = on(1);
+    let (three, r3) = on(3);
+    assert_eq!(one, three);
+    assert_eq!(r1.counts, r3.counts);
+}
+
+#[test]
+fn a_part_outside_the_split_is_refused() {
+    let s = &tiny_scenarios()[0];
+    for (part, parts) in [(0, 3), (4, 3)] {
+        let e = exact_front(s, &ExactOptions::part(part, parts), None);
+        assert_eq!(e.err(), Some(ExactError::BadPart(part, parts)));
+    }
+}
+
+#[test]
 fn parts_divide_the_search_and_their_union_is_the_front() {
     let s = &tiny_scenarios()[4];
     let (whole, r) = exact_objectives(s, &ExactOptions::default());
