@@ -100,7 +100,7 @@ fn archive(
     let points: Vec<[f64; 3]> = solutions.iter().map(ArchivedSolution::objectives).collect();
     let run = RunInfo {
         fingerprint: c.fingerprint.clone(),
-        complete: true,
+        complete: c.counts.sc_unsearched == 0,
         seed: None,
         evaluations: u64::try_from(c.counts.phases.analyses).unwrap_or(u64::MAX),
         elapsed_s: c.wall_s,
