@@ -13,6 +13,7 @@ mod cli_hostile;
 mod cli_numbers;
 mod evaluate_model;
 mod evaluator_vs_reference;
+mod exact_cli;
 mod file_robustness;
 mod input_files;
 mod mission;
