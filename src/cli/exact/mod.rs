@@ -109,6 +109,7 @@ fn archive(
         neighbourhood: String::new(),
         algorithm: "exact".to_string(),
         merged_from: Vec::new(),
+        trusted: false,
     };
     (ArchiveFile::from_front(scenario, solutions, Some(run)), rp)
 }
