@@ -240,3 +240,46 @@ fn empty_placeholders_of_a_dead_run_are_not_taken_for_files() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("being written by another coopnav process"));
 }
+
+#[test]
+fn a_resume_from_another_directory_reads_the_path_files_beside_the_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let top = dir.path().canonicalize().unwrap();
+    SmallScenario::new()
+        .replace("state = [4.0, 0.0, 0.0, 3.0, 1.0, 0.5]", "path = \"b.csv\"")
+        .write(&top, "s.toml");
+    std::fs::write(top.join("b.csv"), "t,x,y\n0,4,3\n3,6,6\n6,4,12\n").unwrap();
+    let o = coopnav_in(
+        &top,
+        &[
+            "run",
+            "--scenario",
+            "s.toml",
+            "--out",
+            "q.toml",
+            "--checkpoint",
+            "q.ckpt",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let whole = std::fs::read_to_string(top.join("q.toml")).unwrap();
+    // Elsewhere, a path file of the same name with other points must not be read.
+    let sub = top.join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    std::fs::write(sub.join("b.csv"), "t,x,y\n0,0,0\n6,1,1\n").unwrap();
+    let o = coopnav_in(&sub, &["run", "--resume", "../q.ckpt"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let again = std::fs::read_to_string(top.join("q.toml")).unwrap();
+    let timeless = |t: &str| {
+        t.lines()
+            .filter(|l| !l.starts_with("elapsed_s"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(timeless(&again), timeless(&whole));
+    // A path file changed beside the scenario is named, not taken for damage alone.
+    std::fs::write(top.join("b.csv"), "t,x,y\n0,4,3\n6,4,9\n").unwrap();
+    let o = coopnav_in(&sub, &["run", "--resume", "../q.ckpt"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("an agent's `path`"), "{}", stderr(&o));
+}

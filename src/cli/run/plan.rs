@@ -102,16 +102,19 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
             checkpoint::UNSEALED_VERSION
         );
     }
-    let mut scenario = Scenario::from_toml_str(
+    let scenario_file = recorded(path, &ck.scenario_path);
+    // The files the scenario names (path CSVs) are read beside the scenario file it was run on.
+    let (mut scenario, _) = Scenario::from_toml_str_beside(
         &ck.scenario_text,
         &format!("{shown} (its copy of {})", ck.scenario_path),
+        scenario_file.parent(),
     )?;
     if fingerprint(&scenario) != ck.fingerprint {
         return Err(CliError::input(format!(
-            "{shown}: the checkpoint is damaged (its scenario does not match its fingerprint)"
+            "{shown}: the checkpoint's scenario does not match its fingerprint: the checkpoint \
+             is damaged, or a file the scenario names (an agent's `path`) has changed"
         )));
     }
-    let scenario_file = recorded(path, &ck.scenario_path);
     check_scenario_file(&shown, &scenario_file, &scenario, args)?;
     let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
         .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;

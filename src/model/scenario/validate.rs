@@ -34,17 +34,24 @@ impl Scenario {
         text: &str,
         path: &str,
     ) -> Result<(Scenario, Vec<FileError>), FileError> {
-        let base = std::path::Path::new(path)
-            .parent()
-            .map(std::path::Path::to_path_buf);
-        let files = move |name: &str| {
-            let file = match &base {
-                Some(dir) => dir.join(name),
-                None => std::path::PathBuf::from(name),
-            };
-            std::fs::read_to_string(&file).map_err(|e| format!("{}: {e}", file.display()))
+        let dir = std::path::Path::new(path).parent();
+        Scenario::from_toml_str_beside(text, path, dir)
+    }
+
+    /// Like [`Scenario::from_toml_str_with_warnings`] for a text labelled `label` in messages,
+    /// with the files the scenario names (its agents' `path`) read from `dir` (None: the
+    /// current directory): a checkpoint's copy of a scenario whose file is elsewhere.
+    pub fn from_toml_str_beside(
+        text: &str,
+        label: &str,
+        dir: Option<&std::path::Path>,
+    ) -> Result<(Scenario, Vec<FileError>), FileError> {
+        let files = |name: &str| {
+            let file = dir.map_or_else(|| std::path::PathBuf::from(name), |d| d.join(name));
+            crate::files::read_input(&file, crate::files::MAX_INPUT_BYTES)
+                .map_err(|e| format!("{}: {e}", file.display()))
         };
-        Scenario::from_toml_str_reading(text, path, &files)
+        Scenario::from_toml_str_reading(text, label, &files)
     }
 
     /// Like [`Scenario::from_toml_str_with_warnings`], with the files the scenario names (its
