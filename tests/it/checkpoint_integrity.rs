@@ -4,13 +4,13 @@
 //! on a full disk still saves the archive, and the level cap is announced and recorded.
 
 use crate::util::SmallScenario;
-use crate::util::cli::{coopnav, signal, spawn, stderr};
+use crate::util::cli::{coopnav, finish, signal, spawn, stderr};
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
 use coopnav::model::archive_file::archive_from_toml_str;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -40,19 +40,6 @@ fn wait_for_text(path: &Path, ready: impl Fn(&str) -> bool) {
 /// Whether a checkpoint's text holds a run's state (not a start-up checkpoint).
 fn has_state(text: &str) -> bool {
     serde_json::from_str::<Value>(text).is_ok_and(|v| v["state"].is_object())
-}
-
-/// Waits for the child (killing it after a minute: a run that ignores signals fails the test).
-fn finish(mut child: Child) -> Output {
-    let t = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("the run did not stop");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
 }
 
 /// The archive file without its timing line.

@@ -4,10 +4,9 @@
 //! names work; `plot --out` refuses a file.
 
 use crate::util::SMALL;
-use crate::util::cli::{BIN, coopnav, stderr};
+use crate::util::cli::{BIN, coopnav, finish, stderr};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
 
 const PAPER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper-3uav.toml");
 const DESIGN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/paper-ld.toml");
@@ -19,7 +18,7 @@ fn s(p: &Path) -> &str {
 /// Runs coopnav with `args` in `dir`, killed after a minute: a command blocked on an input
 /// fails the test instead of hanging it.
 fn bounded(dir: &Path, args: &[&str]) -> Output {
-    let mut child = Command::new(BIN)
+    let child = Command::new(BIN)
         .args(args)
         .current_dir(dir)
         .stdin(Stdio::null())
@@ -27,15 +26,7 @@ fn bounded(dir: &Path, args: &[&str]) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let t = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("coopnav {args:?} did not end");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
+    finish(child)
 }
 
 /// Asserts that `o` is a refusal in one line (exit 2) saying `expected`.

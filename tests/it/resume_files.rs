@@ -3,11 +3,11 @@
 //! the absolute paths the checkpoint records from whatever directory it is resumed in, and
 //! tells the empty placeholders a killed run leaves from truncated checkpoints and archives.
 
-use crate::util::cli::{BIN, coopnav, signal, spawn_quiet, stderr};
+use crate::util::cli::{BIN, coopnav, finish, signal, spawn_quiet, stderr};
 use crate::util::{SMALL, SmallScenario};
 use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output};
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 fn s(p: &Path) -> &str {
@@ -21,20 +21,6 @@ fn coopnav_in(dir: &Path, args: &[&str]) -> Output {
         .current_dir(dir)
         .output()
         .unwrap()
-}
-
-/// Waits for `child` (killed after a minute: a run that should have been refused at once and
-/// went on instead fails the test).
-fn finish(mut child: Child) -> Output {
-    let t = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("the run did not stop");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
 }
 
 /// A run of the small scenario (`inner` candidates per level) stopped by SIGTERM once its

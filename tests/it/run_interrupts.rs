@@ -2,14 +2,14 @@
 //! SIGINT/SIGTERM save an incomplete but whole archive and exit 130/143; a destination is
 //! claimed before the run, so a second run on it, a device or a directory is refused at once.
 
-use crate::util::cli::{BIN, signal, spawn};
+use crate::util::cli::{BIN, finish, signal, spawn};
 use crate::util::{SMALL, SmallScenario};
 
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
 use coopnav::model::archive_file::archive_from_toml_str;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The small optimizer scenario with a schedule long enough to be interrupted (minutes).
@@ -34,19 +34,6 @@ fn wait_for(path: &Path) {
         );
         std::thread::sleep(Duration::from_millis(10));
     }
-}
-
-/// Waits for the child (killing it after a minute: a run that ignores signals fails the test).
-fn finish(mut child: Child) -> std::process::Output {
-    let t = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if t.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("the run did not stop");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
 }
 
 fn names(dir: &Path) -> Vec<String> {

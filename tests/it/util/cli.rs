@@ -1,6 +1,7 @@
 //! Running the coopnav binary from the command-line tests, and the files they hand it.
 
 use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// The coopnav binary cargo built for these tests.
 pub const BIN: &str = env!("CARGO_BIN_EXE_coopnav");
@@ -55,4 +56,18 @@ pub fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
     let p = dir.path().join(name);
     std::fs::write(&p, text).unwrap();
     p.display().to_string()
+}
+
+/// Waits for `child`, killing it after a minute: a command that ignores its signals or blocks
+/// on an input fails the test instead of hanging it.
+pub fn finish(mut child: Child) -> Output {
+    let t = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("coopnav did not stop within a minute");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
 }
