@@ -160,7 +160,7 @@ fn scenario_for(
         Some(n) => Scenario::shipped(n).ok_or_else(|| {
             CliError::input(format!(
                 "{archive}: the archive was made for scenario \"{}\", \
-                 which is not shipped with coopnav; pass its scenario file with --scenario",
+                 which is not embedded in coopnav; pass its scenario file with --scenario",
                 name(n)
             ))
         }),

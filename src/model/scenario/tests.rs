@@ -1,5 +1,6 @@
 use super::*;
 use crate::model::FileError;
+use crate::model::fingerprint::fingerprint;
 
 #[test]
 fn bounded_counts_name_their_own_bounds() {
@@ -127,7 +128,12 @@ fn weights_normalise_without_overflow() {
 #[test]
 fn shipped_scenarios_are_valid_and_named_as_their_files() {
     for (name, _) in SHIPPED_SCENARIOS {
-        assert_eq!(Scenario::shipped(name).unwrap().name, name);
+        let embedded = Scenario::shipped(name).unwrap();
+        assert_eq!(embedded.name, name);
+        // The same problem as the file, path files included.
+        let file = format!("{}/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let loaded = Scenario::load(std::path::Path::new(&file)).unwrap();
+        assert_eq!(fingerprint(&embedded), fingerprint(&loaded), "{name}");
     }
     assert!(Scenario::shipped("my-own").is_none());
 }
