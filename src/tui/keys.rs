@@ -61,6 +61,8 @@ pub enum Action {
     TopologyView,
     /// Cycle the filter shown in the topology: all, then one at a time.
     TopologyFilter,
+    /// Move the \[Mission\] time cursor by this many epochs.
+    MoveEpoch(isize),
 }
 
 /// One binding: the keys, the action and the help text.
@@ -160,6 +162,16 @@ pub const BINDINGS: &[Binding] = &[
         codes: &[KeyCode::Char('g')],
         action: Action::TopologyFilter,
         help: "topology: all filters / one at a time",
+    },
+    Binding {
+        codes: &[KeyCode::Char('<')],
+        action: Action::MoveEpoch(-1),
+        help: "mission: time cursor one epoch back",
+    },
+    Binding {
+        codes: &[KeyCode::Char('>')],
+        action: Action::MoveEpoch(1),
+        help: "mission: time cursor one epoch on",
     },
     Binding {
         codes: &[KeyCode::Char(' ')],

@@ -17,6 +17,7 @@ pub mod editor;
 pub mod export;
 pub mod front;
 pub mod keys;
+pub mod mission;
 #[cfg(test)]
 pub(crate) mod testdata;
 pub mod validation;

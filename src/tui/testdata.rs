@@ -283,3 +283,85 @@ pub fn twelve_uav_snapshot() -> Snapshot {
     s.archive = Arc::new(members);
     s
 }
+
+/// Two UAVs, dt = 1 s: UAV 1 hovers at the origin facing +x, UAV 2 flies away along +x
+/// from x = 5 at 5 m/s, so they are 5 + 5k m apart at epoch k. UWB ranges 17 m; the
+/// cameras see 90 degrees about +x.
+const TWO_UAV_MISSION: &str = r#"
+name = "two"
+[dynamics]
+dt = 1.0
+accel_noise = 0.01
+horizon_steps = 4
+settle_steps = 1
+[[agent]]
+name = "A"
+waypoints = [[0, 0, 0], [4, 0, 0]]
+heading = 0.0
+initial_variance = 1.0
+[[agent]]
+name = "B"
+waypoints = [[0, 5, 0], [4, 25, 0]]
+heading = 0.0
+initial_variance = 1.0
+[sensors.gnss]
+cost = [0, 1]
+reference_variance = 1.0
+[sensors.uwb]
+cost = [0, 1]
+reference_variance = 0.05
+max_range = 17.0
+[sensors.vision]
+cost = [0, 1]
+reference_variance = 0.001
+field_of_view = 1.5707963267948966
+[[baseline]]
+name = "cruise"
+weight = 1.0
+requirement = 1.0
+window = [1.0, 2.0]
+[[baseline]]
+name = "approach"
+weight = 1.0
+requirement = 1.0
+window = [2.0, 4.0]
+"#;
+
+/// [`TWO_UAV_MISSION`]'s scenario: UAV 1 hovers, UAV 2 flies out of UWB range after epoch 2.
+pub fn two_uav_mission() -> Scenario {
+    Scenario::from_toml_str(TWO_UAV_MISSION, "two-uav.toml").unwrap()
+}
+
+/// A running snapshot of `scenario` whose archive is `design` alone (hand-set objectives and
+/// ratios).
+pub fn one_design_snapshot(scenario: Scenario, design: Design) -> Snapshot {
+    let baselines = design
+        .topologies
+        .iter()
+        .map(|t| {
+            let s = baseline_structure(&scenario, &design.sc, t);
+            BaselineEvaluation {
+                architecture: s.architecture,
+                communication_cost: s.communication_cost,
+                computation_complexity: s.computation_complexity,
+                worst_ratio: 0.5,
+                uav_ratio: vec![0.5; scenario.n()],
+                worst_variance: vec![[0.1; 6]; scenario.n()],
+            }
+        })
+        .collect();
+    let member = ArchiveMember {
+        evaluation: Evaluation {
+            sensor_cost: design.sc.cost(&scenario),
+            communication_cost: 2.0,
+            computation_complexity: 100.0,
+            baselines,
+        },
+        design,
+    };
+    Snapshot {
+        scenario: Arc::new(scenario),
+        archive: Arc::new(vec![member]),
+        ..snapshot()
+    }
+}

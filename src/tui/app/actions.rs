@@ -7,6 +7,7 @@ use crate::tui::editor::Editor;
 use crate::tui::export::ExportPrompt;
 use crate::tui::front::TableFilter;
 use crate::tui::keys::{Action, action_for};
+use crate::tui::mission::{in_window, phase_at};
 use crate::worker::{Command, RunState};
 use crossterm::event::KeyEvent;
 
@@ -55,6 +56,7 @@ impl App {
             }
             Action::TopologyView => self.options.topology_view = self.options.topology_view.next(),
             Action::TopologyFilter => self.cycle_topology_filter(),
+            Action::MoveEpoch(delta) => self.move_epoch(delta),
         }
         Vec::new()
     }
@@ -155,10 +157,14 @@ impl App {
         vec![effect]
     }
 
-    /// `b`: the next baseline; a class filter follows it.
+    /// `b`: the next baseline.
     fn cycle_baseline(&mut self) {
         let nb = self.archive.scenario.baselines.len().max(1);
-        let baseline = (self.options.baseline + 1) % nb;
+        self.show_baseline((self.options.baseline + 1) % nb);
+    }
+
+    /// Shows `baseline`; a class filter follows it.
+    fn show_baseline(&mut self, baseline: usize) {
         self.options.baseline = baseline;
         if let Some(f) = &self.archive.filter
             && let Ok(next) = TableFilter::parse(&f.text, baseline)
@@ -209,6 +215,21 @@ impl App {
                 self.say(format!("selected the knee, #{}", self.archive.number(k)));
             }
             None => self.warn("no front yet"),
+        }
+    }
+
+    /// `<` `>`: moves \[Mission\]'s time cursor within 0..=horizon_steps. When it leaves the
+    /// window of the baseline shown, the phase it enters (the first baseline whose window
+    /// holds it) is shown instead, as `b` would.
+    fn move_epoch(&mut self, delta: isize) {
+        let scenario = &self.archive.scenario;
+        let horizon = scenario.dynamics.horizon_steps;
+        let k = self.options.epoch.saturating_add_signed(delta).min(horizon);
+        self.options.epoch = k;
+        if !in_window(scenario, self.options.baseline, k)
+            && let Some(b) = phase_at(scenario, k)
+        {
+            self.show_baseline(b);
         }
     }
 

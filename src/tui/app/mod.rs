@@ -113,9 +113,11 @@ impl App {
     /// A fresh explorer for `scenario`, before any snapshot.
     pub fn new(scenario: Scenario, export_dir: PathBuf, dot_marker: bool) -> Self {
         let seed = scenario.optimizer.seed;
+        // The time cursor starts where the first requirement is checked.
+        let epoch = scenario.first_window_epoch();
         App {
             archive: ArchiveView::new(scenario),
-            options: ViewOptions::new(dot_marker),
+            options: ViewOptions::new(dot_marker, epoch),
             jobs: Jobs::default(),
             popup: Popup::None,
             status: None,

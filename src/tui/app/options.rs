@@ -1,6 +1,6 @@
 //! How the explorer shows the archive: the projection, the table's sort key, the baseline and
-//! pane shown, the topology drawing's view and filter, scrolling and the plot marker. Changing
-//! one of them never changes the archive or the background jobs.
+//! pane shown, the topology drawing's view and filter, the mission's time cursor, scrolling and
+//! the plot marker. Changing one of them never changes the archive or the background jobs.
 
 use crate::worker::ArchiveMember;
 
@@ -64,19 +64,22 @@ pub enum Pane {
     Baseline,
     /// The topology drawing.
     Topology,
+    /// The nominal paths with the links fused at the time cursor.
+    Mission,
 }
 
 impl Pane {
     /// Every pane, in Tab order.
-    pub const ALL: [Pane; 5] = [
+    pub const ALL: [Pane; 6] = [
         Pane::Archive,
         Pane::Details,
         Pane::Design,
         Pane::Baseline,
         Pane::Topology,
+        Pane::Mission,
     ];
     /// The panes of the wide layout's switched area, in Tab order.
-    pub const WIDE: [Pane; 3] = [Pane::Design, Pane::Baseline, Pane::Topology];
+    pub const WIDE: [Pane; 4] = [Pane::Design, Pane::Baseline, Pane::Topology, Pane::Mission];
 
     /// The tab title.
     pub fn title(self) -> &'static str {
@@ -86,6 +89,8 @@ impl Pane {
             Pane::Design => "SC+MT",
             Pane::Baseline => "FT",
             Pane::Topology => "Topo",
+            // "Mission" would not fit the tab line at 80 columns.
+            Pane::Mission => "Map",
         }
     }
 }
@@ -146,11 +151,13 @@ pub struct ViewOptions {
     pub topology_filter: Option<usize>,
     /// Draw plots with plain dots instead of Braille.
     pub dot_marker: bool,
+    /// The epoch of \[Mission\]'s time cursor (`<` `>`), 0..=horizon_steps.
+    pub epoch: usize,
 }
 
 impl ViewOptions {
-    /// The options a fresh explorer starts with.
-    pub fn new(dot_marker: bool) -> Self {
+    /// The options a fresh explorer starts with; the time cursor at `epoch`.
+    pub fn new(dot_marker: bool, epoch: usize) -> Self {
         ViewOptions {
             projection: 0,
             sort: SortKey::SensorCost,
@@ -161,6 +168,7 @@ impl ViewOptions {
             topology_view: TopologyView::All,
             topology_filter: None,
             dot_marker,
+            epoch,
         }
     }
 }

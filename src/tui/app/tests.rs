@@ -169,23 +169,21 @@ fn space_pauses_and_resumes_q_quits() {
 fn tab_cycles_panes_and_b_cycles_baselines() {
     let mut a = app();
     let mut seen = vec![a.options.pane];
+    for _ in 0..6 {
+        a.update(press(KeyCode::Tab));
+        seen.push(a.options.pane);
+    }
+    assert_eq!(&seen[..6], &Pane::ALL);
+    assert_eq!(seen[6], Pane::Archive);
+    // From 120×36 on, Tab cycles the four panes under [Details].
+    a.options.wide = true;
+    let mut seen = Vec::new();
     for _ in 0..5 {
         a.update(press(KeyCode::Tab));
         seen.push(a.options.pane);
     }
-    assert_eq!(&seen[..5], &Pane::ALL);
-    assert_eq!(seen[5], Pane::Archive);
-    // From 120×36 on, Tab cycles the three panes under [Details].
-    a.options.wide = true;
-    let mut seen = Vec::new();
-    for _ in 0..4 {
-        a.update(press(KeyCode::Tab));
-        seen.push(a.options.pane);
-    }
-    assert_eq!(
-        seen,
-        vec![Pane::Design, Pane::Baseline, Pane::Topology, Pane::Design]
-    );
+    let wide = [Pane::Design, Pane::Baseline, Pane::Topology, Pane::Mission];
+    assert_eq!(seen, [&wide[..], &[Pane::Design]].concat());
     a.update(press(KeyCode::Char('b')));
     assert_eq!(a.options.baseline, 1);
     a.update(press(KeyCode::Char('b')));

@@ -7,6 +7,7 @@
 mod design;
 mod details;
 mod header;
+mod mission;
 mod pareto;
 mod popups;
 mod status;
@@ -182,6 +183,7 @@ fn render_pane(f: &mut Frame, area: Rect, app: &App, pane: Pane) {
         }
         Pane::Baseline => design::render_ft(f, area, app),
         Pane::Topology => topology::render(f, area, app),
+        Pane::Mission => mission::render(f, area, app),
     }
 }
 
@@ -269,6 +271,7 @@ mod tests {
         a.update(press(KeyCode::Tab));
         a.update(press(KeyCode::Char('b')));
         insta::assert_snapshot!("narrow_80x24_ft_second_baseline", screen(&a, 80, 24));
+        a.update(press(KeyCode::Tab));
         a.update(press(KeyCode::Tab));
         a.update(press(KeyCode::Char('2')));
         for _ in 0..5 {

@@ -19,7 +19,7 @@ const LOCAL: Color = Color::Green;
 const INTERACTION: Color = Color::Red;
 
 /// An arrow for a direction on screen (radians, counter-clockwise from +x).
-fn arrow(angle: f64) -> &'static str {
+pub(super) fn arrow(angle: f64) -> &'static str {
     const ARROWS: [&str; 8] = ["→", "↗", "↑", "↖", "←", "↙", "↓", "↘"];
     let k = ((angle / std::f64::consts::FRAC_PI_4).round() as i64).rem_euclid(8);
     ARROWS[k as usize]
