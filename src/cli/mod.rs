@@ -378,12 +378,20 @@ pub struct MergeArgs {
 /// Arguments of `coopnav exact`.
 #[derive(Args, Debug)]
 pub struct ExactArgs {
-    /// Scenario file (with --check: optional, default the shipped scenario the archive names).
-    #[arg(long, required_unless_present = "check")]
+    /// Scenario file (with --check: optional, default the shipped scenario the archive names;
+    /// with --resume: optional, checked against the checkpoint's copy).
+    #[arg(long, required_unless_present_any = ["check", "resume"])]
     pub scenario: Option<PathBuf>,
-    /// Archive file to write.
-    #[arg(long, required_unless_present = "check")]
+    /// Archive file to write (with --resume: default the checkpoint's).
+    #[arg(long, required_unless_present_any = ["check", "resume"])]
     pub out: Option<PathBuf>,
+    /// Write the search's state to FILE (atomically) after every batch of SCs, so that a
+    /// search stopped by a signal or a time limit continues with --resume FILE.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Continue the search whose checkpoint is FILE (and keep checkpointing to it).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["check", "checkpoint"])]
+    pub resume: Option<PathBuf>,
     /// Search part K of M (1-based): disjoint parts whose merge (`coopnav merge`) is the front.
     #[arg(long, value_name = "K/M", value_parser = parse_part)]
     pub part: Option<(u64, u64)>,
@@ -397,7 +405,11 @@ pub struct ExactArgs {
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
     /// Re-verify the archive F written by `exact` (or merged from its parts).
-    #[arg(long, value_name = "F", conflicts_with_all = ["out", "part", "threads", "force"])]
+    #[arg(
+        long,
+        value_name = "F",
+        conflicts_with_all = ["out", "part", "threads", "force", "checkpoint"]
+    )]
     pub check: Option<PathBuf>,
 }
 

@@ -125,12 +125,7 @@ fn damaged(key: &str, what: impl std::fmt::Display) -> String {
 impl Checkpoint {
     /// The file text: the contents, sealed by their checksum as the last key.
     pub fn to_json(&self) -> String {
-        let content = self.content();
-        // The contents are a JSON object: the checksum goes in before its closing brace.
-        match content.strip_suffix('}') {
-            Some(open) => format!("{open},\"checksum\":\"{}\"}}", checksum(&content)),
-            None => content,
-        }
+        seal(self.content())
     }
 
     /// The contents: the file text without its checksum.
@@ -275,9 +270,18 @@ fn check_stats(key: &str, s: &Stats) -> Result<(), String> {
     Ok(())
 }
 
+/// The text of a JSON object `content` sealed by its `checksum` as the last key.
+pub fn seal(content: String) -> String {
+    // The checksum goes in before the object's closing brace.
+    match content.strip_suffix('}') {
+        Some(open) => format!("{open},\"checksum\":\"{}\"}}", checksum(&content)),
+        None => content,
+    }
+}
+
 /// Checks that `text` ends with the `checksum` of the text before it (trailing white space
 /// aside).
-fn unseal(text: &str) -> Result<(), String> {
+pub fn unseal(text: &str) -> Result<(), String> {
     let Some((open, sealed)) = text.trim_end().rsplit_once(",\"checksum\":\"") else {
         return Err("the checkpoint is damaged: it has no `checksum`".into());
     };

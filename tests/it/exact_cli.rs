@@ -150,3 +150,106 @@ fn a_scenario_too_large_is_refused_before_any_work() {
     assert!(err.contains(&format!("at most {limit:.3e}")), "{err}");
     assert!(!out.exists());
 }
+
+const TINY3: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tiny-3uav.toml");
+
+/// An archive's lines without the keys that time the search.
+fn untimed(path: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let timing = ["wall_s =", "cpu_s =", "elapsed_s ="];
+    text.lines()
+        .filter(|l| !timing.iter().any(|k| l.starts_with(k)))
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn a_search_stopped_by_sigterm_resumes_to_the_front_of_one_never_stopped() {
+    use crate::util::cli::{signal, spawn_quiet};
+    let dir = tempfile::tempdir().unwrap();
+    let path = |n: &str| dir.path().join(n).display().to_string();
+    let (whole, out, ckpt) = (path("whole.toml"), path("r.toml"), path("r.ckpt"));
+    let o = coopnav(&[
+        "exact",
+        "--scenario",
+        TINY3,
+        "--out",
+        &whole,
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let args = [
+        "exact",
+        "--scenario",
+        TINY3,
+        "--out",
+        &out,
+        "--checkpoint",
+        &ckpt,
+        "--threads",
+        "1",
+    ];
+    let mut child = spawn_quiet(&args);
+    // The first checkpoint is written after the raised SCs, before the other batches.
+    while std::fs::metadata(&ckpt).map_or(0, |m| m.len()) == 0 {
+        let ended = child.try_wait().unwrap();
+        assert!(
+            ended.is_none(),
+            "exact ended before its first checkpoint: {ended:?}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    signal(&child, "TERM");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    let partial = std::fs::read_to_string(&out).unwrap();
+    assert!(partial.contains("complete = false"), "{partial}");
+    // Refused in one line, exit 2, nothing touched: another part, another scenario, damage.
+    let text = std::fs::read_to_string(&ckpt).unwrap();
+    let damaged = path("damaged.ckpt");
+    std::fs::write(&damaged, text.replacen("\"decided\":", "\"decided\":1", 1)).unwrap();
+    for (args, says) in [
+        (
+            vec!["--resume", &ckpt, "--part", "2/3"],
+            "a checkpoint of part 1/1",
+        ),
+        (
+            vec!["--resume", &ckpt, "--scenario", TINY],
+            "another scenario",
+        ),
+        (vec!["--resume", &damaged], "damaged"),
+    ] {
+        let o = coopnav(&[&["exact"], &args[..]].concat());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), partial);
+    let o = coopnav(&["exact", "--resume", &ckpt, "--threads", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        untimed(dir.path().join("r.toml").as_path()),
+        untimed(dir.path().join("whole.toml").as_path())
+    );
+    let o = coopnav(&["exact", "--check", &out, "--scenario", TINY3]);
+    assert!(
+        stdout(&o).contains("complete: the front is exact"),
+        "{}",
+        stdout(&o)
+    );
+    // Another search's archive at the recorded place is not replaced without --force.
+    std::fs::copy(TINY3, &out).unwrap();
+    let o = coopnav(&["exact", "--resume", &ckpt]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("refusing to replace it"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        std::fs::read_to_string(TINY3).unwrap()
+    );
+}

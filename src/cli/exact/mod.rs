@@ -3,16 +3,21 @@
 
 mod certificate;
 mod check;
+mod resume;
 
 pub use certificate::{Certificate, merge_certificates};
 
 use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, ExactArgs, load_scenario, output};
-use crate::files::Destination;
+use crate::files::{Destination, WriteError, same_file};
 use crate::model::fingerprint::fingerprint;
-use crate::model::{ArchiveFile, ArchivedSolution, RunInfo, Scenario};
-use crate::optimize::exact::{ExactOptions, check as check_space, exact_front};
+use crate::model::{ArchiveFile, ArchivedSolution, RunInfo, Scenario, read_text};
+use crate::optimize::exact::{
+    ExactOptions, ExactState, Session, check as check_space, exact_front,
+};
 use crate::optimize::{hypervolume, reference_point};
+use resume::ExactCheckpoint;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Runs the command.
@@ -20,40 +25,64 @@ pub fn run(args: ExactArgs) -> CliResult {
     if let Some(path) = &args.check {
         return check::run(path, args.scenario.as_deref());
     }
-    let Some(scenario_path) = &args.scenario else {
-        return Err(CliError::input(
-            "exact: give --scenario S --out F, or --check F",
-        ));
+    let plan = match &args.resume {
+        Some(path) => resume_plan(path, &args)?,
+        None => fresh_plan(&args)?,
     };
-    let Some(out_path) = &args.out else {
-        return Err(CliError::input(
-            "exact: --out F is required with --scenario",
-        ));
-    };
-    let scenario = load_scenario(Some(scenario_path))?;
-    let (part, parts) = args.part.unwrap_or((1, 1));
+    let (part, parts) = plan.part;
     let options = ExactOptions::part(part, parts);
-    check_space(&scenario, &options)
-        .map_err(|e| CliError::input(format!("{}: {e}", scenario_path.display())))?;
-    let mut out = Destination::claim(out_path, args.force)?;
+    check_space(&plan.scenario, &options)
+        .map_err(|e| CliError::input(format!("{}: {e}", plan.scenario_path)))?;
+    if let Some(c) = plan
+        .checkpoint
+        .as_deref()
+        .filter(|c| same_file(&plan.out, c))
+    {
+        return Err(CliError::input(format!(
+            "the checkpoint and the archive are the same file (--out {}, --checkpoint {}); \
+             give them different files",
+            plan.out.display(),
+            c.display()
+        )));
+    }
+    let mut out = Destination::claim(&plan.out, args.force || plan.own_out)?;
+    let mut saver = match &plan.checkpoint {
+        Some(c) => Some(Destination::claim(c, args.force || plan.state.is_some())?),
+        None => None,
+    };
     let interrupt = Interrupt::install()?;
-    let stop = Some(interrupt.cancel_flag());
-    let start = Instant::now();
-    let cpu_start = cpu_seconds();
+    let clock = (Instant::now(), cpu_seconds());
+    let times = || {
+        let wall = plan.prior[0] + clock.0.elapsed().as_secs_f64();
+        [wall, plan.prior[1] + cpu_seconds() - clock.1]
+    };
+    let mut failed: Option<WriteError> = None;
+    let mut save = |state: &ExactState| {
+        if let (Some(dest), None) = (saver.as_mut(), &failed) {
+            let [wall_s, cpu_s] = times();
+            if let Err(e) = dest.write(&plan.checkpoint_text(state, wall_s, cpu_s)) {
+                failed = Some(e);
+                interrupt.cancel_flag().set();
+            }
+        }
+    };
+    let session = Session {
+        stop: Some(interrupt.cancel_flag()),
+        resume: plan.state.as_ref(),
+        on_batch: Some(&mut save),
+    };
     let found = match args.threads {
         Some(t) => rayon::ThreadPoolBuilder::new()
             .num_threads(usize::try_from(t).unwrap_or(1))
             .build()
             .map_err(|e| CliError::failure(format!("cannot start {t} threads: {e}")))?
-            .install(|| exact_front(&scenario, &options, stop)),
-        None => exact_front(&scenario, &options, stop),
+            .install(|| exact_front(&plan.scenario, &options, session)),
+        None => exact_front(&plan.scenario, &options, session),
     }
-    .map_err(|e| CliError::input(format!("{}: {e}", scenario_path.display())))?;
-    let wall_s = start.elapsed().as_secs_f64();
-    let cpu_s = cpu_seconds() - cpu_start;
-    let print = fingerprint(&scenario);
+    .map_err(|e| CliError::input(format!("{}: {e}", plan.shown)))?;
+    let [wall_s, cpu_s] = times();
     let certificate = Certificate {
-        fingerprint: print.clone(),
+        fingerprint: fingerprint(&plan.scenario),
         build: certificate::build(),
         parts_present: vec![part],
         parts,
@@ -66,27 +95,142 @@ pub fn run(args: ExactArgs) -> CliResult {
         .into_iter()
         .map(|(d, e)| ArchivedSolution::new(d, e.objectives()))
         .collect();
-    let file = archive(&scenario, solutions, &certificate, args.reference_point);
-    out.write(&file.0.to_toml_with(&scenario, &certificate.to_toml()))?;
-    output::print(&summary(
-        &scenario,
-        &file.0,
+    let (file, rp) = archive(
+        &plan.scenario,
+        solutions,
         &certificate,
-        file.1,
-        out.shown(),
-    ))?;
-    match interrupt.received() {
+        plan.reference_point,
+    );
+    out.write(&file.to_toml_with(&plan.scenario, &certificate.to_toml()))?;
+    let scenario = &plan.scenario;
+    output::print(&summary(scenario, &file, &certificate, rp, out.shown()))?;
+    stopped(&plan, &certificate, failed, interrupt.received())
+}
+
+/// The error of a search that stopped before its end: a checkpoint that could not be written,
+/// or a signal.
+fn stopped(
+    plan: &Plan,
+    certificate: &Certificate,
+    failed: Option<WriteError>,
+    signal: Option<i32>,
+) -> CliResult {
+    let unsearched = certificate.counts.sc_unsearched;
+    let resume = match &plan.checkpoint {
+        Some(c) => format!("; continue with `coopnav exact --resume {}`", c.display()),
+        None => String::new(),
+    };
+    if let Some(e) = failed {
+        return Err(CliError::input(format!(
+            "{e}; the search stopped with {unsearched} SCs not reached; the front so far \
+             (marked incomplete) is in {}",
+            plan.out.display()
+        )));
+    }
+    match signal {
         None => Ok(()),
         Some(sig) => Err(CliError {
             message: format!(
-                "interrupted by {}: {} SCs not reached; the front written is exact only for the \
-                 SCs decided (the certificate says complete = false)",
+                "interrupted by {}: {unsearched} SCs not reached; the front written is exact \
+                 only for the SCs decided (the certificate says complete = false){resume}",
                 signal_name(sig),
-                certificate.counts.sc_unsearched
             ),
             code: exit_code(sig),
         }),
     }
+}
+
+/// What a search runs on: the scenario, the files, the part, and the state it resumes.
+struct Plan {
+    scenario: Scenario,
+    /// The scenario file as recorded, and its text.
+    scenario_path: String,
+    scenario_text: String,
+    /// The file named in messages about the search (the scenario, or the checkpoint resumed).
+    shown: String,
+    out: PathBuf,
+    /// `out` is the archive the resumed checkpoint records, checked to be the search's own.
+    own_out: bool,
+    checkpoint: Option<PathBuf>,
+    part: (u64, u64),
+    reference_point: Option<[f64; 3]>,
+    /// Wall and CPU seconds of the sessions before this one.
+    prior: [f64; 2],
+    state: Option<ExactState>,
+}
+
+impl Plan {
+    /// The sealed checkpoint text of `state`.
+    fn checkpoint_text(&self, state: &ExactState, wall_s: f64, cpu_s: f64) -> String {
+        ExactCheckpoint {
+            format: resume::FORMAT.to_string(),
+            version: resume::VERSION,
+            fingerprint: fingerprint(&self.scenario),
+            scenario_path: self.scenario_path.clone(),
+            scenario_text: self.scenario_text.clone(),
+            out: resume::to_record(&self.out),
+            part: self.part.0,
+            parts: self.part.1,
+            reference_point: self.reference_point,
+            wall_s,
+            cpu_s,
+            state: state.clone(),
+        }
+        .to_json()
+    }
+}
+
+/// The plan of a search from the start.
+fn fresh_plan(args: &ExactArgs) -> Result<Plan, CliError> {
+    let (Some(scenario_path), Some(out)) = (&args.scenario, &args.out) else {
+        return Err(CliError::input(
+            "exact: give --scenario S --out F, --resume C or --check F",
+        ));
+    };
+    let scenario = load_scenario(Some(scenario_path))?;
+    Ok(Plan {
+        scenario_text: read_text(scenario_path)?,
+        scenario,
+        scenario_path: resume::to_record(scenario_path),
+        shown: scenario_path.display().to_string(),
+        out: out.clone(),
+        own_out: false,
+        checkpoint: args.checkpoint.clone(),
+        part: args.part.unwrap_or((1, 1)),
+        reference_point: args.reference_point,
+        prior: [0.0, 0.0],
+        state: None,
+    })
+}
+
+/// The plan of the resume of checkpoint `path`: its scenario, part and archive file.
+fn resume_plan(path: &Path, args: &ExactArgs) -> Result<Plan, CliError> {
+    let r = resume::read(path, args.scenario.as_deref(), args.part)?;
+    let ck = r.checkpoint;
+    let recorded = PathBuf::from(&ck.out);
+    let out = args.out.clone().unwrap_or_else(|| recorded.clone());
+    let own_out = same_file(&out, &recorded);
+    if own_out && !args.force {
+        resume::check_own_archive(&out, &ck)?;
+    }
+    eprintln!(
+        "coopnav: resuming {}; the archive goes to {}",
+        path.display(),
+        out.display()
+    );
+    Ok(Plan {
+        scenario: r.scenario,
+        scenario_path: ck.scenario_path,
+        scenario_text: ck.scenario_text,
+        shown: path.display().to_string(),
+        out,
+        own_out,
+        checkpoint: Some(path.to_path_buf()),
+        part: (ck.part, ck.parts),
+        reference_point: args.reference_point.or(ck.reference_point),
+        prior: [ck.wall_s, ck.cpu_s],
+        state: Some(ck.state),
+    })
 }
 
 /// The archive file of a front with its `[run]` table; and the reference point used.

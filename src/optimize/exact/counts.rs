@@ -1,9 +1,11 @@
 //! What exact search did, as counts that add up (docs/model.md#exact-search-certificate):
 //! every candidate of the space is either removed by a named rule or evaluated.
 
+use serde::{Deserialize, Serialize};
+
 /// The blocks of the phases searched (one SC, one phase, every host assignment; summed over
 /// the searches). `topologies = repeated + infeasible + bound + leaves`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PhaseCounts {
     /// Topology genomes (MT bits and FT genes) searched.
     pub topologies: u128,
@@ -42,7 +44,7 @@ impl PhaseCounts {
 }
 
 /// The counts of one exact search (or of a part of one).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
     /// Genomes of the whole space (docs/spec.md §6), a float (it can exceed 10^38).
     pub genomes: f64,

@@ -6,17 +6,20 @@
 //!   assignment, giving the phase's exact 2-D (communication, computation) front;
 //! - `bound`: the relaxation of an SC (weighted sums of its phases' pairs);
 //! - `search`: the driver (raised SCs, then the others by cost, in batches; parts);
-//! - `counts`: what each rule removed, with the identities they satisfy.
+//! - `counts`: what each rule removed, with the identities they satisfy;
+//! - `state`: the state between two batches, from which a search continues (checkpoints).
 
 mod bound;
 mod counts;
 mod phase;
 mod search;
 mod space;
+mod state;
 #[cfg(test)]
 mod tests;
 
 pub use counts::{Counts, PhaseCounts};
 pub use phase::PROOF_MARGIN;
-pub use search::{ExactError, ExactFront, ExactOptions, check, exact_front};
+pub use search::{ExactError, ExactFront, ExactOptions, Session, check, exact_front};
 pub use space::{MAX_PHASE_GENOMES, ScCounts, SpaceSize};
+pub use state::{ExactState, FrontMember};

@@ -6,10 +6,12 @@
 use super::counts::{Counts, PhaseCounts};
 use super::phase::PhaseSearch;
 use super::space::{ScCounts, SpaceSize, physical_scs, raised};
+use super::state::ExactState;
 use crate::eval::{CancelFlag, Evaluation, Evaluator};
 use crate::model::scenario::{PRECISION_SPREAD_ACCURATE, precision_spread};
 use crate::model::{Design, Scenario, SensorConfig};
 use crate::optimize::Archive;
+use crate::optimize::encoding::Encoding;
 use crate::optimize::polish::{Block, combine_blocks, every_host_assignment};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -27,6 +29,9 @@ pub struct ExactOptions {
     /// Test only: a wrong rule that ends a host assignment at its first feasible block.
     #[cfg(test)]
     pub wrong_stop: bool,
+    /// Test only: SCs per batch (small, so that a tiny scenario has several batches).
+    #[cfg(test)]
+    pub batch: usize,
 }
 
 impl ExactOptions {
@@ -37,8 +42,30 @@ impl ExactOptions {
             parts,
             #[cfg(test)]
             wrong_stop: false,
+            #[cfg(test)]
+            batch: BATCH,
         }
     }
+
+    /// SCs decided against one state of the front.
+    fn batch(&self) -> usize {
+        #[cfg(test)]
+        return self.batch.max(1);
+        #[cfg(not(test))]
+        BATCH
+    }
+}
+
+/// How a search runs: where it starts, when it stops, what it reports.
+#[derive(Default)]
+pub struct Session<'a> {
+    /// When set, the search ends after the batch under way (the raised SCs are one batch):
+    /// the front is then exact for the SCs decided, and `sc_unsearched` counts the others.
+    pub stop: Option<&'a CancelFlag>,
+    /// Continue from this state (a checkpoint's) instead of from the start.
+    pub resume: Option<&'a ExactState>,
+    /// Called with the state at the end of every batch (to write a checkpoint).
+    pub on_batch: Option<&'a mut (dyn FnMut(&ExactState) + Send)>,
 }
 
 impl Default for ExactOptions {
@@ -64,6 +91,9 @@ pub enum ExactError {
     Imprecise(f64),
     #[error("part {0} of {1}: a part is 1 to the number of parts")]
     BadPart(u64, u64),
+    /// A state to resume from that this search cannot have written.
+    #[error("{0}")]
+    BadState(String),
 }
 
 /// The result: the exact front of the part (non-dominated, one design per objective vector)
@@ -107,26 +137,15 @@ pub fn check(scenario: &Scenario, options: &ExactOptions) -> Result<SpaceSize, E
     Ok(size)
 }
 
-/// The exact front of `scenario` (of the part `options` names). When `stop` is set the search
-/// ends after the batch under way (the raised SCs are one batch): the front is then exact for
-/// the SCs decided, and `sc_unsearched` counts the others.
+/// The exact front of `scenario` (of the part `options` names), run as `session` says. A
+/// resumed search ends with the front and the counts of the search that was not stopped.
 pub fn exact_front(
     scenario: &Scenario,
     options: &ExactOptions,
-    stop: Option<&CancelFlag>,
+    mut session: Session<'_>,
 ) -> Result<ExactFront, ExactError> {
     let size = check(scenario, options)?;
     let sc_counts = ScCounts::of(scenario);
-    let mut counts = Counts {
-        genomes: size.genomes,
-        sc_genomes: size.sc_genomes,
-        sc_physical: sc_counts.physical,
-        sc_repeated: sc_counts.repeated,
-        sc_lone_uwb: sc_counts.lone_uwb,
-        part: options.part,
-        parts: options.parts,
-        ..Counts::default()
-    };
     let mut scs = physical_scs(scenario);
     scs.sort_by(|a, b| a.cost(scenario).total_cmp(&b.cost(scenario)));
     let owned: Vec<SensorConfig> = scs
@@ -135,7 +154,17 @@ pub fn exact_front(
         .filter(|(i, _)| *i as u64 % options.parts == options.part - 1)
         .map(|(_, sc)| sc)
         .collect();
-    counts.sc_owned = owned.len() as u64;
+    let counts = Counts {
+        genomes: size.genomes,
+        sc_genomes: size.sc_genomes,
+        sc_physical: sc_counts.physical,
+        sc_repeated: sc_counts.repeated,
+        sc_lone_uwb: sc_counts.lone_uwb,
+        part: options.part,
+        parts: options.parts,
+        sc_owned: owned.len() as u64,
+        ..Counts::default()
+    };
     let top = scenario.sensors.max_level();
     let mut raised_scs: Vec<SensorConfig> = Vec::new();
     for sc in &owned {
@@ -144,35 +173,40 @@ pub fn exact_front(
             raised_scs.push(r);
         }
     }
-    let base = Evaluator::new(scenario);
-    let hosts: Vec<Vec<usize>> = every_host_assignment(scenario.n()).collect();
+    let rest: Vec<&SensorConfig> = owned.iter().filter(|s| !raised_scs.contains(s)).collect();
     let mut search = Search {
         scenario,
         weights: scenario.normalized_weights(),
-        base,
-        hosts,
+        base: Evaluator::new(scenario),
+        hosts: every_host_assignment(scenario.n()).collect(),
         #[cfg(test)]
         wrong_stop: options.wrong_stop,
+        encoding: Encoding::new(scenario),
         archive: Archive::new(),
         relaxations: HashMap::new(),
         counts,
     };
-    let raised_results = search.search_all(&raised_scs);
-    for (sc, r) in raised_scs.iter().zip(raised_results) {
-        if owned.contains(sc) {
-            search.counts.sc_searched += 1;
-        } else {
-            search.counts.sc_for_bounds += 1;
+    let batch = options.batch();
+    let mut decided = match session.resume {
+        Some(state) => {
+            search
+                .restore(state, &raised_scs, rest.len(), batch)
+                .map_err(ExactError::BadState)?;
+            usize::try_from(state.decided).unwrap_or(usize::MAX)
         }
-        search.relaxations.insert(sc.clone(), r.relaxed.clone());
-        search.offer(sc, r);
-    }
-    let rest: Vec<&SensorConfig> = owned.iter().filter(|s| !raised_scs.contains(s)).collect();
-    for batch in rest.chunks(BATCH) {
-        if stop.is_some_and(CancelFlag::is_set) {
-            search.counts.sc_unsearched += batch.len() as u64;
+        None => {
+            search.raised(&raised_scs, &owned);
+            search.report(&mut session, 0, &raised_scs);
+            0
+        }
+    };
+    for chunk in rest[decided..].chunks(batch) {
+        if session.stop.is_some_and(CancelFlag::is_set) {
+            search.counts.sc_unsearched += chunk.len() as u64;
         } else {
-            search.batch(batch);
+            search.batch(chunk);
+            decided += chunk.len();
+            search.report(&mut session, decided, &raised_scs);
         }
     }
     let mut front: Vec<(Design, Evaluation)> = search
@@ -200,6 +234,8 @@ struct Search<'a> {
     hosts: Vec<Vec<usize>>,
     #[cfg(test)]
     wrong_stop: bool,
+    /// The genomes of the states reported.
+    encoding: Encoding,
     archive: Archive<(Design, Evaluation)>,
     /// Per raised SC, its relaxation.
     relaxations: HashMap<SensorConfig, Vec<[f64; 2]>>,
@@ -207,6 +243,56 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
+    /// Searches the raised SCs (one batch): their relaxations bound the others.
+    fn raised(&mut self, raised_scs: &[SensorConfig], owned: &[SensorConfig]) {
+        let results = self.search_all(raised_scs);
+        for (sc, r) in raised_scs.iter().zip(results) {
+            if owned.contains(sc) {
+                self.counts.sc_searched += 1;
+            } else {
+                self.counts.sc_for_bounds += 1;
+            }
+            self.relaxations.insert(sc.clone(), r.relaxed.clone());
+            self.offer(sc, r);
+        }
+    }
+
+    /// Takes the relaxations, the front and the counts of a state, once they are checked.
+    fn restore(
+        &mut self,
+        state: &ExactState,
+        raised_scs: &[SensorConfig],
+        rest: usize,
+        batch: usize,
+    ) -> Result<(), String> {
+        state.check(&self.counts, raised_scs.len(), rest, batch)?;
+        let mut ev = self.base.sharing_caches();
+        self.archive = state.front(&self.encoding, &mut ev)?;
+        for (sc, r) in raised_scs.iter().zip(&state.relaxations) {
+            self.relaxations.insert(sc.clone(), r.clone());
+        }
+        self.counts = state.counts.clone();
+        Ok(())
+    }
+
+    /// Gives the state after `decided` SCs past the raised ones to the session's reporter.
+    fn report(&self, session: &mut Session<'_>, decided: usize, raised_scs: &[SensorConfig]) {
+        if let Some(on_batch) = session.on_batch.as_mut() {
+            let relaxations = raised_scs
+                .iter()
+                .map(|sc| self.relaxations[sc].clone())
+                .collect();
+            let state = ExactState::of(
+                &self.encoding,
+                decided,
+                relaxations,
+                &self.archive,
+                &self.counts,
+            );
+            on_batch(&state);
+        }
+    }
+
     /// Searches `scs` in parallel; results in their order.
     fn search_all(&self, scs: &[SensorConfig]) -> Vec<ScSearch> {
         scs.par_iter()

@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::eval::{Evaluation, Evaluator};
-use crate::model::Scenario;
+use crate::model::{Design, Scenario};
 use crate::optimize::Encoding;
 use crate::optimize::archive::{Archive, same_objectives};
 use rand::{Rng, SeedableRng};
@@ -186,7 +186,7 @@ fn tiny_scenarios() -> Vec<Scenario> {
 }
 
 fn exact_objectives(s: &Scenario, options: &ExactOptions) -> (Vec<[f64; 3]>, ExactFront) {
-    let r = match exact_front(s, options, None) {
+    let r = match exact_front(s, options, Session::default()) {
         Ok(r) => r,
         Err(e) => panic!("{e}"),
     };
@@ -237,7 +237,11 @@ fn a_stopped_search_counts_the_scs_it_did_not_reach() {
     let s = &tiny_scenarios()[4];
     let stop = crate::eval::CancelFlag::new();
     stop.set();
-    let r = exact_front(s, &ExactOptions::default(), Some(&stop)).unwrap_or_else(|e| panic!("{e}"));
+    let session = Session {
+        stop: Some(&stop),
+        ..Session::default()
+    };
+    let r = exact_front(s, &ExactOptions::default(), session).unwrap_or_else(|e| panic!("{e}"));
     let c = &r.counts;
     assert!(c.consistent(), "{c:?}");
     assert_eq!(c.sc_unsearched, c.sc_owned - c.sc_searched);
@@ -262,7 +266,7 @@ fn the_front_and_the_counts_do_not_depend_on_the_threads() {
 fn a_part_outside_the_split_is_refused() {
     let s = &tiny_scenarios()[0];
     for (part, parts) in [(0, 3), (4, 3)] {
-        let e = exact_front(s, &ExactOptions::part(part, parts), None);
+        let e = exact_front(s, &ExactOptions::part(part, parts), Session::default());
         assert_eq!(e.err(), Some(ExactError::BadPart(part, parts)));
     }
 }
@@ -283,4 +287,106 @@ fn parts_divide_the_search_and_their_union_is_the_front() {
     assert_eq!(owned, r.counts.sc_owned);
     let union: Vec<[f64; 3]> = union.members().iter().map(|m| m.objectives).collect();
     assert!(same_front(&whole, &union));
+}
+
+/// The search of `s` with batches of `batch` SCs, stopped at the end of its `at`-th batch (the
+/// raised SCs are the first); the states it reported, and its result.
+fn stopped_search(
+    s: &Scenario,
+    options: &ExactOptions,
+    at: usize,
+    resume: Option<&ExactState>,
+) -> (Vec<ExactState>, ExactFront) {
+    let stop = crate::eval::CancelFlag::new();
+    let mut states = Vec::new();
+    let mut save = |state: &ExactState| {
+        states.push(state.clone());
+        if states.len() == at {
+            stop.set();
+        }
+    };
+    let session = Session {
+        stop: Some(&stop),
+        resume,
+        on_batch: Some(&mut save),
+    };
+    let r = exact_front(s, options, session).unwrap_or_else(|e| panic!("{e}"));
+    (states, r)
+}
+
+/// Designs and objectives of a front, to compare two fronts exactly.
+fn designs(r: &ExactFront) -> Vec<(Design, [f64; 3])> {
+    r.front
+        .iter()
+        .map(|(d, e)| (d.clone(), e.objectives()))
+        .collect()
+}
+
+#[test]
+fn a_resumed_search_ends_with_the_front_and_counts_of_one_never_stopped() {
+    let mut resumed_some = 0;
+    for s in &tiny_scenarios() {
+        for parts in [1, 2] {
+            let options = ExactOptions {
+                batch: 3,
+                ..ExactOptions::part(1, parts)
+            };
+            let whole =
+                exact_front(s, &options, Session::default()).unwrap_or_else(|e| panic!("{e}"));
+            let (states, _) = stopped_search(s, &options, usize::MAX, None);
+            // A stop after the raised SCs, and after a batch in the middle.
+            for at in [1, states.len() / 2 + 1]
+                .into_iter()
+                .filter(|&a| a < states.len())
+            {
+                let (saved, part) = stopped_search(s, &options, at, None);
+                assert!(part.counts.sc_unsearched > 0);
+                assert_eq!(saved.len(), at);
+                let state = saved.last().unwrap_or_else(|| panic!("no state"));
+                // Through the checkpoint's text, as the CLI saves it.
+                let text = serde_json::to_string(state).unwrap_or_else(|e| panic!("{e}"));
+                let state: ExactState =
+                    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}"));
+                let (after, resumed) = stopped_search(s, &options, usize::MAX, Some(&state));
+                assert_eq!(resumed.counts, whole.counts);
+                assert_eq!(designs(&resumed), designs(&whole));
+                assert!(after == states[at..], "the states after batch {at} differ");
+                resumed_some += 1;
+            }
+        }
+    }
+    assert!(resumed_some >= 6, "only {resumed_some} resumes");
+}
+
+#[test]
+fn a_state_of_another_part_or_a_changed_front_is_refused() {
+    let s = &tiny_scenarios()[4];
+    let options = ExactOptions {
+        batch: 3,
+        ..ExactOptions::part(1, 2)
+    };
+    let (states, _) = stopped_search(s, &options, 2, None);
+    let state = &states[1];
+    let other = ExactOptions {
+        batch: 3,
+        ..ExactOptions::part(2, 2)
+    };
+    let mut changed = state.clone();
+    changed.front[0].objectives[0] += 1.0;
+    let mut skipped = state.clone();
+    skipped.decided += 1;
+    for (options, state, key) in [
+        (&other, state, "state.counts"),
+        (&options, &changed, "state.front[0]"),
+        (&options, &skipped, "state.decided"),
+    ] {
+        let session = Session {
+            resume: Some(state),
+            ..Session::default()
+        };
+        match exact_front(s, options, session) {
+            Err(ExactError::BadState(e)) => assert!(e.contains(key), "{e}"),
+            other => panic!("not refused: {:?}", other.map(|r| r.counts)),
+        }
+    }
 }
