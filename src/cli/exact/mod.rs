@@ -32,24 +32,8 @@ pub fn run(args: ExactArgs) -> CliResult {
     let (part, parts) = plan.part;
     let options = ExactOptions::part(part, parts);
     check_space(&plan.scenario, &options)
-        .map_err(|e| CliError::input(format!("{}: {e}", plan.scenario_path)))?;
-    if let Some(c) = plan
-        .checkpoint
-        .as_deref()
-        .filter(|c| same_file(&plan.out, c))
-    {
-        return Err(CliError::input(format!(
-            "the checkpoint and the archive are the same file (--out {}, --checkpoint {}); \
-             give them different files",
-            plan.out.display(),
-            c.display()
-        )));
-    }
-    let mut out = Destination::claim(&plan.out, args.force || plan.own_out)?;
-    let mut saver = match &plan.checkpoint {
-        Some(c) => Some(Destination::claim(c, args.force || plan.state.is_some())?),
-        None => None,
-    };
+        .map_err(|e| CliError::input(format!("{}: {e}", plan.shown)))?;
+    let (mut out, mut saver) = claim(&plan, args.force)?;
     let interrupt = Interrupt::install()?;
     let clock = (Instant::now(), cpu_seconds());
     let times = || {
@@ -71,14 +55,9 @@ pub fn run(args: ExactArgs) -> CliResult {
         resume: plan.state.as_ref(),
         on_batch: Some(&mut save),
     };
-    let found = match args.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(usize::try_from(t).unwrap_or(1))
-            .build()
-            .map_err(|e| CliError::failure(format!("cannot start {t} threads: {e}")))?
-            .install(|| exact_front(&plan.scenario, &options, session)),
-        None => exact_front(&plan.scenario, &options, session),
-    }
+    let found = on_threads(args.threads, || {
+        exact_front(&plan.scenario, &options, session)
+    })?
     .map_err(|e| CliError::input(format!("{}: {e}", plan.shown)))?;
     let [wall_s, cpu_s] = times();
     let certificate = Certificate {
@@ -105,6 +84,41 @@ pub fn run(args: ExactArgs) -> CliResult {
     let scenario = &plan.scenario;
     output::print(&summary(scenario, &file, &certificate, rp, out.shown()))?;
     stopped(&plan, &certificate, failed, interrupt.received())
+}
+
+/// Claims the archive and the checkpoint files before any work (the checkpoint being resumed
+/// is the search's own).
+fn claim(plan: &Plan, force: bool) -> Result<(Destination, Option<Destination>), CliError> {
+    if let Some(c) = plan
+        .checkpoint
+        .as_deref()
+        .filter(|c| same_file(&plan.out, c))
+    {
+        return Err(CliError::input(format!(
+            "the checkpoint and the archive are the same file (--out {}, --checkpoint {}); \
+             give them different files",
+            plan.out.display(),
+            c.display()
+        )));
+    }
+    let out = Destination::claim(&plan.out, force || plan.own_out)?;
+    let saver = match &plan.checkpoint {
+        Some(c) => Some(Destination::claim(c, force || plan.state.is_some())?),
+        None => None,
+    };
+    Ok((out, saver))
+}
+
+/// Runs `f` on `threads` worker threads (default: rayon's, every core).
+fn on_threads<T: Send>(threads: Option<u64>, f: impl FnOnce() -> T + Send) -> Result<T, CliError> {
+    match threads {
+        Some(t) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(usize::try_from(t).unwrap_or(1))
+            .build()
+            .map_err(|e| CliError::failure(format!("cannot start {t} threads: {e}")))?
+            .install(f)),
+        None => Ok(f()),
+    }
 }
 
 /// The error of a search that stopped before its end: a checkpoint that could not be written,

@@ -146,14 +146,7 @@ pub fn exact_front(
 ) -> Result<ExactFront, ExactError> {
     let size = check(scenario, options)?;
     let sc_counts = ScCounts::of(scenario);
-    let mut scs = physical_scs(scenario);
-    scs.sort_by(|a, b| a.cost(scenario).total_cmp(&b.cost(scenario)));
-    let owned: Vec<SensorConfig> = scs
-        .into_iter()
-        .enumerate()
-        .filter(|(i, _)| *i as u64 % options.parts == options.part - 1)
-        .map(|(_, sc)| sc)
-        .collect();
+    let (owned, raised_scs) = owned_scs(scenario, options);
     let counts = Counts {
         genomes: size.genomes,
         sc_genomes: size.sc_genomes,
@@ -165,14 +158,6 @@ pub fn exact_front(
         sc_owned: owned.len() as u64,
         ..Counts::default()
     };
-    let top = scenario.sensors.max_level();
-    let mut raised_scs: Vec<SensorConfig> = Vec::new();
-    for sc in &owned {
-        let r = raised(sc, top);
-        if !raised_scs.contains(&r) {
-            raised_scs.push(r);
-        }
-    }
     let rest: Vec<&SensorConfig> = owned.iter().filter(|s| !raised_scs.contains(s)).collect();
     let mut search = Search {
         scenario,
@@ -223,6 +208,30 @@ pub fn exact_front(
         front,
         counts: search.counts,
     })
+}
+
+/// The part's SCs in cost order, and their raised SCs in order of first appearance.
+fn owned_scs(
+    scenario: &Scenario,
+    options: &ExactOptions,
+) -> (Vec<SensorConfig>, Vec<SensorConfig>) {
+    let mut scs = physical_scs(scenario);
+    scs.sort_by(|a, b| a.cost(scenario).total_cmp(&b.cost(scenario)));
+    let owned: Vec<SensorConfig> = scs
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| *i as u64 % options.parts == options.part - 1)
+        .map(|(_, sc)| sc)
+        .collect();
+    let top = scenario.sensors.max_level();
+    let mut raised_scs: Vec<SensorConfig> = Vec::new();
+    for sc in &owned {
+        let r = raised(sc, top);
+        if !raised_scs.contains(&r) {
+            raised_scs.push(r);
+        }
+    }
+    (owned, raised_scs)
 }
 
 /// The state of a search.
