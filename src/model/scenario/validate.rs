@@ -96,33 +96,7 @@ impl RawScenario {
             None => String::new(),
         };
         let dynamics = self.dynamics.validate(site)?;
-        if self.agent.is_empty() {
-            return Err(site.nowhere("agent", "at least one [[agent]] is required"));
-        }
-        if self.agent.len() > MAX_AGENTS {
-            return Err(site.at(
-                "agent",
-                self.agent[MAX_AGENTS].span(),
-                format!("at most {MAX_AGENTS} agents are supported"),
-            ));
-        }
-        let mut agents = self
-            .agent
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                a.get_ref()
-                    .validate(site, i + 1, warnings, &dynamics, files)
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        unique(
-            site,
-            "agent",
-            self.agent
-                .iter()
-                .zip(&agents)
-                .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
-        )?;
+        let mut agents = self.agents(site, warnings, &dynamics, files)?;
         let sensors = self.sensors.validate(site, warnings)?;
         for (i, (a, raw)) in agents.iter_mut().zip(&self.agent).enumerate() {
             let key = format!("agent[{}]", i + 1);
@@ -146,27 +120,11 @@ impl RawScenario {
                 .zip(&baselines)
                 .map(|(raw, b)| (b.name.as_str(), raw.get_ref().name.span())),
         )?;
-        let optimizer = match self.optimizer {
+        let optimizer = match &self.optimizer {
             Some(o) => o.validate(site)?,
             None => OptimizerSettings::default(),
         };
-        let mut analysis = AnalysisOptions::default();
-        if let Some(d) = self
-            .analysis
-            .as_ref()
-            .and_then(|a| a.min_separation.as_ref())
-        {
-            analysis.min_separation =
-                finite_in(site, "analysis.min_separation", d, SEPARATION_RANGE)?;
-        }
-        if let Some(d) = self
-            .analysis
-            .as_ref()
-            .and_then(|a| a.warn_separation.as_ref())
-        {
-            analysis.warn_separation =
-                finite_in(site, "analysis.warn_separation", d, WARN_SEPARATION_RANGE)?;
-        }
+        let analysis = self.analysis_options(site)?;
         check_flight(
             site,
             &self.agent,
@@ -185,6 +143,63 @@ impl RawScenario {
             optimizer,
             analysis,
         })
+    }
+
+    /// The agents, validated, with distinct names.
+    fn agents(
+        &self,
+        site: &ErrorSite,
+        warnings: &mut Vec<FileError>,
+        dynamics: &Dynamics,
+        files: FileReader,
+    ) -> Result<Vec<Agent>, FileError> {
+        if self.agent.is_empty() {
+            return Err(site.nowhere("agent", "at least one [[agent]] is required"));
+        }
+        if self.agent.len() > MAX_AGENTS {
+            return Err(site.at(
+                "agent",
+                self.agent[MAX_AGENTS].span(),
+                format!("at most {MAX_AGENTS} agents are supported"),
+            ));
+        }
+        let agents = self
+            .agent
+            .iter()
+            .enumerate()
+            .map(|(i, a)| a.get_ref().validate(site, i + 1, warnings, dynamics, files))
+            .collect::<Result<Vec<_>, _>>()?;
+        unique(
+            site,
+            "agent",
+            self.agent
+                .iter()
+                .zip(&agents)
+                .map(|(raw, a)| (a.name.as_str(), raw.get_ref().name.span())),
+        )?;
+        Ok(agents)
+    }
+
+    /// The `[analysis]` table's options (the pinned analysis without one).
+    fn analysis_options(&self, site: &ErrorSite) -> Result<AnalysisOptions, FileError> {
+        let mut analysis = AnalysisOptions::default();
+        if let Some(d) = self
+            .analysis
+            .as_ref()
+            .and_then(|a| a.min_separation.as_ref())
+        {
+            analysis.min_separation =
+                finite_in(site, "analysis.min_separation", d, SEPARATION_RANGE)?;
+        }
+        if let Some(d) = self
+            .analysis
+            .as_ref()
+            .and_then(|a| a.warn_separation.as_ref())
+        {
+            analysis.warn_separation =
+                finite_in(site, "analysis.warn_separation", d, WARN_SEPARATION_RANGE)?;
+        }
+        Ok(analysis)
     }
 }
 
