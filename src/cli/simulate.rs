@@ -7,7 +7,7 @@ use super::{CliError, CliResult, output};
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::fingerprint::fingerprint;
 use crate::model::scenario::SEPARATION_RANGE;
-use crate::model::text::{fixed, number};
+use crate::model::text::{fixed, name, number};
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
     BaselineValidation, Controller, DesignVerdict, FlightDeviation, Settings, Truth, Update,
@@ -406,9 +406,12 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     let _ = writeln!(
         out,
         "ratio: worst over UAVs, predicted by the covariance analysis / simulated \
-         (window epochs {}..={})",
-        scenario.dynamics.settle_steps.max(1),
-        scenario.dynamics.horizon_steps
+         ({})",
+        windows_text(
+            scenario,
+            scenario.dynamics.settle_steps.max(1),
+            scenario.dynamics.horizon_steps
+        )
     );
     let mut header = format!("{:>4}  {:>7}  {:>6}  {:>9}", "#", "sensor", "comm", "comp");
     for b in &scenario.baselines {
@@ -452,15 +455,35 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     out
 }
 
+/// The epochs the ratios are taken over: `window epochs A..=B` (the default window, from
+/// `first` to `last`), or each baseline's own when any baseline gives a `window`.
+fn windows_text(scenario: &Scenario, first: usize, last: usize) -> String {
+    if !scenario.has_windows() {
+        return format!("window epochs {first}..={last}");
+    }
+    let each: Vec<String> = scenario
+        .baselines
+        .iter()
+        .enumerate()
+        .map(|(b, baseline)| {
+            let (from, to) = scenario.window(b);
+            format!("{} {}..={}", name(&baseline.name), from.max(1), to)
+        })
+        .collect();
+    format!("window epochs {}", each.join(", "))
+}
+
 /// The readable report of one design.
 pub fn table(scenario: &Scenario, v: &Validation) -> String {
     let r = &v.report;
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Monte Carlo validation on scenario `{}`: {} runs per baseline, seed {}, \
-         window epochs {}..={}",
-        scenario.name, r.runs, r.seed, r.first_epoch, r.last_epoch
+        "Monte Carlo validation on scenario `{}`: {} runs per baseline, seed {}, {}",
+        scenario.name,
+        r.runs,
+        r.seed,
+        windows_text(scenario, r.first_epoch, r.last_epoch)
     );
     let _ = writeln!(
         out,
@@ -587,8 +610,22 @@ fn flight_section(out: &mut String, flight: &FlightDeviation) {
 
 #[cfg(test)]
 mod tests {
-    use super::{StatusLog, parse_gains, progress_bar, status_text};
+    use super::{StatusLog, parse_gains, progress_bar, status_text, windows_text};
+    use crate::model::Scenario;
     use std::time::Duration;
+
+    #[test]
+    fn the_report_names_each_baselines_window_when_a_baseline_has_its_own() {
+        let paper = Scenario::paper();
+        assert_eq!(windows_text(&paper, 100, 200), "window epochs 100..=200");
+        // survey-6uav: dt = 0.5 s, survey t = 10–72 s and turn t = 20–26 s, so the epochs
+        // k with k·dt inside them are 20..=144 and 40..=52.
+        let survey = Scenario::shipped("survey-6uav").unwrap();
+        assert_eq!(
+            windows_text(&survey, 20, 144),
+            "window epochs survey 20..=144, turn 40..=52"
+        );
+    }
 
     #[test]
     fn without_a_terminal_the_runs_are_logged_as_run_logs_its_levels() {
