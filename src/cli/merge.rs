@@ -66,6 +66,9 @@ pub fn run(args: MergeArgs) -> CliResult {
         algorithm: String::new(),
         merged_from: reports.iter().map(|r| r.file.clone()).collect(),
         trusted: args.trust,
+        convergence: None,
+        effort: None,
+        stopped_by: None,
     };
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     let tables = certificate

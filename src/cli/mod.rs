@@ -162,6 +162,10 @@ pub struct TuiArgs {
     /// optimizing warm from it).
     #[arg(long)]
     pub archive: Option<PathBuf>,
+    /// How much search (as `coopnav run --effort`): quick, default, thorough, schedule or a
+    /// multiple of the default (default: the scenario's optimizer.effort).
+    #[arg(long, value_parser = crate::model::Effort::parse)]
+    pub effort: Option<crate::model::Effort>,
 }
 
 /// Arguments of `coopnav run`.
@@ -217,6 +221,18 @@ pub struct RunArgs {
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
+    /// How much search: quick, default (follows the genome's length), thorough, schedule (the
+    /// scenario's [optimizer] schedule as written) or a multiple of the default (default: the
+    /// scenario's optimizer.effort).
+    #[arg(long, value_parser = crate::model::Effort::parse)]
+    pub effort: Option<crate::model::Effort>,
+    /// End the annealing at the first level end after N covariance analyses (deterministic).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_evaluations: Option<u64>,
+    /// End the annealing after SECONDS of this session (the archive then depends on the
+    /// machine: not deterministic).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    pub time_limit: Option<f64>,
 }
 
 /// Parses a positive, finite number of seconds.

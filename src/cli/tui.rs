@@ -35,6 +35,7 @@ pub fn run(args: TuiArgs) -> CliResult {
         seed: args.seed.unwrap_or(scenario.optimizer.seed),
         neighbourhood,
         threads: 0,
+        effort: args.effort,
     };
     let mut app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
     app.seed = options.seed;

@@ -71,6 +71,13 @@ pub struct RunInfo {
     /// For a merge with `--trust`: the objective values were taken as stored, never
     /// re-evaluated (written as `trusted = true`; nothing when false).
     pub trusted: bool,
+    /// Runs: the convergence verdict's key and its sentence (written as `convergence`, the
+    /// sentence as the line's comment; docs/model.md#convergence-verdict).
+    pub convergence: Option<(String, String)>,
+    /// Runs with an effort other than the default: its name (docs/model.md#effort).
+    pub effort: Option<String>,
+    /// Runs cut short by `--max-evaluations` or `--time-limit`: which one.
+    pub stopped_by: Option<String>,
 }
 
 /// The contents of an archive file.
@@ -150,6 +157,15 @@ impl ArchiveFile {
                     out,
                     "trusted = true  # merged with --trust: the objective values were not checked"
                 );
+            }
+            if let Some(effort) = &run.effort {
+                let _ = writeln!(out, "effort = {}", toml_string(effort));
+            }
+            if let Some(stop) = &run.stopped_by {
+                let _ = writeln!(out, "stopped_by = {}", toml_string(stop));
+            }
+            if let Some((key, sentence)) = &run.convergence {
+                let _ = writeln!(out, "convergence = {}  # {sentence}", toml_string(key));
             }
         }
         out.push_str(tables);

@@ -193,6 +193,7 @@ impl Entries {
             ("normalization_samples", o.normalization_samples.to_string()),
             ("seed", o.seed.to_string()),
             ("neighbourhood", o.neighbourhood.key().to_string()),
+            ("effort", o.effort.key()),
         ] {
             self.push(format!("optimizer.{key}"), value, false);
         }

@@ -25,7 +25,7 @@ pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo, objective_order};
 pub use design::{Design, SensorConfig, Topology};
 pub use location::FileError;
 pub use scenario::{
-    Algorithm, AnalysisOptions, Baseline, Criterion, Neighbourhood, Scenario, SensorKind,
+    Algorithm, AnalysisOptions, Baseline, Criterion, Effort, Neighbourhood, Scenario, SensorKind,
 };
 
 /// Reads an input file's text ([`crate::files::read_input`]: a regular file of at most

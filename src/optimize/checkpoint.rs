@@ -94,6 +94,17 @@ pub struct Checkpoint {
     /// The `nsga2` population size (after any `--population`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population: Option<usize>,
+    /// The candidates per level the run's effort set, when they are not the scenario's
+    /// `inner_iterations` (docs/model.md#effort).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner_iterations: Option<usize>,
+    /// The effort `--effort` asked for, when not the scenario's `optimizer.effort`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<String>,
+    /// The archive's hypervolume at the end of levels so far (the convergence verdict's
+    /// evidence, docs/model.md#convergence-verdict).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hypervolume_curve: Vec<(usize, f64)>,
     /// A hypervolume reference point given on the command line.
     pub reference_point: Option<[f64; 3]>,
     /// The archive file of the run, if any, as an absolute path (as `scenario_path`).
@@ -315,6 +326,9 @@ mod tests {
             lazy: true,
             algorithm: "annealing".into(),
             population: None,
+            inner_iterations: Some(7),
+            effort: Some("thorough".into()),
+            hypervolume_curve: vec![(3, 0.1 + 0.2)],
             reference_point: Some([0.1, 1.0 / 3.0, 1e300]),
             out: None,
             elapsed_s: 0.1 + 0.2,

@@ -15,13 +15,17 @@
 //! - [`polish`]: the topology polish that ends a multi-chain annealing run;
 //! - [`runners_up`]: per SC, the best feasible designs met (the polish's next best SCs);
 //! - [`checkpoint`]: a run's resumable state as data;
+//! - [`effort`]: how many candidates a run's schedule tries;
+//! - [`convergence`]: whether a run's front was still growing when it ended;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
 pub mod annealer;
 pub mod archive;
 pub mod chain;
 pub mod checkpoint;
+pub mod convergence;
 pub mod descent;
+pub mod effort;
 pub mod encoding;
 pub mod evaluation;
 pub mod exact;

@@ -164,6 +164,9 @@ impl ExportPrompt {
             algorithm: scenario.optimizer.algorithm.run_note(),
             merged_from: Vec::new(),
             trusted: false,
+            convergence: s.convergence.map(|v| (v.key().to_string(), v.sentence())),
+            effort: (s.effort.0 != "default" && !s.effort.0.is_empty()).then(|| s.effort.0.clone()),
+            stopped_by: None,
         });
         let file = ArchiveFile::from_front(scenario, solutions, run);
         let prompt = ExportPrompt::opening(

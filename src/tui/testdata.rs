@@ -124,6 +124,8 @@ pub fn snapshot() -> Snapshot {
         evals_per_sec: 850.0,
         elapsed: Duration::from_secs(5),
         state: RunState::Running,
+        effort: (String::new(), 0),
+        convergence: None,
     }
 }
 

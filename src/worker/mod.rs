@@ -94,6 +94,10 @@ pub struct Snapshot {
     pub elapsed: Duration,
     /// What the worker is doing.
     pub state: RunState,
+    /// The run's effort (its name) and the candidates per level it gives the schedule.
+    pub effort: (String, usize),
+    /// Once the run has finished: whether its front was still improving.
+    pub convergence: Option<crate::optimize::convergence::Verdict>,
 }
 
 /// Commands to the worker.
@@ -128,6 +132,8 @@ pub struct WorkerOptions {
     pub neighbourhood: Neighbourhood,
     /// Annealing threads (0: every core); never changes the archive.
     pub threads: usize,
+    /// The effort (`None`: the scenario's `optimizer.effort`, docs/model.md#effort).
+    pub effort: Option<crate::model::Effort>,
 }
 
 /// The caller's side of a running worker.

@@ -26,6 +26,8 @@ pub(super) fn idle_snapshot(scenario: Arc<Scenario>, state: RunState) -> Snapsho
         evals_per_sec: 0.0,
         elapsed: Duration::ZERO,
         state,
+        effort: (String::new(), 0),
+        convergence: None,
     }
 }
 

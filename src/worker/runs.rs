@@ -6,6 +6,7 @@ use super::outbox::idle_snapshot;
 use super::snapshots::{RunView, front_of, members_of};
 use super::{ArchiveMember, Command, RunState, SNAPSHOT_INTERVAL};
 use crate::model::{Design, Scenario, text};
+use crate::optimize::effort;
 use crate::optimize::store::DEFAULT_STORE_BYTES;
 use crate::optimize::{AnnealError, AnnealOptions, Annealer, Phase, Store, hypervolume};
 use crossbeam_channel::TryRecvError;
@@ -172,6 +173,11 @@ impl Worker<'_> {
         shared: &Arc<Scenario>,
     ) -> Result<Annealer, Next> {
         let taken = std::mem::replace(store, Store::new(scenario, 0));
+        let mut scenario = scenario.clone();
+        let effort = self.options.effort.unwrap_or(scenario.optimizer.effort);
+        scenario.optimizer.inner_iterations = effort::inner_iterations(effort, &scenario);
+        scenario.optimizer.effort = effort;
+        let scenario = &scenario;
         let options = AnnealOptions {
             threads: self.options.threads,
             cancel: Some(self.cancel.clone()),
@@ -216,6 +222,7 @@ impl Worker<'_> {
             }
             let before = annealer.phase();
             let stepped = annealer.step();
+            view.observe(annealer);
             if matches!(stepped, Err(AnnealError::Cancelled)) {
                 cancelled = true;
                 continue;

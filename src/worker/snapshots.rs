@@ -5,6 +5,7 @@ use super::{ArchiveMember, RunState, Snapshot};
 use crate::eval::{Evaluation, Evaluator};
 use crate::model::{Design, Scenario};
 use crate::optimize::archive::Archive;
+use crate::optimize::convergence::HypervolumeCurve;
 use crate::optimize::{Annealer, Phase, Solution, reference_point};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -60,6 +61,8 @@ pub(super) struct RunView {
     pub(super) active: Duration,
     /// When the run last started or resumed.
     pub(super) resumed: Instant,
+    /// The hypervolume at the end of levels (the convergence verdict's evidence).
+    curve: HypervolumeCurve,
 }
 
 /// The feasible, mutually non-dominated part of `designs` evaluated under `scenario`, in
@@ -116,6 +119,14 @@ impl RunView {
             hypervolume: 0.0,
             active: Duration::ZERO,
             resumed: Instant::now(),
+            curve: HypervolumeCurve::default(),
+        }
+    }
+
+    /// Records the hypervolume after each level of `a` (none during the start-up).
+    pub(super) fn observe(&mut self, a: &Annealer) {
+        if a.phase() != Phase::Sampling {
+            self.curve.record(a.level(), || a.hypervolume());
         }
     }
 
@@ -159,6 +170,12 @@ impl RunView {
             hypervolume: self.hypervolume,
             reference_point: self.reference_point,
             evals_per_sec,
+            convergence: matches!(state, RunState::Finished)
+                .then(|| self.curve.verdict(self.hypervolume)),
+            effort: (
+                a.scenario().optimizer.effort.key(),
+                a.scenario().optimizer.inner_iterations,
+            ),
             elapsed,
             state,
         }

@@ -34,6 +34,7 @@ fn opts() -> WorkerOptions {
         seed: 1,
         neighbourhood: Neighbourhood::Adaptive,
         threads: 0,
+        effort: None,
     }
 }
 

@@ -268,6 +268,9 @@ fn archive(
         algorithm: "exact".to_string(),
         merged_from: Vec::new(),
         trusted: false,
+        convergence: None,
+        effort: None,
+        stopped_by: None,
     };
     (ArchiveFile::from_front(scenario, solutions, Some(run)), rp)
 }

@@ -14,10 +14,12 @@ mod summary;
 use super::interrupt::{Interrupt, exit_code, signal_name};
 use super::{CliError, CliResult, RunArgs, output};
 use crate::files::{Destination, WriteError, same_file, write_fallback};
+use crate::model::Effort;
 use crate::model::fingerprint::fingerprint;
 use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, objective_order};
 use crate::optimize::annealer::{MAX_LEVELS, level_cap_cuts};
-use crate::optimize::{AnnealError, AnnealOptions, Annealer, Solution, hypervolume};
+use crate::optimize::convergence::{HypervolumeCurve, Verdict};
+use crate::optimize::{AnnealError, AnnealOptions, Annealer, Phase, Solution, hypervolume};
 use plan::{Plan, checkpoint_text, fresh_plan, resume_plan, startup_checkpoint_text};
 use progress::Bar;
 use std::fmt::Write as _;
@@ -62,6 +64,14 @@ pub fn run(args: RunArgs) -> CliResult {
         start,
         bar,
         reference,
+        curve: plan.curve.clone(),
+        limits: Limits {
+            evaluations: args.max_evaluations,
+            time: args
+                .time_limit
+                .and_then(|t| Duration::try_from_secs_f64(t).ok()),
+        },
+        stopped_by: None,
     };
     let stopped = match session.anneal(&mut annealer, &interrupt)? {
         Stop::Ended => None,
@@ -69,15 +79,15 @@ pub fn run(args: RunArgs) -> CliResult {
         Stop::CheckpointFailed(e) => {
             let elapsed = session.plan.prior_elapsed + session.start.elapsed();
             session.bar.clear();
-            return Err(checkpoint_failed(
-                e, &plan, &annealer, out, elapsed, reference,
-            ));
+            let ended = session.ending(&annealer, elapsed);
+            return Err(checkpoint_failed(e, &plan, &annealer, out, &ended));
         }
     };
     let elapsed = session.finish(&annealer)?;
     let members = ranked_members(&annealer);
-    let hv = hypervolume(&annealer.archive().points(), reference);
-    let file = archive_file(&plan, &annealer, &members, reference, elapsed, hv);
+    let ended = session.ending(&annealer, elapsed);
+    let hv = ended.hypervolume;
+    let file = archive_file(&plan, &annealer, &members, &ended);
     if let Some(dest) = &mut out {
         save(dest, &file.to_toml(&plan.scenario), "archive")?;
     }
@@ -90,7 +100,11 @@ pub fn run(args: RunArgs) -> CliResult {
         elapsed,
         reference,
         hypervolume: hv,
-        complete: complete(&annealer),
+        complete: ended.complete,
+        effort: plan.effort,
+        file_inner: plan.file_inner,
+        verdict: ended.verdict,
+        stopped_by: ended.stopped_by,
     };
     print_summary(&summary, &plan, args.json)?;
     match stopped {
@@ -186,6 +200,28 @@ struct Session<'a> {
     bar: Bar,
     /// The hypervolume reference point.
     reference: [f64; 3],
+    /// The hypervolume at the end of levels (the convergence verdict's evidence).
+    curve: HypervolumeCurve,
+    limits: Limits,
+    /// The limit that ended the annealing early, if one did.
+    stopped_by: Option<&'static str>,
+}
+
+/// The limits of `--max-evaluations` and `--time-limit`.
+struct Limits {
+    evaluations: Option<u64>,
+    time: Option<Duration>,
+}
+
+/// How a run ended: what its archive's `[run]` table and its summary say.
+struct Ending {
+    elapsed: Duration,
+    reference: [f64; 3],
+    hypervolume: f64,
+    /// The whole schedule ran: no signal, no limit, no level cap.
+    complete: bool,
+    verdict: Verdict,
+    stopped_by: Option<&'static str>,
 }
 
 /// Why [`Session::anneal`] stopped.
@@ -213,14 +249,14 @@ impl Session<'_> {
                 && last_checkpoint.elapsed() >= self.every
             {
                 let elapsed = self.plan.prior_elapsed + self.start.elapsed();
-                let text = checkpoint_text(self.plan, annealer, elapsed);
+                let text = checkpoint_text(self.plan, annealer, &self.curve, elapsed);
                 if let Err(e) = save(dest, &text, "checkpoint") {
                     return Ok(Stop::CheckpointFailed(e));
                 }
                 last_checkpoint = Instant::now();
             }
             match annealer.step() {
-                Ok(true) => {}
+                Ok(true) => self.observe(annealer),
                 Ok(false) => return Ok(Stop::Ended),
                 // Only a signal sets the cancel flag; the loop's next turn sees it.
                 Err(AnnealError::Cancelled) => {}
@@ -235,6 +271,49 @@ impl Session<'_> {
         }
     }
 
+    /// Records the hypervolume at the end of each level, and ends the annealing once a limit
+    /// is reached: the evaluation limit only at a level's end, which no timing moves.
+    fn observe(&mut self, annealer: &mut Annealer) {
+        if annealer.phase() == Phase::Sampling {
+            return;
+        }
+        let reference = self.reference;
+        let before = self.curve.points.len();
+        self.curve.record(annealer.level(), || {
+            hypervolume(&annealer.archive().points(), reference)
+        });
+        if annealer.phase() != Phase::Annealing || self.stopped_by.is_some() {
+            return;
+        }
+        let level_ended = self.curve.points.len() > before;
+        if level_ended
+            && let Some(n) = self.limits.evaluations
+            && annealer.stats().evaluations >= n
+        {
+            self.stopped_by = Some("max evaluations");
+        } else if let Some(t) = self.limits.time
+            && self.start.elapsed() >= t
+        {
+            self.stopped_by = Some("time limit");
+        }
+        if self.stopped_by.is_some() {
+            annealer.end_schedule();
+        }
+    }
+
+    /// What the run's end says of it after `elapsed` in all.
+    fn ending(&self, annealer: &Annealer, elapsed: Duration) -> Ending {
+        let hv = hypervolume(&annealer.archive().points(), self.reference);
+        Ending {
+            elapsed,
+            reference: self.reference,
+            hypervolume: hv,
+            complete: complete(annealer) && self.stopped_by.is_none(),
+            verdict: self.curve.verdict(hv),
+            stopped_by: self.stopped_by,
+        }
+    }
+
     /// Removes the bar and writes the last checkpoint; the run's whole time, resumed parts
     /// included.
     fn finish(&mut self, annealer: &Annealer) -> Result<Duration, CliError> {
@@ -243,7 +322,7 @@ impl Session<'_> {
         if let Some(dest) = &mut self.checkpoint {
             save(
                 dest,
-                &checkpoint_text(self.plan, annealer, elapsed),
+                &checkpoint_text(self.plan, annealer, &self.curve, elapsed),
                 "checkpoint",
             )?;
         }
@@ -268,9 +347,7 @@ fn archive_file(
     plan: &Plan,
     annealer: &Annealer,
     members: &[&Solution],
-    reference: [f64; 3],
-    elapsed: Duration,
-    hv: f64,
+    ended: &Ending,
 ) -> ArchiveFile {
     let scenario = &plan.scenario;
     let solutions = members
@@ -279,16 +356,19 @@ fn archive_file(
         .collect();
     let run = RunInfo {
         fingerprint: fingerprint(scenario),
-        complete: complete(annealer),
+        complete: ended.complete,
         seed: Some(plan.seed),
         evaluations: annealer.stats().evaluations,
-        elapsed_s: elapsed.as_secs_f64(),
-        hypervolume: hv,
-        reference_point: reference,
+        elapsed_s: ended.elapsed.as_secs_f64(),
+        hypervolume: ended.hypervolume,
+        reference_point: ended.reference,
         neighbourhood: plan.neighbourhood.key().to_string(),
         algorithm: scenario.optimizer.algorithm.run_note(),
         merged_from: Vec::new(),
         trusted: false,
+        convergence: Some((ended.verdict.key().into(), ended.verdict.sentence())),
+        effort: (plan.effort != Effort::Default).then(|| plan.effort.key()),
+        stopped_by: ended.stopped_by.map(str::to_string),
     };
     ArchiveFile::from_front(scenario, solutions, Some(run))
 }
@@ -356,8 +436,7 @@ fn checkpoint_failed(
     plan: &Plan,
     annealer: &Annealer,
     out: Option<Destination>,
-    elapsed: Duration,
-    reference: [f64; 3],
+    ended: &Ending,
 ) -> CliError {
     let p = annealer.progress();
     let mut message = format!(
@@ -366,8 +445,7 @@ fn checkpoint_failed(
     );
     if let Some(mut dest) = out {
         let members = ranked_members(annealer);
-        let hv = hypervolume(&annealer.archive().points(), reference);
-        let file = archive_file(plan, annealer, &members, reference, elapsed, hv);
+        let file = archive_file(plan, annealer, &members, ended);
         match save(&mut dest, &file.to_toml(&plan.scenario), "archive") {
             Ok(()) => {
                 let _ = write!(

@@ -4,10 +4,12 @@
 use super::super::{CliError, RunArgs};
 use super::recorded::{check_own_archive, empty_checkpoint, recorded, to_record};
 use crate::files::same_file;
+use crate::model::Effort;
 use crate::model::fingerprint::{differences, fingerprint};
 use crate::model::{Algorithm, Neighbourhood, Scenario, read_text};
 use crate::optimize::Annealer;
 use crate::optimize::checkpoint::{self, AnnealerState, Checkpoint, Integrity};
+use crate::optimize::convergence::HypervolumeCurve;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -30,6 +32,21 @@ pub(super) struct Plan {
     pub(super) own_checkpoint: bool,
     pub(super) prior_elapsed: Duration,
     pub(super) state: Option<AnnealerState>,
+    /// The effort (its candidates per level are in `scenario.optimizer.inner_iterations`).
+    pub(super) effort: Effort,
+    /// The scenario file's own `inner_iterations`.
+    pub(super) file_inner: usize,
+    /// The hypervolume at the end of the levels done before this session.
+    pub(super) curve: HypervolumeCurve,
+}
+
+/// Sets the scenario's candidates per level to those of `effort` (`resumed`: those a
+/// checkpoint recorded), and gives the file's own.
+fn apply_effort(scenario: &mut Scenario, effort: Effort, resumed: Option<usize>) -> usize {
+    let file_inner = scenario.optimizer.inner_iterations;
+    scenario.optimizer.inner_iterations =
+        resumed.unwrap_or_else(|| crate::optimize::effort::inner_iterations(effort, scenario));
+    file_inner
 }
 
 /// A run from a scenario file.
@@ -52,6 +69,8 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
     if let Some(p) = args.population {
         scenario.optimizer.population = p as usize;
     }
+    let effort = args.effort.unwrap_or(scenario.optimizer.effort);
+    let file_inner = apply_effort(&mut scenario, effort, None);
     Ok(Plan {
         scenario,
         scenario_path: to_record(&path),
@@ -66,6 +85,9 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
         own_checkpoint: false,
         prior_elapsed: Duration::ZERO,
         state: None,
+        effort,
+        file_inner,
+        curve: HypervolumeCurve::default(),
     })
 }
 
@@ -121,10 +143,18 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
     let algorithm = parse_algorithm(&ck.algorithm)
         .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
     let population = ck.population.unwrap_or(scenario.optimizer.population);
-    check_flags(&shown, &ck, population, args)?;
+    check_flags(&shown, &ck, (population, scenario.optimizer.effort), args)?;
     scenario.optimizer.chains = ck.chains;
     scenario.optimizer.algorithm = algorithm;
     scenario.optimizer.population = population;
+    let effort = match &ck.effort {
+        Some(e) => Effort::parse(e).map_err(|e| CliError::input(format!("{shown}: {e}")))?,
+        None => scenario.optimizer.effort,
+    };
+    let resumed_inner = ck
+        .inner_iterations
+        .unwrap_or(scenario.optimizer.inner_iterations);
+    let file_inner = apply_effort(&mut scenario, effort, Some(resumed_inner));
     let recorded_out = ck.out.as_deref().map(|o| recorded(path, o));
     let out = args.out.clone().or(recorded_out.clone());
     let own_out = match (&out, &recorded_out) {
@@ -156,6 +186,11 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
         // `from_json` bounds `elapsed_s` to [0, MAX_ELAPSED_S], which a Duration holds.
         prior_elapsed: Duration::from_secs_f64(ck.elapsed_s),
         state: ck.state,
+        effort,
+        file_inner,
+        curve: HypervolumeCurve {
+            points: ck.hypervolume_curve,
+        },
     })
 }
 
@@ -196,9 +231,10 @@ fn check_scenario_file(
 fn check_flags(
     shown: &str,
     ck: &Checkpoint,
-    population: usize,
+    (population, scenario_effort): (usize, Effort),
     args: &RunArgs,
 ) -> Result<(), CliError> {
+    let effort = ck.effort.clone().unwrap_or_else(|| scenario_effort.key());
     let conflicts = [
         (
             "--seed",
@@ -227,6 +263,11 @@ fn check_flags(
             args.population.is_some_and(|p| p as usize != population),
             population.to_string(),
         ),
+        (
+            "--effort",
+            args.effort.is_some_and(|e| e.key() != effort),
+            effort.clone(),
+        ),
     ];
     for (flag, differs, value) in conflicts {
         if differs {
@@ -238,20 +279,32 @@ fn check_flags(
     Ok(())
 }
 
-/// The checkpoint file's text for the run's present state.
-pub(super) fn checkpoint_text(plan: &Plan, a: &Annealer, elapsed: Duration) -> String {
-    sealed_checkpoint(plan, a.checkpoint_state(), elapsed)
+/// The checkpoint file's text for the run's present state (`curve`: its hypervolume at the
+/// end of levels).
+pub(super) fn checkpoint_text(
+    plan: &Plan,
+    a: &Annealer,
+    curve: &HypervolumeCurve,
+    elapsed: Duration,
+) -> String {
+    sealed_checkpoint(plan, a.checkpoint_state(), curve, elapsed)
 }
 
 /// The checkpoint file's text before the run exists: the plan's own state (none for a run
 /// from a scenario file: the start-up is redone), written as soon as the file is claimed so
 /// that it never stays empty.
 pub(super) fn startup_checkpoint_text(plan: &Plan) -> String {
-    sealed_checkpoint(plan, plan.state.clone(), plan.prior_elapsed)
+    sealed_checkpoint(plan, plan.state.clone(), &plan.curve, plan.prior_elapsed)
 }
 
 /// The checkpoint file's text for `state` after `elapsed` of annealing.
-fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duration) -> String {
+fn sealed_checkpoint(
+    plan: &Plan,
+    state: Option<AnnealerState>,
+    curve: &HypervolumeCurve,
+    elapsed: Duration,
+) -> String {
+    let inner = plan.scenario.optimizer.inner_iterations;
     Checkpoint {
         format: checkpoint::FORMAT.to_string(),
         version: checkpoint::VERSION,
@@ -265,6 +318,9 @@ fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duratio
         algorithm: plan.scenario.optimizer.algorithm.key().to_string(),
         population: (plan.scenario.optimizer.algorithm == Algorithm::Nsga2)
             .then_some(plan.scenario.optimizer.population),
+        inner_iterations: (inner != plan.file_inner).then_some(inner),
+        effort: (plan.effort != plan.scenario.optimizer.effort).then(|| plan.effort.key()),
+        hypervolume_curve: curve.points.clone(),
         reference_point: plan.reference_point,
         out: plan.recorded_out.clone(),
         elapsed_s: elapsed.as_secs_f64(),

@@ -2,9 +2,11 @@
 
 use super::progress::search_label;
 use crate::eval::Architecture;
+use crate::model::Effort;
 use crate::model::fingerprint::fingerprint;
 use crate::model::text::fixed;
 use crate::model::{Algorithm, Neighbourhood, Scenario};
+use crate::optimize::convergence::{CONVERGED_GAIN, Verdict, WINDOW};
 use crate::optimize::{Annealer, Solution};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -22,6 +24,12 @@ pub(super) struct Summary<'a> {
     pub(super) reference: [f64; 3],
     pub(super) hypervolume: f64,
     pub(super) complete: bool,
+    pub(super) effort: Effort,
+    /// The scenario file's own `inner_iterations`.
+    pub(super) file_inner: usize,
+    pub(super) verdict: Verdict,
+    /// The limit that ended the annealing early, if one did.
+    pub(super) stopped_by: Option<&'static str>,
 }
 
 impl Summary<'_> {
@@ -52,6 +60,37 @@ impl Summary<'_> {
             }
         }
         r
+    }
+
+    /// The candidates per level the run tried.
+    fn inner(&self) -> usize {
+        self.scenario.optimizer.inner_iterations
+    }
+
+    /// Whether the same command gives the same archive (a time limit depends on the machine).
+    fn deterministic(&self) -> bool {
+        self.stopped_by != Some("time limit")
+    }
+
+    /// The effort's line: its name, the candidates per level, its multiple of the schedule,
+    /// and the limit that cut it.
+    fn effort_line(&self) -> String {
+        let mut line = format!(
+            "  effort {}: {} candidates per level ({}x the scenario's schedule of {})",
+            self.effort.key(),
+            self.inner(),
+            fixed(self.inner() as f64 / self.file_inner.max(1) as f64, 2),
+            self.file_inner
+        );
+        match self.stopped_by {
+            Some("time limit") => line.push_str(
+                "; ended by --time-limit: the archive depends on the machine's speed and load \
+                 (not deterministic)",
+            ),
+            Some(_) => line.push_str("; ended by --max-evaluations at a level's end"),
+            None => {}
+        }
+        line
     }
 
     /// The JSON summary (`out`: the archive file written, if any).
@@ -104,6 +143,19 @@ impl Summary<'_> {
                 "computation_complexity": r[2],
             },
             "baselines": baselines,
+            "effort": self.effort.key(),
+            "inner_iterations": self.inner(),
+            "schedule_inner_iterations": self.file_inner,
+            "stopped_by": self.stopped_by,
+            "deterministic": self.deterministic(),
+            "convergence": {
+                "verdict": self.verdict.key(),
+                "converged": matches!(self.verdict, Verdict::Converged { .. }),
+                "gain": self.verdict.gain(),
+                "window": WINDOW,
+                "threshold": CONVERGED_GAIN,
+                "advice": self.verdict.sentence(),
+            },
             "out": out.map(|p| p.display().to_string()),
         })
     }
@@ -144,6 +196,8 @@ impl Summary<'_> {
             fixed(rp[1], 2),
             fixed(rp[2], 1)
         );
+        let _ = writeln!(out, "{}", self.effort_line());
+        let _ = writeln!(out, "  {}", self.verdict.sentence());
         let names: Vec<&str> = self
             .scenario
             .baselines

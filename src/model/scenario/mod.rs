@@ -35,6 +35,7 @@
 //! and the explorer's design and details views (`tui::views`).
 
 mod conditioning;
+mod effort;
 mod embedded;
 mod flight;
 mod mission;
@@ -48,6 +49,7 @@ pub use conditioning::{
     PRECISION_SPREAD_ACCURATE, PRECISION_SPREAD_LIMIT, RATE_SPREAD_WEIGHT, precision_spread,
     trusted_to,
 };
+pub use effort::Effort;
 pub use embedded::{PAPER_SCENARIO, SHIPPED_SCENARIOS};
 pub use flight::{NominalEpochs, NominalFlight, heading_at, path_state, transition};
 pub use mission::FileReader;

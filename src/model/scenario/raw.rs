@@ -117,4 +117,5 @@ pub(super) struct RawOptimizer {
     pub(super) population: Option<Spanned<i64>>,
     pub(super) descents: Option<Spanned<i64>>,
     pub(super) polish: Option<bool>,
+    pub(super) effort: Option<Spanned<toml::Value>>,
 }

@@ -327,6 +327,8 @@ pub struct OptimizerSettings {
     pub descents: usize,
     /// coopnav's own key: the topology polish that ends a multi-chain annealing run.
     pub polish: bool,
+    /// coopnav's own key: how many candidates the levels try (docs/model.md#effort).
+    pub effort: super::Effort,
 }
 
 /// Default number of cost descents.
@@ -352,6 +354,7 @@ impl Default for OptimizerSettings {
             population: DEFAULT_POPULATION,
             descents: DEFAULT_DESCENTS,
             polish: true,
+            effort: super::Effort::Default,
         }
     }
 }

@@ -546,6 +546,16 @@ impl RawOptimizer {
         if let Some(p) = self.polish {
             o.polish = p;
         }
+        if let Some(e) = &self.effort {
+            let text = match e.get_ref() {
+                toml::Value::String(t) => t.clone(),
+                toml::Value::Integer(x) => x.to_string(),
+                toml::Value::Float(x) => x.to_string(),
+                other => other.to_string(),
+            };
+            o.effort = super::Effort::parse(&text)
+                .map_err(|m| site.at("optimizer.effort", e.span(), m))?;
+        }
         Ok(())
     }
 }

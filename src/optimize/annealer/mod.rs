@@ -336,6 +336,19 @@ impl Annealer {
         Ok(())
     }
 
+    /// Ends the annealing (or an `nsga2` run's generations) before its schedule does: a
+    /// multi-chain annealing run goes on to its topology polish, any other run ends. Does
+    /// nothing outside the annealing stage. A run cut so ends at another archive than its
+    /// whole schedule, and the caller says so.
+    pub fn end_schedule(&mut self) {
+        if matches!(self.stage, Stage::Annealing) {
+            match self.strategy {
+                Strategy::Nsga2(_) => self.stage = Stage::Finished,
+                _ => self.begin_polish(),
+            }
+        }
+    }
+
     fn fail(&mut self, chain: usize, message: String) -> AnnealError {
         self.stage = Stage::Finished;
         AnnealError::ChainPanicked { chain, message }

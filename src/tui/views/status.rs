@@ -71,8 +71,40 @@ fn status_line(app: &App) -> Line<'static> {
         spans.push(Span::raw(rate));
         spans.push(sep());
         spans.push(Span::raw(format!("seed {}", app.seed)));
+        spans.extend(effort_spans(s));
     }
     Line::from(spans)
+}
+
+/// The run's effort and, once it has finished, whether its front was still improving
+/// (docs/model.md#convergence-verdict); nothing before a run has an effort.
+fn effort_spans(s: &crate::worker::Snapshot) -> Vec<Span<'static>> {
+    use crate::optimize::convergence::Verdict;
+    let (name, inner) = &s.effort;
+    if name.is_empty() {
+        return Vec::new();
+    }
+    let mut spans = vec![
+        Span::styled(" │ ", muted()),
+        Span::raw(format!("effort {name} ({inner}/level)")),
+    ];
+    let pct = |g: f64| format!("{:.2} %", 100.0 * g);
+    let verdict = match s.convergence {
+        Some(Verdict::Converged { gain }) => {
+            Some((format!("converged +{}", pct(gain)), Color::Green))
+        }
+        Some(Verdict::Improving { gain }) => Some((
+            format!("NOT converged +{}: try --effort thorough", pct(gain)),
+            Color::Yellow,
+        )),
+        Some(Verdict::Unknown) => Some(("convergence not judged".to_string(), Color::Blue)),
+        None => None,
+    };
+    if let Some((text, colour)) = verdict {
+        spans.push(Span::styled(" │ ", muted()));
+        spans.push(Span::styled(text, Style::default().fg(colour)));
+    }
+    spans
 }
 
 /// The hint line: the problem of an infeasible or failed run, the last message, or the keys.
