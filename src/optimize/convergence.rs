@@ -1,10 +1,10 @@
 //! Whether a run's front was still improving when it ended
 //! (docs/model.md#convergence-verdict): the archive's hypervolume is recorded at the end of
 //! every temperature level (or generation), and the verdict takes what the last [`WINDOW`] of
-//! the levels run added, relative to the final hypervolume. A front that gained less than
-//! [`CONVERGED_GAIN`] over that window is "converged". The topology polish after the last
-//! level is left out: it adds several per cent to every run, converged or not, so its gain
-//! says nothing of whether more levels would have found more.
+//! the levels run added, the topology polish after the last level included, relative to the
+//! final hypervolume. A front that gained less than [`CONVERGED_GAIN`] over that window is
+//! "converged". The polish counts: a run whose polish still adds much ended its annealing far
+//! from the front (docs/performance.md#convergence-verdict).
 
 use serde::{Deserialize, Serialize};
 
@@ -13,7 +13,7 @@ pub const WINDOW: f64 = 0.25;
 
 /// The largest gain over the window, relative to the final hypervolume, of a converged run
 /// (calibrated against 16x runs of the same seed: docs/performance.md#convergence-verdict).
-pub const CONVERGED_GAIN: f64 = 0.002;
+pub const CONVERGED_GAIN: f64 = 0.05;
 
 /// The hypervolume at the end of levels, as a run records them.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -44,7 +44,7 @@ impl HypervolumeCurve {
 
     /// The verdict on a run whose final hypervolume is `last`.
     pub fn verdict(&self, last: f64) -> Verdict {
-        let Some(&(level, end)) = self.points.last() else {
+        let Some(&(level, _)) = self.points.last() else {
             return Verdict::Unknown;
         };
         let back = (WINDOW * level as f64).ceil() as usize;
@@ -55,7 +55,7 @@ impl HypervolumeCurve {
         let Some(&(_, at)) = self.points.iter().rev().find(|&&(l, _)| l <= start) else {
             return Verdict::Unknown;
         };
-        let gain = ((end - at) / last).max(0.0);
+        let gain = ((last - at) / last).max(0.0);
         if gain < CONVERGED_GAIN {
             Verdict::Converged { gain }
         } else {
@@ -87,11 +87,11 @@ impl Verdict {
         let pct = |g: f64| format!("{:.2} %", 100.0 * g);
         match self {
             Self::Converged { gain } => format!(
-                "converged: the last quarter of the annealing added {} to the hypervolume",
+                "converged: the last quarter of the run added {} to the hypervolume",
                 pct(*gain)
             ),
             Self::Improving { gain } => format!(
-                "not converged: the last quarter of the annealing added {} to the \
+                "not converged: the last quarter of the run added {} to the \
                  hypervolume, so the front was still growing; run again with `--effort thorough`, or merge \
                  runs of more seeds (`coopnav merge`)",
                 pct(*gain)
@@ -115,13 +115,13 @@ mod tests {
 
     #[test]
     fn a_flat_last_quarter_is_converged_and_a_rising_one_is_not() {
-        // 100 levels: the window starts after level 75. The polish took 90 to 100.
-        let flat = curve(&[(10, 50.0), (75, 89.9), (100, 90.0)]);
+        // 100 levels: the window starts after level 75; the polish took 98 to 100.
+        let flat = curve(&[(10, 50.0), (75, 96.0), (100, 98.0)]);
         assert_eq!(flat.verdict(100.0).key(), "converged");
-        let rising = curve(&[(10, 50.0), (75, 87.0), (100, 90.0)]);
+        let rising = curve(&[(10, 50.0), (75, 93.0), (100, 98.0)]);
         let v = rising.verdict(100.0);
         assert_eq!(v.key(), "improving");
-        assert!((v.gain().unwrap_or(0.0) - 0.03).abs() < 1e-12);
+        assert!((v.gain().unwrap_or(0.0) - 0.07).abs() < 1e-12);
     }
 
     #[test]

@@ -503,6 +503,26 @@ mod tests {
     }
 
     #[test]
+    fn the_status_line_shows_the_effort_and_once_finished_the_verdict() {
+        use crate::optimize::convergence::Verdict;
+        let mut a = app();
+        let mut s = snapshot();
+        s.effort = ("thorough".into(), 400);
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
+        let text = screen(&a, 200, 24);
+        assert!(text.contains("effort thorough (400/level)"), "{text}");
+        assert!(!text.contains("converged"), "{text}");
+        s.state = crate::worker::RunState::Finished;
+        s.convergence = Some(Verdict::Improving { gain: 0.0312 });
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
+        let text = screen(&a, 200, 24);
+        assert!(text.contains("NOT converged +3.12 %"), "{text}");
+        s.convergence = Some(Verdict::Converged { gain: 0.0004 });
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        assert!(screen(&a, 200, 24).contains("converged +0.04 %"));
+    }
+
+    #[test]
     fn the_header_shows_the_polish_after_the_levels() {
         let mut a = app();
         a.update(crate::tui::app::Event::Snapshot(Box::new(snapshot())));
