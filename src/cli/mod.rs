@@ -222,7 +222,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
     /// How much search: quick, default (follows the genome's length), thorough, schedule (the
-    /// scenario's [optimizer] schedule as written) or a multiple of the default (default: the
+    /// scenario's `[optimizer]` schedule as written) or a multiple of the default (default: the
     /// scenario's optimizer.effort).
     #[arg(long, value_parser = crate::model::Effort::parse)]
     pub effort: Option<crate::model::Effort>,
