@@ -22,12 +22,15 @@ fn timeless(path: &std::path::Path) -> String {
 }
 
 #[test]
-fn the_default_effort_gives_a_short_schedule_255_candidates_per_gene() {
+fn the_default_effort_gives_a_short_schedule_255_candidates_per_gene_up_to_4_times_it() {
     // The small scenario: 2 UAVs and 2 baselines make 3*2 + 1 + 2*(3*4 - 2) = 27 genes; its
-    // schedule cools from 10 to 1 by 0.8, 11 levels (10 * 0.8^10 = 1.07 >= 1). The default
-    // asks for ceil(255 * 27 / 11) = 626 per level; a 0.05 multiple for ceil(31.3) = 32.
+    // schedule cools from 10 to 1 by 0.8, 11 levels (10 * 0.8^10 = 1.07 >= 1). The genes ask
+    // for ceil(255 * 27 / 11) = 626 per level, more than 4 times the schedule's 20: so 80; a
+    // 0.05 multiple of it is 4.
+    let j = json_run(&["--scenario", SMALL, "--effort", "default"]);
+    assert_eq!(j["inner_iterations"], 80);
     let j = json_run(&["--scenario", SMALL, "--effort", "0.05"]);
-    assert_eq!(j["inner_iterations"], 32);
+    assert_eq!(j["inner_iterations"], 4);
     assert_eq!(j["schedule_inner_iterations"], 20);
     assert_eq!(j["effort"], "0.05");
     // The file's own `effort = "schedule"` keeps its 20.
