@@ -66,6 +66,7 @@ pub fn run(args: MergeArgs) -> CliResult {
         algorithm: String::new(),
         merged_from: reports.iter().map(|r| r.file.clone()).collect(),
         trusted: args.trust,
+        margin: scenario.analysis.margin_note(),
     };
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     let tables = certificate

@@ -217,6 +217,10 @@ pub struct RunArgs {
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
+    /// Optimize against M times every requirement, 0 < M <= 1 (default: the scenario's
+    /// analysis.margin, 1), so that the designs keep room to spare in flight.
+    #[arg(long, value_name = "M")]
+    pub margin: Option<f64>,
 }
 
 /// Parses a positive, finite number of seconds.

@@ -71,6 +71,9 @@ pub struct RunInfo {
     /// For a merge with `--trust`: the objective values were taken as stored, never
     /// re-evaluated (written as `trusted = true`; nothing when false).
     pub trusted: bool,
+    /// The requirement margin the front was optimized against, when it is not 1 (written as
+    /// `margin = M`; nothing at the default 1, so such archives keep their bytes).
+    pub margin: Option<f64>,
 }
 
 /// The contents of an archive file.
@@ -144,6 +147,13 @@ impl ArchiveFile {
             if !run.merged_from.is_empty() {
                 let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();
                 let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
+            }
+            if let Some(m) = run.margin {
+                let _ = writeln!(
+                    out,
+                    "margin = {}  # optimized against this fraction of every requirement",
+                    fmt_f64(m)
+                );
             }
             if run.trusted {
                 let _ = writeln!(

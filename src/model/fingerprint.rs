@@ -6,7 +6,8 @@
 //! true initial `state`, `initial_variance` and `heading` (number and order of agents
 //! included), the sensor catalogue (costs and reference variances), and every baseline's
 //! `weight`, `requirement` and `criterion` (number and order included), and the opt-in
-//! `[analysis] min_separation` when it is switched on (> 0), and the mission keys when given:
+//! `[analysis] min_separation` when it is switched on (> 0), `[analysis] margin` when it is
+//! not 1, and the mission keys when given:
 //! an agent's `heading = "course"`, its path (`waypoints` or `path`, as the points read) and
 //! its `sensors` limits when one is below the catalogue's top level, a sensor's `max_range`
 //! and `field_of_view`, a baseline's `window`. Not covered: names and
@@ -170,6 +171,12 @@ impl Entries {
             "analysis.min_separation".into(),
             format!("{:?}", a.min_separation),
             a.min_separation > 0.0,
+        );
+        // Covered only when it differs from 1, for the same reason.
+        self.push(
+            "analysis.margin".into(),
+            format!("{:?}", a.margin),
+            a.margin != 1.0,
         );
         // A warning only: it changes no number.
         self.push(

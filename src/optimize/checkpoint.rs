@@ -94,6 +94,11 @@ pub struct Checkpoint {
     /// The `nsga2` population size (after any `--population`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population: Option<usize>,
+    /// The requirement margin of `run --margin`, when the flag was given (the scenario's
+    /// copy holds any `[analysis] margin`); absent otherwise, so default checkpoints keep
+    /// their bytes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
     /// A hypervolume reference point given on the command line.
     pub reference_point: Option<[f64; 3]>,
     /// The archive file of the run, if any, as an absolute path (as `scenario_path`).
@@ -189,6 +194,14 @@ impl Checkpoint {
             return Err(damaged(
                 "chains",
                 format!("is {}, not a chain count (1 to {MAX_CHAINS})", self.chains),
+            ));
+        }
+        if let Some(m) = self.margin
+            && !(m > 0.0 && m <= 1.0)
+        {
+            return Err(damaged(
+                "margin",
+                format!("is {}, not a margin (above 0, at most 1)", number(m)),
             ));
         }
         if let Some(p) = self.reference_point
@@ -315,6 +328,7 @@ mod tests {
             lazy: true,
             algorithm: "annealing".into(),
             population: None,
+            margin: None,
             reference_point: Some([0.1, 1.0 / 3.0, 1e300]),
             out: None,
             elapsed_s: 0.1 + 0.2,

@@ -268,6 +268,7 @@ fn archive(
         algorithm: "exact".to_string(),
         merged_from: Vec::new(),
         trusted: false,
+        margin: scenario.analysis.margin_note(),
     };
     (ArchiveFile::from_front(scenario, solutions, Some(run)), rp)
 }

@@ -6,6 +6,7 @@
 //! run and writes its checkpoints and its archive.
 
 mod flags;
+mod margin;
 mod plan;
 mod progress;
 mod recorded;
@@ -289,6 +290,7 @@ fn archive_file(
         algorithm: scenario.optimizer.algorithm.run_note(),
         merged_from: Vec::new(),
         trusted: false,
+        margin: scenario.analysis.margin_note(),
     };
     ArchiveFile::from_front(scenario, solutions, Some(run))
 }

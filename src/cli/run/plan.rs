@@ -20,6 +20,9 @@ pub(super) struct Plan {
     pub(super) seed: u64,
     pub(super) neighbourhood: Neighbourhood,
     pub(super) reference_point: Option<[f64; 3]>,
+    /// The margin of `--margin` (fresh) or of the checkpoint's `margin` (resumed), which the
+    /// scenario file does not hold.
+    pub(super) margin_flag: Option<f64>,
     pub(super) out: Option<PathBuf>,
     /// The out file's absolute path, for the checkpoint.
     pub(super) recorded_out: Option<String>,
@@ -52,6 +55,8 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
     if let Some(p) = args.population {
         scenario.optimizer.population = p as usize;
     }
+    super::margin::apply(&mut scenario, args.margin)?;
+    super::margin::check_startup(&scenario)?;
     Ok(Plan {
         scenario,
         scenario_path: to_record(&path),
@@ -59,6 +64,7 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
         seed,
         neighbourhood,
         reference_point: args.reference_point,
+        margin_flag: args.margin,
         out: args.out.clone(),
         recorded_out: args.out.as_deref().map(to_record),
         own_out: false,
@@ -109,19 +115,22 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
         &format!("{shown} (its copy of {})", ck.scenario_path),
         scenario_file.parent(),
     )?;
+    if let Some(m) = ck.margin {
+        scenario.analysis.margin = m;
+    }
     if fingerprint(&scenario) != ck.fingerprint {
         return Err(CliError::input(format!(
             "{shown}: the checkpoint's scenario does not match its fingerprint: the checkpoint \
              is damaged, or a file the scenario names (an agent's `path`) has changed"
         )));
     }
-    check_scenario_file(&shown, &scenario_file, &scenario, args)?;
+    check_scenario_file(&shown, &scenario_file, &scenario, ck.margin, args)?;
     let neighbourhood = parse_neighbourhood(&ck.neighbourhood)
         .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
     let algorithm = parse_algorithm(&ck.algorithm)
         .map_err(|e| CliError::input(format!("{shown}: {}", e.message)))?;
     let population = ck.population.unwrap_or(scenario.optimizer.population);
-    check_flags(&shown, &ck, population, args)?;
+    check_flags(&shown, &ck, population, scenario.analysis.margin, args)?;
     scenario.optimizer.chains = ck.chains;
     scenario.optimizer.algorithm = algorithm;
     scenario.optimizer.population = population;
@@ -141,6 +150,7 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
         seed: ck.seed,
         neighbourhood,
         reference_point: args.reference_point.or(ck.reference_point),
+        margin_flag: ck.margin,
         recorded_out: out.as_deref().map(to_record),
         out,
         own_out,
@@ -165,6 +175,7 @@ fn check_scenario_file(
     shown: &str,
     recorded: &Path,
     scenario: &Scenario,
+    margin_flag: Option<f64>,
     args: &RunArgs,
 ) -> Result<(), CliError> {
     let (file, given) = match &args.scenario {
@@ -172,7 +183,10 @@ fn check_scenario_file(
         None => (recorded.to_path_buf(), false),
     };
     if given || file.exists() {
-        let now = Scenario::load(&file)?;
+        let mut now = Scenario::load(&file)?;
+        if let Some(m) = margin_flag {
+            now.analysis.margin = m;
+        }
         let diff = differences(scenario, &now);
         if !diff.is_empty() {
             return Err(CliError::input(format!(
@@ -192,11 +206,12 @@ fn check_scenario_file(
 }
 
 /// Refuses a flag that asks for another run than the checkpoint's (its seed, chains,
-/// neighbourhood, algorithm or `population`).
+/// neighbourhood, algorithm, `population` or margin).
 fn check_flags(
     shown: &str,
     ck: &Checkpoint,
     population: usize,
+    margin: f64,
     args: &RunArgs,
 ) -> Result<(), CliError> {
     let conflicts = [
@@ -226,6 +241,11 @@ fn check_flags(
             "--population",
             args.population.is_some_and(|p| p as usize != population),
             population.to_string(),
+        ),
+        (
+            "--margin",
+            args.margin.is_some_and(|m| m != margin),
+            margin.to_string(),
         ),
     ];
     for (flag, differs, value) in conflicts {
@@ -265,6 +285,7 @@ fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duratio
         algorithm: plan.scenario.optimizer.algorithm.key().to_string(),
         population: (plan.scenario.optimizer.algorithm == Algorithm::Nsga2)
             .then_some(plan.scenario.optimizer.population),
+        margin: plan.margin_flag,
         reference_point: plan.reference_point,
         out: plan.recorded_out.clone(),
         elapsed_s: elapsed.as_secs_f64(),

@@ -170,7 +170,8 @@ impl Evaluator {
             f3: transition(scenario.dynamics.dt),
             q3: process_noise(scenario.dynamics.dt, scenario.dynamics.accel_noise),
             rigid,
-            scenario: scenario.clone(),
+            // The requirements as the analysis checks them (times `analysis.margin`).
+            scenario: scenario.analysed(),
             caches: Arc::new(Caches::new()),
             stats: EvaluatorStats::default(),
             failures: vec![0; scenario.baselines.len()],
@@ -223,7 +224,8 @@ impl Evaluator {
         self.avx2
     }
 
-    /// The scenario this evaluator is bound to.
+    /// The scenario this evaluator is bound to, its requirements as the analysis checks them
+    /// ([`Scenario::analysed`]).
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }

@@ -8,7 +8,8 @@
 //! - `values.rs`: the checks of one value (a number in its range, a name, a count, a requirement);
 //! - `ranges.rs`: the accepted range of every number and the limits of counts and names;
 //! - `conditioning.rs`: the precision spread, and the bounds up to which float64 is trusted;
-//! - `embedded.rs`: the shipped scenarios compiled into the binary.
+//! - `embedded.rs`: the shipped scenarios compiled into the binary;
+//! - `margin.rs`: the requirement margin, the fraction of each requirement the analysis checks.
 //!
 //! Every error and warning message is output that tests pin to the letter.
 //!
@@ -37,6 +38,7 @@
 mod conditioning;
 mod embedded;
 mod flight;
+mod margin;
 mod mission;
 mod ranges;
 mod raw;
@@ -50,6 +52,7 @@ pub use conditioning::{
 };
 pub use embedded::{PAPER_SCENARIO, SHIPPED_SCENARIOS};
 pub use flight::{NominalEpochs, NominalFlight, heading_at, path_state, transition};
+pub use margin::margin_problem;
 pub use mission::FileReader;
 pub use ranges::{
     ACCEL_NOISE_RANGE, COST_RANGE, DT_RANGE, HEADING_RANGE, LONG_NAME, MAX_AGENTS, MAX_CHAINS,

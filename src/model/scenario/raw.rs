@@ -27,6 +27,7 @@ pub(super) struct RawScenario {
 pub(super) struct RawAnalysis {
     pub(super) min_separation: Option<Spanned<f64>>,
     pub(super) warn_separation: Option<Spanned<f64>>,
+    pub(super) margin: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]

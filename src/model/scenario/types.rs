@@ -33,16 +33,27 @@ pub struct AnalysisOptions {
     /// Two UAVs whose nominal positions come closer than this (m) are named in a warning
     /// (docs/spec.md §1); it changes no number.
     pub warn_separation: f64,
+    /// The covariance analysis checks `margin` times each written requirement, in (0, 1]
+    /// (`[analysis] margin`, `run --margin`); 1 (the default) is the pinned analysis.
+    pub margin: f64,
 }
 
 /// The default `[analysis] warn_separation`, m.
 pub const DEFAULT_WARN_SEPARATION: f64 = 0.5;
+
+impl AnalysisOptions {
+    /// The margin when it is not the default 1: what archives and checkpoints record.
+    pub fn margin_note(&self) -> Option<f64> {
+        (self.margin != 1.0).then_some(self.margin)
+    }
+}
 
 impl Default for AnalysisOptions {
     fn default() -> Self {
         Self {
             min_separation: 0.0,
             warn_separation: DEFAULT_WARN_SEPARATION,
+            margin: 1.0,
         }
     }
 }

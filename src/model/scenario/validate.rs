@@ -3,6 +3,7 @@
 //! collecting warnings for what is accepted but probably not meant.
 
 use super::conditioning::precision_spread_within_limit;
+use super::margin::margin_problem;
 use super::mission::{FileReader, check_flight, field_of_view, max_range, window};
 use super::ranges::{
     ACCEL_NOISE_RANGE, COST_RANGE, DT_RANGE, MAX_AGENTS, MAX_CHAINS, MAX_DESCENTS, MAX_POPULATION,
@@ -133,7 +134,7 @@ impl RawScenario {
             analysis.warn_separation,
             warnings,
         )?;
-        Ok(Scenario {
+        let scenario = Scenario {
             name,
             description,
             dynamics,
@@ -142,7 +143,21 @@ impl RawScenario {
             baselines,
             optimizer,
             analysis,
-        })
+        };
+        self.check_margin(site, &scenario)?;
+        Ok(scenario)
+    }
+
+    /// Refuses an `[analysis] margin` outside (0, 1], or one that takes a requirement below
+    /// the analysis' range ([`margin_problem`]).
+    fn check_margin(&self, site: &ErrorSite, scenario: &Scenario) -> Result<(), FileError> {
+        let Some(d) = self.analysis.as_ref().and_then(|a| a.margin.as_ref()) else {
+            return Ok(());
+        };
+        match margin_problem(scenario, scenario.analysis.margin) {
+            Some(why) => Err(site.at("analysis.margin", d.span(), why)),
+            None => Ok(()),
+        }
     }
 
     /// The agents, validated, with distinct names.
@@ -198,6 +213,9 @@ impl RawScenario {
         {
             analysis.warn_separation =
                 finite_in(site, "analysis.warn_separation", d, WARN_SEPARATION_RANGE)?;
+        }
+        if let Some(d) = self.analysis.as_ref().and_then(|a| a.margin.as_ref()) {
+            analysis.margin = finite(site, "analysis.margin", d)?;
         }
         Ok(analysis)
     }
