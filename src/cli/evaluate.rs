@@ -2,6 +2,7 @@
 //! report.
 
 use super::{CliResult, EvaluateArgs, output};
+use crate::eval::risk::{UavRisk, design_risk};
 use crate::eval::{BaselineStructure, Evaluation, Evaluator, baseline_structure};
 use crate::model::archive_file::design_or_solution_from_toml_str;
 use crate::model::text::{fixed, name, number};
@@ -13,10 +14,13 @@ use std::fmt::Write as _;
 pub fn run(args: EvaluateArgs) -> CliResult {
     let (scenario, design) = args.target.load()?;
     let evaluation = Evaluator::new(&scenario).evaluate(&design);
+    let risk = design_risk(&scenario, &design);
     if args.json {
-        output::print(&format!("{}\n", to_json(&scenario, &evaluation)))
+        let mut json = to_json(&scenario, &evaluation);
+        add_risk(&mut json, &risk);
+        output::print(&format!("{json}\n"))
     } else {
-        output::print(&report(&scenario, &design, &evaluation))
+        output::print(&report(&scenario, &design, &evaluation, &risk))
     }
 }
 
@@ -63,8 +67,39 @@ pub fn to_json(scenario: &Scenario, e: &Evaluation) -> serde_json::Value {
     })
 }
 
+/// Adds the flight-risk keys to the JSON of [`to_json`] (docs/spec.md §7): `at_risk` last at
+/// the top, `risk` last in each baseline; every other key and value stays as it is.
+pub fn add_risk(json: &mut serde_json::Value, risk: &[Vec<UavRisk>]) {
+    if let Some(baselines) = json["baselines"].as_array_mut() {
+        for (b, uavs) in baselines.iter_mut().zip(risk) {
+            b["risk"] = uavs.iter().map(risk_json).collect();
+        }
+    }
+    json["at_risk"] = risk.iter().any(|b| !b.is_empty()).into();
+}
+
+/// One UAV at risk as JSON (1-based UAVs; no link keys when no chain reaches it).
+fn risk_json(r: &UavRisk) -> serde_json::Value {
+    let mut v = json!({"uav": r.uav + 1, "hops": r.chain.len()});
+    if let Some(anchor) = r.anchor() {
+        let (shortest, longest) = r.link_lengths();
+        v["anchor"] = (anchor + 1).into();
+        v["shortest_link"] = shortest.into();
+        v["longest_link"] = longest.into();
+        v["ranges_only"] = r.ranges_only().into();
+    }
+    v["initial_std"] = r.initial_std.into();
+    v["reason"] = r.reason().into();
+    v
+}
+
 /// The readable report.
-pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
+pub fn report(
+    scenario: &Scenario,
+    design: &Design,
+    e: &Evaluation,
+    risk: &[Vec<UavRisk>],
+) -> String {
     let mut out = String::new();
     let weights = scenario.normalized_weights();
     let verdict = if e.feasible() {
@@ -122,6 +157,12 @@ pub fn report(scenario: &Scenario, design: &Design, e: &Evaluation) -> String {
                     "FAIL"
                 }
             );
+        }
+        if let Some(uavs) = risk.get(b).filter(|u| !u.is_empty()) {
+            let _ = writeln!(out, "  flight risk (the analysis may trust these too far):");
+            for r in uavs {
+                let _ = writeln!(out, "    {}", r.reason());
+            }
         }
     }
     out

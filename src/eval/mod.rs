@@ -10,6 +10,8 @@
 //! - [`reference`](mod@reference): the plain dense analysis it is checked against (and that
 //!   the Monte Carlo validation compares with);
 //! - `kernels`: the linear algebra of the evaluator, one file per kernel;
+//! - [`risk`]: the flight-risk flag, the UAVs whose chain to a GNSS fix the filters may not
+//!   linearise fairly from the prior (no number of the analysis depends on it);
 //! - [`cancel`]: stopping an analysis in progress.
 //!
 //! This file holds the results ([`Evaluation`], [`BaselineEvaluation`]) and the ratio that
@@ -20,6 +22,7 @@ pub mod dynamics;
 pub mod evaluator;
 mod kernels;
 pub mod reference;
+pub mod risk;
 pub mod structure;
 
 pub use cancel::{CancelFlag, is_cancelled};
@@ -207,9 +210,10 @@ pub fn evaluate_reference(scenario: &Scenario, design: &Design) -> Evaluation {
             let n = scenario.n();
             let mut uav_ratio = vec![f64::NEG_INFINITY; n];
             let mut worst_variance = vec![[f64::NEG_INFINITY; 6]; n];
+            let requirement = scenario.analysed_requirement(index);
             for blocks in &history[first - 1..last] {
                 for (i, p) in blocks.iter().enumerate() {
-                    uav_ratio[i] = worst(uav_ratio[i], ratio(p, &b.requirement, b.criterion));
+                    uav_ratio[i] = worst(uav_ratio[i], ratio(p, &requirement, b.criterion));
                     for d in 0..6 {
                         worst_variance[i][d] = worst(worst_variance[i][d], p[(d, d)]);
                     }
