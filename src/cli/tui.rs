@@ -4,7 +4,8 @@ use super::interrupt::exit_code;
 use super::{CliError, CliResult, TuiArgs};
 use crate::model::Design;
 use crate::model::Neighbourhood;
-use crate::model::archive_file::{archive_from_toml_str, trusted_values};
+use crate::model::archive_file::{archive_from_toml_str, recorded_margin, trusted_values};
+use crate::model::scenario::margin_problem;
 use crate::tui::app::{App, Status};
 use crate::tui::{Exit, signal_name};
 use crate::worker::{WorkerOptions, spawn, spawn_paused};
@@ -13,9 +14,9 @@ use std::path::Path;
 
 /// Runs the command.
 pub fn run(args: TuiArgs) -> CliResult {
-    let scenario = super::load_scenario(args.scenario.as_deref())?;
+    let mut scenario = super::load_scenario(args.scenario.as_deref())?;
     let opened = match &args.archive {
-        Some(path) => Some(load_archive(path, &scenario)?),
+        Some(path) => Some(load_archive(path, &mut scenario)?),
         None => None,
     };
     if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
@@ -62,13 +63,20 @@ pub fn run(args: TuiArgs) -> CliResult {
 }
 
 /// The designs of an archive file made for `scenario` (by name), and whether its values were
-/// merged with `--trust`.
+/// merged with `--trust`. A margin the archive records becomes the scenario's, so that the
+/// explorer shows it and continues the front against the same requirements.
 fn load_archive(
     path: &Path,
-    scenario: &crate::model::Scenario,
+    scenario: &mut crate::model::Scenario,
 ) -> Result<(Vec<Design>, bool), CliError> {
     let shown = path.display().to_string();
     let text = crate::model::read_text(path)?;
+    if let Some(m) = recorded_margin(&text) {
+        if let Some(why) = margin_problem(scenario, m) {
+            return Err(CliError::input(format!("{shown}: key `run.margin`: {why}")));
+        }
+        scenario.analysis.margin = m;
+    }
     // The scenario's name first: designs of another scenario fail on their shape otherwise.
     if let Ok(table) = text.parse::<toml::Table>()
         && let Some(name) = table.get("scenario").and_then(|v| v.as_str())

@@ -351,3 +351,10 @@ pub fn trusted_values(text: &str) -> bool {
             == Some(true)
     })
 }
+
+/// The `[run] margin` an archive records (a front optimized against that fraction of every
+/// requirement), if any; the explorer continues such a front under the same margin.
+pub fn recorded_margin(text: &str) -> Option<f64> {
+    let table = toml::from_str::<toml::Table>(text).ok()?;
+    table.get("run")?.get("margin")?.as_float()
+}

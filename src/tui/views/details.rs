@@ -1,9 +1,11 @@
 //! [Details]: the selected design's weighted and per-baseline objectives, each baseline's
-//! worst ratio with pass/fail, margin and binding UAV and direction, its class spelled out; or,
+//! worst ratio with pass/fail, margin and binding UAV and direction, its class spelled out, its
+//! UAVs at flight risk with the reason (`eval::risk`); or,
 //! with a pinned design A, A and the selected B side by side with their differences marked.
 
 use super::{accent, arch_tag, compact, muted, panel};
 use crate::eval::BaselineEvaluation;
+use crate::eval::risk::design_risk;
 use crate::model::{Design, Scenario};
 use crate::tui::app::App;
 use crate::worker::ArchiveMember;
@@ -80,6 +82,7 @@ fn uav_name(scenario: &Scenario, i: usize) -> String {
 
 fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
     let e = &m.evaluation;
+    let risk = design_risk(&app.archive.scenario, &m.design);
     let mut tags = String::new();
     if app.archive.knee == Some(k) {
         tags.push_str(" knee");
@@ -125,6 +128,12 @@ fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
             )));
         }
         lines.push(Line::from(row));
+        for r in risk.get(b).into_iter().flatten() {
+            lines.push(Line::from(vec![
+                Span::styled("  risk ", Style::default().fg(Color::Yellow)),
+                Span::raw(r.reason()),
+            ]));
+        }
     }
     lines
 }

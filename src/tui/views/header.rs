@@ -72,6 +72,11 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         ),
         None => app.archive.scenario.name.clone(),
     };
+    // A front optimized against a fraction of the requirements says so.
+    let name = match app.archive.scenario.analysis.margin_note() {
+        Some(m) => format!("{name} margin {m}"),
+        None => name,
+    };
     let mut spans = vec![
         Span::styled(name, Style::default().add_modifier(Modifier::BOLD)),
         Span::raw(" "),

@@ -2,6 +2,7 @@
 
 use super::{accent, column, panel};
 use crate::eval::Architecture;
+use crate::eval::risk::design_risk;
 use crate::simulate::DesignVerdict;
 use crate::tui::app::{App, worst_ratio};
 use ratatui::Frame;
@@ -20,7 +21,7 @@ pub(crate) fn arch_tag(a: Architecture) -> &'static str {
     }
 }
 
-/// Column widths: number (with A/K marks), sensor cost, comm, comp, arch, ratio, sim (they fit
+/// Column widths: number (with A/K marks and ! for a flight risk), sensor cost, comm, comp, arch, ratio, sim (they fit
 /// the right-hand side of the 80-column layout).
 const WIDTHS: [u16; 7] = [5, 5, 5, 5, 4, 5, 5];
 
@@ -89,6 +90,12 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         }
         if app.archive.knee == Some(k) {
             mark.push('K');
+        }
+        if design_risk(&app.archive.scenario, &m.design)
+            .iter()
+            .any(|b| !b.is_empty())
+        {
+            mark.push('!');
         }
         Row::new([
             Cell::from(format!("{}{mark}", app.archive.number(k))),
