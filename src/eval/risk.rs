@@ -101,7 +101,11 @@ impl UavRisk {
         } else {
             ""
         };
-        let weakest = self.chain.iter().map(Link::ratio).fold(f64::INFINITY, f64::min);
+        let weakest = self
+            .chain
+            .iter()
+            .map(Link::ratio)
+            .fold(f64::INFINITY, f64::min);
         format!(
             "UAV {uav} has no absolute fix; its position rests on {kinds} of {lengths} \
              ({hops} hop{} from UAV {}'s GNSS) under a {std} initial standard deviation \

@@ -1,11 +1,11 @@
 //! [Details]: the selected design's weighted and per-baseline objectives, each baseline's
 //! worst ratio with pass/fail, margin and binding UAV and direction, its class spelled out, its
-//! UAVs at flight risk with the reason (`eval::risk`); or,
+//! UAVs at flight risk with the reason in short (`eval::risk`); or,
 //! with a pinned design A, A and the selected B side by side with their differences marked.
 
 use super::{accent, arch_tag, compact, muted, panel};
 use crate::eval::BaselineEvaluation;
-use crate::eval::risk::design_risk;
+use crate::eval::risk::{UavRisk, design_risk};
 use crate::model::{Design, Scenario};
 use crate::tui::app::App;
 use crate::worker::ArchiveMember;
@@ -80,6 +80,27 @@ fn uav_name(scenario: &Scenario, i: usize) -> String {
         .map_or_else(|| format!("UAV{}", i + 1), |a| a.name.clone())
 }
 
+/// One baseline's UAVs at flight risk in one short line (`evaluate` gives the full sentences):
+/// `UAV 2 3: no fix, links 1.8-3.6 m, sd 2.2 m` (links of their chains, largest initial
+/// standard deviation).
+fn risk_summary(uavs: &[UavRisk]) -> String {
+    let names: Vec<String> = uavs.iter().map(|r| (r.uav + 1).to_string()).collect();
+    let links: Vec<(f64, f64)> = uavs
+        .iter()
+        .filter(|r| !r.chain.is_empty())
+        .map(UavRisk::link_lengths)
+        .collect();
+    let short = links.iter().map(|l| l.0).fold(f64::INFINITY, f64::min);
+    let long = links.iter().map(|l| l.1).fold(0.0, f64::max);
+    let std = uavs.iter().map(|r| r.initial_std).fold(0.0, f64::max);
+    let links = match links.len() {
+        0 => "no chain".to_string(),
+        _ if long - short < 0.05 => format!("links {short:.1} m"),
+        _ => format!("links {short:.1}-{long:.1} m"),
+    };
+    format!("UAV {}: no fix, {links}, sd {std:.1} m", names.join(" "))
+}
+
 fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
     let e = &m.evaluation;
     let risk = design_risk(&app.archive.scenario, &m.design);
@@ -128,10 +149,10 @@ fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
             )));
         }
         lines.push(Line::from(row));
-        for r in risk.get(b).into_iter().flatten() {
+        if let Some(uavs) = risk.get(b).filter(|u| !u.is_empty()) {
             lines.push(Line::from(vec![
                 Span::styled("  risk ", Style::default().fg(Color::Yellow)),
-                Span::raw(r.reason()),
+                Span::raw(risk_summary(uavs)),
             ]));
         }
     }
