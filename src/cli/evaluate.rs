@@ -112,6 +112,12 @@ pub fn report(
         "Design on scenario `{}`: {verdict}",
         name(&scenario.name)
     );
+    if let Some(m) = scenario.analysis.margin_note() {
+        let _ = writeln!(
+            out,
+            "  margin                  {m} (every ratio is against {m} x the requirement)"
+        );
+    }
     let _ = writeln!(out, "  sensor cost             {}", number(e.sensor_cost));
     let _ = writeln!(
         out,

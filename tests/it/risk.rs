@@ -212,13 +212,43 @@ fn a_margin_the_richest_design_cannot_meet_names_the_phase_and_writes_nothing() 
     assert!(!dir.path().join("a.toml").exists());
 }
 
+/// The largest worst ratio, against `s`'s written requirements, of the designs of archive text
+/// `text`.
+fn largest_ratio(s: &Scenario, text: &str) -> f64 {
+    let archive = coopnav::model::archive_file::archive_from_toml_str(text, "a.toml", s).unwrap();
+    assert!(!archive.solutions.is_empty());
+    let mut evaluator = Evaluator::new(s);
+    archive
+        .solutions
+        .iter()
+        .flat_map(|sol| evaluator.evaluate(&sol.design).baselines)
+        .map(|b| b.worst_ratio)
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn a_margin_is_recorded_and_every_design_keeps_it_against_the_written_requirement() {
+    // tiny-3uav's own front has a design above 0.9 of a requirement (0.998), so a margin
+    // that did not reach the analysis would show.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/tiny-3uav.toml");
+    let s = Scenario::load(std::path::Path::new(path)).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let plain = dir.path().join("plain.toml").display().to_string();
     let tight = dir.path().join("tight.toml").display().to_string();
-    assert!(run_tiny(&plain, &[]).status.success());
-    let o = run_tiny(&tight, &["--margin", "0.9"]);
+    assert!(
+        coopnav(&["run", "--scenario", path, "--out", &plain])
+            .status
+            .success()
+    );
+    let o = coopnav(&[
+        "run",
+        "--scenario",
+        path,
+        "--out",
+        &tight,
+        "--margin",
+        "0.9",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&tight).unwrap();
     assert!(text.contains("\nmargin = 0.9 "), "{text}");
@@ -229,16 +259,9 @@ fn a_margin_is_recorded_and_every_design_keeps_it_against_the_written_requiremen
     let plain_text = std::fs::read_to_string(&plain).unwrap();
     assert!(!plain_text.contains("margin"));
     assert_ne!(fingerprint(&text), fingerprint(&plain_text));
+    assert!(largest_ratio(&s, &plain_text) > 0.9);
     // Against the written requirement (margin 1), every design has 10 % to spare.
-    let s = Scenario::load(std::path::Path::new(TINY)).unwrap();
-    let archive = coopnav::model::archive_file::archive_from_toml_str(&text, &tight, &s).unwrap();
-    assert!(!archive.solutions.is_empty());
-    let mut evaluator = Evaluator::new(&s);
-    for sol in &archive.solutions {
-        for b in evaluator.evaluate(&sol.design).baselines {
-            assert!(b.worst_ratio <= 0.9, "{}", b.worst_ratio);
-        }
-    }
+    assert!(largest_ratio(&s, &text) <= 0.9);
 }
 
 #[test]
