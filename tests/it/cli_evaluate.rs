@@ -25,7 +25,8 @@ fn json_has_the_model_md_shape_and_values() {
             "sensor_cost",
             "communication_cost",
             "computation_complexity",
-            "baselines"
+            "baselines",
+            "at_risk"
         ]
     );
     assert_eq!(v["feasible"], false);
@@ -43,7 +44,8 @@ fn json_has_the_model_md_shape_and_values() {
             "communication_cost",
             "computation_complexity",
             "worst_ratio",
-            "worst_variance"
+            "worst_variance",
+            "risk"
         ]
     );
     assert_eq!(b["name"], "approach");

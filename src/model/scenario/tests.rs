@@ -100,7 +100,13 @@ fn the_analysis_table_is_opt_in_and_checked() {
     let e = err(&format!("{PAPER_SCENARIO}\n[analysis]\nmargins = 0.9\n"));
     assert!(e.message.contains("margins"), "{e}");
     let tight = format!("{PAPER_SCENARIO}\n[analysis]\nmargin = 0.9\n");
-    assert_eq!(Scenario::from_toml_str(&tight, "s.toml").unwrap().analysis.margin, 0.9);
+    assert_eq!(
+        Scenario::from_toml_str(&tight, "s.toml")
+            .unwrap()
+            .analysis
+            .margin,
+        0.9
+    );
     for bad in ["0", "1.5", "-1.0", "nan", "1e-300"] {
         let e = err(&format!("{PAPER_SCENARIO}\n[analysis]\nmargin = {bad}\n"));
         assert_eq!(e.key, "analysis.margin", "{bad}: {e}");
