@@ -69,6 +69,7 @@ pub fn run(args: MergeArgs) -> CliResult {
         convergence: None,
         effort: None,
         stopped_by: None,
+        margin: scenario.analysis.margin_note(),
     };
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     let tables = certificate

@@ -233,6 +233,10 @@ pub struct RunArgs {
     /// machine: not deterministic).
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     pub time_limit: Option<f64>,
+    /// Optimize against M times every requirement, 0 < M <= 1 (default: the scenario's
+    /// analysis.margin, 1), so that the designs keep room to spare in flight.
+    #[arg(long, value_name = "M")]
+    pub margin: Option<f64>,
 }
 
 /// Parses a positive, finite number of seconds.

@@ -78,6 +78,9 @@ pub struct RunInfo {
     pub effort: Option<String>,
     /// Runs cut short by `--max-evaluations` or `--time-limit`: which one.
     pub stopped_by: Option<String>,
+    /// The requirement margin the front was optimized against, when it is not 1 (written as
+    /// `margin = M`; nothing at the default 1, so such archives keep their bytes).
+    pub margin: Option<f64>,
 }
 
 /// The contents of an archive file.
@@ -151,6 +154,13 @@ impl ArchiveFile {
             if !run.merged_from.is_empty() {
                 let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();
                 let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
+            }
+            if let Some(m) = run.margin {
+                let _ = writeln!(
+                    out,
+                    "margin = {}  # optimized against this fraction of every requirement",
+                    fmt_f64(m)
+                );
             }
             if run.trusted {
                 let _ = writeln!(
@@ -356,4 +366,11 @@ pub fn trusted_values(text: &str) -> bool {
             .and_then(toml::Value::as_bool)
             == Some(true)
     })
+}
+
+/// The `[run] margin` an archive records (a front optimized against that fraction of every
+/// requirement), if any; the explorer continues such a front under the same margin.
+pub fn recorded_margin(text: &str) -> Option<f64> {
+    let table = toml::from_str::<toml::Table>(text).ok()?;
+    table.get("run")?.get("margin")?.as_float()
 }

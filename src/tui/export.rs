@@ -167,6 +167,7 @@ impl ExportPrompt {
             convergence: s.convergence.map(|v| (v.key().to_string(), v.sentence())),
             effort: (s.effort.0 != "default" && !s.effort.0.is_empty()).then(|| s.effort.0.clone()),
             stopped_by: None,
+            margin: scenario.analysis.margin_note(),
         });
         let file = ArchiveFile::from_front(scenario, solutions, run);
         let prompt = ExportPrompt::opening(

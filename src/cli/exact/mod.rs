@@ -271,6 +271,7 @@ fn archive(
         convergence: None,
         effort: None,
         stopped_by: None,
+        margin: scenario.analysis.margin_note(),
     };
     (ArchiveFile::from_front(scenario, solutions, Some(run)), rp)
 }

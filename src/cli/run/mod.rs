@@ -6,6 +6,7 @@
 //! run and writes its checkpoints and its archive.
 
 mod flags;
+mod margin;
 mod plan;
 mod progress;
 mod recorded;
@@ -369,6 +370,7 @@ fn archive_file(
         convergence: Some((ended.verdict.key().into(), ended.verdict.sentence())),
         effort: (plan.effort != Effort::Default).then(|| plan.effort.key()),
         stopped_by: ended.stopped_by.map(str::to_string),
+        margin: scenario.analysis.margin_note(),
     };
     ArchiveFile::from_front(scenario, solutions, Some(run))
 }
