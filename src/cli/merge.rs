@@ -66,6 +66,7 @@ pub fn run(args: MergeArgs) -> CliResult {
         algorithm: String::new(),
         merged_from: reports.iter().map(|r| r.file.clone()).collect(),
         trusted: args.trust,
+        from: None,
     };
     let file = ArchiveFile::from_front(&scenario, solutions, Some(run));
     let tables = certificate
@@ -128,7 +129,8 @@ fn merge_inputs(
     let mut evaluations = 0u64;
     let mut certified = Vec::new();
     for (k, path) in args.archives.iter().enumerate() {
-        let (archive, complete, certificate) = read_input(path, scenario, print, args)?;
+        let (archive, complete, certificate) =
+            read_input(path, scenario, print, args.scenario.as_deref(), args.trust)?;
         if let Some(c) = certificate {
             certified.push((path.display().to_string(), c));
         }
@@ -320,24 +322,46 @@ impl InputReport {
     }
 }
 
-/// Reads one input archive after checking its fingerprint; returns it, whether its run
-/// completed and its exact search's certificate if it has one.
+/// Reads one input archive after checking its fingerprint ([`input_from_text`]).
 fn read_input(
     path: &Path,
     scenario: &Scenario,
     print: &str,
-    args: &MergeArgs,
+    scenario_file: Option<&Path>,
+    trust: bool,
 ) -> Result<(ArchiveFile, bool, Option<Certificate>), CliError> {
-    let shown = path.display().to_string();
     let text = read_text(path)?;
     if text.is_empty() {
         return Err(empty_input(path));
     }
-    let table: toml::Table = match toml::from_str(&text) {
+    input_from_text(
+        &text,
+        &path.display().to_string(),
+        scenario,
+        print,
+        scenario_file,
+        trust,
+    )
+}
+
+/// The input archive of text `text` (of file `shown`), after checking its fingerprint `print`
+/// (of `scenario`, read from `scenario_file`, the embedded paper scenario when `None`;
+/// `trust`: its values are to be taken as stored); returns it, whether its run completed and
+/// its exact search's certificate if it has one. `coopnav run --from` reads its archive with
+/// it too.
+pub(super) fn input_from_text(
+    text: &str,
+    shown: &str,
+    scenario: &Scenario,
+    print: &str,
+    scenario_file: Option<&Path>,
+    trust: bool,
+) -> Result<(ArchiveFile, bool, Option<Certificate>), CliError> {
+    let table: toml::Table = match toml::from_str(text) {
         Ok(t) => t,
         // The archive reader gives the located message.
         Err(_) => {
-            archive_from_toml_str(&text, &shown, scenario)?;
+            archive_from_toml_str(text, shown, scenario)?;
             return Err(CliError::input(format!("{shown}: not an archive file")));
         }
     };
@@ -351,7 +375,7 @@ fn read_input(
         .get("scenario")
         .and_then(|v| v.as_str())
         .unwrap_or("?");
-    let against = match &args.scenario {
+    let against = match scenario_file {
         Some(p) => format!("{} (fingerprint {print})", p.display()),
         None => format!(
             "the embedded paper scenario (fingerprint {print}); \
@@ -368,7 +392,7 @@ fn read_input(
                 "{shown}: made for another scenario (`{named}`, fingerprint {f}) than {against}"
             )));
         }
-        None if args.trust => {
+        None if trust => {
             return Err(CliError::input(format!(
                 "{shown}: no scenario fingerprint in its [run] table, so it cannot be trusted; \
                  merge without --trust to re-evaluate every solution"
@@ -389,7 +413,7 @@ fn read_input(
     if !table.contains_key("solution") {
         return Ok((ArchiveFile::default(), run_complete(run), certificate));
     }
-    let archive = archive_from_toml_str(&text, &shown, scenario)?;
+    let archive = archive_from_toml_str(text, shown, scenario)?;
     Ok((archive, run_complete(run), certificate))
 }
 

@@ -183,6 +183,11 @@ pub struct RunArgs {
     /// only when it holds the run's own archive (or with --force).
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
+    /// Start warm from archive FILE (a merge of earlier runs of the scenario): its designs
+    /// are re-evaluated and seed the run's archive and chains. Refused with --resume (a
+    /// checkpoint of such a run keeps that archive).
+    #[arg(long, value_name = "ARCHIVE", conflicts_with = "resume")]
+    pub from: Option<PathBuf>,
     /// Random seed (default: the scenario's optimizer.seed).
     #[arg(long)]
     pub seed: Option<u64>,

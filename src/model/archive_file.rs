@@ -71,6 +71,22 @@ pub struct RunInfo {
     /// For a merge with `--trust`: the objective values were taken as stored, never
     /// re-evaluated (written as `trusted = true`; nothing when false).
     pub trusted: bool,
+    /// For a run started from an archive (`run --from`): that archive (the `from*` keys;
+    /// nothing otherwise).
+    pub from: Option<SeedFront>,
+}
+
+/// The archive a run started from (`run --from`), as its `[run]` table names it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SeedFront {
+    /// The archive file's path, as given on the command line (`from`).
+    pub path: String,
+    /// The fingerprint of its `[run]` table, none in an older archive (`from_fingerprint`).
+    pub fingerprint: Option<String>,
+    /// `fnv1a64:` and the 64-bit FNV-1a of its text (`from_checksum`).
+    pub checksum: String,
+    /// Its solutions, the designs that seeded the run (`from_designs`).
+    pub designs: usize,
 }
 
 /// The contents of an archive file.
@@ -151,6 +167,9 @@ impl ArchiveFile {
                     "trusted = true  # merged with --trust: the objective values were not checked"
                 );
             }
+            if let Some(from) = &run.from {
+                write_seed_front(&mut out, from);
+            }
         }
         out.push_str(tables);
         for (k, s) in self.solutions.iter().enumerate() {
@@ -168,6 +187,20 @@ impl ArchiveFile {
         }
         out
     }
+}
+
+/// Writes the `from*` keys of the `[run]` table of a run started from an archive.
+fn write_seed_front(out: &mut String, from: &SeedFront) {
+    let _ = writeln!(out, "from = {}", toml_string(&from.path));
+    if let Some(f) = &from.fingerprint {
+        let _ = writeln!(out, "from_fingerprint = {}", toml_string(f));
+    }
+    let _ = writeln!(out, "from_checksum = {}", toml_string(&from.checksum));
+    let _ = writeln!(
+        out,
+        "from_designs = {}  # the seed designs, re-evaluated under the scenario",
+        from.designs
+    );
 }
 
 /// Writes the three objective keys (sensor cost, communication, computation) as TOML lines.

@@ -21,7 +21,7 @@ pub mod location;
 pub mod scenario;
 pub mod text;
 
-pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo, objective_order};
+pub use archive_file::{ArchiveFile, ArchivedSolution, RunInfo, SeedFront, objective_order};
 pub use design::{Design, SensorConfig, Topology};
 pub use location::FileError;
 pub use scenario::{

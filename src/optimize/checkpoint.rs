@@ -102,6 +102,35 @@ pub struct Checkpoint {
     pub elapsed_s: f64,
     /// `None` during start-up.
     pub state: Option<AnnealerState>,
+    /// A run started from an archive (`run --from`): that archive, which a resume during
+    /// start-up seeds again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<SeedArchive>,
+}
+
+/// The archive a run started from (`run --from`), as its checkpoint keeps it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedArchive {
+    /// The archive file's path, as given on the command line.
+    pub path: String,
+    /// The fingerprint in its `[run]` table (none in an older archive).
+    pub fingerprint: Option<String>,
+    /// `fnv1a64:` and 16 hexadecimal digits of 64-bit FNV-1a over its text: which file it was.
+    pub checksum: String,
+    /// Its text, read again on resume (the seed designs are its solutions).
+    pub text: String,
+}
+
+impl SeedArchive {
+    /// The archive of file `path` holding `text`, with the fingerprint of its `[run]` table.
+    pub fn new(path: String, fingerprint: Option<String>, text: String) -> Self {
+        Self {
+            path,
+            fingerprint,
+            checksum: checksum(&text),
+            text,
+        }
+    }
 }
 
 fn annealing() -> String {
@@ -354,6 +383,7 @@ mod tests {
                 }],
                 polish_budget: Some(1241),
             }),
+            from: None,
         }
     }
 

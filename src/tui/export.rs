@@ -164,6 +164,7 @@ impl ExportPrompt {
             algorithm: scenario.optimizer.algorithm.run_note(),
             merged_from: Vec::new(),
             trusted: false,
+            from: None,
         });
         let file = ArchiveFile::from_front(scenario, solutions, run);
         let prompt = ExportPrompt::opening(

@@ -268,6 +268,7 @@ fn archive(
         algorithm: "exact".to_string(),
         merged_from: Vec::new(),
         trusted: false,
+        from: None,
     };
     (ArchiveFile::from_front(scenario, solutions, Some(run)), rp)
 }

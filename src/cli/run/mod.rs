@@ -6,6 +6,7 @@
 //! run and writes its checkpoints and its archive.
 
 mod flags;
+mod from;
 mod plan;
 mod progress;
 mod recorded;
@@ -17,7 +18,8 @@ use crate::files::{Destination, WriteError, same_file, write_fallback};
 use crate::model::fingerprint::fingerprint;
 use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, objective_order};
 use crate::optimize::annealer::{MAX_LEVELS, level_cap_cuts};
-use crate::optimize::{AnnealError, AnnealOptions, Annealer, Solution, hypervolume};
+use crate::optimize::store::DEFAULT_STORE_BYTES;
+use crate::optimize::{AnnealError, AnnealOptions, Annealer, Solution, Store, hypervolume};
 use plan::{Plan, checkpoint_text, fresh_plan, resume_plan, startup_checkpoint_text};
 use progress::Bar;
 use std::fmt::Write as _;
@@ -160,13 +162,27 @@ fn make_annealer(plan: &Plan, args: &RunArgs, bar: &Bar) -> Result<Annealer, Cli
         threads: flags::thread_count(args.threads),
         ..AnnealOptions::new(plan.seed, plan.neighbourhood)
     };
-    bar.note(&format!(
+    let seeds = plan.from.as_ref().map_or(&[][..], |f| &f.designs[..]);
+    let mut note = format!(
         "scenario `{}`: checking that the richest design meets the requirements",
         scenario.name
-    ));
+    );
+    if let Some(f) = &plan.from {
+        let _ = write!(
+            note,
+            ", re-evaluating the {} designs of {}",
+            seeds.len(),
+            f.archive.path
+        );
+    }
+    bar.note(&note);
+    let failed = |e| CliError::failure(format!("scenario `{}`: {e}", scenario.name));
     match &plan.state {
-        None => Annealer::new(scenario, options)
-            .map_err(|e| CliError::failure(format!("scenario `{}`: {e}", scenario.name))),
+        // Without seeds, `Annealer::new`.
+        None => {
+            let store = Store::new(scenario, DEFAULT_STORE_BYTES);
+            Annealer::warm_started(scenario, options, seeds, store).map_err(|e| failed(e.error))
+        }
         Some(state) => Annealer::resume(scenario, options, state).map_err(|e| {
             CliError::input(format!(
                 "{}: cannot resume: {e}",
@@ -289,6 +305,7 @@ fn archive_file(
         algorithm: scenario.optimizer.algorithm.run_note(),
         merged_from: Vec::new(),
         trusted: false,
+        from: plan.from.as_ref().map(from::FromArchive::seed_front),
     };
     ArchiveFile::from_front(scenario, solutions, Some(run))
 }

@@ -2,6 +2,7 @@
 //! against the flags and the scenario file it was made from; and the checkpoint a run writes.
 
 use super::super::{CliError, RunArgs};
+use super::from::{FromArchive, from_copy, read_from};
 use super::recorded::{check_own_archive, empty_checkpoint, recorded, to_record};
 use crate::files::same_file;
 use crate::model::fingerprint::{differences, fingerprint};
@@ -30,6 +31,8 @@ pub(super) struct Plan {
     pub(super) own_checkpoint: bool,
     pub(super) prior_elapsed: Duration,
     pub(super) state: Option<AnnealerState>,
+    /// The archive the run starts from (`--from`).
+    pub(super) from: Option<FromArchive>,
 }
 
 /// A run from a scenario file.
@@ -52,6 +55,10 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
     if let Some(p) = args.population {
         scenario.optimizer.population = p as usize;
     }
+    let from = match &args.from {
+        Some(f) => Some(read_from(f, &scenario, &path)?),
+        None => None,
+    };
     Ok(Plan {
         scenario,
         scenario_path: to_record(&path),
@@ -66,6 +73,7 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
         own_checkpoint: false,
         prior_elapsed: Duration::ZERO,
         state: None,
+        from,
     })
 }
 
@@ -134,6 +142,10 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
     if let Some(o) = out.as_deref().filter(|_| own_out && !args.force) {
         check_own_archive(o, &ck)?;
     }
+    let from = match &ck.from {
+        Some(f) => Some(from_copy(f, &shown, &scenario)?),
+        None => None,
+    };
     Ok(Plan {
         scenario,
         scenario_path: scenario_file.display().to_string(),
@@ -156,6 +168,7 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
         // `from_json` bounds `elapsed_s` to [0, MAX_ELAPSED_S], which a Duration holds.
         prior_elapsed: Duration::from_secs_f64(ck.elapsed_s),
         state: ck.state,
+        from,
     })
 }
 
@@ -269,6 +282,7 @@ fn sealed_checkpoint(plan: &Plan, state: Option<AnnealerState>, elapsed: Duratio
         out: plan.recorded_out.clone(),
         elapsed_s: elapsed.as_secs_f64(),
         state,
+        from: plan.from.as_ref().map(|f| f.archive.clone()),
     }
     .to_json()
 }
