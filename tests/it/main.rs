@@ -41,3 +41,4 @@ mod simulate_front;
 mod simulate_one_uav;
 mod simulate_three_uav;
 mod tui_pty;
+mod waves;
