@@ -49,15 +49,22 @@ evaluations() {
     grep -h '^evaluations' "$@" | awk '{ s += $3 } END { print s }'
 }
 
-tasks 1 12 ind
-merge ind.toml ind-{1..12}.toml
+# The 4x run goes beside the tasks of wave 2, so that both comparisons end together.
+long() {
+    "$bin" run --scenario "$root/scenarios/split-20uav.toml" --seed 5 --from w1.toml \
+        --out long-5.toml --threads 1 --force > /dev/null 2> long-5.toml.log
+}
+tasks 1 4 ind
 merge w1.toml ind-{1..4}.toml
+long &
+long_pid=$!
 tasks 5 8 w2 w1.toml
 merge w2.toml w2-{5..8}.toml
 tasks 9 12 w3 w2.toml
 merge w3.toml w3-{9..12}.toml
-"$bin" run --scenario "$root/scenarios/split-20uav.toml" --seed 5 --from w1.toml \
-    --out long-5.toml --threads 1 --force > /dev/null 2> long-5.toml.log
+tasks 5 12 ind
+merge ind.toml ind-{1..12}.toml
+wait "$long_pid"
 merge long.toml long-5.toml
 if [ "${LONG:-0}" = 1 ]; then
     "$bin" run --scenario "$root/scenarios/split-20uav.toml" --seed 1 --out cold-1.toml \
