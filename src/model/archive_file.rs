@@ -81,6 +81,22 @@ pub struct RunInfo {
     /// The requirement margin the front was optimized against, when it is not 1 (written as
     /// `margin = M`; nothing at the default 1, so such archives keep their bytes).
     pub margin: Option<f64>,
+    /// For a run started from an archive (`run --from`): that archive (the `from*` keys;
+    /// nothing otherwise).
+    pub from: Option<SeedFront>,
+}
+
+/// The archive a run started from (`run --from`), as its `[run]` table names it.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SeedFront {
+    /// The archive file's path, as given on the command line (`from`).
+    pub path: String,
+    /// The fingerprint of its `[run]` table, none in an older archive (`from_fingerprint`).
+    pub fingerprint: Option<String>,
+    /// `fnv1a64:` and the 64-bit FNV-1a of its text (`from_checksum`).
+    pub checksum: String,
+    /// Its solutions, the designs that seeded the run (`from_designs`).
+    pub designs: usize,
 }
 
 /// The contents of an archive file.
@@ -123,60 +139,7 @@ impl ArchiveFile {
         );
         let _ = writeln!(out, "scenario = {}", toml_string(&self.scenario));
         if let Some(run) = &self.run {
-            let _ = writeln!(out, "\n[run]");
-            let _ = writeln!(out, "fingerprint = {}", toml_string(&run.fingerprint));
-            if run.complete {
-                let _ = writeln!(out, "complete = true");
-            } else {
-                let _ = writeln!(
-                    out,
-                    "complete = false  # interrupted: the schedule did not finish"
-                );
-            }
-            if let Some(seed) = run.seed {
-                let _ = writeln!(out, "seed = {seed}");
-            }
-            let _ = writeln!(out, "evaluations = {}", run.evaluations);
-            let _ = writeln!(out, "elapsed_s = {}", fmt_f64(run.elapsed_s));
-            let _ = writeln!(out, "hypervolume = {}", fmt_f64(run.hypervolume));
-            let rp: Vec<String> = run.reference_point.iter().map(|x| fmt_f64(*x)).collect();
-            let _ = writeln!(
-                out,
-                "reference_point = [{}]  # sensor cost, communication, computation",
-                rp.join(", ")
-            );
-            if !run.neighbourhood.is_empty() {
-                let _ = writeln!(out, "neighbourhood = {}", toml_string(&run.neighbourhood));
-            }
-            if !run.algorithm.is_empty() {
-                let _ = writeln!(out, "algorithm = {}", toml_string(&run.algorithm));
-            }
-            if !run.merged_from.is_empty() {
-                let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();
-                let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
-            }
-            if let Some(m) = run.margin {
-                let _ = writeln!(
-                    out,
-                    "margin = {}  # optimized against this fraction of every requirement",
-                    fmt_f64(m)
-                );
-            }
-            if run.trusted {
-                let _ = writeln!(
-                    out,
-                    "trusted = true  # merged with --trust: the objective values were not checked"
-                );
-            }
-            if let Some(effort) = &run.effort {
-                let _ = writeln!(out, "effort = {}", toml_string(effort));
-            }
-            if let Some(stop) = &run.stopped_by {
-                let _ = writeln!(out, "stopped_by = {}", toml_string(stop));
-            }
-            if let Some((key, sentence)) = &run.convergence {
-                let _ = writeln!(out, "convergence = {}  # {sentence}", toml_string(key));
-            }
+            write_run(&mut out, run);
         }
         out.push_str(tables);
         for (k, s) in self.solutions.iter().enumerate() {
@@ -194,6 +157,87 @@ impl ArchiveFile {
         }
         out
     }
+}
+
+/// Writes the `[run]` table: the keys every run has, then [`write_run_notes`].
+fn write_run(out: &mut String, run: &RunInfo) {
+    let _ = writeln!(out, "\n[run]");
+    let _ = writeln!(out, "fingerprint = {}", toml_string(&run.fingerprint));
+    if run.complete {
+        let _ = writeln!(out, "complete = true");
+    } else {
+        let _ = writeln!(
+            out,
+            "complete = false  # interrupted: the schedule did not finish"
+        );
+    }
+    if let Some(seed) = run.seed {
+        let _ = writeln!(out, "seed = {seed}");
+    }
+    let _ = writeln!(out, "evaluations = {}", run.evaluations);
+    let _ = writeln!(out, "elapsed_s = {}", fmt_f64(run.elapsed_s));
+    let _ = writeln!(out, "hypervolume = {}", fmt_f64(run.hypervolume));
+    let rp: Vec<String> = run.reference_point.iter().map(|x| fmt_f64(*x)).collect();
+    let _ = writeln!(
+        out,
+        "reference_point = [{}]  # sensor cost, communication, computation",
+        rp.join(", ")
+    );
+    write_run_notes(out, run);
+}
+
+/// Writes the `[run]` keys only some runs have (each absent at its default, so archives
+/// without them keep their bytes).
+fn write_run_notes(out: &mut String, run: &RunInfo) {
+    if !run.neighbourhood.is_empty() {
+        let _ = writeln!(out, "neighbourhood = {}", toml_string(&run.neighbourhood));
+    }
+    if !run.algorithm.is_empty() {
+        let _ = writeln!(out, "algorithm = {}", toml_string(&run.algorithm));
+    }
+    if !run.merged_from.is_empty() {
+        let names: Vec<String> = run.merged_from.iter().map(|n| toml_string(n)).collect();
+        let _ = writeln!(out, "merged_from = [{}]", names.join(", "));
+    }
+    if let Some(m) = run.margin {
+        let _ = writeln!(
+            out,
+            "margin = {}  # optimized against this fraction of every requirement",
+            fmt_f64(m)
+        );
+    }
+    if run.trusted {
+        let _ = writeln!(
+            out,
+            "trusted = true  # merged with --trust: the objective values were not checked"
+        );
+    }
+    if let Some(effort) = &run.effort {
+        let _ = writeln!(out, "effort = {}", toml_string(effort));
+    }
+    if let Some(stop) = &run.stopped_by {
+        let _ = writeln!(out, "stopped_by = {}", toml_string(stop));
+    }
+    if let Some((key, sentence)) = &run.convergence {
+        let _ = writeln!(out, "convergence = {}  # {sentence}", toml_string(key));
+    }
+    if let Some(from) = &run.from {
+        write_seed_front(out, from);
+    }
+}
+
+/// Writes the `from*` keys of the `[run]` table of a run started from an archive.
+fn write_seed_front(out: &mut String, from: &SeedFront) {
+    let _ = writeln!(out, "from = {}", toml_string(&from.path));
+    if let Some(f) = &from.fingerprint {
+        let _ = writeln!(out, "from_fingerprint = {}", toml_string(f));
+    }
+    let _ = writeln!(out, "from_checksum = {}", toml_string(&from.checksum));
+    let _ = writeln!(
+        out,
+        "from_designs = {}  # the seed designs, re-evaluated under the scenario",
+        from.designs
+    );
 }
 
 /// Writes the three objective keys (sensor cost, communication, computation) as TOML lines.

@@ -168,6 +168,7 @@ impl ExportPrompt {
             effort: (s.effort.0 != "default" && !s.effort.0.is_empty()).then(|| s.effort.0.clone()),
             stopped_by: None,
             margin: scenario.analysis.margin_note(),
+            from: None,
         });
         let file = ArchiveFile::from_front(scenario, solutions, run);
         let prompt = ExportPrompt::opening(

@@ -272,6 +272,7 @@ fn archive(
         effort: None,
         stopped_by: None,
         margin: scenario.analysis.margin_note(),
+        from: None,
     };
     (ArchiveFile::from_front(scenario, solutions, Some(run)), rp)
 }

@@ -2,6 +2,7 @@
 //! against the flags and the scenario file it was made from; and the checkpoint a run writes.
 
 use super::super::{CliError, RunArgs};
+use super::from::{FromArchive, from_copy, read_from};
 use super::recorded::{check_own_archive, empty_checkpoint, recorded, to_record};
 use crate::files::same_file;
 use crate::model::Effort;
@@ -41,6 +42,8 @@ pub(super) struct Plan {
     pub(super) file_inner: usize,
     /// The hypervolume at the end of the levels done before this session.
     pub(super) curve: HypervolumeCurve,
+    /// The archive the run starts from (`--from`).
+    pub(super) from: Option<FromArchive>,
 }
 
 /// Sets the scenario's candidates per level to those of `effort` (`resumed`: those a
@@ -76,6 +79,10 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
     let file_inner = apply_effort(&mut scenario, effort, None);
     super::margin::apply(&mut scenario, args.margin)?;
     super::margin::check_startup(&scenario)?;
+    let from = match &args.from {
+        Some(f) => Some(read_from(f, &scenario, &path)?),
+        None => None,
+    };
     Ok(Plan {
         scenario,
         scenario_path: to_record(&path),
@@ -94,6 +101,7 @@ pub(super) fn fresh_plan(args: &RunArgs) -> Result<Plan, CliError> {
         effort,
         file_inner,
         curve: HypervolumeCurve::default(),
+        from,
     })
 }
 
@@ -178,6 +186,10 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
     if let Some(o) = out.as_deref().filter(|_| own_out && !args.force) {
         check_own_archive(o, &ck)?;
     }
+    let from = match &ck.from {
+        Some(f) => Some(from_copy(f, &shown, &scenario)?),
+        None => None,
+    };
     Ok(Plan {
         scenario,
         scenario_path: scenario_file.display().to_string(),
@@ -206,6 +218,7 @@ pub(super) fn resume_plan(path: &Path, args: &RunArgs) -> Result<Plan, CliError>
         curve: HypervolumeCurve {
             points: ck.hypervolume_curve,
         },
+        from,
     })
 }
 
@@ -350,6 +363,7 @@ fn sealed_checkpoint(
         out: plan.recorded_out.clone(),
         elapsed_s: elapsed.as_secs_f64(),
         state,
+        from: plan.from.as_ref().map(|f| f.archive.clone()),
     }
     .to_json()
 }
