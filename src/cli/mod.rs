@@ -12,6 +12,7 @@ mod run;
 mod simulate;
 mod status_log;
 mod tui;
+mod verdicts;
 
 use crate::model::scenario::{MAX_CHAINS, MAX_POPULATION};
 use clap::{Args, Parser, Subcommand};

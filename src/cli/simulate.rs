@@ -3,6 +3,7 @@
 
 use super::evaluate::load_design;
 use super::status_log::StatusLog;
+use super::verdicts::{RunsArg, run_counts, verdict_cell, verdict_text};
 use super::{CliError, CliResult, output};
 use crate::model::archive_file::archive_from_toml_str;
 use crate::model::fingerprint::fingerprint;
@@ -11,7 +12,7 @@ use crate::model::text::{fixed, name, number};
 use crate::model::{ArchiveFile, Scenario, read_text};
 use crate::simulate::{
     BaselineValidation, Controller, DesignVerdict, FlightDeviation, Settings, Truth, Update,
-    Validation, validate, validate_front,
+    Validation, Verdict, validate, validate_front,
 };
 use crate::sync::lock;
 use clap::{Args, ValueEnum};
@@ -21,9 +22,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
-
-/// The largest `--runs` of `coopnav simulate`.
-pub const MAX_RUNS: u64 = 10_000;
 
 /// Arguments of `coopnav simulate`.
 #[derive(Args, Debug)]
@@ -40,10 +38,14 @@ pub struct SimulateArgs {
     /// 1-based solution number of an archive.
     #[arg(long)]
     pub index: Option<usize>,
-    /// Number of Monte Carlo runs per baseline, 1 to 10000 (time grows with it).
-    #[arg(long, default_value_t = 100,
-          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=MAX_RUNS))]
-    pub runs: usize,
+    /// Monte Carlo runs per baseline: `auto` flies batches of 100, 200, 400, ... runs until
+    /// every verdict is decided or --max-runs is reached; a number (1 to 10000) flies exactly
+    /// that many.
+    #[arg(long, default_value = "auto", value_name = "auto|N")]
+    pub runs: RunsArg,
+    /// The cap of `--runs auto`, 100 to 100000 (default 3200).
+    #[arg(long, value_name = "N")]
+    pub max_runs: Option<usize>,
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -89,9 +91,7 @@ pub enum FilterArg {
 /// Runs the command.
 pub fn run(args: SimulateArgs) -> CliResult {
     let scenario = Scenario::load(&args.scenario)?;
-    if args.runs == 0 {
-        return Err(CliError::input("--runs must be at least 1"));
-    }
+    let (runs, max_runs) = run_counts(args.runs, args.max_runs)?;
     // The scenario key's range (docs/spec.md §1): the gate is the same rule either way.
     if !SEPARATION_RANGE.contains(args.min_separation) {
         return Err(CliError::input(format!(
@@ -100,7 +100,8 @@ pub fn run(args: SimulateArgs) -> CliResult {
         )));
     }
     let settings = Settings {
-        runs: args.runs,
+        runs,
+        max_runs,
         seed: args.seed,
         truth: truth(&args, scenario.dynamics.dt)?,
         min_separation: args.min_separation,
@@ -135,9 +136,9 @@ fn validate_design(
     })
     .map_err(|e| CliError::failure(e.to_string()))?;
     if args.json {
-        output::print(&format!("{}\n", to_json(&validation)?))
+        output::print(&format!("{}\n", to_json(&validation, settings.max_runs)?))
     } else {
-        output::print(&table(scenario, &validation))
+        output::print(&table(scenario, &validation, settings.max_runs))
     }
 }
 
@@ -317,10 +318,11 @@ fn progress_bar(done: usize, total: usize, unit: &str) -> String {
 
 /// The JSON report of one design: the [`crate::simulate::SimulationReport`] fields, `truth`
 /// (with the controller's gains) and, in every baseline, its `flight` deviations.
-fn to_json(v: &Validation) -> Result<serde_json::Value, CliError> {
+fn to_json(v: &Validation, cap: Option<usize>) -> Result<serde_json::Value, CliError> {
     let mut out = json_value(&v.report)?;
     out["truth"] = json_value(&v.truth)?;
     out["min_separation"] = v.min_separation.into();
+    out["max_runs"] = cap.into();
     out["filter"] = json_value(&v.update)?;
     if let Some(baselines) = out["baselines"].as_array_mut() {
         for (b, f) in baselines.iter_mut().zip(&v.flight) {
@@ -367,6 +369,18 @@ fn truth_line(settings: &Settings) -> String {
     line
 }
 
+/// `100 runs`, or for `--runs auto` `batches of 100, 200, ... runs until decided, at most 3200`.
+fn runs_text(settings: &Settings) -> String {
+    match settings.max_runs {
+        None => format!("{} runs", settings.runs),
+        Some(cap) => format!(
+            "batches of {}, {}, ... runs until decided, at most {cap}",
+            settings.runs,
+            2 * settings.runs
+        ),
+    }
+}
+
 /// The JSON of a front: settings and one object per solution.
 fn front_json(settings: &Settings, rows: &[FrontRow]) -> Result<serde_json::Value, CliError> {
     let solutions = rows
@@ -382,6 +396,7 @@ fn front_json(settings: &Settings, rows: &[FrontRow]) -> Result<serde_json::Valu
         .collect::<Result<Vec<_>, CliError>>()?;
     Ok(serde_json::json!({
         "runs": settings.runs,
+        "max_runs": settings.max_runs,
         "seed": settings.seed,
         "truth": json_value(&settings.truth)?,
         "min_separation": settings.min_separation,
@@ -395,11 +410,11 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Monte Carlo validation of {} solutions on scenario `{}`: {} runs per baseline, \
+        "Monte Carlo validation of {} solutions on scenario `{}`: {} per baseline, \
          seed {}, {}",
         rows.len(),
         scenario.name,
-        settings.runs,
+        runs_text(settings),
         settings.seed,
         truth_line(settings)
     );
@@ -418,6 +433,10 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
         let _ = write!(header, "  {:>17}", format!("{} pred/sim", b.name));
     }
     let _ = write!(header, "  {:>4}  {:>10}", "met", "consistent");
+    let _ = write!(header, "  {:>9}  {:>5}", "verdict", "runs");
+    for b in &scenario.baselines {
+        let _ = write!(header, "  {:>9}", b.name);
+    }
     let _ = writeln!(out, "{header}");
     for r in rows {
         let mut line = format!(
@@ -444,6 +463,11 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
             yes(r.verdict.requirement_met),
             yes(r.verdict.consistent)
         );
+        let v = &r.verdict;
+        let _ = write!(line, "  {:>9}  {:>5}", verdict_cell(v.verdict), v.runs);
+        for b in &v.baselines {
+            let _ = write!(line, "  {:>9}", verdict_cell(b.verdict));
+        }
         let _ = writeln!(out, "{line}");
     }
     let met = rows.iter().filter(|r| r.verdict.requirement_met).count();
@@ -452,7 +476,32 @@ fn front_table(scenario: &Scenario, settings: &Settings, rows: &[FrontRow]) -> S
         "{met} of {} solutions meet their requirements in simulation",
         rows.len()
     );
+    front_verdicts(&mut out, settings, rows);
     out
+}
+
+/// The count of each verdict, then every design not decided with how close it is.
+fn front_verdicts(out: &mut String, settings: &Settings, rows: &[FrontRow]) {
+    let count = |v: Verdict| rows.iter().filter(|r| r.verdict.verdict == v).count();
+    let _ = writeln!(
+        out,
+        "verdicts (95% intervals, BCa bootstrap over runs): {} met, {} missed, \
+         {} undecided",
+        count(Verdict::Met),
+        count(Verdict::Missed),
+        count(Verdict::Undecided)
+    );
+    for r in rows.iter().filter(|r| r.verdict.verdict != Verdict::Met) {
+        let v = &r.verdict;
+        let i = &v.worst_ratio_interval;
+        let _ = writeln!(
+            out,
+            "  #{}: {}; worst ratio bias-corrected {}",
+            r.index,
+            verdict_text(v.verdict, i, v.runs, settings.max_runs),
+            fixed(i.bias_corrected, 3)
+        );
+    }
 }
 
 /// The epochs the ratios are taken over: `window epochs A..=B` (the default window, from
@@ -473,8 +522,8 @@ fn windows_text(scenario: &Scenario, first: usize, last: usize) -> String {
     format!("window epochs {}", each.join(", "))
 }
 
-/// The readable report of one design.
-pub fn table(scenario: &Scenario, v: &Validation) -> String {
+/// The readable report of one design; `cap` is the `--max-runs` of `--runs auto`.
+pub fn table(scenario: &Scenario, v: &Validation, cap: Option<usize>) -> String {
     let r = &v.report;
     let mut out = String::new();
     let _ = writeln!(
@@ -490,6 +539,7 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
         "{}",
         truth_line(&Settings {
             runs: r.runs,
+            max_runs: None,
             seed: r.seed,
             truth: v.truth,
             min_separation: v.min_separation,
@@ -504,11 +554,50 @@ pub fn table(scenario: &Scenario, v: &Validation) -> String {
     );
     for (b, bv) in r.baselines.iter().enumerate() {
         baseline_section(&mut out, b, bv);
+        interval_section(&mut out, bv, cap);
         if let Some(flight) = v.flight.get(b) {
             flight_section(&mut out, flight);
         }
     }
+    let worst = &r.worst_ratio_interval;
+    let _ = writeln!(
+        out,
+        "\nDesign verdict: {}; worst ratio bias-corrected {} (95% intervals: percentile \
+         bootstrap over runs)",
+        verdict_text(r.verdict, worst, r.runs, cap),
+        fixed(worst.bias_corrected, 4)
+    );
     out
+}
+
+/// The verdict of a baseline, then per UAV the 95% intervals of its ratio and NEES.
+fn interval_section(out: &mut String, bv: &BaselineValidation, cap: Option<usize>) {
+    let i = &bv.ratio_interval;
+    let _ = writeln!(
+        out,
+        "  verdict: {} (worst UAV; bias-corrected {})",
+        verdict_text(bv.verdict, i, bv.runs, cap),
+        fixed(i.bias_corrected, 4)
+    );
+    let _ = writeln!(
+        out,
+        "  UAV  ratio sim  95% interval      bias-corr  NEES mean  95% interval"
+    );
+    for (k, u) in bv.uavs.iter().enumerate() {
+        let (r, n) = (&u.ratio_interval, &u.nees_interval);
+        let _ = writeln!(
+            out,
+            "  {:>3}  {:>9}  {:>7} – {:<7}  {:>9}  {:>9}  {:>6} – {:<6}",
+            k + 1,
+            fixed(u.sample_ratio, 4),
+            fixed(r.lower, 4),
+            fixed(r.upper, 4),
+            fixed(r.bias_corrected, 4),
+            fixed(u.nees_mean, 3),
+            fixed(n.lower, 3),
+            fixed(n.upper, 3)
+        );
+    }
 }
 
 /// `yes`, or `NO` for a verdict that fails.

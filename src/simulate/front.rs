@@ -1,11 +1,12 @@
 //! Validation of many designs at once (a whole front): one compact verdict per design, in
 //! parallel, with a progress callback and a cancel flag, for the CLI and the explorer.
 
-use super::{Cancelled, Settings, SimulationReport, validate_counted};
+use super::flights::{Counter, validate_counted};
+use super::{Cancelled, Interval, Settings, SimulationReport, Verdict};
 use crate::model::{Design, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 /// The Monte Carlo verdict on one baseline of a design.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -20,6 +21,12 @@ pub struct BaselineVerdict {
     pub requirement_met: bool,
     /// Every filter is consistent.
     pub consistent: bool,
+    /// The runs it flew.
+    pub runs: usize,
+    /// The 95 % bootstrap interval of `simulated_ratio`.
+    pub ratio_interval: Interval,
+    /// `met`, `missed` or `undecided` by `ratio_interval`.
+    pub verdict: Verdict,
 }
 
 /// The Monte Carlo verdict on a design.
@@ -35,6 +42,12 @@ pub struct DesignVerdict {
     pub requirement_met: bool,
     /// Every filter of every baseline is consistent.
     pub consistent: bool,
+    /// The most runs a baseline flew.
+    pub runs: usize,
+    /// The 95 % bootstrap interval of `simulated_worst_ratio`.
+    pub worst_ratio_interval: Interval,
+    /// `met`, `missed` or `undecided` by `worst_ratio_interval`.
+    pub verdict: Verdict,
 }
 
 impl From<&SimulationReport> for DesignVerdict {
@@ -51,6 +64,9 @@ impl From<&SimulationReport> for DesignVerdict {
                 simulated_ratio: worst(&|u| u.sample_ratio, b),
                 requirement_met: b.requirement_met,
                 consistent: b.consistent,
+                runs: b.runs,
+                ratio_interval: b.ratio_interval,
+                verdict: b.verdict,
             })
             .collect();
         let max = |f: &dyn Fn(&BaselineVerdict) -> f64| {
@@ -61,6 +77,9 @@ impl From<&SimulationReport> for DesignVerdict {
             simulated_worst_ratio: max(&|b| b.simulated_ratio),
             requirement_met: baselines.iter().all(|b| b.requirement_met),
             consistent: baselines.iter().all(|b| b.consistent),
+            runs: r.runs,
+            worst_ratio_interval: r.worst_ratio_interval,
+            verdict: r.verdict,
             baselines,
         }
     }
@@ -69,8 +88,8 @@ impl From<&SimulationReport> for DesignVerdict {
 /// Validates every design of `designs` with `settings` (designs in parallel on the current
 /// rayon pool, each flown as by [`super::validate`]) and returns one verdict per design, in
 /// order. `progress(done, total)` is called after each run from worker threads, `total` =
-/// designs x baselines x runs. When `cancel` becomes true the remaining runs are skipped and
-/// the result is `Err(Cancelled)`. Every design draws the same run seeds, so the verdicts are
+/// designs x baselines x runs, grown by every further batch (`settings.max_runs`). When
+/// `cancel` becomes true the remaining runs are skipped and the result is `Err(Cancelled)`. Every design draws the same run seeds, so the verdicts are
 /// the same whatever the number of threads, and equal to validating each design alone.
 pub fn validate_front(
     scenario: &Scenario,
@@ -80,12 +99,11 @@ pub fn validate_front(
     cancel: &AtomicBool,
 ) -> Result<Vec<DesignVerdict>, Cancelled> {
     let total = designs.len() * scenario.baselines.len() * settings.runs;
-    let done = AtomicUsize::new(0);
-    let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+    let counter = Counter::new(total, progress);
     designs
         .par_iter()
         .map(|d| {
-            validate_counted(scenario, d, settings, &tick, cancel)
+            validate_counted(scenario, d, settings, &counter, cancel)
                 .map(|v| DesignVerdict::from(&v.report))
         })
         .collect()

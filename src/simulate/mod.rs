@@ -61,25 +61,27 @@
 //! with the number of runs).
 
 pub mod control;
+mod flights;
 mod front;
+mod intervals;
 mod nominal;
 mod run;
 mod stats;
+mod sums;
 
 pub use control::{Controller, ControllerError, LqrWeights, Truth};
 pub use front::{BaselineVerdict, DesignVerdict, validate_front};
+pub use intervals::{
+    Interval, REPLICATES, RunSummary, Verdict, acceleration, jackknife, replicates,
+};
 pub use run::{MAX_ITERATIONS, RELINEARISE_SIGMAS, Update};
 pub use stats::{chi_square_quantile, nees_bounds};
 
-use crate::eval::reference::covariance_history;
-use crate::eval::{Architecture, BaselineStructure, baseline_structure, ratio};
+use crate::eval::Architecture;
 use crate::model::{Design, Scenario};
-use nalgebra::Matrix6;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
+use flights::{Counter, validate_counted};
 use serde::Serialize;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 /// Runs flown in parallel before their results are added to the statistics (in run order).
 pub const CHUNK: usize = 64;
@@ -87,8 +89,12 @@ pub const CHUNK: usize = 64;
 /// How to fly a Monte Carlo validation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
-    /// Runs per baseline.
+    /// Runs per baseline: all of them, or the first batch when `max_runs` is set.
     pub runs: usize,
+    /// `Some(cap)`: after the first `runs`, fly more batches of the baselines whose verdict is
+    /// undecided (each doubling the runs flown, at most to `cap`) until every verdict of the
+    /// design is decided or the cap is reached. `None`: exactly `runs`.
+    pub max_runs: Option<usize>,
     /// The seed the runs are drawn from.
     pub seed: u64,
     /// The truth model.
@@ -107,6 +113,7 @@ impl Settings {
     pub fn new(scenario: &Scenario, runs: usize, seed: u64) -> Settings {
         Settings {
             runs,
+            max_runs: None,
             seed,
             truth: Truth::formation_keeping(scenario.dynamics.dt),
             min_separation: 0.0,
@@ -171,7 +178,7 @@ pub struct PairDeviation {
 /// The validation of a design: every baseline.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimulationReport {
-    /// Monte Carlo runs per baseline.
+    /// Monte Carlo runs per baseline (the most any baseline flew, with `max_runs`).
     pub runs: usize,
     /// The seed the runs were drawn from.
     pub seed: u64,
@@ -185,6 +192,10 @@ pub struct SimulationReport {
     pub nees_upper: f64,
     /// One entry per baseline, in the scenario's order.
     pub baselines: Vec<BaselineValidation>,
+    /// The 95 % bootstrap interval of the worst simulated ratio over baselines and UAVs.
+    pub worst_ratio_interval: Interval,
+    /// The design's verdict: that of `worst_ratio_interval`.
+    pub verdict: Verdict,
 }
 
 impl SimulationReport {
@@ -216,6 +227,16 @@ pub struct BaselineValidation {
     /// (otherwise the report's `first_epoch..=last_epoch`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub window: Option<(usize, usize)>,
+    /// The runs this baseline flew.
+    pub runs: usize,
+    /// The 95% bounds of the run-averaged NEES at one epoch for `runs` runs.
+    pub nees_lower: f64,
+    /// Upper bound, as `nees_lower`.
+    pub nees_upper: f64,
+    /// The 95 % bootstrap interval of the worst `sample_ratio` over the UAVs.
+    pub ratio_interval: Interval,
+    /// The phase's verdict: that of `ratio_interval`.
+    pub verdict: Verdict,
 }
 
 /// The consistency of one filter.
@@ -265,6 +286,10 @@ pub struct UavValidation {
     pub sample_ratio: f64,
     /// The covariance analysis' worst ratio over the window.
     pub predicted_ratio: f64,
+    /// The 95 % bootstrap interval of `sample_ratio` (runs resampled).
+    pub ratio_interval: Interval,
+    /// The 95 % bootstrap interval of `nees_mean` (runs resampled).
+    pub nees_interval: Interval,
 }
 
 fn architecture_name<S: serde::Serializer>(a: &Architecture, s: S) -> Result<S::Ok, S::Error> {
@@ -291,10 +316,11 @@ pub fn simulate(
     }
 }
 
-/// Flies `settings.runs` Monte Carlo runs of every baseline of `design` with
-/// `settings.truth`, validates its filters and measures the flight's deviations from the
-/// nominal trajectory. `progress(done, total)` as for [`simulate`]. When `cancel` becomes true
-/// the remaining runs are skipped and the result is `Err(Cancelled)`.
+/// Flies `settings.runs` Monte Carlo runs (then, with `settings.max_runs`, batches until
+/// decided) of every baseline of `design` with `settings.truth`, validates its filters and
+/// measures the flight's deviations from the nominal trajectory. `progress(done, total)` as
+/// for [`simulate`] (`total` grows by each further batch). When `cancel` becomes true the
+/// remaining runs are skipped and the result is `Err(Cancelled)`.
 pub fn validate(
     scenario: &Scenario,
     design: &Design,
@@ -302,295 +328,8 @@ pub fn validate(
     progress: &(dyn Fn(usize, usize) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Validation, Cancelled> {
-    let total = settings.runs * scenario.baselines.len();
-    let done = AtomicUsize::new(0);
-    let tick = || progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-    validate_counted(scenario, design, settings, &tick, cancel)
-}
-
-/// [`validate`] with a bare `tick` after each run.
-fn validate_counted(
-    scenario: &Scenario,
-    design: &Design,
-    settings: &Settings,
-    tick: &(dyn Fn() + Sync),
-    cancel: &AtomicBool,
-) -> Result<Validation, Cancelled> {
-    let d = &scenario.dynamics;
-    let flights = Flights {
-        scenario,
-        settings,
-        tick,
-        cancel,
-        first: d.settle_steps.max(1),
-        bounds: nees_bounds(settings.runs, 6),
-    };
-    let mut baselines = Vec::with_capacity(scenario.baselines.len());
-    let mut flight = Vec::with_capacity(scenario.baselines.len());
-    for (b, (base, t)) in scenario
-        .baselines
-        .iter()
-        .zip(&design.topologies)
-        .enumerate()
-    {
-        let st = baseline_structure(scenario, &design.sc, t);
-        let (validation, deviation) = flights.baseline(b, base, &st)?;
-        flight.push(deviation);
-        baselines.push(validation);
-    }
-    let (lower, upper) = flights.bounds;
-    Ok(Validation {
-        truth: settings.truth,
-        min_separation: settings.min_separation,
-        update: settings.update,
-        report: SimulationReport {
-            runs: settings.runs,
-            seed: settings.seed,
-            first_epoch: flights.first,
-            last_epoch: d.horizon_steps,
-            nees_lower: lower,
-            nees_upper: upper,
-            baselines,
-        },
-        flight,
-    })
-}
-
-/// The flights of one design: what every baseline's runs share.
-struct Flights<'a> {
-    scenario: &'a Scenario,
-    settings: &'a Settings,
-    tick: &'a (dyn Fn() + Sync),
-    cancel: &'a AtomicBool,
-    /// First epoch of the window.
-    first: usize,
-    /// The 95% bounds of the run-averaged NEES.
-    bounds: (f64, f64),
-}
-
-impl Flights<'_> {
-    /// The epochs (first, last) of baseline `b`'s statistics: its `window`, or the report's.
-    fn window(&self, b: usize) -> (usize, usize) {
-        match self.scenario.baselines[b].window {
-            Some(_) => self.scenario.window(b),
-            None => (self.first, self.scenario.dynamics.horizon_steps),
-        }
-    }
-
-    /// Flies the runs of baseline `b` (structure `st`) and validates its filters; its
-    /// validation and the flight's deviations.
-    fn baseline(
-        &self,
-        b: usize,
-        base: &crate::model::Baseline,
-        st: &BaselineStructure,
-    ) -> Result<(BaselineValidation, FlightDeviation), Cancelled> {
-        let scenario = self.scenario;
-        let settings = self.settings;
-        let runs = settings.runs;
-        let n = scenario.n();
-        let window = self.window(b);
-        let plan = run::Plan::new(
-            scenario,
-            st,
-            window,
-            settings.truth,
-            settings.min_separation,
-            settings.update,
-        );
-        let history = covariance_history(scenario, st);
-        let window = history.get(window.0 - 1..window.1).unwrap_or(&[]);
-        let sums = self.fly(&plan, b, Sums::new(n, window.len()))?;
-        let uavs: Vec<UavValidation> = (0..n)
-            .map(|i| {
-                let predicted: Vec<Matrix6<f64>> = window.iter().map(|blocks| blocks[i]).collect();
-                uav_statistics(&sums, i, &predicted, base, runs, self.bounds)
-            })
-            .collect();
-        let filters: Vec<FilterValidation> = st
-            .filters
-            .iter()
-            .map(|f| {
-                let members = f.members();
-                FilterValidation {
-                    host: f.host,
-                    consistent: members.iter().all(|&i| uavs[i].consistent),
-                    members,
-                    interaction: !f.interaction.is_empty(),
-                }
-            })
-            .collect();
-        let flight = sums.flight(&plan.nominal_distances());
-        let validation = BaselineValidation {
-            name: base.name.clone(),
-            architecture: st.architecture,
-            consistent: filters.iter().all(|f| f.consistent),
-            requirement_met: uavs.iter().all(|u| u.sample_ratio <= 1.0),
-            predicted_requirement_met: uavs.iter().all(|u| u.predicted_ratio <= 1.0),
-            window: base.window.map(|_| self.window(b)),
-            uavs,
-            filters,
-        };
-        Ok((validation, flight))
-    }
-
-    /// Flies every run of baseline `b` by `plan`, [`CHUNK`] runs at a time in parallel, and
-    /// adds them to `sums` in run order.
-    fn fly(&self, plan: &run::Plan, b: usize, mut sums: Sums) -> Result<Sums, Cancelled> {
-        let runs = self.settings.runs;
-        let mut start = 0;
-        while start < runs {
-            let end = (start + CHUNK).min(runs);
-            let outcomes: Vec<Option<run::RunOutcome>> = (start..end)
-                .into_par_iter()
-                .map(|r| {
-                    if self.cancel.load(Ordering::Relaxed) {
-                        return None;
-                    }
-                    let mut rng = ChaCha8Rng::seed_from_u64(run_seed(self.settings.seed, b, r));
-                    let outcome = plan.run(&mut rng);
-                    (self.tick)();
-                    Some(outcome)
-                })
-                .collect();
-            for o in outcomes {
-                sums.add(&o.ok_or(Cancelled)?);
-            }
-            start = end;
-        }
-        Ok(sums)
-    }
-}
-
-/// Running sums over the runs of one baseline, added in run order.
-struct Sums {
-    n: usize,
-    epochs: usize,
-    runs: usize,
-    /// Per UAV: sum of e e^T.
-    second_moment: Vec<Matrix6<f64>>,
-    /// Per UAV and window epoch: sum of the NEES over the runs.
-    nees: Vec<Vec<f64>>,
-    /// Per UAV: sums of the reported position and velocity variances.
-    reported: Vec<[f64; 2]>,
-    /// Per UAV: sum of squares and largest position deviation.
-    position: Vec<[f64; 2]>,
-    /// Per pair: the same for the distance and the bearing deviations.
-    distance: Vec<[f64; 2]>,
-    bearing: Vec<[f64; 2]>,
-}
-
-impl Sums {
-    fn new(n: usize, epochs: usize) -> Sums {
-        let pairs = n * n.saturating_sub(1) / 2;
-        Sums {
-            n,
-            epochs,
-            runs: 0,
-            second_moment: vec![Matrix6::zeros(); n],
-            nees: vec![vec![0.0; epochs]; n],
-            reported: vec![[0.0; 2]; n],
-            position: vec![[0.0; 2]; n],
-            distance: vec![[0.0; 2]; pairs],
-            bearing: vec![[0.0; 2]; pairs],
-        }
-    }
-
-    fn add(&mut self, o: &run::RunOutcome) {
-        let accumulate = |acc: &mut [f64; 2], x: f64| {
-            acc[0] += x * x;
-            acc[1] = acc[1].max(x.abs());
-        };
-        for w in 0..self.epochs {
-            for i in 0..self.n {
-                let at = w * self.n + i;
-                let e = &o.errors[at];
-                self.second_moment[i] += e * e.transpose();
-                self.nees[i][w] += o.nees[at];
-                self.reported[i][0] += o.variances[at][0];
-                self.reported[i][1] += o.variances[at][1];
-                accumulate(&mut self.position[i], o.position_deviation[at]);
-            }
-            let pairs = self.distance.len();
-            for p in 0..pairs {
-                accumulate(&mut self.distance[p], o.distance_deviation[w * pairs + p]);
-                accumulate(&mut self.bearing[p], o.bearing_deviation[w * pairs + p]);
-            }
-        }
-        self.runs += 1;
-    }
-
-    fn flight(&self, nominal_distances: &[f64]) -> FlightDeviation {
-        let samples = (self.runs * self.epochs) as f64;
-        let deviation = |acc: &[f64; 2]| Deviation {
-            rms: (acc[0] / samples).sqrt(),
-            max: if self.runs == 0 { f64::NAN } else { acc[1] },
-        };
-        FlightDeviation {
-            uavs: self.position.iter().map(deviation).collect(),
-            pairs: run::pairs(self.n)
-                .into_iter()
-                .enumerate()
-                .map(|(p, (a, b))| PairDeviation {
-                    a,
-                    b,
-                    nominal_distance: nominal_distances[p],
-                    distance: deviation(&self.distance[p]),
-                    bearing: deviation(&self.bearing[p]),
-                })
-                .collect(),
-        }
-    }
-}
-
-/// The statistics of UAV `i` from the sums over the runs.
-fn uav_statistics(
-    sums: &Sums,
-    i: usize,
-    predicted: &[Matrix6<f64>],
-    base: &crate::model::Baseline,
-    runs: usize,
-    (lower, upper): (f64, f64),
-) -> UavValidation {
-    let epochs = predicted.len();
-    let samples = (runs * epochs) as f64;
-    let c = sums.second_moment[i] / samples;
-    let reported = sums.reported[i];
-    let p = predicted.iter().fold(Matrix6::zeros(), |acc, m| acc + m) / epochs as f64;
-    let nees_by_epoch: Vec<f64> = sums.nees[i].iter().map(|s| s / runs as f64).collect();
-    let nees_mean = nees_by_epoch.iter().sum::<f64>() / epochs as f64;
-    let fraction = |pred: &dyn Fn(f64) -> bool| {
-        nees_by_epoch.iter().filter(|&&v| pred(v)).count() as f64 / epochs as f64
-    };
-    let mut whitened = c - p;
-    for r in 0..6 {
-        for col in 0..6 {
-            whitened[(r, col)] /= (base.requirement[r] * base.requirement[col]).sqrt();
-        }
-    }
-    UavValidation {
-        rms_position: (c[(0, 0)] + c[(3, 3)]).sqrt(),
-        predicted_position_std: (p[(0, 0)] + p[(3, 3)]).sqrt(),
-        filter_position_std: (reported[0] / samples).sqrt(),
-        rms_velocity: (c[(1, 1)] + c[(4, 4)]).sqrt(),
-        predicted_velocity_std: (p[(1, 1)] + p[(4, 4)]).sqrt(),
-        filter_velocity_std: (reported[1] / samples).sqrt(),
-        excess: whitened.symmetric_eigenvalues().max(),
-        nees_mean,
-        nees_max: nees_by_epoch
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max),
-        nees_inside: fraction(&|v| (lower..=upper).contains(&v)),
-        nees_above: fraction(&|v| v > upper),
-        consistent: nees_mean <= upper,
-        sample_ratio: ratio(&c, &base.requirement, base.criterion),
-        predicted_ratio: predicted
-            .iter()
-            .map(|m| ratio(m, &base.requirement, base.criterion))
-            .fold(f64::NEG_INFINITY, f64::max),
-        nees_by_epoch,
-    }
+    let counter = Counter::new(settings.runs * scenario.baselines.len(), progress);
+    validate_counted(scenario, design, settings, &counter, cancel)
 }
 
 /// The seed of run `run` of baseline `baseline` (SplitMix64 finalizers chained, so nearby

@@ -147,9 +147,9 @@ fn ln_gamma(x: f64) -> f64 {
     0.5 * (2.0 * PI).ln() + (x + 0.5) * t.ln() - t + sum.ln()
 }
 
-/// The standard normal quantile (Acklam's rational approximation, ~1e-9 relative; only used
-/// as the starting point of the Newton iteration).
-fn normal_quantile(p: f64) -> f64 {
+/// The standard normal quantile (Acklam's rational approximation, ~1e-9 relative; the
+/// starting point of the Newton iteration, and the BCa percentiles, which need far less).
+pub(super) fn normal_quantile(p: f64) -> f64 {
     const A: [f64; 6] = [
         -3.969_683_028_665_376e1,
         2.209_460_984_245_205e2,
@@ -195,6 +195,23 @@ fn normal_quantile(p: f64) -> f64 {
     }
 }
 
+/// The standard normal distribution function Phi(z) = erfc(-z / sqrt 2) / 2, with erfc from
+/// the Chebyshev fit of Numerical Recipes (`erfcc`, relative error below 1.2e-7 everywhere).
+pub(super) fn normal_cdf(z: f64) -> f64 {
+    let x = -z / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * x.abs());
+    let poly = -x * x - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let erfc = t * poly.exp();
+    0.5 * if x >= 0.0 { erfc } else { 2.0 - erfc }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -216,6 +233,15 @@ mod tests {
                 assert!((back - p).abs() < 1e-10 * p.max(1e-3), "dof {dof} p {p}");
             }
         }
+    }
+
+    #[test]
+    fn normal_cdf_inverts_the_quantile() {
+        for p in [1e-6, 0.001, 0.025, 0.3, 0.5, 0.8, 0.975, 0.999] {
+            let back = normal_cdf(normal_quantile(p));
+            assert!((back - p).abs() < 2e-7 * p.max(1e-3), "p {p}: {back}");
+        }
+        assert!((normal_cdf(1.959_963_985) - 0.975).abs() < 1e-7);
     }
 
     #[test]

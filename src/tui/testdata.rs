@@ -3,7 +3,8 @@
 use crate::eval::{Architecture, BaselineEvaluation, Evaluation, baseline_structure};
 use crate::model::{Design, Scenario, SensorConfig, Topology};
 use crate::simulate::{
-    BaselineValidation, DesignVerdict, FilterValidation, SimulationReport, UavValidation,
+    BaselineValidation, DesignVerdict, FilterValidation, Interval, SimulationReport, UavValidation,
+    Verdict,
 };
 use crate::worker::{ArchiveMember, RunState, Snapshot};
 use std::sync::Arc;
@@ -137,6 +138,20 @@ pub fn verdict(simulated_worst_ratio: f64) -> DesignVerdict {
         simulated_worst_ratio,
         requirement_met: simulated_worst_ratio <= 1.0,
         consistent: true,
+        runs: 100,
+        worst_ratio_interval: Interval {
+            lower: simulated_worst_ratio * 0.95,
+            upper: simulated_worst_ratio * 1.05,
+            bias_corrected: simulated_worst_ratio,
+            std_error: simulated_worst_ratio * 0.025,
+        },
+        verdict: if simulated_worst_ratio * 1.05 <= 1.0 {
+            Verdict::Met
+        } else if simulated_worst_ratio * 0.95 > 1.0 {
+            Verdict::Missed
+        } else {
+            Verdict::Undecided
+        },
     }
 }
 
@@ -158,6 +173,8 @@ pub fn simulation_report() -> SimulationReport {
         consistent: nees <= 6.73,
         sample_ratio: sample,
         predicted_ratio: ratio,
+        ratio_interval: Interval::NONE,
+        nees_interval: Interval::NONE,
     };
     let filter = |host: usize, consistent: bool| FilterValidation {
         host,
@@ -186,6 +203,11 @@ pub fn simulation_report() -> SimulationReport {
                 requirement_met: true,
                 predicted_requirement_met: true,
                 window: None,
+                runs: 100,
+                nees_lower: 5.35,
+                nees_upper: 6.73,
+                ratio_interval: Interval::NONE,
+                verdict: Verdict::Undecided,
             },
             BaselineValidation {
                 name: "approach".to_string(),
@@ -200,8 +222,15 @@ pub fn simulation_report() -> SimulationReport {
                 requirement_met: false,
                 predicted_requirement_met: true,
                 window: None,
+                runs: 100,
+                nees_lower: 5.35,
+                nees_upper: 6.73,
+                ratio_interval: Interval::NONE,
+                verdict: Verdict::Undecided,
             },
         ],
+        worst_ratio_interval: Interval::NONE,
+        verdict: Verdict::Undecided,
     }
 }
 

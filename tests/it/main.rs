@@ -38,6 +38,7 @@ mod simulate_chi_square;
 mod simulate_cli;
 mod simulate_formation;
 mod simulate_front;
+mod simulate_intervals;
 mod simulate_one_uav;
 mod simulate_three_uav;
 mod tui_pty;

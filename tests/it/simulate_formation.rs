@@ -11,6 +11,7 @@ use crate::util::{paper_design as design, short_paper as scenario};
 fn fly(s: &Scenario, d: &Design, runs: usize, truth: Truth) -> Validation {
     let settings = Settings {
         runs,
+        max_runs: None,
         seed: 11,
         truth,
         min_separation: 0.0,
@@ -147,6 +148,7 @@ fn min_separation_gate_removes_relative_measurements_only() {
     let run = |gate: f64| {
         let settings = Settings {
             runs: 10,
+            max_runs: None,
             seed: 3,
             truth,
             min_separation: gate,

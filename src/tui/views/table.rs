@@ -2,7 +2,7 @@
 
 use super::{accent, column, panel};
 use crate::eval::Architecture;
-use crate::simulate::DesignVerdict;
+use crate::simulate::{DesignVerdict, Verdict};
 use crate::tui::app::{App, worst_ratio};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Rect};
@@ -25,7 +25,7 @@ pub(crate) fn arch_tag(a: Architecture) -> &'static str {
 const WIDTHS: [u16; 7] = [5, 5, 5, 5, 4, 5, 5];
 
 /// The simulated worst ratio in four cells (2 decimals below 10, fewer above, then powers of
-/// ten), then ✓ when the requirements are met in simulation and ✗ when not.
+/// ten), then the verdict of its 95% interval: ✓ met, ✗ missed, ? undecided.
 pub(crate) fn sim_cell(v: &DesignVerdict) -> String {
     let r = v.simulated_worst_ratio;
     let number = if !r.is_finite() {
@@ -39,20 +39,24 @@ pub(crate) fn sim_cell(v: &DesignVerdict) -> String {
     } else {
         format!("{r:.0e}")
     };
-    let mark = if v.requirement_met { '✓' } else { '✗' };
+    let mark = match v.verdict {
+        Verdict::Met => '✓',
+        Verdict::Missed => '✗',
+        Verdict::Undecided => '?',
+    };
     format!("{number}{mark}")
 }
 
-/// The sim column's cell: blank until validated; green when met, red when missed (the mark
-/// tells them apart without colour).
+/// The sim column's cell: blank until validated; green when met, red when missed, yellow
+/// when undecided (the mark tells them apart without colour).
 fn sim_column(v: Option<&DesignVerdict>) -> Cell<'static> {
     match v {
         None => Cell::from(""),
         Some(v) => {
-            let colour = if v.requirement_met {
-                Color::Green
-            } else {
-                Color::Red
+            let colour = match v.verdict {
+                Verdict::Met => Color::Green,
+                Verdict::Missed => Color::Red,
+                Verdict::Undecided => Color::Yellow,
             };
             Cell::from(Line::from(Span::styled(
                 sim_cell(v),
@@ -120,30 +124,29 @@ mod tests {
     use super::*;
     use crate::tui::views::column;
 
-    fn verdict(simulated_worst_ratio: f64, requirement_met: bool) -> DesignVerdict {
+    fn verdict(simulated_worst_ratio: f64, verdict: Verdict) -> DesignVerdict {
         DesignVerdict {
-            baselines: Vec::new(),
-            predicted_worst_ratio: 0.9,
-            simulated_worst_ratio,
-            requirement_met,
-            consistent: true,
+            verdict,
+            ..crate::tui::testdata::verdict(simulated_worst_ratio)
         }
     }
 
     #[test]
-    fn the_sim_cell_fits_five_cells_and_marks_met_and_missed() {
-        for (r, met, want) in [
-            (0.9749, true, "0.97✓"),
-            (1.0, false, "1.00✗"),
-            (9.994, false, "9.99✗"),
-            (9.996, false, "10.0✗"),
-            (429.903, false, "430✗"),
-            (9999.4, false, "9999✗"),
-            (4.7e17, false, "5e17✗"),
-            (f64::INFINITY, false, "inf✗"),
-            (f64::NAN, false, "NaN✗"),
+    fn the_sim_cell_fits_five_cells_and_marks_met_missed_and_undecided() {
+        use Verdict::*;
+        for (r, v, want) in [
+            (0.9749, Met, "0.97✓"),
+            (0.9749, Undecided, "0.97?"),
+            (1.0, Missed, "1.00✗"),
+            (9.994, Missed, "9.99✗"),
+            (9.996, Missed, "10.0✗"),
+            (429.903, Missed, "430✗"),
+            (9999.4, Missed, "9999✗"),
+            (4.7e17, Missed, "5e17✗"),
+            (f64::INFINITY, Missed, "inf✗"),
+            (f64::NAN, Undecided, "NaN?"),
         ] {
-            let got = sim_cell(&verdict(r, met));
+            let got = sim_cell(&verdict(r, v));
             assert_eq!(got, want, "{r}");
             assert!(got.chars().count() <= WIDTHS[6] as usize, "{got}");
         }
