@@ -218,6 +218,12 @@ pub struct RunArgs {
     /// Hypervolume reference point `cost,comm,comp` (default: coopnav's own, from the scenario).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
     pub reference_point: Option<[f64; 3]>,
+    /// After the run, fly every front design in the Monte Carlo (`simulate --runs auto`) and
+    /// record its verdict in the archive's `[flight_check]` table; `drop` leaves out the
+    /// designs whose verdict is `missed`.
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "mark",
+          value_name = "mark|drop")]
+    pub flight_check: Option<run::flight_check::FlightCheck>,
 }
 
 /// Parses a positive, finite number of seconds.

@@ -277,7 +277,10 @@ fn load_archive(path: &Path, scenario: &Scenario) -> Result<ArchiveFile, CliErro
 
 /// Runs `work` with its progress on stderr: a bar when stderr is a terminal (about a hundred
 /// redraws whatever the total, cleared afterwards), else the status lines of [`StatusLog`].
-fn with_progress<T>(unit: &str, work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> T) -> T {
+pub(super) fn with_progress<T>(
+    unit: &str,
+    work: impl FnOnce(&(dyn Fn(usize, usize) + Sync)) -> T,
+) -> T {
     let show = std::io::stderr().is_terminal();
     let start = Instant::now();
     let log = Mutex::new(StatusLog::default());

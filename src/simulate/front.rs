@@ -89,8 +89,9 @@ impl From<&SimulationReport> for DesignVerdict {
 /// rayon pool, each flown as by [`super::validate`]) and returns one verdict per design, in
 /// order. `progress(done, total)` is called after each run from worker threads, `total` =
 /// designs x baselines x runs, grown by every further batch (`settings.max_runs`). When
-/// `cancel` becomes true the remaining runs are skipped and the result is `Err(Cancelled)`. Every design draws the same run seeds, so the verdicts are
-/// the same whatever the number of threads, and equal to validating each design alone.
+/// `cancel` becomes true the remaining runs are skipped and the result is `Err(Cancelled)`.
+/// Every design draws the same run seeds, so the verdicts are the same whatever the number of
+/// threads, and equal to validating each design alone.
 pub fn validate_front(
     scenario: &Scenario,
     designs: &[Design],

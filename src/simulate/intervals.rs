@@ -12,8 +12,9 @@
 //! upward, docs/validation.md finding 4) and the acceleration a (from the jackknife over runs)
 //! its skewness. The worst of several ratios gets the simultaneous interval of
 //! [`Interval::of_largest`]. The bias-corrected estimate is 2 θ̂ − mean(θ*), the bootstrap
-//! estimate of the bias (mean(θ*) − θ̂) taken off θ̂. Every replicate has its own ChaCha8 generator seeded from
-//! (seed, baseline, replicate), so an interval is the same whatever the number of threads.
+//! estimate of the bias (mean(θ*) − θ̂) taken off θ̂. Every replicate has its own ChaCha8
+//! generator seeded from (seed, baseline, replicate), so an interval is the same whatever the
+//! number of threads.
 
 use super::stats::{normal_cdf, normal_quantile};
 use nalgebra::Matrix6;

@@ -5,7 +5,7 @@
 //! the spawn returns, which closes when the thread ends. A new job goes here, with its
 //! [`Effect`](super::app::Effect) in `app/events.rs`.
 
-use super::app::{Event, SIMULATION_RUNS, SIMULATION_SEED};
+use super::app::{Event, SIMULATION_MAX_RUNS, SIMULATION_RUNS, SIMULATION_SEED};
 use crate::model::{Design, Scenario};
 use crate::simulate::{Settings, simulate, validate_front};
 use crate::sync::panic_message;
@@ -131,8 +131,9 @@ fn lower_priority() {
 }
 
 /// Validates `designs` one after the other on one thread of its own (a one-thread rayon pool,
-/// so that the optimizer keeps the other cores, at a lower priority), with
-/// [`SIMULATION_RUNS`] runs from [`SIMULATION_SEED`] per baseline: [`Event::FrontProgress`]
+/// so that the optimizer keeps the other cores, at a lower priority), as `simulate --runs
+/// auto` does: batches from [`SIMULATION_RUNS`] runs per baseline until every verdict is
+/// decided or [`SIMULATION_MAX_RUNS`], from [`SIMULATION_SEED`]: [`Event::FrontProgress`]
 /// at every whole percent, [`Event::FrontVerdict`] after each design, then
 /// [`Event::FrontEnded`] (also after a cancel or a caught panic).
 pub fn spawn_front_validation(
@@ -180,13 +181,17 @@ fn validate_each(
     scenario: &Scenario,
     cancel: &AtomicBool,
 ) {
-    let settings = Settings::new(scenario, SIMULATION_RUNS, SIMULATION_SEED);
+    let settings = Settings {
+        max_runs: Some(SIMULATION_MAX_RUNS),
+        ..Settings::new(scenario, SIMULATION_RUNS, SIMULATION_SEED)
+    };
+    // Progress in first batches: a design's share grows with the runs it has planned.
     let per_design = scenario.baselines.len() * SIMULATION_RUNS;
     let total = designs.len() * per_design;
     let percent = AtomicUsize::new(0);
     for (k, design) in designs.iter().enumerate() {
-        let progress = |done: usize, _: usize| {
-            let done = k * per_design + done;
+        let progress = |done: usize, planned: usize| {
+            let done = k * per_design + done * per_design / planned.max(1);
             let p = done * 100 / total.max(1);
             if percent.fetch_max(p, Ordering::Relaxed) < p {
                 let _ = tx.send(Event::FrontProgress {

@@ -130,8 +130,19 @@ pub fn snapshot() -> Snapshot {
 
 /// A hand-made Monte Carlo report for the paper scenario (3 UAVs, 2 baselines): the first
 /// baseline consistent and met, the second with an inconsistent UAV and a missed requirement.
-/// A Monte Carlo verdict with this simulated worst ratio.
+/// A 95% interval of 0.98 x to 1.02 x around the estimate x.
+pub fn interval(x: f64) -> Interval {
+    Interval {
+        lower: 0.98 * x,
+        upper: 1.02 * x,
+        bias_corrected: x,
+        std_error: 0.01 * x,
+    }
+}
+
+/// A Monte Carlo verdict with this simulated worst ratio, its interval [`interval`].
 pub fn verdict(simulated_worst_ratio: f64) -> DesignVerdict {
+    let worst_ratio_interval = interval(simulated_worst_ratio);
     DesignVerdict {
         baselines: Vec::new(),
         predicted_worst_ratio: 0.9,
@@ -139,19 +150,8 @@ pub fn verdict(simulated_worst_ratio: f64) -> DesignVerdict {
         requirement_met: simulated_worst_ratio <= 1.0,
         consistent: true,
         runs: 100,
-        worst_ratio_interval: Interval {
-            lower: simulated_worst_ratio * 0.95,
-            upper: simulated_worst_ratio * 1.05,
-            bias_corrected: simulated_worst_ratio,
-            std_error: simulated_worst_ratio * 0.025,
-        },
-        verdict: if simulated_worst_ratio * 1.05 <= 1.0 {
-            Verdict::Met
-        } else if simulated_worst_ratio * 0.95 > 1.0 {
-            Verdict::Missed
-        } else {
-            Verdict::Undecided
-        },
+        verdict: worst_ratio_interval.verdict(),
+        worst_ratio_interval,
     }
 }
 
@@ -173,8 +173,8 @@ pub fn simulation_report() -> SimulationReport {
         consistent: nees <= 6.73,
         sample_ratio: sample,
         predicted_ratio: ratio,
-        ratio_interval: Interval::NONE,
-        nees_interval: Interval::NONE,
+        ratio_interval: interval(sample),
+        nees_interval: interval(nees),
     };
     let filter = |host: usize, consistent: bool| FilterValidation {
         host,
@@ -206,8 +206,8 @@ pub fn simulation_report() -> SimulationReport {
                 runs: 100,
                 nees_lower: 5.35,
                 nees_upper: 6.73,
-                ratio_interval: Interval::NONE,
-                verdict: Verdict::Undecided,
+                ratio_interval: interval(0.97),
+                verdict: Verdict::Met,
             },
             BaselineValidation {
                 name: "approach".to_string(),
@@ -225,12 +225,12 @@ pub fn simulation_report() -> SimulationReport {
                 runs: 100,
                 nees_lower: 5.35,
                 nees_upper: 6.73,
-                ratio_interval: Interval::NONE,
-                verdict: Verdict::Undecided,
+                ratio_interval: interval(1.31),
+                verdict: Verdict::Missed,
             },
         ],
-        worst_ratio_interval: Interval::NONE,
-        verdict: Verdict::Undecided,
+        worst_ratio_interval: interval(1.31),
+        verdict: Verdict::Missed,
     }
 }
 

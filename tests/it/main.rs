@@ -32,6 +32,7 @@ mod optimize_worker;
 mod properties;
 mod repository;
 mod resume_files;
+mod run_flight_check;
 mod run_interrupts;
 mod scenario_extremes;
 mod simulate_chi_square;

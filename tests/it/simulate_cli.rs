@@ -418,3 +418,50 @@ fn relinearising_recovers_the_filters_the_ekf_loses() {
         "iterated {iterated}"
     );
 }
+
+#[test]
+fn max_runs_outside_the_first_batch_to_100000_exit_2() {
+    for cap in ["99", "100001"] {
+        let out = simulate_one_uav(&["--max-runs", cap]);
+        assert_eq!(out.status.code(), Some(2), "{cap}");
+        assert!(
+            stderr(&out).contains(&format!(
+                "--max-runs must be from 100 (the first batch of --runs auto) to 100000, got {cap}"
+            )),
+            "{}",
+            stderr(&out)
+        );
+    }
+    let out = simulate_one_uav(&["--runs", "20", "--max-runs", "400"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("--max-runs needs --runs auto"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+/// `--runs auto` reports every phase's verdict and, for one still undecided, how close it is
+/// after the runs it flew; a phase decided stops at its batch.
+#[test]
+fn auto_runs_report_verdicts_and_runs() {
+    let out = simulate_one_uav(&["--max-runs", "200", "--json"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["max_runs"], 200);
+    for b in v["baselines"].as_array().unwrap() {
+        let runs = b["runs"].as_u64().unwrap();
+        let verdict = b["verdict"].as_str().unwrap();
+        assert!(
+            ["met", "missed", "undecided"].contains(&verdict),
+            "{verdict}"
+        );
+        // Undecided after the first batch means a second one, up to the cap.
+        assert!(
+            runs == 200 || (runs == 100 && verdict != "undecided"),
+            "{b}"
+        );
+        let i = &b["ratio_interval"];
+        assert!(i["lower"].as_f64().unwrap() <= i["upper"].as_f64().unwrap());
+    }
+}

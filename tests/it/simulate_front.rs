@@ -145,3 +145,42 @@ fn cancel_stops_the_validation() {
     });
     assert_eq!(result, Err(Cancelled));
 }
+
+/// `max_runs`: every baseline flies batches until decided or at the cap, whatever the
+/// threads; a baseline that flew R runs has exactly the figures of a fixed validation with R
+/// runs (its runs are seeded by their index, not by batch or thread).
+#[test]
+fn batches_until_decided_equal_a_fixed_count_and_ignore_the_threads() {
+    let s = scenario();
+    let ds = designs(&s);
+    let auto = Settings {
+        max_runs: Some(32),
+        ..Settings::new(&s, 4, 2)
+    };
+    let never = AtomicBool::new(false);
+    for d in &ds {
+        let on = |threads| {
+            pool(threads)
+                .install(|| validate(&s, d, &auto, &|_, _| {}, &never))
+                .expect("not cancelled")
+        };
+        let one = on(1);
+        assert_eq!(one, on(3));
+        let report = &one.report;
+        for (b, bv) in report.baselines.iter().enumerate() {
+            assert!([4, 8, 16, 32].contains(&bv.runs), "{}", bv.runs);
+            let decided = bv.verdict != coopnav::simulate::Verdict::Undecided;
+            // Undecided below the cap flies on, unless only the design's worst was left
+            // undecided (then every baseline flies).
+            assert!(
+                decided || bv.runs == 32,
+                "{} undecided at {}",
+                bv.name,
+                bv.runs
+            );
+            let fixed = validate(&s, d, &Settings::new(&s, bv.runs, 2), &|_, _| {}, &never)
+                .expect("not cancelled");
+            assert_eq!(&fixed.report.baselines[b], bv);
+        }
+    }
+}

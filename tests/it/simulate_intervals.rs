@@ -1,6 +1,6 @@
 //! The bootstrap intervals of the Monte Carlo
-//! (docs/validation.md#confidence-intervals-and-verdicts): on synthetic runs whose true value is known, they cover it at about the nominal rate, a
-//! constant sample gives a zero-width interval, and the worst of several equal ratios (biased
+//! (docs/validation.md#confidence-intervals-and-verdicts): on synthetic runs whose true value
+//! is known, they cover it at about the nominal rate, a constant sample gives a zero-width interval, and the worst of several equal ratios (biased
 //! upward) is not declared missed more often than a 95 % interval allows.
 
 use coopnav::simulate::{Interval, RunSummary, Verdict, acceleration, jackknife, replicates};

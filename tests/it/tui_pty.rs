@@ -498,9 +498,12 @@ fn sim_rows(screen: &str) -> Vec<(String, String, String)> {
     screen
         .lines()
         .filter_map(|line| {
-            let row = line
-                .split('│')
-                .find(|c| c.contains('✓') || c.contains('✗'))?;
+            let row = line.split('│').find(|c| {
+                // The sim cell: a number, then the verdict's mark.
+                let last = c.split_whitespace().last().unwrap_or("");
+                let mark = last.ends_with(['✓', '✗', '?']);
+                mark && last.starts_with(|d: char| d.is_ascii_digit() || "iN".contains(d))
+            })?;
             let cells: Vec<&str> = row.trim_start_matches('▶').split_whitespace().collect();
             match cells[..] {
                 [_, cost, comm, _, _, _, sim] => {
@@ -525,7 +528,7 @@ fn v_validates_the_front_and_the_table_shows_what_simulate_archive_finds() {
     );
     s.press(b"v");
     let text = s.wait_for("the validation to end", |t| {
-        t.contains("validated designs meet their requirements") || t.contains("failed")
+        t.contains("validated designs:") || t.contains("failed")
     });
     assert!(!text.contains("failed"), "{text}");
     let mut shown = sim_rows(&text);
@@ -563,12 +566,16 @@ fn v_validates_the_front_and_the_table_shows_what_simulate_archive_finds() {
         .unwrap()
         .iter()
         .map(|v| {
-            let met = v["requirement_met"].as_bool().unwrap();
+            let mark = match v["verdict"].as_str().unwrap() {
+                "met" => '✓',
+                "missed" => '✗',
+                _ => '?',
+            };
             let ratio = v["simulated_worst_ratio"].as_f64().unwrap();
             (
                 format!("{:.0}", v["sensor_cost"].as_f64().unwrap()),
                 format!("{:.2}", v["communication_cost"].as_f64().unwrap()),
-                format!("{ratio:.2}{}", if met { '✓' } else { '✗' }),
+                format!("{ratio:.2}{mark}"),
             )
         })
         .collect();

@@ -6,6 +6,7 @@
 //! run and writes its checkpoints and its archive.
 
 mod flags;
+pub(crate) mod flight_check;
 mod plan;
 mod progress;
 mod recorded;
@@ -77,9 +78,21 @@ pub fn run(args: RunArgs) -> CliResult {
     let elapsed = session.finish(&annealer)?;
     let members = ranked_members(&annealer);
     let hv = hypervolume(&annealer.archive().points(), reference);
-    let file = archive_file(&plan, &annealer, &members, reference, elapsed, hv);
+    let mut file = archive_file(&plan, &annealer, &members, reference, elapsed, hv);
+    let mut stopped = stopped;
+    let mut tables = String::new();
+    if let (Some(mode), None) = (args.flight_check, stopped) {
+        let cancel = interrupt.cancel_flag().shared();
+        match flight_check::check(&plan.scenario, &mut file, mode, &cancel) {
+            Some(checked) => tables = checked.table(),
+            None => {
+                eprintln!("coopnav: the flight check was interrupted; the archive has none");
+                stopped = interrupt.received();
+            }
+        }
+    }
     if let Some(dest) = &mut out {
-        save(dest, &file.to_toml(&plan.scenario), "archive")?;
+        save(dest, &file.to_toml_with(&plan.scenario, &tables), "archive")?;
     }
     let summary = Summary {
         scenario: &plan.scenario,

@@ -151,8 +151,7 @@ impl App {
         let count = designs.len();
         let effect = self.jobs.start_front(designs, &self.archive.scenario);
         self.say(format!(
-            "validating {count} designs in the background ({} runs each); v cancels",
-            super::SIMULATION_RUNS
+            "validating {count} designs in the background (runs until decided); v cancels"
         ));
         vec![effect]
     }

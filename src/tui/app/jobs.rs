@@ -5,7 +5,7 @@
 use super::SIMULATION_RUNS;
 use super::events::Effect;
 use crate::model::{Design, Scenario};
-use crate::simulate::{DesignVerdict, SimulationReport};
+use crate::simulate::{DesignVerdict, SimulationReport, Verdict};
 use crate::tui::validation::{FrontRun, FrontValidation, Verdicts};
 use crate::worker::ArchiveMember;
 use std::sync::Arc;
@@ -219,19 +219,20 @@ impl Jobs {
             .collect()
     }
 
-    /// How many designs of `archive` meet their requirements in simulation, of those
-    /// validated (for the hint line).
+    /// The verdicts of the validated designs of `archive`, counted (for the hint line).
     pub fn front_summary(&self, archive: &[ArchiveMember]) -> String {
         let known: Vec<&DesignVerdict> = archive
             .iter()
             .filter_map(|m| self.verdicts.get(&m.design))
             .collect();
-        let met = known.iter().filter(|v| v.requirement_met).count();
+        let count = |v: Verdict| known.iter().filter(|d| d.verdict == v).count();
         // At most 76 characters up to 3-digit counts: the hint line of an 80-column terminal.
         format!(
-            "{met} of {} validated designs meet their requirements in simulation \
-             ({SIMULATION_RUNS} runs)",
-            known.len()
+            "verdicts of {} validated designs: {} met, {} missed, {} undecided",
+            known.len(),
+            count(Verdict::Met),
+            count(Verdict::Missed),
+            count(Verdict::Undecided)
         )
     }
 }

@@ -37,8 +37,11 @@ use crossterm::event::KeyEventKind;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// Monte Carlo runs per baseline of the `m` simulation and of each design validated by `v`.
+/// Monte Carlo runs per baseline of the `m` simulation, and the first batch of each design
+/// validated by `v`.
 pub const SIMULATION_RUNS: usize = 100;
+/// The cap of `v`'s batches (`simulate --runs auto`'s default `--max-runs`).
+pub const SIMULATION_MAX_RUNS: usize = 3200;
 /// The seed of the `m` simulation and of `v`.
 pub const SIMULATION_SEED: u64 = 1;
 

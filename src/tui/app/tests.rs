@@ -710,18 +710,23 @@ fn v_validates_the_front_and_the_verdicts_follow_their_designs() {
     });
     assert!(a.jobs.front.running().is_none());
     assert!(!cancel.load(Ordering::Relaxed));
-    // 0.5, 0.6, 0.8, 0.9, 1.0 meet; 1.25 misses.
+    // testdata::verdict(r) has the interval 0.98 r to 1.02 r: 0.5, 0.6, 0.8, 0.9 meet,
+    // 1.0 is undecided, 1.25 misses.
     let Status { text: m, error } = a.status.clone().unwrap();
     assert!(!error);
     assert!(
-        m.contains("5 of 6 validated designs meet their requirements"),
+        m.contains("verdicts of 6 validated designs: 4 met, 1 missed, 1 undecided"),
         "{m}"
     );
     // It fits the hint line at 80 columns, even with 3-digit counts.
     assert!(m.chars().count() + 4 <= 80, "{m}");
     // Everything is validated: v says so and starts nothing.
     assert!(a.update(press(KeyCode::Char('v'))).is_empty());
-    assert!(a.status.as_ref().is_some_and(|s| s.text.contains("5 of 6")));
+    assert!(
+        a.status
+            .as_ref()
+            .is_some_and(|s| s.text.contains("4 met, 1 missed"))
+    );
 }
 
 #[test]
