@@ -12,6 +12,7 @@ mod run;
 mod simulate;
 mod status_log;
 mod tui;
+mod verdicts;
 
 use crate::model::scenario::{MAX_CHAINS, MAX_POPULATION};
 use clap::{Args, Parser, Subcommand};
@@ -242,6 +243,12 @@ pub struct RunArgs {
     /// analysis.margin, 1), so that the designs keep room to spare in flight.
     #[arg(long, value_name = "M")]
     pub margin: Option<f64>,
+    /// After the run, fly every front design in the Monte Carlo (`simulate --runs auto`) and
+    /// record its verdict in the archive's `[flight_check]` table; `drop` leaves out the
+    /// designs whose verdict is `missed`.
+    #[arg(long, value_enum, num_args = 0..=1, default_missing_value = "mark",
+          value_name = "mark|drop")]
+    pub flight_check: Option<run::flight_check::FlightCheck>,
 }
 
 /// Parses a positive, finite number of seconds.

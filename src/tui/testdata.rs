@@ -3,7 +3,8 @@
 use crate::eval::{Architecture, BaselineEvaluation, Evaluation, baseline_structure};
 use crate::model::{Design, Scenario, SensorConfig, Topology};
 use crate::simulate::{
-    BaselineValidation, DesignVerdict, FilterValidation, SimulationReport, UavValidation,
+    BaselineValidation, DesignVerdict, FilterValidation, Interval, SimulationReport, UavValidation,
+    Verdict,
 };
 use crate::worker::{ArchiveMember, RunState, Snapshot};
 use std::sync::Arc;
@@ -131,14 +132,28 @@ pub fn snapshot() -> Snapshot {
 
 /// A hand-made Monte Carlo report for the paper scenario (3 UAVs, 2 baselines): the first
 /// baseline consistent and met, the second with an inconsistent UAV and a missed requirement.
-/// A Monte Carlo verdict with this simulated worst ratio.
+/// A 95% interval of 0.98 x to 1.02 x around the estimate x.
+pub fn interval(x: f64) -> Interval {
+    Interval {
+        lower: 0.98 * x,
+        upper: 1.02 * x,
+        bias_corrected: x,
+        std_error: 0.01 * x,
+    }
+}
+
+/// A Monte Carlo verdict with this simulated worst ratio, its interval [`interval`].
 pub fn verdict(simulated_worst_ratio: f64) -> DesignVerdict {
+    let worst_ratio_interval = interval(simulated_worst_ratio);
     DesignVerdict {
         baselines: Vec::new(),
         predicted_worst_ratio: 0.9,
         simulated_worst_ratio,
         requirement_met: simulated_worst_ratio <= 1.0,
         consistent: true,
+        runs: 100,
+        verdict: worst_ratio_interval.verdict(),
+        worst_ratio_interval,
     }
 }
 
@@ -160,6 +175,8 @@ pub fn simulation_report() -> SimulationReport {
         consistent: nees <= 6.73,
         sample_ratio: sample,
         predicted_ratio: ratio,
+        ratio_interval: interval(sample),
+        nees_interval: interval(nees),
     };
     let filter = |host: usize, consistent: bool| FilterValidation {
         host,
@@ -188,6 +205,11 @@ pub fn simulation_report() -> SimulationReport {
                 requirement_met: true,
                 predicted_requirement_met: true,
                 window: None,
+                runs: 100,
+                nees_lower: 5.35,
+                nees_upper: 6.73,
+                ratio_interval: interval(0.97),
+                verdict: Verdict::Met,
             },
             BaselineValidation {
                 name: "approach".to_string(),
@@ -202,8 +224,15 @@ pub fn simulation_report() -> SimulationReport {
                 requirement_met: false,
                 predicted_requirement_met: true,
                 window: None,
+                runs: 100,
+                nees_lower: 5.35,
+                nees_upper: 6.73,
+                ratio_interval: interval(1.31),
+                verdict: Verdict::Missed,
             },
         ],
+        worst_ratio_interval: interval(1.31),
+        verdict: Verdict::Missed,
     }
 }
 

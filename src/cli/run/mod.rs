@@ -6,6 +6,7 @@
 //! run and writes its checkpoints and its archive.
 
 mod flags;
+pub(crate) mod flight_check;
 mod from;
 mod margin;
 mod plan;
@@ -18,7 +19,7 @@ use super::{CliError, CliResult, RunArgs, output};
 use crate::files::{Destination, WriteError, same_file, write_fallback};
 use crate::model::Effort;
 use crate::model::fingerprint::fingerprint;
-use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, objective_order};
+use crate::model::{Algorithm, ArchiveFile, ArchivedSolution, RunInfo, Scenario, objective_order};
 use crate::optimize::annealer::{MAX_LEVELS, level_cap_cuts};
 use crate::optimize::convergence::{HypervolumeCurve, Verdict};
 use crate::optimize::store::DEFAULT_STORE_BYTES;
@@ -89,10 +90,17 @@ pub fn run(args: RunArgs) -> CliResult {
     let elapsed = session.finish(&annealer)?;
     let members = ranked_members(&annealer);
     let ended = session.ending(&annealer, elapsed);
-    let hv = ended.hypervolume;
-    let file = archive_file(&plan, &annealer, &members, &ended);
+    let mut file = archive_file(&plan, &annealer, &members, &ended);
+    let (tables, stopped) = match (args.flight_check, stopped) {
+        (Some(mode), None) => fly_front(&plan.scenario, &mut file, mode, &interrupt, reference),
+        _ => (String::new(), stopped),
+    };
+    let hv = file
+        .run
+        .as_ref()
+        .map_or(ended.hypervolume, |r| r.hypervolume);
     if let Some(dest) = &mut out {
-        save(dest, &file.to_toml(&plan.scenario), "archive")?;
+        save(dest, &file.to_toml_with(&plan.scenario, &tables), "archive")?;
     }
     let summary = Summary {
         scenario: &plan.scenario,
@@ -357,6 +365,32 @@ fn ranked_members(annealer: &Annealer) -> Vec<&Solution> {
         .collect();
     members.sort_by(|a, b| objective_order(&a.evaluation.objectives(), &b.evaluation.objectives()));
     members
+}
+
+/// `run --flight-check`: flies the front of `file`, drops what `mode` drops (and then gives
+/// the archive the hypervolume of what is left), and gives the `[flight_check]` table, or
+/// no table and the signal that interrupted it.
+fn fly_front(
+    scenario: &Scenario,
+    file: &mut ArchiveFile,
+    mode: flight_check::FlightCheck,
+    interrupt: &Interrupt,
+    reference: [f64; 3],
+) -> (String, Option<i32>) {
+    let cancel = interrupt.cancel_flag().shared();
+    let before = file.solutions.len();
+    let Some(checked) = flight_check::check(scenario, file, mode, &cancel) else {
+        eprintln!("coopnav: the flight check was interrupted; the archive has none");
+        return (String::new(), interrupt.received());
+    };
+    // Recomputed only when the front changed, so a marked archive keeps the run's own bits.
+    if file.solutions.len() < before {
+        let points: Vec<[f64; 3]> = file.solutions.iter().map(|s| s.objectives()).collect();
+        if let Some(run) = &mut file.run {
+            run.hypervolume = hypervolume(&points, reference);
+        }
+    }
+    (checked.table(), None)
 }
 
 /// The archive file of the run: its front and its `[run]` table.
