@@ -15,6 +15,7 @@
 //! - [`polish`]: the topology polish that ends a multi-chain annealing run;
 //! - [`runners_up`]: per SC, the best feasible designs met (the polish's next best SCs);
 //! - [`checkpoint`]: a run's resumable state as data;
+//! - [`structured`]: the structured start designs of large swarms;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
 pub mod annealer;
@@ -34,6 +35,7 @@ pub mod polish;
 pub mod reference_point;
 pub mod runners_up;
 pub mod store;
+pub mod structured;
 
 pub use annealer::{AnnealError, AnnealOptions, Annealer, Phase, Progress, StartError, Stats};
 pub use archive::{Archive, Insertion};

@@ -463,6 +463,7 @@ fn shipped_scenarios_load_and_have_feasible_designs() {
         "scenarios/relay-6uav.toml",
         "scenarios/grid-12uav.toml",
         "scenarios/split-20uav.toml",
+        "scenarios/field-48uav.toml",
     ] {
         let s = load(path);
         let mut ev = Evaluator::new(&s);
@@ -475,4 +476,8 @@ fn shipped_scenarios_load_and_have_feasible_designs() {
     assert_eq!(grid.baselines[0].requirement, [0.23; 6]);
     assert_eq!(grid.baselines[1].requirement, [0.17; 6]);
     assert_eq!(load("scenarios/split-20uav.toml").n(), 20);
+    let field = load("scenarios/field-48uav.toml");
+    assert_eq!(field.n(), 48);
+    assert_eq!(field.sensors.uwb.max_range, Some(10.0));
+    assert_eq!(field.sensors.vision.max_range, Some(10.0));
 }

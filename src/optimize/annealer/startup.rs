@@ -9,7 +9,8 @@
 //!    *enrichments* are applied ([`super::repair`]) and it is evaluated again. With one chain
 //!    the samples are drawn one after the other from the run's stream; with several, each
 //!    sample has its own stream and they are repaired in parallel, ahead of the run
-//!    ([`super::startup_ahead`]). Beside the samples, a multi-chain annealing run does
+//!    ([`super::startup_ahead`]). From [`STRUCTURED_FROM`] UAVs a sample is a structured
+//!    design repaired up its ladder instead ([`crate::optimize::structured`]). Beside the samples, a multi-chain annealing run does
 //!    `descents` cost descents of the sensor configuration ([`crate::optimize::descent`]), in
 //!    parallel in the same way: the 1st, 3rd, ... try the lowering that saves the most first,
 //!    the others a random order, and those are lean descents when the scenario has lean hosts
@@ -32,6 +33,7 @@ use crate::optimize::chain::{Chain, stream};
 use crate::optimize::descent::Descent;
 use crate::optimize::encoding::Encoding;
 use crate::optimize::genetic::{Member, Population};
+use crate::optimize::structured::{STRUCTURED_FROM, Shape};
 use crate::sync::panic_message;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -121,6 +123,8 @@ pub(super) struct StartupTask {
     pub(super) found: Vec<(Vec<u8>, Evaluation)>,
     /// A cost descent's task instead of a sample's (its `rng` is unused).
     pub(super) descent: Option<Descent>,
+    /// The structured design being repaired, in a swarm of [`STRUCTURED_FROM`] UAVs or more.
+    shape: Option<Shape>,
 }
 
 impl StartupTask {
@@ -132,6 +136,7 @@ impl StartupTask {
             genome: None,
             found: Vec::new(),
             descent: None,
+            shape: None,
         }
     }
 
@@ -185,6 +190,9 @@ impl StartupTask {
         encoding: &Encoding,
         evaluate: &mut dyn FnMut(&Design) -> Evaluation,
     ) -> Evaluated {
+        if scenario.n() >= STRUCTURED_FROM {
+            return self.structured_step(scenario, encoding, evaluate);
+        }
         let mut genome = match self.genome.take() {
             Some(g) => g,
             None => encoding.random(&mut self.rng),
@@ -210,6 +218,43 @@ impl StartupTask {
             return out;
         }
         self.genome = Some(genome);
+        out
+    }
+}
+
+impl StartupTask {
+    /// One evaluation of a structured sample's repair (docs/model.md#structured-start): a
+    /// drawn [`Shape`], then its richer rungs, then the richest design.
+    fn structured_step(
+        &mut self,
+        scenario: &Scenario,
+        encoding: &Encoding,
+        evaluate: &mut dyn FnMut(&Design) -> Evaluation,
+    ) -> Evaluated {
+        let shape = match self.shape.take() {
+            Some(s) => s,
+            None => Shape::draw(scenario, &mut self.rng),
+        };
+        // Through the genome, so that the design is the one the optimizer walks from.
+        let design = encoding.decode(&encoding.encode(&shape.design(scenario)));
+        let evaluation = evaluate(&design);
+        let canonical = encoding.encode(&design);
+        let mut out = vec![(canonical.clone(), Some(evaluation.clone()))];
+        if evaluation.feasible() {
+            self.found.push((canonical, evaluation));
+            return out;
+        }
+        match shape.enriched(scenario) {
+            Some(next) => self.shape = Some(next),
+            None => {
+                // The richest design, checked feasible when the run was created.
+                let design = Design::richest(scenario);
+                let evaluation = evaluate(&design);
+                let canonical = encoding.encode(&design);
+                out.push((canonical.clone(), Some(evaluation.clone())));
+                self.found.push((canonical, evaluation));
+            }
+        }
         out
     }
 }
@@ -437,4 +482,82 @@ fn energy_weights(samples: &[(Vec<u8>, Evaluation)]) -> [f64; 3] {
         };
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::Evaluator;
+    use crate::optimize::chain::stream;
+
+    /// A rigid `rows` x `cols` grid 4 m apart with the paper's sensors and phases and a short
+    /// flight (so that an analysis stays cheap in a debug build).
+    fn grid(rows: usize, cols: usize) -> Scenario {
+        let mut text = String::from(
+            "name = \"grid\"\n[dynamics]\ndt = 0.1\naccel_noise = 0.01\n\
+             horizon_steps = 30\nsettle_steps = 20\n",
+        );
+        for k in 0..rows * cols {
+            let (x, y) = (4 * (k % cols), 4 * (k / cols));
+            text.push_str(&format!(
+                "[[agent]]\nname = \"G{k}\"\nstate = [{x}, 0, 1, {y}, 1, 1]\n\
+                 initial_variance = 5.0\n"
+            ));
+        }
+        text.push_str(
+            "[sensors.gnss]\ncost = [0, 250, 350, 450]\nreference_variance = 1.0\n\
+             [sensors.uwb]\ncost = [0, 100, 150, 200]\nreference_variance = 0.05\n\
+             [sensors.vision]\ncost = [0, 150, 200, 250]\nreference_variance = 0.001\n\
+             [[baseline]]\nname = \"cruise\"\nweight = 0.7\nrequirement = 0.23\n\
+             [[baseline]]\nname = \"approach\"\nweight = 0.3\nrequirement = 0.17\n",
+        );
+        Scenario::from_toml_str(&text, "grid.toml").expect("a valid grid")
+    }
+
+    /// No MT bit of `d` links UAVs more than two rows or columns of the 4 m grid apart (a
+    /// corner UAV's 8 nearest reach that far).
+    fn assert_near_neighbours_only(s: &Scenario, d: &Design) {
+        let n = s.n();
+        for t in &d.topologies {
+            for (layer, i, j) in (0..3).flat_map(|l| (0..n * n).map(move |k| (l, k / n, k % n))) {
+                let (a, b) = (&s.agents[i].state, &s.agents[j].state);
+                let far = (a[0] - b[0]).abs().max((a[3] - b[3]).abs()) > 8.0 + 1e-9;
+                assert!(!(t.mt(layer, i, j) && far), "MT({layer}, {i}, {j}) is on");
+            }
+        }
+    }
+
+    #[test]
+    fn a_large_swarm_finds_each_sample_within_its_structured_ladder() {
+        let s = grid(4, 6);
+        assert!(s.n() >= STRUCTURED_FROM);
+        let encoding = Encoding::new(&s);
+        let mut evaluator = Evaluator::new(&s);
+        let wanted = 3;
+        let mut task = StartupTask::new(stream(1, 0), wanted);
+        // A sample's ladder: its shape, the levels at the top, the wider neighbourhood, the
+        // filter doubled from 1 to 24 UAVs (5 times), then the richest design.
+        let ladder = 1 + 1 + 1 + 5 + 1;
+        let mut steps = 0;
+        let richest = encoding.encode(&Design::richest(&s));
+        while !task.done() {
+            let done = task.repair_step(&s, &encoding, &mut |d| evaluator.evaluate(d));
+            assert!(!done.is_empty());
+            // Every design analysed but the richest measures only between near neighbours,
+            // so its analysis stays cheap.
+            for (genome, _) in done.iter().filter(|(g, _)| *g != richest) {
+                let d = encoding.decode(genome);
+                assert_near_neighbours_only(&s, &d);
+            }
+            steps += 1;
+            assert!(steps <= wanted * ladder, "{steps} steps");
+        }
+        assert_eq!(task.found.len(), wanted);
+        for (genome, e) in &task.found {
+            assert!(e.feasible());
+            // What was found is what the evaluator says of that genome's design.
+            let again = Evaluator::new(&s).evaluate(&encoding.decode(genome));
+            assert_eq!(&again, e);
+        }
+    }
 }
