@@ -16,7 +16,7 @@ use crate::model::{Design, Scenario, SensorConfig, Topology};
 use rand::Rng;
 
 /// Swarms of at least this many UAVs start from structured designs; smaller ones draw random
-/// genomes and repair them (docs/model.md#the-start-up). Every shipped scenario below it
+/// genomes and repair them (docs/model.md#start-up). Every shipped scenario below it
 /// keeps the start-up it always had.
 pub const STRUCTURED_FROM: usize = 24;
 
@@ -39,7 +39,7 @@ pub struct Shape {
 
 impl Shape {
     /// A shape drawn from `rng`: each level uniform in 1..=Lmax, the first neighbourhood, a
-    /// filter size from [`CLUSTER_SIZES`].
+    /// filter size from `CLUSTER_SIZES`.
     pub fn draw(scenario: &Scenario, rng: &mut impl Rng) -> Self {
         let top = scenario.sensors.max_level().max(1);
         let mut levels = [0; 3];
