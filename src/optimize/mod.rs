@@ -17,6 +17,7 @@
 //! - [`checkpoint`]: a run's resumable state as data;
 //! - [`effort`]: how many candidates a run's schedule tries;
 //! - [`convergence`]: whether a run's front was still growing when it ended;
+//! - [`structured`]: the structured start designs of large swarms;
 //! - [`store`]: every evaluated design, compactly, to recompute fronts for edited scenarios.
 
 pub mod annealer;
@@ -38,6 +39,7 @@ pub mod polish;
 pub mod reference_point;
 pub mod runners_up;
 pub mod store;
+pub mod structured;
 
 pub use annealer::{AnnealError, AnnealOptions, Annealer, Phase, Progress, StartError, Stats};
 pub use archive::{Archive, Insertion};
