@@ -4,6 +4,7 @@
 //! the non-dominated union of their archives.
 
 use crate::util::SmallScenario;
+use crate::util::archives::without_timing;
 use crate::util::cli::{coopnav, signal, spawn_quiet};
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
@@ -69,16 +70,6 @@ fn checkpoint_level(path: &Path) -> usize {
     let text = std::fs::read_to_string(path).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     v["state"]["level"].as_u64().unwrap() as usize
-}
-
-/// The archive file without its timing line.
-fn without_timing(path: &Path) -> String {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("elapsed_s"))
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[test]

@@ -4,6 +4,7 @@
 //! on a full disk still saves the archive, and the level cap is announced and recorded.
 
 use crate::util::SmallScenario;
+use crate::util::archives::{fnv1a, without_timing};
 use crate::util::cli::{coopnav, finish, signal, spawn, stderr};
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
@@ -40,26 +41,6 @@ fn wait_for_text(path: &Path, ready: impl Fn(&str) -> bool) {
 /// Whether a checkpoint's text holds a run's state (not a start-up checkpoint).
 fn has_state(text: &str) -> bool {
     serde_json::from_str::<Value>(text).is_ok_and(|v| v["state"].is_object())
-}
-
-/// The archive file without its timing line.
-fn without_timing(path: &Path) -> String {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("elapsed_s"))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// 64-bit FNV-1a, written out from its definition (offset basis, then per byte: xor, times
-/// the prime).
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    h
 }
 
 /// The checkpoint `v` as a file sealed with a valid checksum (docs/cluster.md: FNV-1a of the

@@ -1,6 +1,7 @@
 //! `coopnav run --effort`, `--max-evaluations`, `--time-limit` and the convergence verdict
 //! (docs/model.md#effort, docs/model.md#convergence-verdict).
 
+use crate::util::archives::without_timing;
 use crate::util::cli::{coopnav, stderr, stdout};
 use crate::util::scenarios::{SMALL, SmallScenario};
 
@@ -9,16 +10,6 @@ fn json_run(args: &[&str]) -> serde_json::Value {
     let o = coopnav(&[&["run", "--json"], args].concat());
     assert!(o.status.success(), "{}", stderr(&o));
     serde_json::from_str(&stdout(&o)).unwrap()
-}
-
-/// An archive's text without its `elapsed_s` line (the only one that depends on timing).
-fn timeless(path: &std::path::Path) -> String {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("elapsed_s"))
-        .collect::<Vec<_>>()
-        .join("\n")
 }
 
 #[test]
@@ -91,7 +82,7 @@ fn an_evaluation_limit_ends_at_a_level_end_whatever_the_thread_count() {
             e >= 150 && e < whole["evaluations"].as_u64().unwrap(),
             "{e}"
         );
-        texts.push(timeless(&out));
+        texts.push(without_timing(&out));
     }
     assert_eq!(texts[0], texts[1]);
     assert!(texts[0].contains("stopped_by = \"max evaluations\""));

@@ -5,6 +5,7 @@
 //! and on two; a checkpoint of such a run resumes to the uninterrupted run's archive.
 
 use crate::util::SMALL;
+use crate::util::archives::{fnv1a, without_timing};
 use crate::util::cli::{coopnav, finish, signal, spawn_quiet, stderr};
 use coopnav::eval::Evaluator;
 use coopnav::model::Scenario;
@@ -66,25 +67,6 @@ fn covers(by: &[[f64; 3]], front: &[[f64; 3]]) -> bool {
     front
         .iter()
         .all(|p| by.iter().any(|q| weakly_dominates(q, p)))
-}
-
-/// The archive file without its timing line.
-fn without_timing(path: &Path) -> String {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.starts_with("elapsed_s"))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// 64-bit FNV-1a, written out from its definition.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    h
 }
 
 /// The value of key `key` in the `[run]` table of archive file `path`.

@@ -2,6 +2,7 @@
 //! they start from ([`scenarios`]), random designs and the comparison of their numbers
 //! ([`designs`]). A helper two test modules need goes here, in the file of its kind.
 
+pub mod archives;
 pub mod cli;
 pub mod designs;
 pub mod scenarios;
