@@ -515,11 +515,15 @@ mod tests {
         s.state = crate::worker::RunState::Finished;
         s.convergence = Some(Verdict::Improving { gain: 0.0312 });
         a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
-        let text = screen(&a, 200, 24);
-        assert!(text.contains("NOT converged +3.12 %"), "{text}");
+        // Once finished the verdict fits an 80-column terminal.
+        let text = screen(&a, 80, 24);
+        assert!(
+            text.contains("effort thorough │ NOT converged +3.12 %"),
+            "{text}"
+        );
         s.convergence = Some(Verdict::Converged { gain: 0.0004 });
         a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
-        assert!(screen(&a, 200, 24).contains("converged +0.04 %"));
+        assert!(screen(&a, 80, 24).contains("converged +0.04 %"));
     }
 
     #[test]

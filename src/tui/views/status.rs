@@ -36,11 +36,16 @@ fn status_line(app: &App) -> Line<'static> {
     let sep = || Span::styled(" │ ", muted());
     let mut spans = Vec::new();
     if let Some(s) = &app.archive.snapshot {
-        spans.push(Span::raw(match s.scenario.optimizer.algorithm {
-            Algorithm::Annealing => format!("T {}", compact(s.temperature)),
-            Algorithm::Nsga2 => format!("nsga2 pop {}", s.scenario.optimizer.population),
-        }));
-        spans.push(sep());
+        // A finished run's temperature and rate say nothing; its verdict needs the room at 80
+        // columns.
+        let finished = s.state == RunState::Finished;
+        if !finished {
+            spans.push(Span::raw(match s.scenario.optimizer.algorithm {
+                Algorithm::Annealing => format!("T {}", compact(s.temperature)),
+                Algorithm::Nsga2 => format!("nsga2 pop {}", s.scenario.optimizer.population),
+            }));
+            spans.push(sep());
+        }
         let shown = if app.archive.filter.is_some() {
             format!(
                 "archive {} ({} shown)",
@@ -68,8 +73,10 @@ fn status_line(app: &App) -> Line<'static> {
             RunState::Running | RunState::Starting => "measuring eval/s".to_string(),
             _ => "0 eval/s".to_string(),
         };
-        spans.push(Span::raw(rate));
-        spans.push(sep());
+        if !finished {
+            spans.push(Span::raw(rate));
+            spans.push(sep());
+        }
         spans.push(Span::raw(format!("seed {}", app.seed)));
         spans.extend(effort_spans(s));
     }
@@ -84,19 +91,19 @@ fn effort_spans(s: &crate::worker::Snapshot) -> Vec<Span<'static>> {
     if name.is_empty() {
         return Vec::new();
     }
-    let mut spans = vec![
-        Span::styled(" │ ", muted()),
-        Span::raw(format!("effort {name} ({inner}/level)")),
-    ];
+    let effort = match s.convergence {
+        None => format!("effort {name} ({inner}/level)"),
+        Some(_) => format!("effort {name}"),
+    };
+    let mut spans = vec![Span::styled(" │ ", muted()), Span::raw(effort)];
     let pct = |g: f64| format!("{:.2} %", 100.0 * g);
     let verdict = match s.convergence {
         Some(Verdict::Converged { gain }) => {
             Some((format!("converged +{}", pct(gain)), Color::Green))
         }
-        Some(Verdict::Improving { gain }) => Some((
-            format!("NOT converged +{}: try --effort thorough", pct(gain)),
-            Color::Yellow,
-        )),
+        Some(Verdict::Improving { gain }) => {
+            Some((format!("NOT converged +{}", pct(gain)), Color::Yellow))
+        }
         Some(Verdict::Unknown) => Some(("convergence not judged".to_string(), Color::Blue)),
         None => None,
     };
