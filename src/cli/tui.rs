@@ -32,11 +32,14 @@ pub fn run(args: TuiArgs) -> CliResult {
             ))
         })?,
     };
+    if let Some(effort) = args.effort {
+        // The worker reads the effort from the scenario, so a restart can choose another.
+        scenario.optimizer.effort = effort;
+    }
     let options = WorkerOptions {
         seed: args.seed.unwrap_or(scenario.optimizer.seed),
         neighbourhood,
         threads: 0,
-        effort: args.effort,
     };
     let mut app = App::new(scenario.clone(), args.export_dir, args.dot_marker);
     app.seed = options.seed;

@@ -228,6 +228,7 @@ pub const POPUP_KEYS: &[(&str, &str)] = &[
     ("↑ ↓ PgUp PgDn", "help, Monte Carlo: scroll"),
     ("y / n", "overwrite: yes / no"),
     ("c / w", "restart: cold / warm"),
+    ("e  + -", "restart: effort (named / ×2 / ÷2)"),
     ("Ctrl+C", "quit"),
 ];
 

@@ -132,8 +132,6 @@ pub struct WorkerOptions {
     pub neighbourhood: Neighbourhood,
     /// Annealing threads (0: every core); never changes the archive.
     pub threads: usize,
-    /// The effort (`None`: the scenario's `optimizer.effort`, docs/model.md#effort).
-    pub effort: Option<crate::model::Effort>,
 }
 
 /// The caller's side of a running worker.

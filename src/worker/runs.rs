@@ -174,9 +174,8 @@ impl Worker<'_> {
     ) -> Result<Annealer, Next> {
         let taken = std::mem::replace(store, Store::new(scenario, 0));
         let mut scenario = scenario.clone();
-        let effort = self.options.effort.unwrap_or(scenario.optimizer.effort);
-        scenario.optimizer.inner_iterations = effort::inner_iterations(effort, &scenario);
-        scenario.optimizer.effort = effort;
+        scenario.optimizer.inner_iterations =
+            effort::inner_iterations(scenario.optimizer.effort, &scenario);
         let scenario = &scenario;
         let options = AnnealOptions {
             threads: self.options.threads,

@@ -80,7 +80,6 @@ fn a_cold_restart_is_the_headless_run_with_its_seed() {
         seed: 3,
         neighbourhood: Neighbourhood::Adaptive,
         threads: 0,
-        effort: None,
     };
     let h = spawn(sc.clone(), options);
     until(&h, |s| *s == RunState::Finished);
@@ -117,7 +116,6 @@ fn an_opened_archive_waits_paused_then_continues_warm() {
         seed: 3,
         neighbourhood: Neighbourhood::Adaptive,
         threads: 0,
-        effort: None,
     };
     let h = spawn_paused(sc.clone(), options, vec![rich.clone(), poor]);
     let first = h.snapshots.recv_timeout(Duration::from_secs(60)).unwrap();

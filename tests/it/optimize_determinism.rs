@@ -29,7 +29,6 @@ fn via_worker(seed: u64, nb: Neighbourhood, eager: bool) -> Vec<(Design, [f64; 3
             seed,
             neighbourhood: nb,
             threads: 0,
-            effort: None,
         },
     );
     let last: Snapshot = loop {

@@ -34,7 +34,6 @@ fn opts() -> WorkerOptions {
         seed: 1,
         neighbourhood: Neighbourhood::Adaptive,
         threads: 0,
-        effort: None,
     }
 }
 

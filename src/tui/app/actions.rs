@@ -24,9 +24,7 @@ impl App {
             Action::ExportFront => return self.export_front(),
             Action::Simulate => return self.simulate(),
             Action::ValidateFront => return self.toggle_front_validation(),
-            Action::Restart => {
-                self.popup = Popup::Restart(TextPrompt::new(self.seed.to_string()));
-            }
+            Action::Restart => self.open_restart(),
             Action::Help => {
                 self.options.scroll = 0;
                 self.popup = Popup::Help;

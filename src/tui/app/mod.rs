@@ -21,6 +21,7 @@ mod events;
 mod jobs;
 mod options;
 mod popups;
+mod restart;
 #[cfg(test)]
 pub(crate) mod tests;
 
@@ -29,6 +30,7 @@ pub use events::{Effect, Event};
 pub use jobs::{Jobs, Simulation, SimulationSubject};
 pub use options::{Pane, SortKey, TopologyView, ViewOptions};
 pub use popups::{Popup, TextPrompt};
+pub use restart::RestartPrompt;
 
 use crate::model::Scenario;
 use crate::simulate::DesignVerdict;
@@ -232,7 +234,7 @@ impl App {
         let previous_number = self.archive.selected.map(|k| self.archive.number(k));
         let scenario = &self.archive.scenario;
         if !Arc::ptr_eq(scenario, &s.scenario)
-            && **scenario != *s.scenario
+            && !same_problem(scenario, &s.scenario)
             && self.jobs.scenario_changed()
         {
             self.say("the scenario changed: Monte Carlo verdicts dropped (v validates again)");
@@ -250,4 +252,15 @@ impl App {
             self.say(text);
         }
     }
+}
+
+/// Whether two scenarios pose the same problem: they differ at most in their `[optimizer]`
+/// (a restart at another effort), so every Monte Carlo verdict stays valid.
+fn same_problem(a: &Scenario, b: &Scenario) -> bool {
+    if a.optimizer == b.optimizer {
+        return a == b;
+    }
+    let mut b = b.clone();
+    b.optimizer = a.optimizer.clone();
+    *a == b
 }

@@ -1,6 +1,7 @@
 //! The popups and the keys they take: one handler per popup. A popup is taken out of
 //! [`App::popup`] while its key is handled and put back unless the key closed it.
 
+use super::restart::RestartPrompt;
 use super::{App, Effect, Status, quit};
 use crate::tui::editor::Editor;
 use crate::tui::export::{ExportPrompt, FileResult, PromptOutcome};
@@ -25,13 +26,13 @@ impl TextPrompt {
     }
 
     /// Backspace: drops the last character and the error.
-    fn backspace(&mut self) {
+    pub(super) fn backspace(&mut self) {
         self.text.pop();
         self.error = None;
     }
 
     /// Types `c` and drops the error.
-    fn push(&mut self, c: char) {
+    pub(super) fn push(&mut self, c: char) {
         self.text.push(c);
         self.error = None;
     }
@@ -52,8 +53,8 @@ pub enum Popup {
     Simulation,
     /// The table filter prompt.
     Filter(TextPrompt),
-    /// The restart question: the seed typed for a cold restart.
-    Restart(TextPrompt),
+    /// The restart question: the seed typed for a cold restart and the effort chosen.
+    Restart(RestartPrompt),
 }
 
 impl App {
@@ -127,52 +128,8 @@ impl App {
         self.popup = Popup::Filter(prompt);
     }
 
-    fn restart_key(&mut self, mut seed: TextPrompt, key: KeyEvent) -> Vec<Effect> {
-        match key.code {
-            KeyCode::Esc => return Vec::new(),
-            KeyCode::Char('c') => match seed.text.trim().parse::<u64>() {
-                Ok(n) => return self.cold_restart(n),
-                Err(_) => seed.error = Some("the seed must be a whole number ≥ 0".to_string()),
-            },
-            KeyCode::Char('w') => return self.warm_continue(),
-            KeyCode::Backspace => seed.backspace(),
-            KeyCode::Char(c) if c.is_ascii_digit() && seed.text.len() < 20 => seed.push(c),
-            _ => {}
-        }
-        self.popup = Popup::Restart(seed);
-        Vec::new()
-    }
-
-    /// `r` then `c`: an empty store with seed `n`, the run `coopnav run --seed n` makes.
-    fn cold_restart(&mut self, n: u64) -> Vec<Effect> {
-        self.seed = n;
-        self.pause_requested = false;
-        self.archive.hv_history.clear();
-        self.say(format!(
-            "cold restart, seed {n}: the run `coopnav run --seed {n}` makes"
-        ));
-        vec![Effect::Send(Command::ColdRestart {
-            scenario: (*self.archive.scenario).clone(),
-            seed: n,
-        })]
-    }
-
-    /// `r` then `w`: anneal again from the archive and every design evaluated so far.
-    fn warm_continue(&mut self) -> Vec<Effect> {
-        self.pause_requested = false;
-        self.say(format!(
-            "warm continue from the {} archived designs and every design evaluated (seed {})",
-            self.archive.members.len(),
-            self.seed
-        ));
-        vec![Effect::Send(Command::Restart {
-            scenario: (*self.archive.scenario).clone(),
-            warm_start: self.archive_designs(),
-        })]
-    }
-
     /// The designs of the archive shown, to warm-start from.
-    fn archive_designs(&self) -> Vec<crate::model::Design> {
+    pub(super) fn archive_designs(&self) -> Vec<crate::model::Design> {
         self.archive
             .members
             .iter()

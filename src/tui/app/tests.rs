@@ -25,7 +25,7 @@ pub(crate) fn step(a: &mut App, event: Event) -> Vec<Effect> {
     rest
 }
 
-fn app() -> App {
+pub(crate) fn app() -> App {
     let mut a = App::new(Scenario::paper(), PathBuf::from("designs"), false);
     a.update(Event::Snapshot(Box::new(snapshot())));
     a
@@ -33,6 +33,10 @@ fn app() -> App {
 
 fn cost(a: &App) -> [f64; 3] {
     a.archive.selected_member().unwrap().evaluation.objectives()
+}
+
+fn ctrl_c() -> Event {
+    Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL))
 }
 
 #[test]
@@ -188,59 +192,6 @@ fn tab_cycles_panes_and_b_cycles_baselines() {
     assert_eq!(a.options.baseline, 1);
     a.update(press(KeyCode::Char('b')));
     assert_eq!(a.options.baseline, 0);
-}
-
-#[test]
-fn restart_asks_cold_or_warm_and_takes_a_seed() {
-    let mut a = app();
-    a.seed = 7;
-    assert!(a.update(press(KeyCode::Char('r'))).is_empty());
-    assert_eq!(a.popup, Popup::Restart(TextPrompt::new("7".to_string())));
-    let fx = a.update(press(KeyCode::Char('c')));
-    assert!(
-        matches!(
-            &fx[..],
-            [Effect::Send(Command::ColdRestart { seed: 7, scenario })]
-                if scenario.name == a.archive.scenario.name
-        ),
-        "{fx:?}"
-    );
-    assert_eq!(a.popup, Popup::None);
-    // A new seed, typed.
-    a.update(press(KeyCode::Char('r')));
-    a.update(press(KeyCode::Backspace));
-    for c in "42".chars() {
-        a.update(press(KeyCode::Char(c)));
-    }
-    a.update(press(KeyCode::Char('x'))); // ignored
-    let fx = a.update(press(KeyCode::Char('c')));
-    assert!(matches!(
-        &fx[..],
-        [Effect::Send(Command::ColdRestart { seed: 42, .. })]
-    ));
-    assert_eq!(a.seed, 42);
-    // An empty seed is refused with a message.
-    a.update(press(KeyCode::Char('r')));
-    a.update(press(KeyCode::Backspace));
-    a.update(press(KeyCode::Backspace));
-    assert!(a.update(press(KeyCode::Char('c'))).is_empty());
-    assert!(matches!(
-        &a.popup,
-        Popup::Restart(TextPrompt { text: s, error: Some(e) })
-            if s.is_empty() && e.contains("whole number")
-    ));
-    // Warm continue: from the archive's designs.
-    let fx = a.update(press(KeyCode::Char('w')));
-    match &fx[..] {
-        [Effect::Send(Command::Restart { warm_start, .. })] => {
-            assert_eq!(warm_start.len(), archive().len())
-        }
-        other => panic!("{other:?}"),
-    }
-}
-
-fn ctrl_c() -> Event {
-    Event::Key(KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL))
 }
 
 #[test]
@@ -760,6 +711,14 @@ fn v_again_cancels_and_an_edited_scenario_drops_the_verdicts() {
     assert_eq!(designs, all[1..].to_vec());
     // The same scenario in a new snapshot keeps everything.
     a.update(Event::Snapshot(Box::new(snapshot())));
+    assert!(a.jobs.front.running().is_some());
+    assert_eq!(a.jobs.verdicts.len(), 1);
+    // A restart at another effort poses the same problem: everything is kept.
+    let mut s = snapshot();
+    let mut thorough = (*s.scenario).clone();
+    thorough.optimizer.effort = crate::model::Effort::Thorough;
+    s.scenario = Arc::new(thorough);
+    a.update(Event::Snapshot(Box::new(s)));
     assert!(a.jobs.front.running().is_some());
     assert_eq!(a.jobs.verdicts.len(), 1);
     // Edited requirements (a restart): the validation stops and the verdicts go.

@@ -351,6 +351,15 @@ mod tests {
         a.update(press(KeyCode::Esc));
         step(&mut a, press(KeyCode::Char('e')));
         insta::assert_snapshot!("export_120x36", screen(&a, 120, 36));
+        a.update(press(KeyCode::Esc));
+        a.update(press(KeyCode::Char('r')));
+        a.update(press(KeyCode::Char('e')));
+        let s = screen(&a, 80, 24);
+        assert!(
+            s.contains("effort of the run that follows: thorough"),
+            "{s}"
+        );
+        insta::assert_snapshot!("restart_80x24", s);
     }
 
     #[test]
@@ -512,6 +521,14 @@ mod tests {
         let text = screen(&a, 200, 24);
         assert!(text.contains("effort thorough (400/level)"), "{text}");
         assert!(!text.contains("converged"), "{text}");
+        // At 80 columns the running line keeps the effort's name whole, without the count.
+        s.evaluated = 4_439;
+        s.evals_per_sec = 4_439.0;
+        s.temperature = 35.6;
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
+        let text = screen(&a, 80, 24);
+        assert!(text.contains("│ effort thorough"), "{text}");
+        assert!(!text.contains("400/l"), "{text}");
         s.state = crate::worker::RunState::Finished;
         s.convergence = Some(Verdict::Improving { gain: 0.0312 });
         a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));

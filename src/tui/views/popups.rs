@@ -2,7 +2,7 @@
 
 use super::{accent, compact, muted, panel};
 use crate::simulate::{BaselineValidation, SimulationReport};
-use crate::tui::app::{App, Popup, SIMULATION_RUNS, SIMULATION_SEED, Simulation};
+use crate::tui::app::{App, Popup, RestartPrompt, SIMULATION_RUNS, SIMULATION_SEED, Simulation};
 use crate::tui::editor::{Editor, Field};
 use crate::tui::export::ExportPrompt;
 use crate::tui::keys::{BINDINGS, POPUP_KEYS, binding_keys};
@@ -42,7 +42,7 @@ pub fn render(f: &mut Frame, area: Rect, app: &App) {
         Popup::Export(p) => export(f, area, app, p),
         Popup::Simulation => simulation(f, area, app),
         Popup::Filter(p) => filter(f, area, app, &p.text, p.error.as_deref()),
-        Popup::Restart(p) => restart(f, area, app, &p.text, p.error.as_deref()),
+        Popup::Restart(p) => restart(f, area, app, p),
     }
 }
 
@@ -326,10 +326,15 @@ fn filter(f: &mut Frame, area: Rect, app: &App, text: &str, error: Option<&str>)
     );
 }
 
-fn restart(f: &mut Frame, area: Rect, app: &App, seed: &str, error: Option<&str>) {
-    let r = centred(area, 76, 9);
+fn restart(f: &mut Frame, area: Rect, app: &App, p: &RestartPrompt) {
+    let (seed, error) = (p.seed.text.as_str(), p.seed.error.as_deref());
+    let r = centred(area, 76, 10);
     f.render_widget(Clear, r);
     let lines = vec![
+        Line::from(vec![
+            Span::raw("effort of the run that follows: "),
+            Span::styled(p.effort.key(), key_style()),
+        ]),
         Line::from(vec![
             Span::styled("c", key_style()),
             Span::raw(" cold restart: from nothing, with seed "),
@@ -357,6 +362,10 @@ fn restart(f: &mut Frame, area: Rect, app: &App, seed: &str, error: Option<&str>
         Line::from(vec![
             Span::styled("0-9", key_style()),
             Span::raw(" seed  "),
+            Span::styled("e", key_style()),
+            Span::raw(" quick/default/thorough/schedule  "),
+            Span::styled("+ -", key_style()),
+            Span::raw(" ×2 ÷2  "),
             Span::styled("Esc", key_style()),
             Span::raw(" cancel"),
         ]),

@@ -27,12 +27,17 @@ pub(crate) fn state_label(app: &App) -> (&'static str, Color) {
 
 /// Draws both lines.
 pub fn render(f: &mut Frame, status_area: Rect, hint_area: Rect, app: &App) {
-    f.render_widget(Paragraph::new(status_line(app)), status_area);
+    let mut line = status_line(app, false);
+    if line.width() > usize::from(status_area.width) {
+        line = status_line(app, true);
+    }
+    f.render_widget(Paragraph::new(line), status_area);
     f.render_widget(Paragraph::new(hint_line(app)), hint_area);
 }
 
-/// The status line: nothing before the first snapshot.
-fn status_line(app: &App) -> Line<'static> {
+/// The status line: nothing before the first snapshot; `brief` leaves out the effort's
+/// candidates per level, for a narrow terminal.
+fn status_line(app: &App, brief: bool) -> Line<'static> {
     let sep = || Span::styled(" │ ", muted());
     let mut spans = Vec::new();
     if let Some(s) = &app.archive.snapshot {
@@ -78,22 +83,23 @@ fn status_line(app: &App) -> Line<'static> {
             spans.push(sep());
         }
         spans.push(Span::raw(format!("seed {}", app.seed)));
-        spans.extend(effort_spans(s));
+        spans.extend(effort_spans(s, brief));
     }
     Line::from(spans)
 }
 
 /// The run's effort and, once it has finished, whether its front was still improving
-/// (docs/model.md#convergence-verdict); nothing before a run has an effort.
-fn effort_spans(s: &crate::worker::Snapshot) -> Vec<Span<'static>> {
+/// (docs/model.md#convergence-verdict); nothing before a run has an effort. A running run
+/// shows its candidates per level unless `brief`.
+fn effort_spans(s: &crate::worker::Snapshot, brief: bool) -> Vec<Span<'static>> {
     use crate::optimize::convergence::Verdict;
     let (name, inner) = &s.effort;
     if name.is_empty() {
         return Vec::new();
     }
     let effort = match s.convergence {
-        None => format!("effort {name} ({inner}/level)"),
-        Some(_) => format!("effort {name}"),
+        None if !brief => format!("effort {name} ({inner}/level)"),
+        _ => format!("effort {name}"),
     };
     let mut spans = vec![Span::styled(" │ ", muted()), Span::raw(effort)];
     let pct = |g: f64| format!("{:.2} %", 100.0 * g);
