@@ -40,16 +40,23 @@ comparable() { grep -v '^elapsed_s = ' "$1"; }
 # Checks that $1/seed-N.toml (N = 1..$2) are complete and equal to $3/seed-N.toml, and that
 # the merged front $1/front.toml is complete and re-verifies under scenario $4 with binary $5.
 check_archives() {
-    local runs=$1 count=$2 reference=$3 scen=$4 bin=$5 seed check
+    local runs=$1 count=$2 reference=$3 scen=$4 bin=$5 seed
     for seed in $(seq "$count"); do
         grep -q '^complete = true$' "$runs/seed-$seed.toml" || fail "seed $seed is not complete"
         diff <(comparable "$runs/seed-$seed.toml") <(comparable "$reference/seed-$seed.toml") \
             >/dev/null || fail "seed $seed differs from its uninterrupted run"
     done
     grep -q '^complete = true$' "$runs/front.toml" || fail "the merged front is not complete"
-    check=$("$bin" merge "$runs/front.toml" --scenario "$scen" --out "$runs/../check.toml" --json)
+    check_front "$runs/front.toml" "$scen" "$bin"
+}
+
+# Checks that the merged front $1 re-verifies under scenario $2 with binary $3: merged again
+# alone, every point is re-evaluated and none is dropped as infeasible or corrected.
+check_front() {
+    local front=$1 scen=$2 bin=$3 check
+    check=$("$bin" merge "$front" --scenario "$scen" --out "$front.check.toml" --json)
     printf '%s\n' "$check" | grep -q '"infeasible":0,"corrected":0' \
-        || fail "the merged front does not re-verify: $check"
+        || fail "the merged front $front does not re-verify: $check"
 }
 
 # Starts the uninterrupted runs of seeds 1..$3 of scenario $2 into directory $4 (niced, in the

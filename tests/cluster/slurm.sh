@@ -9,13 +9,16 @@
 #   - every archive is complete and byte for byte the archive of an uninterrupted run of its
 #     seed (except the elapsed time);
 #   - the merged front is complete and re-verifies (every point re-evaluated, none dropped or
-#     corrected).
+#     corrected);
+#   - the waves recipe works as documented (slurm-waves.sh, run beside the array).
 # The daemons it started are stopped by their pids on every exit.
 #
 # Usage: tests/cluster/slurm.sh [COOPNAV_BINARY]   (default: the test suite's target/debug/coopnav)
 set -euo pipefail
 # shellcheck source=common.sh
 source "$(dirname "$0")/common.sh"
+# shellcheck source=slurm-waves.sh
+source "$(dirname "$0")/slurm-waves.sh"
 
 tasks=2
 # About 2 CPU minutes per task, longer than the first life a task gets before its early signal.
@@ -38,7 +41,8 @@ on_exit() {
     stop_daemons
     if [ "$status" -ne 0 ]; then
         say "logs kept in $work"
-        tail -n 20 "$work"/slurmctld.log "$work"/submit/logs/* 2>/dev/null || true
+        tail -n 20 "$work"/slurmctld.log "$work"/submit/logs/* "$work"/waves-submit/logs/* \
+            2>/dev/null || true
     else
         rm -rf "$work"
     fi
@@ -77,6 +81,9 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
 MinJobAge=3600
+# A job whose dependency failed is cancelled, and so every job after it: a failed wave ends
+# the test at once instead of leaving the rest of the chain pending.
+DependencyParameters=kill_invalid_depend
 MpiDefault=none
 NodeName=$host CPUs=$(nproc) State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
@@ -106,6 +113,8 @@ wait_for_job() {
             FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY)
                 fail "job $job ended $state" ;;
         esac
+        [ "$(job_field "$job" Reason)" = DependencyNeverSatisfied ] \
+            && fail "job $job waits for a job that failed"
         sleep 1
     done
     fail "job $job did not finish in $limit s (state ${state:-unknown})"
@@ -134,8 +143,13 @@ main() {
     merge=$(cd "$submit" && sbatch --parsable --dependency=afterok:"$array" merge.sh)
     say "array job $array ($tasks tasks, --time=$time_limit --signal=$signal), merge job $merge"
     reference_runs "$bin" "$scen" "$tasks" "$work/reference"
+    # The waves run on the node's free CPUs while the array's tasks wait to be requeued.
+    local waves_merge
+    waves_merge=$(submit_waves)
+    say "waves: $waves waves of $waves_tasks tasks, the last merge is job $waves_merge"
 
     wait_for_job "$merge" 1800
+    wait_for_job "$waves_merge" 600
     wait
 
     local restarts=0 n seed
@@ -148,7 +162,9 @@ main() {
     grep -l "interrupted by SIGTERM" "$submit"/logs/*.log >/dev/null \
         || fail "no log shows the early SIGTERM"
     check_archives "$runs" "$tasks" "$work/reference" "$scen" "$bin"
+    check_waves
     say "passed: $restarts requeue(s), $tasks archives equal to uninterrupted runs, front re-verified"
+    say "passed: $waves waves chained by afterok, every archive complete, fronts not worse"
 }
 
 main "$@"
