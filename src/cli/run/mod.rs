@@ -183,7 +183,6 @@ fn make_annealer(plan: &Plan, args: &RunArgs, bar: &Bar) -> Result<Annealer, Cli
     // what a stopped run saves (an empty, incomplete archive; a checkpoint to resume from).
     let options = AnnealOptions {
         threads: flags::thread_count(args.threads),
-        from_front: plan.from.is_some(),
         ..AnnealOptions::new(plan.seed, plan.neighbourhood)
     };
     let seeds = plan.from.as_ref().map_or(&[][..], |f| &f.designs[..]);

@@ -139,11 +139,6 @@ pub struct AnnealOptions {
     /// [`AnnealError::Cancelled`], leaving the run as it was before it (default: none, a step
     /// always finishes).
     pub cancel: Option<CancelFlag>,
-    /// The warm-start designs of [`Annealer::warm_started`] are a front of this very scenario
-    /// (`run --from`, docs/spec.md#starting-from-an-archive): a multi-chain annealing run then
-    /// does no cost descents and gives their share to the topology polish (default `false`:
-    /// the designs are only offered, as the explorer's after an edit).
-    pub from_front: bool,
 }
 
 impl AnnealOptions {
@@ -156,7 +151,6 @@ impl AnnealOptions {
             lazy: true,
             step_time: LOOK_AHEAD_TIME,
             cancel: None,
-            from_front: false,
         }
     }
 }

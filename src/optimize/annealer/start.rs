@@ -94,13 +94,7 @@ impl Annealer {
             store,
             warm_given,
         );
-        if options.from_front && warm_given {
-            // No cost descents: the cheap designs they would find from the richest one are
-            // what the front the run starts from already holds.
-            if let Stage::Startup(s) = &mut a.stage {
-                s.keeps_front = true;
-            }
-        } else if let Err(e) = a.start_descents(&richest) {
+        if let Err(e) = a.start_descents(&richest) {
             return Err(StartError::new(e, a.into_store()));
         }
         if let Err(e) = a.evaluate_warm_start(warm_start) {

@@ -63,9 +63,6 @@ pub(super) struct Startup {
     pub(super) ahead: Vec<VecDeque<(StartupTask, Evaluated)>>,
     /// The run was given warm-start designs.
     pub(super) warm_given: bool,
-    /// They are a front of the scenario ([`super::AnnealOptions::from_front`]): the run does
-    /// no cost descents and keeps that front ([`Annealer::skip_levels`]).
-    pub(super) keeps_front: bool,
     /// Analyses done by the cost descents (the non-cooperative designs' too).
     pub(super) descent_analyses: u64,
     /// The feasible non-cooperative designs (canonical genome, evaluation), offered after the
@@ -89,7 +86,6 @@ impl Startup {
             ahead: vec![VecDeque::new(); tasks.len()],
             tasks,
             warm_given,
-            keeps_front: false,
             descent_analyses: 0,
             non_cooperative: Vec::new(),
         }
@@ -346,7 +342,7 @@ impl Annealer {
     /// Start-up steps 3 and 4: energy weights, archive, chains (or the nsga2 population).
     fn finish_startup(&mut self, mut startup: Startup) {
         let samples = self.offer_startup_designs(&mut startup);
-        self.skip_levels(startup.descent_analyses, startup.keeps_front);
+        self.skip_levels(startup.descent_analyses);
         match self.strategy {
             Strategy::Nsga2(_) => self.start_population(&samples, startup.warm_given),
             Strategy::OneChain => {
@@ -388,19 +384,12 @@ impl Annealer {
     }
 
     /// Sets the polish's budget beside the descents' analyses (`descent_analyses`), and skips
-    /// the first (hottest) levels, whose place those analyses and that budget take. A run that
-    /// `keeps_front` (no descents) gives the polish the descents' and the polish's whole
-    /// share: hot levels would walk the chains away from the front they restart on, and the
-    /// polish walks that front's SCs (docs/spec.md#starting-from-an-archive).
-    fn skip_levels(&mut self, descent_analyses: u64, keeps_front: bool) {
+    /// the first (hottest) levels, whose place those analyses and that budget take.
+    fn skip_levels(&mut self, descent_analyses: u64) {
         if self.polish_budget > 0 {
             let schedule = self.schedule_candidates();
-            let joint = schedule / DESCENTS_AND_POLISH_SHARE;
-            self.polish_budget = if keeps_front {
-                joint
-            } else {
-                (schedule / POLISH_SHARE).min(joint.saturating_sub(descent_analyses))
-            };
+            self.polish_budget = (schedule / POLISH_SHARE)
+                .min((schedule / DESCENTS_AND_POLISH_SHARE).saturating_sub(descent_analyses));
         }
         let inner = self.scenario.optimizer.inner_iterations.max(1) as u64;
         let skipped = usize::try_from((descent_analyses + self.polish_budget + inner / 2) / inner)

@@ -3,7 +3,6 @@ use super::parallel::{ItemFailure, OnThread, par_guarded};
 use super::startup::Startup;
 use super::startup_ahead::{TaskWork, tasks_ahead};
 use super::*;
-use crate::model::Design;
 use crate::optimize::chain::StepContext;
 use crate::optimize::non_cooperative;
 use std::collections::VecDeque;
@@ -265,42 +264,4 @@ fn the_start_up_offers_the_cheapest_non_cooperative_design() {
         Ok(a) => assert!(startup(&a).non_cooperative.is_empty()),
         Err(e) => panic!("{e}"),
     }
-}
-
-/// A run started from a front of its scenario (`from_front`) does no cost descents, gives the
-/// polish half of the schedule's candidates and anneals the levels after that half; the same
-/// warm start without `from_front` (the explorer's) runs its descents as a cold run does.
-#[test]
-fn a_run_from_a_front_skips_the_descents_and_anneals_the_cooler_half() {
-    let mut s = Scenario::paper();
-    s.optimizer.inner_iterations = 20;
-    let seeds = [Design::richest(&s)];
-    let start = |from_front| {
-        let options = AnnealOptions {
-            from_front,
-            ..AnnealOptions::new(5, Neighbourhood::Adaptive)
-        };
-        match Annealer::warm_started(&s, options, &seeds, Store::new(&s, 1 << 20)) {
-            Ok(a) => a,
-            Err(e) => panic!("{}", e.error),
-        }
-    };
-    let descents = |a: &Annealer| {
-        startup(a)
-            .tasks
-            .iter()
-            .filter(|t| t.descent.is_some())
-            .count()
-    };
-    assert_eq!(descents(&start(false)), s.optimizer.descents);
-    let mut a = start(true);
-    assert_eq!(descents(&a), 0);
-    while a.phase() == Phase::Sampling {
-        assert_eq!(a.step(), Ok(true));
-    }
-    // 149 levels of 20 candidates: 2980, half of them 1490, which is 74.5 levels, rounded up.
-    assert_eq!(a.polish_budget, 1490);
-    assert_eq!(a.level, 75);
-    let cooled = (0..75).fold(1000.0, |t: f64, _| t * 0.95);
-    assert_eq!(a.temperature, cooled);
 }
