@@ -10,13 +10,25 @@ use coopnav::model::{Design, Scenario};
 use coopnav::optimize::structured::Shape;
 use std::time::Instant;
 
+/// The CPU time this thread has run, in seconds (Linux's scheduler statistics), or `None`
+/// where they are not kept: on a loaded machine it says more than the wall time.
+fn thread_cpu() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 fn time(label: &str, s: &Scenario, d: &Design) {
     let mut e = Evaluator::new(s);
-    let t = Instant::now();
+    let (t, cpu) = (Instant::now(), thread_cpu());
     let ev = e.evaluate(d);
     let worst: Vec<f64> = ev.baselines.iter().map(|b| b.worst_ratio).collect();
     let (secs, feasible) = (t.elapsed().as_secs_f64(), ev.feasible());
-    println!("{label}: {secs:.4} s, feasible {feasible}, worst ratios {worst:?}");
+    let cpu = match (cpu, thread_cpu()) {
+        (Some(a), Some(b)) => format!("{:.4} s CPU", b - a),
+        _ => "CPU time unknown".to_string(),
+    };
+    println!("{label}: {secs:.4} s, {cpu}, feasible {feasible}, worst ratios {worst:?}");
 }
 
 fn main() -> Result<(), String> {
