@@ -3,7 +3,7 @@
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 here="$repo/tests/cluster"
 
-say() { printf '%s: %s\n' "$(basename "$0")" "$*"; }
+say() { printf '%s: %s\n' "$(basename "$0")" "$*" >&2; }  # stderr: $(...) keeps only results
 fail() { say "FAILED: $*"; exit 1; }
 
 # Installs Debian packages that are missing (root only); $1 the command that proves them
