@@ -14,14 +14,25 @@ use std::fmt::Write as _;
 pub fn run(args: EvaluateArgs) -> CliResult {
     let (scenario, design) = args.target.load()?;
     let evaluation = Evaluator::new(&scenario).evaluate(&design);
-    let risk = design_risk(&scenario, &design);
     if args.json {
-        let mut json = to_json(&scenario, &evaluation);
-        add_risk(&mut json, &risk);
+        let json = evaluation_json(&scenario, &design, &evaluation);
         output::print(&format!("{json}\n"))
     } else {
+        let risk = design_risk(&scenario, &design);
         output::print(&report(&scenario, &design, &evaluation, &risk))
     }
+}
+
+/// The JSON object `evaluate --json` prints for `evaluation` of `design`: docs/spec.md §7
+/// with the flight-risk keys.
+pub fn evaluation_json(
+    scenario: &Scenario,
+    design: &Design,
+    evaluation: &Evaluation,
+) -> serde_json::Value {
+    let mut json = to_json(scenario, evaluation);
+    add_risk(&mut json, &design_risk(scenario, design));
+    json
 }
 
 /// Loads a design file, or solution `index` of an archive file (with a warning when the

@@ -20,6 +20,11 @@ use std::path::PathBuf;
 
 pub use files::load_scenario;
 pub use simulate::SimulateArgs;
+// What the Python bindings (python/) reuse of the commands, so that both give the same numbers
+// and refuse the same input.
+pub use evaluate::evaluation_json;
+pub use simulate::to_json as simulation_json;
+pub use verdicts::{RunsArg, run_counts};
 
 /// A failure of a command: the message for stderr and the exit code.
 #[derive(Debug)]

@@ -321,7 +321,7 @@ fn progress_bar(done: usize, total: usize, unit: &str) -> String {
 
 /// The JSON report of one design: the [`crate::simulate::SimulationReport`] fields, `truth`
 /// (with the controller's gains) and, in every baseline, its `flight` deviations.
-fn to_json(v: &Validation, cap: Option<usize>) -> Result<serde_json::Value, CliError> {
+pub fn to_json(v: &Validation, cap: Option<usize>) -> Result<serde_json::Value, CliError> {
     let mut out = json_value(&v.report)?;
     out["truth"] = json_value(&v.truth)?;
     out["min_separation"] = v.min_separation.into();
