@@ -27,8 +27,9 @@ fn the_ci_runs_the_readme_test_commands_verbatim() {
     );
     for script in after {
         assert!(
-            script.starts_with("tests/cluster/") && script.ends_with(".sh"),
-            "after the tests, the CI runs only the cluster recipes: {script}"
+            (script.starts_with("tests/cluster/") && script.ends_with(".sh"))
+                || *script == "python/ci.sh",
+            "after the tests, the CI runs only the cluster recipes and the Python tests: {script}"
         );
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/").to_string() + script;
         assert!(std::path::Path::new(&path).is_file(), "{script} exists");
