@@ -60,6 +60,8 @@ class Scenario:
     ) -> tuple[list[list[float]], list[list[float]]]:
         """Per genome, its objectives (sensor cost, communication, computation) and each
         baseline's worst ratio (<= 1 meets the requirement); the caches are kept."""
+    def _rust_evaluate_rate(self, designs: Sequence[DesignLike], seconds: float) -> float:
+        """Measurement aid: ``evaluate``'s work in Rust alone, evaluations per second."""
 
 class Design:
     """One design of a scenario."""

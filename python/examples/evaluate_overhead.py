@@ -3,10 +3,12 @@
 
     python python/examples/evaluate_overhead.py [COOPNAV_BINARY]   # default target/release/coopnav
 
-Both sides evaluate the 7 designs of benches/designs/paper-3uav/ in turn, each from empty
-caches, for 2 s, three times: Rust through ``coopnav bench`` (one thread), Python through
-``scenario.evaluate(design)`` (the dict of ``evaluate --json``, flight-risk keys included).
-Prints the median rates and the overhead.
+Every side evaluates the 7 designs of benches/designs/paper-3uav/ in turn, each from empty
+caches, for 2 s, the three sides interleaved, three times; prints the median rates:
+- *bench*: ``coopnav bench`` (one thread), the analysis alone;
+- *rust*: the same analysis and its ``evaluate --json`` value (flight-risk keys included),
+  built in Rust in the extension, no Python in the loop (``Scenario._rust_evaluate_rate``);
+- *python*: ``scenario.evaluate(design)`` from Python, the dict of ``evaluate --json``.
 """
 
 import pathlib
@@ -48,14 +50,19 @@ def main(binary):
     files = sorted((ROOT / "benches" / "designs" / "paper-3uav").glob("*.toml"))
     scenario = coopnav.Scenario.load(path)
     designs = [coopnav.Design.load(scenario, f) for f in files]
-    rust, python = [], []
+    bench, rust, python = [], [], []
     for _ in range(REPEATS):
-        rust.append(rust_rate(binary, str(path), [str(f) for f in files]))
+        bench.append(rust_rate(binary, str(path), [str(f) for f in files]))
+        rust.append(scenario._rust_evaluate_rate(designs, SECONDS))
         python.append(python_rate(scenario, designs))
-    r, p = statistics.median(rust), statistics.median(python)
-    print(f"rust   evaluations/s: {r:.1f}  (runs {', '.join(f'{x:.1f}' for x in rust)})")
-    print(f"python evaluations/s: {p:.1f}  (runs {', '.join(f'{x:.1f}' for x in python)})")
-    print(f"overhead: {100 * (r / p - 1):+.1f} % time per evaluation")
+    rates = {}
+    for name, runs in (("bench", bench), ("rust", rust), ("python", python)):
+        rates[name] = statistics.median(runs)
+        shown = ", ".join(f"{x:.1f}" for x in runs)
+        print(f"{name:6} evaluations/s: {rates[name]:.1f}  (runs {shown})")
+    for base in ("rust", "bench"):
+        extra = 100 * (rates[base] / rates["python"] - 1)
+        print(f"python over {base}: {extra:+.1f} % time per evaluation")
 
 
 if __name__ == "__main__":

@@ -189,6 +189,35 @@ impl PyScenario {
         }))
     }
 
+    /// Measurement aid (docs/python.md#overhead): evaluates `designs` in turn, each from
+    /// empty caches with its `evaluate --json` value built, in Rust alone for `seconds`;
+    /// gives the evaluations per second, the figure `evaluate` is compared with.
+    fn _rust_evaluate_rate(
+        &self,
+        py: Python<'_>,
+        designs: Vec<Bound<'_, PyAny>>,
+        seconds: f64,
+    ) -> PyResult<f64> {
+        let designs: Vec<Design> = (designs.iter())
+            .map(|d| PyDesign::from_arg(py, self, d))
+            .collect::<PyResult<_>>()?;
+        Ok(py.detach(|| {
+            let mut evaluator = lock(&self.evaluator);
+            let start = std::time::Instant::now();
+            let mut count = 0u64;
+            while start.elapsed().as_secs_f64() < seconds {
+                for d in &designs {
+                    evaluator.clear_caches();
+                    let evaluation = evaluator.evaluate(d);
+                    let json = coopnav::cli::evaluation_json(&self.scenario, d, &evaluation);
+                    std::hint::black_box(json);
+                    count += 1;
+                }
+            }
+            count as f64 / start.elapsed().as_secs_f64()
+        }))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "<coopnav.Scenario `{}`: {} UAVs, {} baselines>",
