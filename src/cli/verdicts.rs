@@ -41,7 +41,7 @@ impl FromStr for RunsArg {
 }
 
 /// The first batch and the cap of `--runs` and `--max-runs` (`None`: a fixed count); a cap
-/// below the first batch or above [`MAX_MAX_RUNS`], or a cap with a fixed count, is refused.
+/// below the first batch or above `MAX_MAX_RUNS` (100000), or a cap with a fixed count, is refused.
 pub fn run_counts(
     runs: RunsArg,
     max_runs: Option<usize>,
