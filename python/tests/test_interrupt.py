@@ -26,9 +26,9 @@ print("finished", flush=True)
 
 
 def test_sigint_stops_a_run_with_keyboard_interrupt():
-    # grid-12uav's run takes about a minute on two cores.
+    # split-20uav's run takes about four minutes on two cores.
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(ROOT / "scenarios/grid-12uav.toml")],
+        [sys.executable, "-c", CHILD, str(ROOT / "scenarios/split-20uav.toml")],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
