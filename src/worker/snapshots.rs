@@ -171,7 +171,7 @@ impl RunView {
             reference_point: self.reference_point,
             evals_per_sec,
             convergence: matches!(state, RunState::Finished)
-                .then(|| self.curve.verdict(self.hypervolume)),
+                .then(|| self.curve.verdict(self.hypervolume, a.analyses_per_gene())),
             effort: (
                 a.scenario().optimizer.effort.key(),
                 a.scenario().optimizer.inner_iterations,

@@ -29,7 +29,7 @@ fn the_default_effort_gives_a_short_schedule_255_candidates_per_gene_up_to_4_tim
 }
 
 #[test]
-fn the_verdict_is_in_the_text_the_json_and_the_run_table_and_follows_its_gain() {
+fn the_verdict_is_in_the_text_the_json_and_the_run_table_and_follows_its_gain_and_work() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("a.toml");
     let out_s = out.display().to_string();
@@ -38,18 +38,28 @@ fn the_verdict_is_in_the_text_the_json_and_the_run_table_and_follows_its_gain() 
     let key = c["verdict"].as_str().unwrap();
     let gain = c["gain"].as_f64().unwrap();
     let threshold = c["threshold"].as_f64().unwrap();
-    assert_eq!(key == "converged", gain < threshold, "{c}");
-    assert_eq!(c["converged"].as_bool().unwrap(), gain < threshold);
+    // The small scenario's 27 genes (the test above).
+    let per_gene = j["evaluations"].as_f64().unwrap() / 27.0;
+    assert!(
+        (c["analyses_per_gene"].as_f64().unwrap() - per_gene).abs() < 1e-9,
+        "{c}"
+    );
+    let enough = per_gene >= c["min_analyses_per_gene"].as_f64().unwrap();
+    assert_eq!(key == "converged", gain < threshold && enough, "{c}");
+    assert_eq!(
+        c["converged"].as_bool().unwrap(),
+        gain < threshold && enough
+    );
     let archive = std::fs::read_to_string(&out).unwrap();
     assert!(
         archive.contains(&format!("convergence = \"{key}\"  # ")),
         "{archive}"
     );
     let text = stdout(&coopnav(&["run", "--scenario", SMALL]));
-    let said = if key == "converged" {
-        "  converged: the last quarter of the run added "
-    } else {
-        "  not converged: the last quarter of the run added "
+    let said = match (key == "converged", gain < threshold) {
+        (true, _) => "  converged: the last quarter of the run added ",
+        (false, false) => "  not converged: the last quarter of the run added ",
+        (false, true) => " analyses per gene are fewer than the 200 ",
     };
     assert!(text.contains(said), "{text}");
     if key != "converged" {

@@ -334,7 +334,7 @@ impl Session<'_> {
             reference: self.reference,
             hypervolume: hv,
             complete: complete(annealer) && self.stopped_by.is_none(),
-            verdict: self.curve.verdict(hv),
+            verdict: self.curve.verdict(hv, annealer.analyses_per_gene()),
             stopped_by: self.stopped_by,
         }
     }

@@ -6,7 +6,7 @@ use crate::model::Effort;
 use crate::model::fingerprint::fingerprint;
 use crate::model::text::fixed;
 use crate::model::{Algorithm, Neighbourhood, Scenario};
-use crate::optimize::convergence::{CONVERGED_GAIN, Verdict, WINDOW};
+use crate::optimize::convergence::{CONVERGED_GAIN, MIN_ANALYSES_PER_GENE, Verdict, WINDOW};
 use crate::optimize::{Annealer, Solution};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -154,6 +154,8 @@ impl Summary<'_> {
                 "gain": self.verdict.gain(),
                 "window": WINDOW,
                 "threshold": CONVERGED_GAIN,
+                "analyses_per_gene": self.verdict.per_gene(),
+                "min_analyses_per_gene": MIN_ANALYSES_PER_GENE,
                 "advice": self.verdict.sentence(),
             },
             "out": out.map(|p| p.display().to_string()),

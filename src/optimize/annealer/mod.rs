@@ -510,6 +510,12 @@ impl Annealer {
         hypervolume(&self.archive.points(), self.reference_point)
     }
 
+    /// The analyses so far per gene of the genome (the convergence verdict's measure of work,
+    /// docs/model.md#convergence-verdict).
+    pub fn analyses_per_gene(&self) -> f64 {
+        self.stats.evaluations as f64 / self.encoding.len().max(1) as f64
+    }
+
     /// The scenario of the run.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario

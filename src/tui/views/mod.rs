@@ -513,7 +513,10 @@ mod tests {
         assert!(text.contains("effort thorough (400/level)"), "{text}");
         assert!(!text.contains("converged"), "{text}");
         s.state = crate::worker::RunState::Finished;
-        s.convergence = Some(Verdict::Improving { gain: 0.0312 });
+        s.convergence = Some(Verdict::Improving {
+            gain: 0.0312,
+            per_gene: 400.0,
+        });
         a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
         // Once finished the verdict fits an 80-column terminal.
         let text = screen(&a, 80, 24);
@@ -521,9 +524,20 @@ mod tests {
             text.contains("effort thorough │ NOT converged +3.12 %"),
             "{text}"
         );
-        s.convergence = Some(Verdict::Converged { gain: 0.0004 });
-        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        s.convergence = Some(Verdict::Converged {
+            gain: 0.0004,
+            per_gene: 400.0,
+        });
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
         assert!(screen(&a, 80, 24).contains("converged +0.04 %"));
+        // Too little work: the verdict names it rather than the small gain.
+        s.convergence = Some(Verdict::Improving {
+            gain: 0.0004,
+            per_gene: 56.4,
+        });
+        a.update(crate::tui::app::Event::Snapshot(Box::new(s)));
+        let text = screen(&a, 80, 24);
+        assert!(text.contains("NOT converged, 56/gene"), "{text}");
     }
 
     #[test]

@@ -86,7 +86,7 @@ fn status_line(app: &App) -> Line<'static> {
 /// The run's effort and, once it has finished, whether its front was still improving
 /// (docs/model.md#convergence-verdict); nothing before a run has an effort.
 fn effort_spans(s: &crate::worker::Snapshot) -> Vec<Span<'static>> {
-    use crate::optimize::convergence::Verdict;
+    use crate::optimize::convergence::{CONVERGED_GAIN, Verdict};
     let (name, inner) = &s.effort;
     if name.is_empty() {
         return Vec::new();
@@ -98,11 +98,14 @@ fn effort_spans(s: &crate::worker::Snapshot) -> Vec<Span<'static>> {
     let mut spans = vec![Span::styled(" │ ", muted()), Span::raw(effort)];
     let pct = |g: f64| format!("{:.2} %", 100.0 * g);
     let verdict = match s.convergence {
-        Some(Verdict::Converged { gain }) => {
+        Some(Verdict::Converged { gain, .. }) => {
             Some((format!("converged +{}", pct(gain)), Color::Green))
         }
-        Some(Verdict::Improving { gain }) => {
+        Some(Verdict::Improving { gain, .. }) if gain >= CONVERGED_GAIN => {
             Some((format!("NOT converged +{}", pct(gain)), Color::Yellow))
+        }
+        Some(Verdict::Improving { per_gene, .. }) => {
+            Some((format!("NOT converged, {per_gene:.0}/gene"), Color::Yellow))
         }
         Some(Verdict::Unknown) => Some(("convergence not judged".to_string(), Color::Blue)),
         None => None,
