@@ -17,7 +17,7 @@ pub const WINDOW: f64 = 0.25;
 
 /// The largest gain over the window, relative to the final hypervolume, of a converged run
 /// (calibrated against 16x runs of the same seed: docs/performance.md#convergence-verdict).
-pub const CONVERGED_GAIN: f64 = 0.10;
+pub const CONVERGED_GAIN: f64 = 0.05;
 
 /// The fewest analyses per gene of the genome of a converged run (the paper scenario's
 /// default run does about 248).

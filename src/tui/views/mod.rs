@@ -514,14 +514,14 @@ mod tests {
         assert!(!text.contains("converged"), "{text}");
         s.state = crate::worker::RunState::Finished;
         s.convergence = Some(Verdict::Improving {
-            gain: 0.0312,
+            gain: 0.1312,
             per_gene: 400.0,
         });
         a.update(crate::tui::app::Event::Snapshot(Box::new(s.clone())));
         // Once finished the verdict fits an 80-column terminal.
         let text = screen(&a, 80, 24);
         assert!(
-            text.contains("effort thorough │ NOT converged +3.12 %"),
+            text.contains("effort thorough │ NOT converged +13.12 %"),
             "{text}"
         );
         s.convergence = Some(Verdict::Converged {
