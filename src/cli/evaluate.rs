@@ -78,7 +78,8 @@ pub fn add_risk(json: &mut serde_json::Value, risk: &[Vec<UavRisk>]) {
     json["at_risk"] = risk.iter().any(|b| !b.is_empty()).into();
 }
 
-/// One UAV at risk as JSON (1-based UAVs; no link keys when no chain reaches it).
+/// One UAV at risk as JSON (1-based UAVs; no link keys when no chain reaches it; the
+/// `interaction` object only for a weak interaction link).
 fn risk_json(r: &UavRisk) -> serde_json::Value {
     let mut v = json!({"uav": r.uav + 1, "hops": r.chain.len()});
     if let Some(anchor) = r.anchor() {
@@ -90,6 +91,16 @@ fn risk_json(r: &UavRisk) -> serde_json::Value {
     }
     v["initial_std"] = r.initial_std.into();
     v["reason"] = r.reason().into();
+    if let Some(l) = &r.interaction {
+        v["interaction"] = json!({
+            "uav": l.other + 1,
+            "range": l.range,
+            "bearing": l.bearing,
+            "time": l.time,
+            "length": l.length,
+            "relative_std": l.relative_std,
+        });
+    }
     v
 }
 

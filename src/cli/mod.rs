@@ -241,7 +241,9 @@ pub struct RunArgs {
     pub time_limit: Option<f64>,
     /// Optimize against M times every requirement, 0 < M <= 1 (default: the scenario's
     /// analysis.margin, 1), so that the designs keep room to spare in flight.
-    #[arg(long, value_name = "M")]
+    // A negative value after a space (`--margin -0.5`) is the value, so that it gets the
+    // range's message rather than clap's "unexpected argument".
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub margin: Option<f64>,
     /// After the run, fly every front design in the Monte Carlo (`simulate --runs auto`) and
     /// record its verdict in the archive's `[flight_check]` table; `drop` leaves out the

@@ -49,6 +49,48 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
     history
 }
 
+/// The position block `[[xx, xy], [xy, yy]]` of every UAV in its filter's local posterior
+/// (steps 1-2 of docs/spec.md §4: what the filter propagates, before its interaction update)
+/// at every epoch: `blocks[k - 1][i]` for k = 1..=last.
+pub fn local_position_history(
+    scenario: &Scenario,
+    st: &BaselineStructure,
+    last: usize,
+) -> Vec<Vec<[[f64; 2]; 2]>> {
+    let dyn_ = &scenario.dynamics;
+    let f3 = transition(dyn_.dt);
+    let q3 = process_noise(dyn_.dt, dyn_.accel_noise);
+    let flight = scenario.nominal_flight();
+    let order: Vec<Vec<usize>> = st.filters.iter().map(Filter::members).collect();
+    let mut local: Vec<DMatrix<f64>> = order
+        .iter()
+        .map(|m| initial_covariance(scenario, m))
+        .collect();
+    let mut history = Vec::with_capacity(last);
+    for (k, pos) in flight.positions.iter().enumerate().skip(1).take(last) {
+        let headings = flight.headings.get(k).map_or(&[][..], Vec::as_slice);
+        let epoch = Epoch { pos, headings };
+        for (fi, filter) in st.filters.iter().enumerate() {
+            let prior = propagate(&local[fi], &f3, &q3);
+            local[fi] = local_update(prior, filter, st, &epoch, &order[fi]);
+        }
+        history.push(
+            (0..scenario.n())
+                .map(|i| {
+                    let fi = st.host_filter[i];
+                    let o = 6 * slot(&order[fi], i);
+                    let p = &local[fi];
+                    [
+                        [p[(o, o)], p[(o, o + 3)]],
+                        [p[(o + 3, o)], p[(o + 3, o + 3)]],
+                    ]
+                })
+                .collect(),
+        );
+    }
+    history
+}
+
 /// The nominal geometry of one epoch: every UAV's position and bearing frame (the frames are
 /// empty when no field of view reads them).
 struct Epoch<'a> {

@@ -9,8 +9,17 @@
 //! between UAVs of initial variances v_a and v_b is weak when r < [`LINK_RATIO`] sigma, sigma
 //! = sqrt(v_a + v_b), the standard deviation of their initial relative position: the filter
 //! then linearises it at a line of sight off by about sigma / r > 1/3 rad. The UAV is at risk
-//! when its chain has a weak link, or when no chain reaches it. It changes no number.
+//! when its chain has a weak link, or when no chain reaches it.
+//!
+//! A UAV without its own fix is also at risk when an interaction range or bearing of its filter
+//! (one with a UAV whose state another filter holds) is weak at an epoch of the baseline's
+//! window: the filter linearises it at the two local estimates, which that update never
+//! corrects, so the relative standard deviation that counts is that of the two local
+//! posteriors of the analysis (steps 1-2 of docs/spec.md §4), not the prior. It changes no
+//! number.
 
+use super::dynamics::jacobian;
+use super::reference::local_position_history;
 use super::structure::{BaselineStructure, MeasurementKind, baseline_structure};
 use crate::model::scenario::NominalEpochs;
 use crate::model::{Design, Scenario};
@@ -27,6 +36,38 @@ pub struct UavRisk {
     pub chain: Vec<Link>,
     /// The standard deviation of its initial position per axis, m.
     pub initial_std: f64,
+    /// Its weakest interaction range or bearing in the window, when shorter than
+    /// [`LINK_RATIO`] relative standard deviations.
+    pub interaction: Option<InteractionLink>,
+}
+
+/// An interaction range or bearing of a UAV without its own fix, at the window epoch where it
+/// is shortest relative to the standard deviation of the two local estimates it is linearised
+/// at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InteractionLink {
+    /// The other UAV, whose state another filter holds.
+    pub other: usize,
+    /// The epoch, and its time k dt (s).
+    pub epoch: usize,
+    /// The time of `epoch`, s.
+    pub time: f64,
+    /// Nominal distance at that epoch, m.
+    pub length: f64,
+    /// sqrt of the largest eigenvalue of the sum of both UAVs' local posterior position
+    /// covariances (different filters: no cross term), m.
+    pub relative_std: f64,
+    /// A range is fused on it.
+    pub range: bool,
+    /// A bearing is fused on it.
+    pub bearing: bool,
+}
+
+impl InteractionLink {
+    /// Length over relative standard deviation.
+    pub fn ratio(&self) -> f64 {
+        self.length / self.relative_std
+    }
 }
 
 /// One link of a chain: the measurements between two UAVs that the second one's filter fuses.
@@ -71,8 +112,34 @@ impl UavRisk {
         !self.chain.is_empty() && self.chain.iter().all(|l| !l.bearing)
     }
 
+    /// Its chain is weak: shorter than [`LINK_RATIO`] relative standard deviations somewhere,
+    /// or absent.
+    pub fn weak_chain(&self) -> bool {
+        let weakest = self
+            .chain
+            .iter()
+            .map(Link::ratio)
+            .fold(f64::INFINITY, f64::min);
+        self.chain.is_empty() || weakest < LINK_RATIO
+    }
+
     /// The sentence shown to people, 1-based: `UAV 5 has no absolute fix; ...`.
     pub fn reason(&self) -> String {
+        let chain = self.weak_chain().then(|| self.chain_reason());
+        let interaction = self.interaction.map(|l| interaction_reason(&l));
+        match (chain, interaction) {
+            (Some(c), Some(i)) => format!("{c}; and its reported position {i}"),
+            (Some(c), None) => c,
+            (None, Some(i)) => format!(
+                "UAV {} has no absolute fix; its reported position {i}",
+                self.uav + 1
+            ),
+            (None, None) => String::new(),
+        }
+    }
+
+    /// The sentence of a weak or missing chain.
+    fn chain_reason(&self) -> String {
         let uav = self.uav + 1;
         let std = format!("{:.1} m", self.initial_std);
         let Some(anchor) = self.anchor() else {
@@ -117,12 +184,33 @@ impl UavRisk {
     }
 }
 
+/// What a weak interaction link rests the reported position on, after "its reported position".
+fn interaction_reason(l: &InteractionLink) -> String {
+    let kind = match (l.range, l.bearing) {
+        (true, true) => "range and bearing",
+        (true, false) => "range",
+        _ => "bearing",
+    };
+    format!(
+        "rests on an interaction {kind} with UAV {}, whose state another filter holds, \
+         linearised at the two filters' local estimates: at t = {:.1} s it is {:.1} m long \
+         under a {:.1} m relative standard deviation of those estimates ({:.2} relative \
+         standard deviations, below {LINK_RATIO})",
+        l.other + 1,
+        l.time,
+        l.length,
+        l.relative_std,
+        l.ratio()
+    )
+}
+
 /// The UAVs at risk in one baseline, ascending; `first` holds the nominal positions at the
-/// first epoch.
+/// first epoch, `window` the baseline's first and last epoch (docs/spec.md §4).
 pub fn baseline_risk(
     scenario: &Scenario,
     st: &BaselineStructure,
     first: &[[f64; 2]],
+    window: (usize, usize),
 ) -> Vec<UavRisk> {
     let n = scenario.n();
     let links = links_by_uav(scenario, st, first);
@@ -157,14 +245,104 @@ pub fn baseline_risk(
             break;
         }
     }
+    let unfixed: Vec<bool> = hops.iter().map(|&h| h != 0).collect();
+    let interaction = weak_interactions(scenario, st, &unfixed, window);
     (0..n)
-        .filter(|&i| hops[i] != 0 && width[i] < LINK_RATIO)
+        .filter(|&i| unfixed[i] && (width[i] < LINK_RATIO || interaction[i].is_some()))
         .map(|i| UavRisk {
             uav: i,
             chain: chain_to(i, &via),
             initial_std: scenario.agents[i].initial_variance.sqrt(),
+            interaction: interaction[i],
         })
         .collect()
+}
+
+/// Per UAV, its weakest interaction range or bearing over the epochs of `window` at which the
+/// analysis fuses it, when shorter than [`LINK_RATIO`] relative standard deviations; only
+/// UAVs marked `unfixed` are looked at. The local covariances are computed only when such a
+/// UAV has an interaction range or bearing.
+fn weak_interactions(
+    scenario: &Scenario,
+    st: &BaselineStructure,
+    unfixed: &[bool],
+    window: (usize, usize),
+) -> Vec<Option<InteractionLink>> {
+    let n = scenario.n();
+    let mut out: Vec<Option<InteractionLink>> = vec![None; n];
+    let candidates: Vec<(usize, usize, usize)> = (0..n)
+        .filter(|&i| unfixed[i])
+        .flat_map(|i| {
+            let f = &st.filters[st.host_filter[i]];
+            f.interaction.iter().filter_map(move |&k| {
+                let other = match st.measurements[k].kind {
+                    MeasurementKind::Gnss { .. } => return None,
+                    MeasurementKind::Range { a, b } => pair_other(i, a, b)?,
+                    MeasurementKind::Bearing { observer, target } => {
+                        pair_other(i, observer, target)?
+                    }
+                };
+                Some((i, other, k))
+            })
+        })
+        .collect();
+    if candidates.is_empty() {
+        return out;
+    }
+    let (from, last) = window;
+    let local = local_position_history(scenario, st, last);
+    let flight = scenario.nominal_flight();
+    for &(i, j, k) in &candidates {
+        let m = &st.measurements[k];
+        let range = matches!(m.kind, MeasurementKind::Range { .. });
+        for epoch in from.max(1)..=last.min(local.len()) {
+            let pos = &flight.positions[epoch];
+            let headings = flight.headings.get(epoch).map_or(&[][..], Vec::as_slice);
+            if jacobian(m, pos, headings).is_none() {
+                continue;
+            }
+            let (a, b) = (local[epoch - 1][i], local[epoch - 1][j]);
+            let sum = [a[0][0] + b[0][0], a[0][1] + b[0][1], a[1][1] + b[1][1]];
+            let length = (pos[i][0] - pos[j][0]).hypot(pos[i][1] - pos[j][1]);
+            let link = InteractionLink {
+                other: j,
+                epoch,
+                time: epoch as f64 * scenario.dynamics.dt,
+                length,
+                relative_std: largest_eigenvalue(sum).sqrt(),
+                range,
+                bearing: !range,
+            };
+            let weaker = out[i].is_none_or(|w| link.ratio() < w.ratio());
+            if link.ratio() < LINK_RATIO && weaker {
+                out[i] = Some(link);
+            }
+        }
+    }
+    // Both kinds between the same two UAVs are named together.
+    for &(i, j, k) in &candidates {
+        if let Some(l) = out[i].as_mut().filter(|l| l.other == j) {
+            let range = matches!(st.measurements[k].kind, MeasurementKind::Range { .. });
+            l.range |= range;
+            l.bearing |= !range;
+        }
+    }
+    out
+}
+
+/// The other UAV of a pair (a, b) that involves `uav`.
+fn pair_other(uav: usize, a: usize, b: usize) -> Option<usize> {
+    match (a == uav, b == uav) {
+        (true, _) => Some(b),
+        (_, true) => Some(a),
+        _ => None,
+    }
+}
+
+/// The largest eigenvalue of the symmetric 2x2 matrix [[xx, xy], [xy, yy]] given as
+/// [xx, xy, yy].
+fn largest_eigenvalue([xx, xy, yy]: [f64; 3]) -> f64 {
+    (xx + yy) / 2.0 + ((xx - yy) / 2.0).hypot(xy)
 }
 
 /// Per UAV, its links: the relative measurements its filter fuses, merged per other UAV.
@@ -234,12 +412,10 @@ pub fn design_risk(scenario: &Scenario, design: &Design) -> Vec<Vec<UavRisk>> {
     design
         .topologies
         .iter()
-        .map(|t| {
-            baseline_risk(
-                scenario,
-                &baseline_structure(scenario, &design.sc, t),
-                &first,
-            )
+        .enumerate()
+        .map(|(b, t)| {
+            let st = baseline_structure(scenario, &design.sc, t);
+            baseline_risk(scenario, &st, &first, scenario.window(b))
         })
         .collect()
 }

@@ -27,6 +27,9 @@ pub struct BaselineVerdict {
     pub ratio_interval: Interval,
     /// `met`, `missed` or `undecided` by `ratio_interval`.
     pub verdict: Verdict,
+    /// The criterion applied to the window-mean predicted covariance, worst UAV: the
+    /// prediction of `simulated_ratio` itself (`predicted_ratio` is the worst epoch).
+    pub predicted_mean_ratio: f64,
 }
 
 /// The Monte Carlo verdict on a design.
@@ -67,6 +70,7 @@ impl From<&SimulationReport> for DesignVerdict {
                 runs: b.runs,
                 ratio_interval: b.ratio_interval,
                 verdict: b.verdict,
+                predicted_mean_ratio: worst(&|u| u.predicted_mean_ratio, b),
             })
             .collect();
         let max = |f: &dyn Fn(&BaselineVerdict) -> f64| {

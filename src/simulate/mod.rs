@@ -53,7 +53,9 @@
 //!   mean NEES is not above the upper bound, a filter when all its UAVs are.
 //! - `sample_ratio` = the baseline's criterion applied to C against the requirement; the
 //!   requirement holds in simulation when it is <= 1 for every UAV. `predicted_ratio` is the
-//!   covariance analysis' worst ratio over the window (what `coopnav evaluate` reports).
+//!   covariance analysis' worst ratio over the window (what `coopnav evaluate` reports);
+//!   `predicted_mean_ratio` the criterion applied to P, the like-for-like prediction of
+//!   `sample_ratio`.
 //!
 //! Deterministic for a seed whatever the number of threads: every run has its own ChaCha8
 //! generator seeded from (seed, baseline, run), runs are spread over the rayon pool in chunks
@@ -290,6 +292,10 @@ pub struct UavValidation {
     pub ratio_interval: Interval,
     /// The 95 % bootstrap interval of `nees_mean` (runs resampled).
     pub nees_interval: Interval,
+    /// The criterion applied to the predicted covariance averaged over the window epochs:
+    /// what `sample_ratio` estimates when the prediction is right (`predicted_ratio` is the
+    /// worst epoch, which is at least this).
+    pub predicted_mean_ratio: f64,
 }
 
 fn architecture_name<S: serde::Serializer>(a: &Architecture, s: S) -> Result<S::Ok, S::Error> {

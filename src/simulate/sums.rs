@@ -164,5 +164,35 @@ pub(super) fn uav_statistics(
         // Filled in from the bootstrap over runs.
         ratio_interval: Interval::NONE,
         nees_interval: Interval::NONE,
+        predicted_mean_ratio: ratio(&p, &base.requirement, base.criterion),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Scenario;
+
+    #[test]
+    fn the_mean_prediction_averages_the_covariance_and_the_worst_takes_its_worst_epoch() {
+        // Requirement 0.5 I, Loewner criterion. Epoch 1 puts variance 1 on x, epoch 2 on y:
+        // each epoch's ratio is 1 / 0.5 = 2; their mean has 0.5 on x and on y, ratio 1.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/one-uav-short.toml");
+        let s = Scenario::load(std::path::Path::new(path)).expect("a test scenario");
+        let mut x = Matrix6::zeros();
+        x[(0, 0)] = 1.0;
+        let mut y = Matrix6::zeros();
+        y[(3, 3)] = 1.0;
+        let u = uav_statistics(&Sums::new(1, 2), 0, &[x, y], &s.baselines[0], 1, (5.0, 7.0));
+        assert!(
+            (u.predicted_ratio - 2.0).abs() < 1e-12,
+            "{}",
+            u.predicted_ratio
+        );
+        assert!(
+            (u.predicted_mean_ratio - 1.0).abs() < 1e-12,
+            "{}",
+            u.predicted_mean_ratio
+        );
     }
 }

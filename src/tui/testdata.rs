@@ -177,6 +177,7 @@ pub fn simulation_report() -> SimulationReport {
         predicted_ratio: ratio,
         ratio_interval: interval(sample),
         nees_interval: interval(nees),
+        predicted_mean_ratio: ratio,
     };
     let filter = |host: usize, consistent: bool| FilterValidation {
         host,

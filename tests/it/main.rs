@@ -33,6 +33,7 @@ mod properties;
 mod repository;
 mod resume_files;
 mod risk;
+mod risk_interaction;
 mod run_effort;
 mod run_flight_check;
 mod run_interrupts;

@@ -78,8 +78,18 @@ fn links_of_three_relative_deviations_or_more_are_not_flagged() {
     let edge = LINK_RATIO * 2f64.sqrt();
     let below = design_risk(&line_scenario(edge * 0.99), &chain_design([1, 0, 0]));
     assert_eq!(below[0].len(), 2);
+    assert!(below[0].iter().all(|r| r.weak_chain()));
     let above = design_risk(&line_scenario(edge * 1.01), &chain_design([1, 0, 0]));
-    assert_eq!(above, vec![vec![]]);
+    // Above it no chain is weak. Both ranges are interaction measurements of B's and C's own
+    // filters, which have no local measurement: their local covariance is the prior
+    // propagated, 1 + t^2 + t^4 / 4 = 9 per axis at the window's end (t = 2 s), so 4.3 m
+    // links are below 3 local deviations and the interaction rule flags both.
+    assert_eq!(above[0].len(), 2);
+    assert!(
+        above[0]
+            .iter()
+            .all(|r| !r.weak_chain() && r.interaction.is_some())
+    );
 }
 
 #[test]
@@ -189,6 +199,20 @@ fn a_margin_outside_zero_to_one_is_refused_and_nothing_is_written() {
         e.contains(&format!("s.toml:{line}:10: key `analysis.margin`")),
         "{e}"
     );
+}
+
+#[test]
+fn a_negative_margin_after_a_space_gets_the_range_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.toml").display().to_string();
+    for m in ["-0.5", "-1e3"] {
+        let o = run_tiny(&out, &["--margin", m]);
+        assert_eq!(o.status.code(), Some(2), "--margin {m}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains("--margin must be a fraction"), "{e}");
+        assert!(!e.contains("unexpected argument"), "{e}");
+        assert!(!dir.path().join("a.toml").exists());
+    }
 }
 
 #[test]

@@ -82,7 +82,8 @@ fn uav_name(scenario: &Scenario, i: usize) -> String {
 
 /// One baseline's UAVs at flight risk in one short line (`evaluate` gives the full sentences):
 /// `UAV 2 3: no fix, links 1.8-3.6 m, sd 2.2 m` (links of their chains, largest initial
-/// standard deviation).
+/// standard deviation), then the weakest interaction link's length and relative standard
+/// deviation when one is weak (`, interaction 4.5 m under sd 4.6 m`).
 fn risk_summary(uavs: &[UavRisk]) -> String {
     let names: Vec<String> = uavs.iter().map(|r| (r.uav + 1).to_string()).collect();
     let links: Vec<(f64, f64)> = uavs
@@ -98,7 +99,20 @@ fn risk_summary(uavs: &[UavRisk]) -> String {
         _ if long - short < 0.05 => format!("links {short:.1} m"),
         _ => format!("links {short:.1}-{long:.1} m"),
     };
-    format!("UAV {}: no fix, {links}, sd {std:.1} m", names.join(" "))
+    let interaction = uavs
+        .iter()
+        .filter_map(|r| r.interaction)
+        .min_by(|a, b| a.ratio().total_cmp(&b.ratio()))
+        .map_or(String::new(), |l| {
+            format!(
+                ", interaction {:.1} m under sd {:.1} m",
+                l.length, l.relative_std
+            )
+        });
+    format!(
+        "UAV {}: no fix, {links}, sd {std:.1} m{interaction}",
+        names.join(" ")
+    )
 }
 
 fn single(app: &App, k: usize, m: &ArchiveMember) -> Vec<Line<'static>> {
