@@ -10,29 +10,13 @@ use nalgebra::{DMatrix, Matrix6};
 /// The 6x6 covariance block of every UAV at every epoch: `blocks[k - 1][i]` for k = 1..=K.
 pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Vec<Matrix6<f64>>> {
     let n = scenario.n();
-    let dyn_ = &scenario.dynamics;
-    let f3 = transition(dyn_.dt);
-    let q3 = process_noise(dyn_.dt, dyn_.accel_noise);
-    let flight = scenario.nominal_flight();
     let order: Vec<Vec<usize>> = st.filters.iter().map(Filter::members).collect();
-
-    let mut local: Vec<DMatrix<f64>> = order
-        .iter()
-        .map(|m| initial_covariance(scenario, m))
-        .collect();
-    let mut history = Vec::with_capacity(dyn_.horizon_steps);
-    for (k, pos) in flight.positions.iter().enumerate().skip(1) {
-        let headings = flight.headings.get(k).map_or(&[][..], Vec::as_slice);
-        let epoch = Epoch { pos, headings };
-        // 1-2. Propagate and fuse local measurements, filter by filter.
-        for (fi, filter) in st.filters.iter().enumerate() {
-            let prior = propagate(&local[fi], &f3, &q3);
-            local[fi] = local_update(prior, filter, st, &epoch, &order[fi]);
-        }
+    let mut history = Vec::with_capacity(scenario.dynamics.horizon_steps);
+    for_each_local_posterior(scenario, st, &order, usize::MAX, |epoch, local| {
         // 3. Interaction updates from the other filters' local posteriors.
-        let mut full = local.clone();
+        let mut full = local.to_vec();
         for (fi, filter) in st.filters.iter().enumerate() {
-            if let Some(p) = interaction_update(n, fi, filter, st, &epoch, &order, &local) {
+            if let Some(p) = interaction_update(n, fi, filter, st, epoch, &order, local) {
                 full[fi] = p;
             }
         }
@@ -45,7 +29,7 @@ pub fn covariance_history(scenario: &Scenario, st: &BaselineStructure) -> Vec<Ve
                 })
                 .collect(),
         );
-    }
+    });
     history
 }
 
@@ -57,23 +41,9 @@ pub fn local_position_history(
     st: &BaselineStructure,
     last: usize,
 ) -> Vec<Vec<[[f64; 2]; 2]>> {
-    let dyn_ = &scenario.dynamics;
-    let f3 = transition(dyn_.dt);
-    let q3 = process_noise(dyn_.dt, dyn_.accel_noise);
-    let flight = scenario.nominal_flight();
     let order: Vec<Vec<usize>> = st.filters.iter().map(Filter::members).collect();
-    let mut local: Vec<DMatrix<f64>> = order
-        .iter()
-        .map(|m| initial_covariance(scenario, m))
-        .collect();
     let mut history = Vec::with_capacity(last);
-    for (k, pos) in flight.positions.iter().enumerate().skip(1).take(last) {
-        let headings = flight.headings.get(k).map_or(&[][..], Vec::as_slice);
-        let epoch = Epoch { pos, headings };
-        for (fi, filter) in st.filters.iter().enumerate() {
-            let prior = propagate(&local[fi], &f3, &q3);
-            local[fi] = local_update(prior, filter, st, &epoch, &order[fi]);
-        }
+    for_each_local_posterior(scenario, st, &order, last, |_, local| {
         history.push(
             (0..scenario.n())
                 .map(|i| {
@@ -87,8 +57,37 @@ pub fn local_position_history(
                 })
                 .collect(),
         );
-    }
+    });
     history
+}
+
+/// Steps 1-2 of docs/spec.md §4 (propagate, then fuse the local measurements, filter by
+/// filter) for epochs 1..=last of the horizon; `visit` sees each epoch's geometry and every
+/// filter's local posterior.
+fn for_each_local_posterior(
+    scenario: &Scenario,
+    st: &BaselineStructure,
+    order: &[Vec<usize>],
+    last: usize,
+    mut visit: impl FnMut(&Epoch, &[DMatrix<f64>]),
+) {
+    let dyn_ = &scenario.dynamics;
+    let f3 = transition(dyn_.dt);
+    let q3 = process_noise(dyn_.dt, dyn_.accel_noise);
+    let flight = scenario.nominal_flight();
+    let mut local: Vec<DMatrix<f64>> = order
+        .iter()
+        .map(|m| initial_covariance(scenario, m))
+        .collect();
+    for (k, pos) in flight.positions.iter().enumerate().skip(1).take(last) {
+        let headings = flight.headings.get(k).map_or(&[][..], Vec::as_slice);
+        let epoch = Epoch { pos, headings };
+        for (fi, filter) in st.filters.iter().enumerate() {
+            let prior = propagate(&local[fi], &f3, &q3);
+            local[fi] = local_update(prior, filter, st, &epoch, &order[fi]);
+        }
+        visit(&epoch, &local);
+    }
 }
 
 /// The nominal geometry of one epoch: every UAV's position and bearing frame (the frames are
