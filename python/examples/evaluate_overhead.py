@@ -4,7 +4,9 @@
     python python/examples/evaluate_overhead.py [COOPNAV_BINARY]   # default target/release/coopnav
 
 Every side evaluates the 7 designs of benches/designs/paper-3uav/ in turn, each from empty
-caches, for 2 s, the three sides interleaved, three times; prints the median rates:
+caches, for 2 s, the three sides interleaved, nine times; prints each repeat's rates and the
+median of the repeats' paired differences (a shared, noisy machine moves all three sides of a
+repeat together, so the paired difference is steadier than the difference of medians):
 - *bench*: ``coopnav bench`` (one thread), the analysis alone;
 - *rust*: the same analysis and its ``evaluate --json`` value (flight-risk keys included),
   built in Rust in the extension, no Python in the loop (``Scenario._rust_evaluate_rate``);
@@ -22,7 +24,7 @@ import coopnav
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SECONDS = 2.0
-REPEATS = 3
+REPEATS = 9
 
 
 def rust_rate(binary, scenario, designs):
@@ -50,19 +52,18 @@ def main(binary):
     files = sorted((ROOT / "benches" / "designs" / "paper-3uav").glob("*.toml"))
     scenario = coopnav.Scenario.load(path)
     designs = [coopnav.Design.load(scenario, f) for f in files]
-    bench, rust, python = [], [], []
+    rows = []
     for _ in range(REPEATS):
-        bench.append(rust_rate(binary, str(path), [str(f) for f in files]))
-        rust.append(scenario._rust_evaluate_rate(designs, SECONDS))
-        python.append(python_rate(scenario, designs))
-    rates = {}
-    for name, runs in (("bench", bench), ("rust", rust), ("python", python)):
-        rates[name] = statistics.median(runs)
-        shown = ", ".join(f"{x:.1f}" for x in runs)
-        print(f"{name:6} evaluations/s: {rates[name]:.1f}  (runs {shown})")
-    for base in ("rust", "bench"):
-        extra = 100 * (rates[base] / rates["python"] - 1)
-        print(f"python over {base}: {extra:+.1f} % time per evaluation")
+        row = (
+            rust_rate(binary, str(path), [str(f) for f in files]),
+            scenario._rust_evaluate_rate(designs, SECONDS),
+            python_rate(scenario, designs),
+        )
+        rows.append(row)
+        print("bench %.1f  rust %.1f  python %.1f evaluations/s" % row, flush=True)
+    for k, base in ((1, "rust"), (0, "bench")):
+        extra = statistics.median(100 * (r[k] / r[2] - 1) for r in rows)
+        print(f"python over {base}: {extra:+.1f} % time per evaluation (median of paired repeats)")
 
 
 if __name__ == "__main__":
