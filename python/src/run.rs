@@ -83,7 +83,7 @@ fn anneal(
         .collect();
     members.sort_by(|a, b| objective_order(&a.evaluation.objectives(), &b.evaluation.objectives()));
     let hv = hypervolume(&annealer.archive().points(), reference);
-    let verdict = curve.verdict(hv);
+    let verdict = curve.verdict(hv, annealer.analyses_per_gene());
     let run = RunInfo {
         fingerprint: fingerprint(s),
         complete: annealer.finished() && !annealer.level_capped(),
