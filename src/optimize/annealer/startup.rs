@@ -198,11 +198,8 @@ impl StartupTask {
             None => encoding.random(&mut self.rng),
         };
         let design = encoding.decode(&genome);
-        let evaluation = evaluate(&design);
-        let canonical = encoding.encode(&design);
-        let mut out = vec![(canonical.clone(), Some(evaluation.clone()))];
-        if evaluation.feasible() {
-            self.found.push((canonical, evaluation));
+        let mut out = Vec::new();
+        if self.record(encoding, &design, evaluate, &mut out, false) {
             return out;
         }
         // Enrich the raw genome (not the canonical one): a UWB presence bit set while the
@@ -210,11 +207,13 @@ impl StartupTask {
         if !repair_round(encoding, &mut genome, &mut self.rng) {
             // Everything on and one filter per baseline: the richest design's covariance,
             // which was checked feasible; reached only if the evaluator disagrees.
-            let design = Design::richest(scenario);
-            let evaluation = evaluate(&design);
-            let canonical = encoding.encode(&design);
-            out.push((canonical.clone(), Some(evaluation.clone())));
-            self.found.push((canonical, evaluation));
+            self.record(
+                encoding,
+                &Design::richest(scenario),
+                evaluate,
+                &mut out,
+                true,
+            );
             return out;
         }
         self.genome = Some(genome);
@@ -223,6 +222,26 @@ impl StartupTask {
 }
 
 impl StartupTask {
+    /// Evaluates `design` and adds it to `out`, and to the designs found when it is feasible
+    /// or `found_anyway`; whether it is feasible.
+    fn record(
+        &mut self,
+        encoding: &Encoding,
+        design: &Design,
+        evaluate: &mut dyn FnMut(&Design) -> Evaluation,
+        out: &mut Evaluated,
+        found_anyway: bool,
+    ) -> bool {
+        let evaluation = evaluate(design);
+        let canonical = encoding.encode(design);
+        let feasible = evaluation.feasible();
+        out.push((canonical.clone(), Some(evaluation.clone())));
+        if feasible || found_anyway {
+            self.found.push((canonical, evaluation));
+        }
+        feasible
+    }
+
     /// One evaluation of a structured sample's repair (docs/model.md#structured-start): a
     /// drawn [`Shape`], then its richer rungs, then the richest design.
     fn structured_step(
@@ -237,22 +256,21 @@ impl StartupTask {
         };
         // Through the genome, so that the design is the one the optimizer walks from.
         let design = encoding.decode(&encoding.encode(&shape.design(scenario)));
-        let evaluation = evaluate(&design);
-        let canonical = encoding.encode(&design);
-        let mut out = vec![(canonical.clone(), Some(evaluation.clone()))];
-        if evaluation.feasible() {
-            self.found.push((canonical, evaluation));
+        let mut out = Vec::new();
+        if self.record(encoding, &design, evaluate, &mut out, false) {
             return out;
         }
         match shape.enriched(scenario) {
             Some(next) => self.shape = Some(next),
             None => {
                 // The richest design, checked feasible when the run was created.
-                let design = Design::richest(scenario);
-                let evaluation = evaluate(&design);
-                let canonical = encoding.encode(&design);
-                out.push((canonical.clone(), Some(evaluation.clone())));
-                self.found.push((canonical, evaluation));
+                self.record(
+                    encoding,
+                    &Design::richest(scenario),
+                    evaluate,
+                    &mut out,
+                    true,
+                );
             }
         }
         out
